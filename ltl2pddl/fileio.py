@@ -1,0 +1,84 @@
+"""Versioned JSON files written atomically.
+
+Our own files are JSON with a ``format`` tag and a ``schema_version`` so that a file
+from another tool or another release is refused with a message that says what it
+is, rather than half-loaded.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from pathlib import Path
+from typing import Any
+
+
+class FileFormatError(ValueError):
+    """A file is not ours, is corrupt, or was written by another schema version."""
+
+
+class RefusingToOverwrite(FileExistsError):
+    """A user's file would be replaced without ``overwrite=True`` (``--force``)."""
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str, *, overwrite: bool = False) -> Path:
+    """Write ``text`` to ``path`` so that readers see the old file or the new, never half.
+
+    A user's existing file is kept unless ``overwrite`` is set.
+    """
+    target = Path(path)
+    if target.exists() and not overwrite:
+        raise RefusingToOverwrite(
+            f"{target} already exists; pass --force (overwrite=True) to replace it"
+        )
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as handle:
+            handle.write(text)
+            handle.flush()
+            os.fsync(handle.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return target
+
+
+def write_json(
+    path: str | os.PathLike[str],
+    fmt: str,
+    version: int,
+    body: dict[str, Any],
+    *,
+    overwrite: bool = False,
+) -> Path:
+    document = {"format": fmt, "schema_version": version, **body}
+    return atomic_write_text(path, json.dumps(document, indent=1) + "\n", overwrite=overwrite)
+
+
+def read_json(path: str | os.PathLike[str], fmt: str, version: int) -> dict[str, Any]:
+    """Read one of our files, checking its format tag and schema version."""
+    source = Path(path)
+    try:
+        text = source.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise FileNotFoundError(f"{source}: no such file") from None
+    try:
+        document = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise FileFormatError(
+            f"{source} is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg}); "
+            f"the file is corrupt or truncated — regenerate it"
+        ) from None
+    if not isinstance(document, dict) or document.get("format") != fmt:
+        found = document.get("format") if isinstance(document, dict) else type(document).__name__
+        raise FileFormatError(f"{source} is not a {fmt} file (format tag: {found!r})")
+    found_version = document.get("schema_version")
+    if found_version != version:
+        raise FileFormatError(
+            f"{source} has schema version {found_version!r}, but this ltl2pddl reads version "
+            f"{version}; re-create it with this version (e.g. `ltl2pddl learn ...`)"
+        )
+    return document
