@@ -46,7 +46,13 @@ class SymbolicWorld(Protocol):
         ...
 
     def all_actions(self) -> list[GroundAction]:
-        """Every type-consistent grounding of every operator."""
+        """Every grounding the agent's skills could be asked to attempt, anywhere.
+
+        For a PDDL world that is every type-consistent grounding; for Room it is
+        every ordered pair of neighbouring rooms (a controller exists per direction).
+        Random exploration samples from it so the data shows operators that fail
+        because the agent is in the wrong place.
+        """
         ...
 
     def execute(self, action: GroundAction) -> ExecutionResult:
