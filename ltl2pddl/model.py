@@ -16,7 +16,7 @@ from ltl2pddl.codec import (
 )
 from ltl2pddl.fileio import read_json, write_json
 from ltl2pddl.operators import LiftedOperator, successor_distribution
-from ltl2pddl.symbolic import GroundAction, State, Signature, Transition, Universe
+from ltl2pddl.symbolic import GroundAction, Signature, State, Transition, Universe
 
 MODEL_FORMAT = "ltl2pddl.model"
 MODEL_SCHEMA_VERSION = 1

@@ -147,7 +147,8 @@ class Signature:
         try:
             return self._pred_index[name]
         except KeyError:
-            raise KeyError(f"unknown predicate {name!r}; known: {sorted(self._pred_index)}") from None
+            known = sorted(self._pred_index)
+            raise KeyError(f"unknown predicate {name!r}; known: {known}") from None
 
     def operator(self, name: str) -> OperatorSignature:
         try:

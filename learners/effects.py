@@ -1,0 +1,231 @@
+"""Effect clusters: transitions of one operator grouped by their lifted effects.
+
+Two transitions share a cluster when their add/delete lists are equal under a
+one-to-one mapping of objects that sends each action argument to its parameter.
+Objects the effect touches but the action does not name (the key colour) become
+effect variables; they are later bound by the precondition.
+
+A transition whose observed change is smaller than a cluster's effect only because
+some added atoms were already true (entering an already visited room) is folded
+into that cluster: the lifted effect then explains both, and the precondition
+learner does not have to tell apart rooms by whether they were visited.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections import defaultdict
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+
+from ltl2pddl.operators import Effect, LiftedAtom, StateIndex
+from ltl2pddl.symbolic import Atom, OperatorSignature, Signature, State, Transition, Universe
+
+MAX_EFFECT_VARIABLES = 4
+
+
+@dataclass(frozen=True)
+class Sample:
+    """A distinct transition, the world it happened in, and how often it was seen."""
+
+    transition: Transition
+    universe: Universe
+    count: int = 1
+
+
+def distinct_samples(
+    transitions: Iterable[Transition], universe: Universe
+) -> list[Sample]:
+    """Collapse repeated transitions (costs aside): learning only needs each once."""
+    counts: dict[Transition, int] = defaultdict(int)
+    for t in transitions:
+        counts[Transition(t.state, t.action, t.next_state)] += 1
+    return [Sample(t, universe, n) for t, n in counts.items()]
+
+
+@dataclass(frozen=True)
+class EffectCluster:
+    """A lifted effect with the transitions it explains and their bindings."""
+
+    operator: OperatorSignature
+    effect: Effect
+    extra: tuple[tuple[str, str], ...]
+    members: tuple[tuple[Sample, Mapping[str, str]], ...]
+
+    @property
+    def parameters(self) -> tuple[tuple[str, str], ...]:
+        return self.operator.parameters + self.extra
+
+    @property
+    def is_empty(self) -> bool:
+        return self.effect.is_empty()
+
+    def __len__(self) -> int:
+        return sum(s.count for s, _ in self.members)
+
+
+def fresh_name(base: str, taken: Iterable[str]) -> str:
+    used = set(taken)
+    if base not in used:
+        return base
+    for i in itertools.count(1):
+        candidate = f"{base}{i}"
+        if candidate not in used:
+            return candidate
+    raise AssertionError("unreachable")
+
+
+def _type_letter(type_name: str) -> str:
+    letter = next((ch for ch in type_name if ch.isalpha()), "v").upper()
+    return "Z" if type_name == "object" else letter
+
+
+def lift_transition(
+    t: Transition, operator: OperatorSignature, universe: Universe
+) -> tuple[Effect, tuple[tuple[str, str], ...], dict[str, str]]:
+    """The canonical lifted effect of ``t``, its effect variables and the full binding.
+
+    Canonical means: among all orders of the extra objects, the one whose lifted
+    effect sorts first, so equal effects up to renaming get equal keys.
+    """
+    params = [v for v, _ in operator.parameters]
+    names: dict[str, str] = {}
+    for var, obj in zip(params, t.action.args, strict=True):
+        names.setdefault(obj, var)
+    changed = t.added | t.deleted
+    extra_objs = sorted({o for a in changed for o in a.args if o not in names})
+    if len(extra_objs) > MAX_EFFECT_VARIABLES:
+        raise ValueError(
+            f"{t.action} changes {len(extra_objs)} objects it does not name "
+            f"(more than {MAX_EFFECT_VARIABLES}); such effects cannot be lifted"
+        )
+    best: tuple[tuple[str, ...], Effect, tuple[tuple[str, str], ...], dict[str, str]] | None = None
+    for order in itertools.permutations(extra_objs):
+        mapping = dict(names)
+        taken = set(params)
+        extra: list[tuple[str, str]] = []
+        for obj in order:
+            type_name = universe.get(obj).type
+            var = fresh_name(_type_letter(type_name), taken)
+            taken.add(var)
+            mapping[obj] = var
+            extra.append((var, type_name))
+        effect = Effect(_lift(t.added, mapping), _lift(t.deleted, mapping))
+        key = _effect_key(effect, extra)
+        if best is None or key < best[0]:
+            binding = dict(zip(params, t.action.args, strict=True))
+            binding.update({mapping[o]: o for o in order})
+            best = (key, effect, tuple(extra), binding)
+    assert best is not None
+    return best[1], best[2], best[3]
+
+
+def _lift(atoms: Iterable[Atom], mapping: Mapping[str, str]) -> frozenset[LiftedAtom]:
+    return frozenset(LiftedAtom(a.predicate, tuple(mapping[o] for o in a.args)) for a in atoms)
+
+
+def _effect_key(effect: Effect, extra: Sequence[tuple[str, str]]) -> tuple[str, ...]:
+    return (
+        tuple(sorted(str(a) for a in effect.add)),
+        tuple(sorted(str(a) for a in effect.delete)),
+        tuple(t for _, t in extra),
+    )  # type: ignore[return-value]
+
+
+def explaining_bindings(
+    effect: Effect,
+    parameters: Sequence[tuple[str, str]],
+    arity: int,
+    t: Transition,
+    universe: Universe,
+) -> list[dict[str, str]]:
+    """Bindings of the effect variables under which ``effect`` turns s into s'."""
+    base = dict(zip((v for v, _ in parameters[:arity]), t.action.args, strict=True))
+    extra = parameters[arity:]
+    found = []
+    for combo in itertools.product(*(universe.of_type(tp) for _, tp in extra)):
+        binding = dict(base)
+        binding.update({v: o for (v, _), o in zip(extra, combo, strict=True)})
+        if effect.apply(t.state, binding) == t.next_state:
+            found.append(binding)
+    return found
+
+
+def cluster_effects(
+    samples: Sequence[Sample], signature: Signature
+) -> dict[str, list[EffectCluster]]:
+    """Partition samples by operator, then by lifted effect, then fold subsumed ones."""
+    by_op: dict[str, list[Sample]] = defaultdict(list)
+    for sample in samples:
+        by_op[sample.transition.action.operator].append(sample)
+    result: dict[str, list[EffectCluster]] = {}
+    for op in signature.operators:
+        groups: dict[tuple[str, ...], list[tuple[Sample, dict[str, str]]]] = defaultdict(list)
+        shapes: dict[tuple[str, ...], tuple[Effect, tuple[tuple[str, str], ...]]] = {}
+        for sample in by_op.get(op.name, []):
+            effect, extra, binding = lift_transition(sample.transition, op, sample.universe)
+            key = _effect_key(effect, extra)
+            groups[key].append((sample, binding))
+            shapes[key] = (effect, extra)
+        clusters = [
+            EffectCluster(op, shapes[k][0], shapes[k][1], tuple(groups[k])) for k in groups
+        ]
+        result[op.name] = _fold_subsumed(clusters)
+    return result
+
+
+def _size(c: EffectCluster) -> int:
+    return len(c.effect.add) + len(c.effect.delete)
+
+
+def _fold_subsumed(clusters: list[EffectCluster]) -> list[EffectCluster]:
+    """Fold each cluster into the smallest larger effect that explains all its members."""
+    clusters = sorted(clusters, key=lambda c: (-_size(c), -len(c)))
+    kept: list[EffectCluster] = []
+    for cluster in clusters:
+        if cluster.is_empty:
+            kept.append(cluster)
+            continue
+        target_index = None
+        target_bindings: list[dict[str, str]] = []
+        candidates = sorted(
+            range(len(kept)), key=lambda i: (_size(kept[i]), -len(kept[i]))
+        )
+        for i in candidates:
+            host = kept[i]
+            if host.is_empty or _size(host) <= _size(cluster):
+                continue
+            bindings = []
+            for sample, _ in cluster.members:
+                found = explaining_bindings(
+                    host.effect,
+                    host.parameters,
+                    host.operator.arity,
+                    sample.transition,
+                    sample.universe,
+                )
+                if len(found) != 1:
+                    break
+                bindings.append(found[0])
+            else:
+                target_index, target_bindings = i, bindings
+                break
+        if target_index is None:
+            kept.append(cluster)
+            continue
+        host = kept[target_index]
+        merged = host.members + tuple(
+            (t, b) for (t, _), b in zip(cluster.members, target_bindings, strict=True)
+        )
+        kept[target_index] = EffectCluster(host.operator, host.effect, host.extra, merged)
+    return sorted(kept, key=lambda c: (c.is_empty, -len(c)))
+
+
+def state_indexes(samples: Iterable[Sample]) -> dict[tuple[int, State], StateIndex]:
+    """One StateIndex per distinct (world, state), shared by feature extraction."""
+    cache: dict[tuple[int, State], StateIndex] = {}
+    for sample in samples:
+        key = (id(sample.universe), sample.transition.state)
+        if key not in cache:
+            cache[key] = StateIndex(sample.transition.state, sample.universe)
+    return cache

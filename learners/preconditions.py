@@ -1,0 +1,143 @@
+"""Precondition learners behind one interface: the logic network and the intersect baseline.
+
+Both map an ExampleSet to a crisp DNF over the feature space's literals (index
+``i < F`` for feature ``i`` true, ``i >= F`` for it false).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import Protocol
+
+import numpy as np
+
+from learners.examples import ExampleSet, dnf_errors, dnf_fires
+from learners.features import FeatureSpace
+
+DNF = list[list[int]]
+
+
+class PreconditionLearner(Protocol):
+    @property
+    def name(self) -> str: ...
+
+    def fit(self, examples: ExampleSet, space: FeatureSpace) -> DNF: ...
+
+
+@dataclass(frozen=True)
+class LogicNetworkLearner:
+    """Train the logic network, read it out crisply, and keep the best of a few restarts.
+
+    The crisp readout is then simplified against the same data: a literal is dropped
+    when the rule classifies every example as well without it, so that redundant
+    literals the network did not bother to switch off do not reach the PDDL.
+    """
+
+    conjunctions: int = 4
+    epochs: int = 150
+    batch_size: int = 32
+    learning_rate: float = 0.05
+    l2: float = 1e-3
+    restarts: int = 3
+    seed: int = 0
+    name: str = "lnn"
+
+    def fit(self, examples: ExampleSet, space: FeatureSpace) -> DNF:
+        from learners.lnn import TrainConfig, crisp_dnf, train_network
+
+        if examples.positives == 0:
+            return []
+        if not (examples.labels == 0).any():
+            return [[]]
+        weights = np.sqrt(examples.counts)
+        positive = examples.labels == 1
+        # Balance the classes: a rare effect (opening a lock) must not lose to the
+        # many transitions where nothing of the kind happened.
+        weights = np.where(
+            positive, weights / weights[positive].sum(), weights / weights[~positive].sum()
+        )
+        best: tuple[tuple[int, int], DNF] | None = None
+        for attempt in range(self.restarts):
+            config = TrainConfig(
+                conjunctions=self.conjunctions,
+                epochs=self.epochs,
+                batch_size=self.batch_size,
+                learning_rate=self.learning_rate,
+                l2=self.l2,
+                seed=self.seed * 1009 + attempt,
+            )
+            net = train_network(examples.features, examples.labels, weights, config)
+            dnf = simplify(examples, crisp_dnf(net), space)
+            score = dnf_errors(examples, dnf)
+            key = (score[0] + score[1], sum(len(c) for c in dnf))
+            if best is None or key < best[0]:
+                best = (key, dnf)
+            if score == (0, 0):
+                break
+        assert best is not None
+        return best[1]
+
+
+@dataclass(frozen=True)
+class IntersectLearner:
+    """Cluster-and-intersect (LOFT / predicators): every positive literal true in all positives.
+
+    It needs no negatives and never overfits them, but it keeps every coincidence of
+    the positives and cannot express "no key here", so its rules overlap.
+    """
+
+    name: str = "intersect"
+
+    def fit(self, examples: ExampleSet, space: FeatureSpace) -> DNF:
+        positives = examples.features[examples.labels == 1]
+        if positives.shape[0] == 0:
+            return []
+        always = positives.min(axis=0) > 0.5
+        plain = np.array([not lit.exists for lit in space.literals])
+        return [list(np.flatnonzero(always & plain))]
+
+
+def _removal_order(conj: Sequence[int], space: FeatureSpace) -> list[int]:
+    """Try to drop existential literals first, then negative ones, then positive ones."""
+    width = len(space)
+
+    def rank(i: int) -> tuple[int, int, int]:
+        # Among equally simple literals the later one goes first, so of two
+        # equivalent ones (Connect(X,Y), Connect(Y,X)) the one in parameter order stays.
+        lit = space.literals[i % width]
+        return (0 if lit.exists else 1 if i >= width else 2, -len(lit.atom.args), -(i % width))
+
+    return sorted(conj, key=rank)
+
+
+def simplify(examples: ExampleSet, dnf: DNF, space: FeatureSpace) -> DNF:
+    """Drop literals and conjunctions that do not change the errors on the data."""
+    positives = examples.labels == 1
+    dnf = [sorted(set(c)) for c in dnf]
+    dnf = [c for c in dnf if dnf_fires(examples.features[positives], [c]).any()]
+    baseline = dnf_errors(examples, dnf)
+    result: DNF = []
+    for k, conj in enumerate(dnf):
+        current = list(conj)
+        for lit in _removal_order(current, space):
+            trial = [c for c in current if c != lit]
+            candidate = result + [trial] + dnf[k + 1 :]
+            if _not_worse(dnf_errors(examples, candidate), baseline):
+                current = trial
+        result.append(current)
+    unique: DNF = []
+    for conj in sorted(result, key=len):
+        if not any(set(u) <= set(conj) for u in unique):
+            unique.append(conj)
+    return unique
+
+
+def _not_worse(errors: tuple[int, int], baseline: tuple[int, int]) -> bool:
+    return errors[0] <= baseline[0] and errors[1] <= baseline[1]
+
+
+def with_seed(learner: PreconditionLearner, seed: int) -> PreconditionLearner:
+    if isinstance(learner, LogicNetworkLearner):
+        return replace(learner, seed=seed)
+    return learner
