@@ -222,17 +222,17 @@ def test_successful_move_updates_at_and_visited() -> None:
 
 
 def test_leaving_a_key_room_collects_its_key() -> None:
-    world = world_at("r13")
+    world = world_at("r14")
     before = world.labels()
-    assert Atom("RoomHasKey", ("r13", "red")) in before
-    result = world.execute(fromto("r13", "r14"))
+    assert Atom("RoomHasKey", ("r14", "red")) in before
+    result = world.execute(fromto("r14", "r13"))
     assert result.success
     assert result.state - before == {
         Atom("HasKey", ("red",)),
-        Atom("At", ("r14",)),
-        Atom("Visited", ("r14",)),
+        Atom("At", ("r13",)),
+        Atom("Visited", ("r13",)),
     }
-    assert before - result.state == {Atom("RoomHasKey", ("r13", "red")), Atom("At", ("r13",))}
+    assert before - result.state == {Atom("RoomHasKey", ("r14", "red")), Atom("At", ("r14",))}
 
 
 def test_locked_door_needs_its_key_then_opens_both_ways() -> None:
@@ -257,9 +257,8 @@ def test_locked_door_needs_its_key_then_opens_both_ways() -> None:
 
 
 def test_blue_lock_cannot_be_opened_with_the_red_key() -> None:
-    world = world_at("r13")
-    assert world.execute(fromto("r13", "r9")).success  # collects red
-    assert world.execute(fromto("r9", "r10")).success
+    world = world_at("r14")
+    assert world.execute(fromto("r14", "r10")).success  # collects red
     assert not world.execute(fromto("r10", "r11")).success
 
 
@@ -282,16 +281,16 @@ def test_worlds_are_reproducible_with_seeds() -> None:
 
 
 def test_env_steps_walls_keys_and_locks() -> None:
-    env = RoomEnv(dataclasses.replace(RoomLayout.default(), start="r13"))
+    env = RoomEnv(dataclasses.replace(RoomLayout.default(), start="r14"))
     obs, info = env.reset(seed=0)
-    assert info["room"] == "r13" and obs in env.observation_space
-    assert tuple(obs[:2]) == env.layout.centre_cell("r13")
+    assert info["room"] == "r14" and obs in env.observation_space
+    assert tuple(obs[:2]) == env.layout.centre_cell("r14")
     for _ in range(5):
-        obs, reward, terminated, truncated, _ = env.step(LEFT)
-    assert tuple(obs[:2]) == env.layout.room_cell("r13", (2, 0))  # stopped by the wall
+        obs, reward, terminated, truncated, _ = env.step(DOWN)
+    assert tuple(obs[:2]) == env.layout.room_cell("r14", (4, 2))  # stopped by the wall
     assert (reward, terminated, truncated) == (0.0, False, False)
-    env.step(DOWN)
-    obs, *_ = env.step(RIGHT)  # onto the red key at (3, 1)
+    env.step(UP)
+    obs, *_ = env.step(LEFT)  # onto the red key at (3, 1)
     assert env.held == {"red"} and list(obs[2:]) == [1, 0, 0, 0]
     env.set_snapshot(
         dataclasses.replace(env.get_snapshot(), pos=env.layout.centre_cell("r6"), room="r6")
@@ -324,12 +323,12 @@ def test_no_heavy_imports() -> None:
 
 
 def test_ascii_render_shows_the_map() -> None:
-    world = world_at("r13")
-    world.execute(fromto("r13", "r14"))
+    world = world_at("r14")
+    world.execute(fromto("r14", "r13"))
     text = render_ascii(world.layout, world, route=world.route)
     rows = text.splitlines()
     lay = world.layout
-    assert rows[-1] == "agent in r14; keys held: red"
+    assert rows[-1] == "agent in r13; keys held: red"
     assert max(len(r) for r in rows[: lay.height]) == 2 * lay.width
     assert "RR" in text and "BB" in text and "@@" in text and "SS" in text
     picture = "\n".join(rows[: lay.height])

@@ -390,19 +390,22 @@ class RoomLayout:
         """The hand-designed 4x4 map.
 
         The middle wall (between columns 2 and 3) is closed except for two locked
-        doors: red r6-r7 and blue r10-r11. The red key lies on the left (r13), the
-        blue key on the right (r4), so from either half exactly one key is reachable
+        doors: red r6-r7 and blue r10-r11. The red key lies on the left (r14), the
+        blue key on the right (r12), so from either half exactly one key is reachable
         before crossing over: the locks matter, and every start room can open both.
         Two more walls inside the halves (r5-r9, r11-r12) make routes non-trivial.
+        Each key room has a wall, so that the data shows a key being picked up only
+        on the way through an open door (the rule needs ``Connect(X,Y)``; with no
+        wall in the key rooms nothing in the data could say so).
 
-            r1 ---- r2  ##  r3 ---- r4 (blue key)
+            r1 ---- r2  ##  r3 ---- r4
             |       |       |       |
             r5 ---- r6 -red- r7 --- r8
             ##      |       |       |
-            r9 ---- r10 -blue- r11 ## r12
+            r9 ---- r10 -blue- r11 ## r12 (blue key)
             |       |       |       |
             r13 --- r14 ##  r15 --- r16
-            (red key)
+                 (red key)
 
         ``----``/``|`` are open doors, ``##`` walls, ``-red-`` a locked door.
         """
@@ -414,7 +417,7 @@ class RoomLayout:
                 frozenset(p) for p in (("r2", "r3"), ("r14", "r15"), ("r5", "r9"), ("r11", "r12"))
             ),
             locks=(("r6", "r7", "red"), ("r10", "r11", "blue")),
-            keys=(("red", "r13", (3, 1)), ("blue", "r4", (1, 3))),
+            keys=(("red", "r14", (3, 1)), ("blue", "r12", (1, 3))),
             start=None,
             name="default",
         )

@@ -1,0 +1,143 @@
+"""The symbolic core: successor semantics, files that users keep, and atom parsing."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from ltl2pddl import (
+    Atom,
+    Dataset,
+    Effect,
+    GroundAction,
+    LearnedModel,
+    LiftedAtom,
+    LiftedOperator,
+    Literal,
+    Object,
+    OperatorSignature,
+    Outcome,
+    Predicate,
+    Signature,
+    Transition,
+    Universe,
+)
+from ltl2pddl.fileio import FileFormatError, RefusingToOverwrite
+from ltl2pddl.parsing import AtomError, parse_atom, parse_atoms
+
+SIG = Signature(
+    "toy",
+    predicates=(Predicate("At", ("room",)), Predicate("Key", ("room", "color")),
+                Predicate("Has", ("color",))),
+    operators=(OperatorSignature("Go", (("X", "room"), ("Y", "room"))),),
+    type_parents=(("object", None), ("room", "object"), ("color", "object")),
+)
+U = Universe(SIG, (Object("r1", "room"), Object("r2", "room"), Object("red", "color")))
+
+
+def at(r: str) -> Atom:
+    return Atom("At", (r,))
+
+
+def la(p: str, *args: str) -> LiftedAtom:
+    return LiftedAtom(p, args)
+
+
+GO_KEY = LiftedOperator(
+    "Go_1", "Go", (("X", "room"), ("Y", "room"), ("C", "color")), 2,
+    (Literal(la("At", "X")), Literal(la("Key", "X", "C"))),
+    (Outcome(Effect(frozenset({la("At", "Y"), la("Has", "C")}),
+                    frozenset({la("At", "X"), la("Key", "X", "C")})), 1.0),),
+)
+GO_PLAIN = LiftedOperator(
+    "Go_2", "Go", (("X", "room"), ("Y", "room")), 2,
+    (Literal(la("At", "X")), Literal(la("Key", "X", "C"), False, (("C", "color"),))),
+    (Outcome(Effect(frozenset({la("At", "Y")}), frozenset({la("At", "X")})), 0.8),),
+)
+MODEL = LearnedModel(SIG, (GO_PLAIN, GO_KEY), {"note": "hand-written"})
+
+
+def test_effect_variables_are_bound_by_the_precondition() -> None:
+    s = frozenset({at("r1"), Atom("Key", ("r1", "red"))})
+    nxt = MODEL.predict(s, GroundAction("Go", ("r1", "r2")), U)
+    assert nxt == frozenset({at("r2"), Atom("Has", ("red",))})
+
+
+def test_negative_existential_and_stochastic_outcome() -> None:
+    s = frozenset({at("r1")})
+    dist = MODEL.distribution(s, GroundAction("Go", ("r1", "r2")), U)
+    assert dist == [(frozenset({at("r2")}), 0.8), (s, pytest.approx(0.2))]
+
+
+def test_failed_operator_leaves_state_unchanged() -> None:
+    s = frozenset({at("r2")})
+    assert MODEL.predict(s, GroundAction("Go", ("r1", "r2")), U) == s
+
+
+def test_delete_then_add_like_pddl() -> None:
+    eff = Effect(frozenset({la("At", "Y")}), frozenset({la("At", "X")}))
+    assert eff.apply(frozenset({at("r1")}), {"X": "r1", "Y": "r1"}) == frozenset({at("r1")})
+
+
+def test_rules_print_in_paper_notation() -> None:
+    assert GO_PLAIN.format() == "Go(X,Y): pre At(X), ¬∃C Key(X,C); eff At(Y), ¬At(X) [p=0.80]"
+
+
+def test_model_round_trip_and_refuses_to_overwrite(tmp_path) -> None:
+    path = tmp_path / "model.json"
+    MODEL.save(path)
+    loaded = LearnedModel.load(path)
+    assert loaded.operators == MODEL.operators and loaded.signature == SIG
+    with pytest.raises(RefusingToOverwrite, match="--force"):
+        MODEL.save(path)
+    MODEL.save(path, overwrite=True)
+    assert not list(tmp_path.glob(".*tmp")), "atomic write left a temporary file"
+
+
+def test_old_schema_version_and_corrupt_files_are_named(tmp_path) -> None:
+    path = tmp_path / "model.json"
+    MODEL.save(path)
+    doc = json.loads(path.read_text())
+    doc["schema_version"] = 0
+    path.write_text(json.dumps(doc))
+    with pytest.raises(FileFormatError, match="schema version 0"):
+        LearnedModel.load(path)
+    path.write_text(path.read_text()[:40])
+    with pytest.raises(FileFormatError, match="not valid JSON"):
+        LearnedModel.load(path)
+    path.write_text(json.dumps({"format": "something-else"}))
+    with pytest.raises(FileFormatError, match="not a ltl2pddl.model file"):
+        LearnedModel.load(path)
+
+
+def test_dataset_round_trip(tmp_path) -> None:
+    s0 = frozenset({at("r1"), Atom("Key", ("r1", "red"))})
+    a = GroundAction("Go", ("r1", "r2"))
+    s1 = MODEL.predict(s0, a, U)
+    ds = Dataset(U, ((Transition(s0, a, s1, 7.0), Transition(s1, a, s1, 1.0)),), {"seed": 3})
+    ds.save(tmp_path / "d.json")
+    back = Dataset.load(tmp_path / "d.json")
+    assert back.transitions == ds.transitions and back.universe == U
+    assert back.metadata == {"seed": 3}
+
+
+def test_parse_atom_names_what_is_wrong() -> None:
+    assert parse_atom("Has(red)", U) == Atom("Has", ("red",))
+    assert parse_atoms("At(r1) & Has(red)", U) == [at("r1"), Atom("Has", ("red",))]
+    with pytest.raises(AtomError, match="unknown predicate 'Hass'.*did you mean Has"):
+        parse_atom("Hass(red)", U)
+    with pytest.raises(AtomError, match="unknown object 'r3'"):
+        parse_atom("At(r3)", U)
+    with pytest.raises(AtomError, match="takes 2 argument"):
+        parse_atom("Key(r1)", U)
+    with pytest.raises(AtomError, match="'red' is a color"):
+        parse_atom("At(red)", U)
+
+
+def test_core_imports_without_torch_or_pybullet() -> None:
+    code = "import sys, ltl2pddl, ltl2pddl.cli; print('torch' in sys.modules, 'pybullet' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["False", "False"]
