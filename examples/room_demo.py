@@ -1,0 +1,94 @@
+"""The main demo: learn Room's hidden rules, plan past a lock with Fast Downward, walk it.
+
+    python examples/room_demo.py [--seed 0] [--out out/room_demo]
+
+1. A random high-level policy explores the Room world (K=50 trajectories).
+2. The logic network learns the rules of FromTo and prints them in the paper's notation.
+3. The rules become a PDDL domain; the task "visit a room behind a lock" becomes a
+   problem; Fast Downward (through unified-planning) solves it, and the plan is
+   validated by UP's PlanValidator.
+4. The plan runs in the Room environment with the low-level controllers; the route is
+   drawn in the terminal and saved as a PNG.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from learners import learn_model
+from ltl2pddl.collect import collect_dataset
+from ltl2pddl.pddl_export import model_to_up_problem, plan_to_ground_actions, write_pddl
+from ltl2pddl.planning import solve
+from ltl2pddl.symbolic import Atom, format_state
+from skills.domains import rooms_behind_locks
+from skills.room import RoomWorld, render_ascii, render_png
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--trajectories", type=int, default=50)
+    parser.add_argument("--out", default="out/room_demo")
+    args = parser.parse_args(argv)
+    out = Path(args.out)
+
+    world = RoomWorld()
+    print("== 1. exploring the Room world with a random policy")
+    data = collect_dataset(world, args.trajectories, 100, seed=args.seed, progress=True)
+    print(f"   {len(data)} transitions, {sum(not t.changed for t in data)} failed operators")
+
+    print("\n== 2. learning the rules (logic network)")
+    model = learn_model(data, seed=args.seed)
+    for line in model.format_rules().splitlines():
+        print("   " + line)
+
+    print("\n== 3. planning with Fast Downward on the exported PDDL")
+    init = world.reset(seed=args.seed)
+    start = next(a.args[0] for a in init if a.predicate == "At")
+    target = rooms_behind_locks(init)[0]
+    goal = [Atom("Visited", (target,))]
+    lock = next(a for a in init if a.predicate == "Lock")
+    print(f"   start in {start}; goal Visited({target}), behind a locked door "
+          f"(e.g. {lock}); the goal never mentions a key")
+    exported = model_to_up_problem(model, world.universe, init, goal, name="room-demo")
+    write_pddl(exported, out / "domain.pddl", out / "problem.pddl", overwrite=True)
+    result = solve(exported.problem, "fast-downward", timeout=60)
+    if not result.solved:
+        print(f"   no plan: {result.status} {result.message}")
+        return 1
+    plan = plan_to_ground_actions(exported, result.plan)
+    print(f"   plan ({len(plan)} operators, validated by UP's PlanValidator, "
+          f"{result.seconds:.2f} s):")
+    for step, action in enumerate(plan, 1):
+        print(f"   {step:2d}. {action}")
+
+    print("\n== 4. executing the plan with the room controllers")
+    state = world.reset(seed=args.seed)
+    steps = 0
+    for action in plan:
+        expected = model.predict(state, action, world.universe)
+        outcome = world.execute(action)
+        steps += int(outcome.cost)
+        gained = sorted(str(a) for a in outcome.state - state
+                        if a.predicate in ("HasKey", "Connect") and a.args[-1] != start)
+        note = f"  (+ {', '.join(gained)})" if gained else ""
+        mark = "ok" if outcome.success and outcome.state == expected else "UNEXPECTED"
+        print(f"   {action}: {mark}, {int(outcome.cost)} steps{note}")
+        if mark != "ok":
+            print(f"   expected {format_state(expected - state)}, got "
+                  f"{format_state(outcome.state - state)}")
+            return 1
+        state = outcome.state
+    reached = all(g in state for g in goal)
+    print(f"   goal {'reached' if reached else 'NOT reached'} in {steps} low-level steps\n")
+    print(render_ascii(world.layout, world, route=world.route))
+    png = render_png(world, out / "route.png", route=world.route,
+                     title=f"Plan to Visited({target}) from {start}")
+    print(f"\nroute drawn in {png}; PDDL in {out}/domain.pddl and {out}/problem.pddl")
+    return 0 if reached else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,70 @@
+"""The domains the command line knows, each a world factory plus a sensible default task."""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass
+
+from ltl2pddl.symbolic import Atom, State
+from ltl2pddl.world import SymbolicWorld
+
+
+@dataclass(frozen=True)
+class DomainSpec:
+    name: str
+    description: str
+    make_world: Callable[[str | None], SymbolicWorld]
+    default_goal: Callable[[State], list[Atom]]
+    default_trajectories: int
+
+
+def _room_world(layout: str | None) -> SymbolicWorld:
+    from skills.room import RoomLayout, RoomWorld
+
+    return RoomWorld(RoomLayout.named(layout or "default"))
+
+
+def rooms_behind_locks(state: State) -> list[str]:
+    """Rooms the agent cannot reach through open doors from where it stands."""
+    here = next(a.args[0] for a in state if a.predicate == "At")
+    edges: dict[str, set[str]] = {}
+    rooms = set()
+    for atom in state:
+        if atom.predicate in ("Connect", "Lock"):
+            rooms.update(atom.args[:2])
+        if atom.predicate == "Connect":
+            edges.setdefault(atom.args[0], set()).add(atom.args[1])
+    seen, queue = {here}, deque([here])
+    while queue:
+        room = queue.popleft()
+        for nxt in edges.get(room, ()):
+            if nxt not in seen:
+                seen.add(nxt)
+                queue.append(nxt)
+    return sorted(rooms - seen, key=lambda r: int(r[1:]) if r[1:].isdigit() else 0)
+
+
+def _room_goal(state: State) -> list[Atom]:
+    behind = rooms_behind_locks(state)
+    if not behind:
+        raise ValueError("every room is reachable without a key; give a goal with --goal")
+    return [Atom("Visited", (behind[0],))]
+
+
+DOMAINS: dict[str, DomainSpec] = {
+    "room": DomainSpec(
+        "room",
+        "grid of rooms with walls, coloured locks and their keys (Xu & Fekri 2022)",
+        _room_world,
+        _room_goal,
+        50,
+    ),
+}
+
+
+def domain(name: str) -> DomainSpec:
+    try:
+        return DOMAINS[name]
+    except KeyError:
+        raise KeyError(f"unknown domain {name!r}; known: {', '.join(DOMAINS)}") from None
