@@ -140,8 +140,11 @@ def _samples(
     if items and all(isinstance(d, Dataset) for d in items):
         datasets: list[Dataset] = items  # type: ignore[assignment]
         signature = datasets[0].universe.signature
+        def vocabulary(sig: Signature) -> tuple[object, ...]:
+            return (sig.predicates, sig.operators, sig.type_parents)
+
         for d in datasets[1:]:
-            if d.universe.signature != signature:
+            if vocabulary(d.universe.signature) != vocabulary(signature):
                 raise ValueError(
                     "all datasets must share one signature; "
                     f"{d.universe.signature.name!r} differs from {signature.name!r}"
