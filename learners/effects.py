@@ -132,6 +132,19 @@ def _effect_key(effect: Effect, extra: Sequence[tuple[str, str]]) -> tuple[str, 
     )  # type: ignore[return-value]
 
 
+def explains(effect: Effect, t: Transition, binding: Mapping[str, str]) -> bool:
+    """Whether ``effect`` under ``binding`` turns s into s', deleting only atoms that hold.
+
+    Requiring the deleted atoms to hold is the STRIPS reading of a delete list.
+    Without it an elevator's ``up(f1,f2)`` issued while the lift is already at f2
+    would look like a success (add lift-at(f2): already true; delete lift-at(f1):
+    already false), and the learner would never learn that the lift must be at f1.
+    """
+    if any(a.ground(binding) not in t.state for a in effect.delete):
+        return False
+    return effect.apply(t.state, binding) == t.next_state
+
+
 def explaining_bindings(
     effect: Effect,
     parameters: Sequence[tuple[str, str]],
@@ -146,7 +159,7 @@ def explaining_bindings(
     for combo in itertools.product(*(universe.of_type(tp) for _, tp in extra)):
         binding = dict(base)
         binding.update({v: o for (v, _), o in zip(extra, combo, strict=True)})
-        if effect.apply(t.state, binding) == t.next_state:
+        if explains(effect, t, binding):
             found.append(binding)
     return found
 

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from learners.effects import EffectCluster, Sample
+from learners.effects import EffectCluster, Sample, explains
 from learners.features import FeatureSpace
 from ltl2pddl.operators import StateIndex
 from ltl2pddl.symbolic import State
@@ -64,7 +64,7 @@ def build_examples(
             binding.update({v: o for (v, _), o in zip(extra, combo, strict=True)})
             if own is not None and all(own[v] == binding[v] for v, _ in extra):
                 label = 1
-            elif cluster.effect.apply(t.state, binding) == t.next_state:
+            elif explains(cluster.effect, t, binding):
                 continue
             else:
                 label = 0
