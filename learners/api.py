@@ -178,7 +178,7 @@ def _make_rule(
             args = tuple(new if a == z else a for a in lit.atom.args)
             atom = LiftedAtom(lit.atom.predicate, args)
             lit = Literal(atom, True, ((new, z_type),))
-        literals.append(Literal(lit.atom, i < width, lit.exists))
+        literals.append(Literal(lit.atom, bool(i < width), lit.exists))
     order = {p.name: k for k, p in enumerate(signature.predicates)}
     literals.sort(key=lambda lit: (not lit.positive, bool(lit.exists), order[lit.atom.predicate],
                                    lit.atom.args))

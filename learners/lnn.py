@@ -11,6 +11,7 @@ After training, memberships above one half are read out as a crisp DNF.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -60,16 +61,37 @@ class TrainConfig:
     learning_rate: float = 0.05
     l2: float = 1e-3
     seed: int = 0
+    min_epochs: int = 20
 
 
 def train_network(
-    features: np.ndarray, labels: np.ndarray, weights: np.ndarray, config: TrainConfig
+    features: np.ndarray,
+    labels: np.ndarray,
+    weights: np.ndarray,
+    config: TrainConfig,
+    done: Callable[[LogicNetwork], bool] | None = None,
 ) -> LogicNetwork:
     """Adam on weighted cross-entropy plus an L2 penalty on the memberships.
 
     The penalty pulls memberships to 0, so a literal stays in a rule only while the
-    data needs it there: rules come out short.
+    data needs it there: rules come out short. ``done`` is asked every few epochs
+    whether the crisp readout is already good enough to stop.
     """
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # these networks are tiny: threads only add overhead
+    try:
+        return _train(features, labels, weights, config, done)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _train(
+    features: np.ndarray,
+    labels: np.ndarray,
+    weights: np.ndarray,
+    config: TrainConfig,
+    done: Callable[[LogicNetwork], bool] | None,
+) -> LogicNetwork:
     gen = torch.Generator().manual_seed(config.seed)
     torch.manual_seed(config.seed)
     x = torch.as_tensor(features, dtype=torch.float32)
@@ -78,7 +100,9 @@ def train_network(
     net = LogicNetwork(x.shape[1], config.conjunctions)
     opt = torch.optim.Adam(net.parameters(), lr=config.learning_rate)
     n = x.shape[0]
-    for _ in range(config.epochs):
+    for epoch in range(config.epochs):
+        if done is not None and epoch >= config.min_epochs and epoch % 5 == 0 and done(net):
+            break
         order = torch.randperm(n, generator=gen)
         for start in range(0, n, config.batch_size):
             idx = order[start : start + config.batch_size]

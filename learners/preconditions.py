@@ -44,7 +44,7 @@ class LogicNetworkLearner:
     name: str = "lnn"
 
     def fit(self, examples: ExampleSet, space: FeatureSpace) -> DNF:
-        from learners.lnn import TrainConfig, crisp_dnf, train_network
+        from learners.lnn import LogicNetwork, TrainConfig, crisp_dnf, train_network
 
         if examples.positives == 0:
             return []
@@ -67,7 +67,10 @@ class LogicNetworkLearner:
                 l2=self.l2,
                 seed=self.seed * 1009 + attempt,
             )
-            net = train_network(examples.features, examples.labels, weights, config)
+            def exact(net: LogicNetwork) -> bool:
+                return dnf_errors(examples, crisp_dnf(net)) == (0, 0)
+
+            net = train_network(examples.features, examples.labels, weights, config, exact)
             dnf = simplify(examples, crisp_dnf(net), space)
             score = dnf_errors(examples, dnf)
             key = (score[0] + score[1], sum(len(c) for c in dnf))
@@ -114,7 +117,7 @@ def _removal_order(conj: Sequence[int], space: FeatureSpace) -> list[int]:
 def simplify(examples: ExampleSet, dnf: DNF, space: FeatureSpace) -> DNF:
     """Drop literals and conjunctions that do not change the errors on the data."""
     positives = examples.labels == 1
-    dnf = [sorted(set(c)) for c in dnf]
+    dnf = [sorted({_canonical(examples, i) for i in c}) for c in dnf]
     dnf = [c for c in dnf if dnf_fires(examples.features[positives], [c]).any()]
     baseline = dnf_errors(examples, dnf)
     result: DNF = []
@@ -131,6 +134,22 @@ def simplify(examples: ExampleSet, dnf: DNF, space: FeatureSpace) -> DNF:
         if not any(set(u) <= set(conj) for u in unique):
             unique.append(conj)
     return unique
+
+
+def _canonical(examples: ExampleSet, index: int) -> int:
+    """The first literal that the data cannot tell from literal ``index``.
+
+    Symmetric relations make pairs like Connect(X,Y) / Connect(Y,X) equal on every
+    example; the network may pick either, and this picks the one in parameter
+    order, so the same data always reads out as the same rule.
+    """
+    width = examples.features.shape[1]
+    literals = np.concatenate([examples.features, 1.0 - examples.features], axis=1)
+    column = literals[:, index]
+    same = np.flatnonzero((literals == column[:, None]).all(axis=0))
+    # stay within the same polarity, so a positive literal is never swapped for a negated one
+    same = same[(same >= width) == (index >= width)]
+    return int(same[0]) if same.size else index
 
 
 def _not_worse(errors: tuple[int, int], baseline: tuple[int, int]) -> bool:
