@@ -30,6 +30,8 @@ def _learn(args: argparse.Namespace) -> int:
             f"{out} already holds {', '.join(existing)}; pass --force to replace them"
         )
     world = spec.make_world(args.layout)
+    init = world.reset(seed=args.seed)
+    goal = parse_atoms(args.goal, world.universe) if args.goal else spec.default_goal(init)
     trajectories = args.trajectories or spec.default_trajectories
     print(f"collecting {trajectories} random trajectories of at most {args.max_steps} operators "
           f"in {args.domain} (seed {args.seed})")
@@ -48,8 +50,6 @@ def _learn(args: argparse.Namespace) -> int:
           f"({args.method}):")
     print("  " + rules.replace("\n", "\n  "))
 
-    init = world.reset(seed=args.seed)
-    goal = parse_atoms(args.goal, world.universe) if args.goal else spec.default_goal(init)
     exported = model_to_up_problem(model, world.universe, init, goal, name=f"{args.domain}-task")
     dataset.save(out / "dataset.json", overwrite=args.force)
     model.save(out / "model.json", overwrite=args.force)
