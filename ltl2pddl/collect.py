@@ -15,7 +15,7 @@ from collections.abc import Callable
 from tqdm.auto import tqdm
 
 from ltl2pddl.dataset import Dataset
-from ltl2pddl.symbolic import Transition
+from ltl2pddl.symbolic import GroundAction, Transition
 from ltl2pddl.world import SymbolicWorld
 
 
@@ -32,25 +32,30 @@ def collect_dataset(
     """Collect ``trajectories`` random walks of at most ``max_steps`` operators each.
 
     Failed operators are recorded with ``next_state == state`` (the world restores
-    itself), as the learner needs them as negative examples.
+    itself), as the learner needs them as negative examples. A trajectory ends early
+    at a dead end, where the agent's skills offer nothing.
     """
     if trajectories < 1 or max_steps < 1:
         raise ValueError("trajectories and max_steps must be at least 1")
     if not 0.0 <= local_probability <= 1.0:
         raise ValueError(f"local_probability must lie in [0, 1], got {local_probability}")
     rng = random.Random(seed)
-    everywhere = world.all_actions()
-    if not everywhere:
-        raise ValueError("the world offers no actions to explore")
+    draw_anywhere = _anywhere_sampler(world, rng)
     runs: list[tuple[Transition, ...]] = []
+    failures = 0
     for k in tqdm(range(trajectories), desc=description, disable=not progress, unit="traj"):
         state = world.reset(seed=reset_seed(k) if reset_seed else rng.randrange(2**31))
         steps: list[Transition] = []
         for _ in range(max_steps):
-            local = world.local_actions()
-            pool = local if local and rng.random() < local_probability else everywhere
-            action = pool[rng.randrange(len(pool))]
+            if rng.random() < local_probability:
+                local = world.local_actions()
+                if not local:
+                    break  # a dead end: nothing the agent can do here will succeed
+                action = local[rng.randrange(len(local))]
+            else:
+                action = draw_anywhere()
             result = world.execute(action)
+            failures += not result.success
             steps.append(Transition(state, action, result.state, result.cost))
             state = result.state
         runs.append(tuple(steps))
@@ -62,5 +67,18 @@ def collect_dataset(
             "max_steps": max_steps,
             "seed": seed,
             "local_probability": local_probability,
+            "failed_steps": failures,
         },
     )
+
+
+def _anywhere_sampler(world: SymbolicWorld, rng: random.Random) -> Callable[[], GroundAction]:
+    """Uniform draws from ``all_actions()``; worlds with millions of groundings (untyped
+    PDDL) offer ``sample_action(rng)`` so that the list is never built."""
+    sample = getattr(world, "sample_action", None)
+    if callable(sample):
+        return lambda: sample(rng)
+    everywhere = world.all_actions()
+    if not everywhere:
+        raise ValueError("the world offers no actions to explore")
+    return lambda: everywhere[rng.randrange(len(everywhere))]

@@ -27,7 +27,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from tqdm import tqdm
 from unified_planning.exceptions import UPInvalidActionError
 from unified_planning.io import PDDLReader
 from unified_planning.model import FNode, InstantaneousAction, Problem
@@ -35,6 +34,7 @@ from unified_planning.model.fluent import get_all_fluent_exp
 from unified_planning.plans import ActionInstance, SequentialPlan
 from unified_planning.shortcuts import SequentialSimulator
 
+from ltl2pddl.collect import collect_dataset
 from ltl2pddl.dataset import Dataset
 from ltl2pddl.model import LearnedModel
 from ltl2pddl.operators import Effect, LiftedAtom, LiftedOperator, Literal, Outcome
@@ -47,7 +47,6 @@ from ltl2pddl.symbolic import (
     Predicate,
     Signature,
     State,
-    Transition,
     Universe,
 )
 from ltl2pddl.world import ExecutionResult
@@ -762,36 +761,11 @@ def random_walk_dataset(
     (which mostly fail, so a learner sees what *not* to predict). A trajectory ends
     early at a dead end (no applicable action). Same seed, same dataset.
     """
-    if not 0.0 <= local_probability <= 1.0:
-        raise ValueError(f"local_probability must be in [0, 1], got {local_probability}")
     world = problem if isinstance(problem, UPWorld) else UPWorld(problem)
-    rng = random.Random(seed)
-    trajs: list[tuple[Transition, ...]] = []
-    failures = 0
-    for _ in tqdm(range(trajectories), disable=not progress, unit="traj", desc="random walk"):
-        state = world.reset()
-        steps: list[Transition] = []
-        for _ in range(max_steps):
-            if rng.random() < local_probability:
-                local = world.local_actions()
-                if not local:
-                    break
-                action = rng.choice(local)
-            else:
-                action = world.sample_action(rng)
-            result = world.execute(action)
-            failures += not result.success
-            steps.append(Transition(state, action, result.state, result.cost))
-            state = result.state
-        trajs.append(tuple(steps))
-    metadata = {
-        "source": "random_walk",
-        "problem": world.problem.name,
-        "trajectories": trajectories,
-        "max_steps": max_steps,
-        "seed": seed,
-        "local_probability": local_probability,
-        "failed_steps": failures,
-    }
-    return Dataset(world.universe, tuple(trajs), metadata)
+    data = collect_dataset(
+        world, trajectories, max_steps, seed=seed, local_probability=local_probability,
+        progress=progress, reset_seed=lambda _: 0, description="random walk",
+    )
+    data.metadata.update({"source": "random_walk", "problem": world.problem.name})
+    return data
 

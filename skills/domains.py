@@ -29,7 +29,7 @@ def rooms_behind_locks(state: State) -> list[str]:
     """Rooms the agent cannot reach through open doors from where it stands."""
     here = next(a.args[0] for a in state if a.predicate == "At")
     edges: dict[str, set[str]] = {}
-    rooms = set()
+    rooms: set[str] = set()
     for atom in state:
         if atom.predicate in ("Connect", "Lock"):
             rooms.update(atom.args[:2])

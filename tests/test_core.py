@@ -138,6 +138,9 @@ def test_parse_atom_names_what_is_wrong() -> None:
 
 
 def test_core_imports_without_torch_or_pybullet() -> None:
-    code = "import sys, ltl2pddl, ltl2pddl.cli; print('torch' in sys.modules, 'pybullet' in sys.modules)"
+    code = (
+        "import sys, ltl2pddl, ltl2pddl.cli, ltl2pddl.planning, ltl2pddl.pddl_export; "
+        "print('torch' in sys.modules, 'pybullet' in sys.modules)"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.split() == ["False", "False"]
