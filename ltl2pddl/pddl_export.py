@@ -90,6 +90,9 @@ class ExportedProblem:
     up_objects: Mapping[str, str]
     rules: Mapping[str, LiftedOperator] = field(repr=False)
     universe: Universe = field(repr=False)
+    bookkeeping: frozenset[str] = frozenset()
+    """UP names of actions that are not domain actions (automaton updates); plans
+    read back without them."""
 
     @property
     def object_names(self) -> Mapping[str, str]:
@@ -196,6 +199,45 @@ def model_to_up_problem(
     ``goal=None`` exports an empty goal (``(and)``), for callers that set the goal
     themselves (e.g. a product with an automaton).
     """
+    return finish_export(build_export(model, universe, init, goal, name))
+
+
+@dataclass
+class ExportBuilder:
+    """A UP problem under construction, with the maps from our names to UP items.
+
+    ``compile_product`` adds the automaton's fluents and actions to one of these
+    before it is written, so domain and product share one naming scheme.
+    """
+
+    problem: Problem
+    names: _Names
+    types: dict[str, Any]
+    untyped: bool
+    fluents: dict[str, Any]
+    objects: dict[str, Any]
+    actions: dict[str, ExportedAction]
+    rules: dict[str, LiftedOperator]
+    pending_notes: list[tuple[str, str]]
+    universe: Universe
+    bookkeeping: set[str] = field(default_factory=set)
+
+    def ground(self, atom: Atom, where: str) -> Any:
+        """The UP fluent expression of a ground atom of our vocabulary."""
+        return _ground(atom, self.fluents, self.objects, where)
+
+    def fresh_name(self, preferred: str) -> str:
+        return self.names.take(_pddl_safe(preferred), fold_case=True)
+
+
+def build_export(
+    model: LearnedModel,
+    universe: Universe,
+    init: State,
+    goal: Iterable[Atom] | None = None,
+    name: str | None = None,
+) -> ExportBuilder:
+    """Everything of ``model_to_up_problem`` except writing the text."""
     signature = model.signature
     names = _Names()
     problem_name = _pddl_safe(name if name is not None else signature.name or "ltl2pddl")
@@ -257,6 +299,14 @@ def model_to_up_problem(
     for atom in goal if goal is not None else ():
         problem.add_goal(_ground(atom, fluents, objects, "goal"))
 
+    return ExportBuilder(problem, names, types, untyped, fluents, objects, actions, rules,
+                         pending_notes, universe)
+
+
+def finish_export(built: ExportBuilder) -> ExportedProblem:
+    """Write the PDDL text once and record the writer's names for plan read-back."""
+    problem, objects, untyped = built.problem, built.objects, built.untyped
+    pending_notes = built.pending_notes
     writer = PDDLWriter(problem)
     domain_text = writer.get_domain()
     problem_text = writer.get_problem()
@@ -274,15 +324,16 @@ def model_to_up_problem(
         domain_text = "\n".join([f"; {note}" for note in notes] + [domain_text])
     return ExportedProblem(
         problem=problem,
-        actions=actions,
+        actions=built.actions,
         notes=notes,
         domain_pddl=domain_text,
         problem_pddl=problem_text,
         pddl_actions=pddl_actions,
         pddl_objects=pddl_objects,
         up_objects=up_objects,
-        rules=rules,
-        universe=universe,
+        rules=built.rules,
+        universe=built.universe,
+        bookkeeping=frozenset(built.bookkeeping),
     )
 
 
@@ -451,6 +502,8 @@ def plan_to_ground_actions(exported: ExportedProblem, up_plan: Any) -> list[Grou
     """
     steps = []
     for instance in up_plan.actions:
+        if instance.action.name in exported.bookkeeping:
+            continue
         args = [p.object().name for p in instance.actual_parameters]
         steps.append(_ground_action(exported, instance.action.name, args, pddl_only=False))
     return steps
@@ -470,6 +523,8 @@ def plan_from_pddl_text(exported: ExportedProblem, text: str) -> list[GroundActi
         if match is None:
             raise ValueError(f"plan line {number} is not an action: {line!r}")
         action, args = match.group(1), match.group(2).split()
+        if exported.pddl_actions.get(action.lower()) in exported.bookkeeping:
+            continue
         steps.append(_ground_action(exported, action, args, pddl_only=True))
     return steps
 
