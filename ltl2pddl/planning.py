@@ -6,6 +6,12 @@ package that provides them, so a missing engine is reported with what to install
 
 from __future__ import annotations
 
+import contextlib
+import json
+import os
+import signal
+import subprocess
+import sys
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -38,6 +44,7 @@ class PlanResult:
     seconds: float = 0.0
     message: str = ""
     log: str = field(default="", repr=False)
+    optimal: bool = False
 
     @property
     def solved(self) -> bool:
@@ -77,25 +84,92 @@ def validate_plan(problem: Any, plan: Any) -> tuple[bool, str]:
     return ok, "" if ok else str(getattr(result, "reason", result.status))
 
 
-def solve(problem: Any, planner: str = "fast-downward", timeout: float = 60.0) -> PlanResult:
-    """Solve a UP problem and validate the plan; raise InvalidPlan if the engine lied."""
-    from unified_planning.engines import PlanGenerationResultStatus as Status
-    from unified_planning.shortcuts import OneshotPlanner
+def solve(
+    problem: Any,
+    planner: str = "fast-downward",
+    timeout: float = 60.0,
+    memory_mb: int | None = None,
+) -> PlanResult:
+    """Solve a UP problem in a separate process and validate the plan.
+
+    The engine runs in its own process group under a hard ``timeout`` (plus a few
+    seconds for start-up) and an optional address-space limit, so an engine that
+    ignores UP's timeout or eats memory cannot take the caller down with it. A plan
+    the validator rejects raises InvalidPlan: a wrong answer is worse than none.
+    """
+    from unified_planning.io import PDDLWriter
+    from unified_planning.plans import ActionInstance, SequentialPlan
 
     quiet_up()
     up_name = up_engine_name(planner)
+    writer = PDDLWriter(problem)
+    request = {
+        "domain": writer.get_domain(),
+        "problem": writer.get_problem(),
+        "engine": up_name,
+        "timeout": timeout,
+    }
     started = time.perf_counter()
-    with OneshotPlanner(name=up_name) as engine:
-        result = engine.solve(problem, timeout=timeout)
+    reply = _run_worker(request, timeout + WORKER_GRACE_SECONDS, memory_mb)
     seconds = time.perf_counter() - started
-    log = "\n".join(str(m.message) for m in (result.log_messages or []))
-    if result.status in (Status.SOLVED_SATISFICING, Status.SOLVED_OPTIMALLY):
-        ok, reason = validate_plan(problem, result.plan)
+    status = reply["status"]
+    log = reply.get("log", "")
+    if status == "solved":
+        instances = []
+        for name, args in reply["plan"]:
+            action = writer.get_item_named(name)
+            objects = [writer.get_item_named(a) for a in args]
+            instances.append(ActionInstance(action, objects))
+        plan = SequentialPlan(instances)
+        ok, reason = validate_plan(problem, plan)
         if not ok:
             raise InvalidPlan(f"{planner} returned a plan the validator rejects: {reason}")
-        return PlanResult(planner, "solved", result.plan, seconds, log=log)
-    if result.status in (Status.UNSOLVABLE_PROVEN, Status.UNSOLVABLE_INCOMPLETELY):
-        return PlanResult(planner, "unsolvable", None, seconds, "no plan exists", log)
-    if result.status == Status.TIMEOUT:
-        return PlanResult(planner, "timeout", None, seconds, f"no plan within {timeout:g} s", log)
-    return PlanResult(planner, "error", None, seconds, f"engine status {result.status.name}", log)
+        return PlanResult(planner, "solved", plan, seconds, log=log,
+                          optimal=bool(reply.get("optimal")))
+    messages = {
+        "unsolvable": "no plan exists",
+        "timeout": f"no plan within {timeout:g} s",
+        "memout": f"out of memory ({memory_mb} MB)",
+    }
+    message = messages.get(status, f"engine status {reply.get('engine_status', status)}")
+    if status == "error" and log:
+        message += f": {log.strip().splitlines()[-1][:300]}"
+    return PlanResult(planner, status, None, seconds, message, log)
+
+
+WORKER_GRACE_SECONDS = 15.0
+
+
+def _run_worker(request: dict[str, Any], hard_limit: float, memory_mb: int | None) -> Any:
+    def limits() -> None:
+        if memory_mb is not None:
+            import resource
+
+            cap = memory_mb * 1024 * 1024
+            resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
+
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ltl2pddl.engine_worker"],
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=limits if memory_mb is not None else None,
+    )
+    try:
+        out, err = proc.communicate(json.dumps(request), timeout=hard_limit)
+    except subprocess.TimeoutExpired:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        return {"status": "timeout", "plan": [], "log": "killed at the process-level timeout"}
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)  # children the engine left behind
+    try:
+        return json.loads(out)
+    except json.JSONDecodeError:
+        tail = (err or out or "").strip().splitlines()[-1:] or ["no output"]
+        status = "memout" if "MemoryError" in (err or "") else "error"
+        return {"status": status, "plan": [], "log": f"engine process died: {tail[0]}"}

@@ -1,0 +1,192 @@
+"""The instruction's automaton compiled into the domain: one classical planning problem.
+
+Encoding (sound and complete for traces of domain actions):
+
+* one 0-ary fluent per live automaton state (``aut-qN``), plus ``sync-pending`` and
+  ``accepting``;
+* every domain action requires ``¬sync-pending`` and sets it, so after each action
+  exactly one *sync* action must run before the next;
+* one sync action per automaton edge and guard conjunction: it requires
+  ``sync-pending``, the source state and the guard's literals — evaluated on the
+  state the domain action produced — and moves the automaton to the target;
+* the automaton reads the label of the initial state at compile time: the initial
+  automaton fluent is ``δ(q0, L(s0))``. So for a plan a1..an with states s0..sn the
+  automaton reads L(s0) L(s1) ... L(sn), which is the convention of
+  ``Automaton.accepts``;
+* the goal is ``accepting ∧ ¬sync-pending``.
+
+States from which no accepting state can be reached are left out (no fluent, no
+sync action into them), which lets planners prune dead ends at once. Only plain
+STRIPS features beyond the domain's own are used (negative preconditions on
+0-ary fluents), so every engine that reads the domain reads the product.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from unified_planning.shortcuts import And, BoolType, Fluent, InstantaneousAction, Not
+
+from ltl2pddl.model import LearnedModel
+from ltl2pddl.pddl_export import ExportedProblem, build_export, finish_export
+from ltl2pddl.symbolic import Atom, GroundAction, State, Universe
+
+Guard = Sequence[Sequence[tuple[Atom, bool]]]
+
+
+class AutomatonLike(Protocol):
+    """What the compilation needs of an automaton (``ltl2pddl.ltl.Automaton`` has it)."""
+
+    @property
+    def initial(self) -> int: ...
+
+    @property
+    def accepting(self) -> frozenset[int]: ...
+
+    @property
+    def edges(self) -> Sequence[tuple[int, Guard, int]]: ...
+
+    def step(self, state: int, labels: frozenset[Atom]) -> int: ...
+
+
+@dataclass(frozen=True)
+class ProductProblem:
+    """The product as a UP problem and PDDL text, with what is needed to read plans back."""
+
+    exported: ExportedProblem
+    automaton: AutomatonLike
+    initial_automaton_state: int
+    live_states: frozenset[int]
+    sync_actions: int
+
+    @property
+    def problem(self) -> Any:
+        return self.exported.problem
+
+    @property
+    def solvable_at_all(self) -> bool:
+        """False when the initial label already leads to a dead automaton state."""
+        return self.initial_automaton_state in self.live_states
+
+
+def live_states(automaton: AutomatonLike) -> frozenset[int]:
+    """States from which an accepting state is reachable in the automaton's graph."""
+    backward: dict[int, set[int]] = {}
+    for src, guard, dst in automaton.edges:
+        if guard:
+            backward.setdefault(dst, set()).add(src)
+    live = set(automaton.accepting)
+    frontier = list(live)
+    while frontier:
+        state = frontier.pop()
+        for prev in backward.get(state, ()):
+            if prev not in live:
+                live.add(prev)
+                frontier.append(prev)
+    return frozenset(live)
+
+
+def compile_product(
+    model: LearnedModel,
+    universe: Universe,
+    init: State,
+    automaton: AutomatonLike,
+    name: str = "ltl-task",
+) -> ProductProblem:
+    """Build the product problem; see the module docstring for the encoding."""
+    built = build_export(model, universe, init, goal=None, name=name)
+    problem = built.problem
+    domain_actions = list(problem.actions)
+
+    pending = Fluent(built.fresh_name("sync-pending"), BoolType())
+    accepting = Fluent(built.fresh_name("accepting"), BoolType())
+    problem.add_fluent(pending, default_initial_value=False)
+    problem.add_fluent(accepting, default_initial_value=False)
+    live = live_states(automaton)
+    state_fluents = {}
+    for q in sorted(live):
+        state_fluents[q] = Fluent(built.fresh_name(f"aut-q{q}"), BoolType())
+        problem.add_fluent(state_fluents[q], default_initial_value=False)
+
+    for action in domain_actions:
+        action.add_precondition(Not(pending()))
+        action.add_effect(pending(), True)
+
+    q_init = automaton.step(automaton.initial, frozenset(init))
+    if q_init in live:
+        problem.set_initial_value(state_fluents[q_init](), True)
+        problem.set_initial_value(accepting(), q_init in automaton.accepting)
+
+    syncs = 0
+    for src, guard, dst in automaton.edges:
+        if src not in live or dst not in live:
+            continue
+        for k, conjunction in enumerate(guard):
+            act = InstantaneousAction(built.fresh_name(f"sync-q{src}-q{dst}-{k}"))
+            act.add_precondition(pending())
+            act.add_precondition(state_fluents[src]())
+            for atom, positive in conjunction:
+                expr = built.ground(atom, f"automaton edge q{src}->q{dst}")
+                act.add_precondition(expr if positive else Not(expr))
+            act.add_effect(pending(), False)
+            if src != dst:
+                act.add_effect(state_fluents[src](), False)
+                act.add_effect(state_fluents[dst](), True)
+            if (src in automaton.accepting) != (dst in automaton.accepting):
+                act.add_effect(accepting(), dst in automaton.accepting)
+            problem.add_action(act)
+            built.bookkeeping.add(act.name)
+            syncs += 1
+
+    problem.add_goal(And(accepting(), Not(pending())))
+    built.pending_notes.append(
+        ("", f"product with an automaton of {len(live)} live states: "
+             f"sync-* actions track it after every domain action")
+    )
+    return ProductProblem(finish_export(built), automaton, q_init, live, syncs)
+
+
+@dataclass(frozen=True)
+class Replay:
+    """A plan run through the model with the automaton reading the labels."""
+
+    states: tuple[State, ...]
+    automaton_states: tuple[int, ...]
+    accepted: bool
+    failure: str = ""
+
+
+def replay(
+    model: LearnedModel,
+    universe: Universe,
+    init: State,
+    automaton: AutomatonLike,
+    actions: Iterable[GroundAction],
+) -> Replay:
+    """Check a plan independently of any planner: every step must be an applicable rule
+    of the model, and the automaton must end accepting."""
+    state = init
+    q = automaton.step(automaton.initial, frozenset(init))
+    states, qs = [state], [q]
+    for step, action in enumerate(actions, 1):
+        nxt = model.predict(state, action, universe)
+        if not _fires(model, state, action, universe):
+            return Replay(tuple(states), tuple(qs), False,
+                          f"step {step}: {action} is not applicable in the model")
+        state = nxt
+        q = automaton.step(q, frozenset(state))
+        states.append(state)
+        qs.append(q)
+    accepted = q in automaton.accepting
+    return Replay(tuple(states), tuple(qs), accepted,
+                  "" if accepted else f"the automaton ends in q{q}, which is not accepting")
+
+
+def _fires(model: LearnedModel, state: State, action: GroundAction, universe: Universe) -> bool:
+    from ltl2pddl.operators import StateIndex
+
+    index = StateIndex(state, universe)
+    return any(next(r.bindings(index, action), None) is not None
+               for r in model.rules_for(action.operator))
