@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 from tqdm.auto import tqdm
 
+from learners.completion import complete
 from learners.effects import (
     EffectCluster,
     Sample,
@@ -74,12 +75,17 @@ def learn_model(
     l2: float = 1e-3,
     restarts: int = 3,
     seed: int = 0,
+    completion: bool = True,
     progress: bool = True,
 ) -> LearnedModel:
     """Learn lifted rules from transitions.
 
     ``data`` is a Dataset, several Datasets over one signature (say, traces of several
     problems of one PDDL domain), or plain transitions together with their ``universe``.
+    ``completion`` adds back to each learned rule the conditions that held whenever
+    the effect happened and that the data cannot show to be redundant (see
+    ``learners.completion``); without it the logic network's rules are the shortest
+    the negatives allow, which can be too general where failures are rare.
     """
     samples, signature = _samples(data, universe)
     hyper = (
@@ -99,6 +105,7 @@ def learn_model(
     started = time.perf_counter()
     clusters = _cluster_effects(samples, signature)
     indexes = state_indexes(samples)
+    observed = list(indexes.values())
     work = [c for op in signature.operators for c in clusters.get(op.name, []) if not c.is_empty]
     rules: list[LiftedOperator] = []
     reports: list[ClusterReport] = []
@@ -109,6 +116,8 @@ def learn_model(
         space = build_feature_space(signature, cluster.parameters)
         examples = build_examples(cluster, samples, space, indexes)
         dnf = learner.fit(examples, space)
+        if completion and method == "lnn":
+            dnf = [complete(conj, examples, space, observed) for conj in dnf]
         fn, fp = dnf_errors(examples, dnf)
         reports.append(
             ClusterReport(cluster.operator.name, str(cluster.effect), len(cluster), len(examples),
@@ -123,6 +132,7 @@ def learn_model(
     metadata = {
         "method": method,
         "hyper_parameters": hyper,
+        "completion": completion and method == "lnn",
         "transitions": sum(s.count for s in samples),
         "distinct_transitions": len(samples),
         "learning_seconds": round(elapsed, 3),
