@@ -423,9 +423,36 @@ class RoomLayout:
         )
 
     @classmethod
+    def counterexample(cls) -> RoomLayout:
+        """The paper's counter-example: the instruction never mentions the key it needs.
+
+        Rooms r1 and r4 are joined only through a red lock, and the red key lies in
+        r8. ``F(Visited(r3) & F(Visited(r2) & F(Visited(r1) & F Visited(r4))))`` can
+        only be satisfied by fetching the key first, which a planner over the learned
+        model finds on its own. The agent starts in r6.
+
+            r1 ---- r2 ---- r3
+           red      |       |
+            r4  ##  r5 ---- r6 (start)
+            ##      |       |
+            r7 ---- r8 ---- r9
+                 (red key)
+        """
+        return cls(
+            rows=3,
+            cols=3,
+            room_size=5,
+            walls=frozenset(frozenset(p) for p in (("r4", "r5"), ("r4", "r7"))),
+            locks=(("r1", "r4", "red"),),
+            keys=(("red", "r8", (3, 1)),),
+            start="r6",
+            name="counterexample",
+        )
+
+    @classmethod
     def named(cls, name: str) -> RoomLayout:
         """A layout by name, for command lines and config files."""
-        factories = {"default": cls.default}
+        factories = {"default": cls.default, "counterexample": cls.counterexample}
         try:
             return factories[name]()
         except KeyError:
