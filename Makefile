@@ -8,6 +8,9 @@ install:
 	# CPU torch first: a plain `pip install torch` would pull a multi-GB CUDA build.
 	$(PIP) install --quiet torch==2.13.0
 	$(PIP) install --quiet -e '.[dev]'
+	# MONA (Debian package) checks Spot's automata independently in the tests.
+	@command -v mona >/dev/null || { apt-get update -qq && apt-get install -y -qq mona; } \
+	  || echo "warning: could not install MONA (apt-get install -y mona); its tests will fail"
 
 demo: install
 	$(PYTHON) examples/room_demo.py
