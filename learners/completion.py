@@ -16,48 +16,15 @@ safe side to err on for planning.
 from __future__ import annotations
 
 import itertools
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
 from learners.examples import ExampleSet
 from learners.features import FeatureSpace
-from ltl2pddl.operators import Literal, StateIndex
+from ltl2pddl.operators import Literal, StateIndex, satisfying_bindings
 
 MAX_BINDINGS_PER_STATE = 2000
-
-
-def satisfying_bindings(
-    literals: Sequence[Literal],
-    parameters: Sequence[tuple[str, str]],
-    index: StateIndex,
-) -> Iterator[dict[str, str]]:
-    """Bindings of ``parameters`` under which every literal holds, by joining the
-    positive plain literals against the state first."""
-    joins = [lit for lit in literals if lit.positive and not lit.exists]
-    rest = [lit for lit in literals if lit not in joins]
-    types = dict(parameters)
-
-    def extend(k: int, binding: dict[str, str]) -> Iterator[dict[str, str]]:
-        if k == len(joins):
-            free = [v for v, _ in parameters if v not in binding]
-            domains = [index.universe.of_type(types[v]) for v in free]
-            for combo in itertools.product(*domains):
-                full = dict(binding)
-                full.update(zip(free, combo, strict=True))
-                if all(lit.holds(index, full) for lit in rest):
-                    yield full
-            return
-        atom = joins[k].atom
-        for args in index.by_predicate.get(atom.predicate, ()):
-            new = dict(binding)
-            for var, obj in zip(atom.args, args, strict=True):
-                if new.setdefault(var, obj) != obj:
-                    break
-            else:
-                yield from extend(k + 1, new)
-
-    yield from extend(0, {})
 
 
 def complete(

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from ltl2pddl.fileio import RefusingToOverwrite, atomic_write_text
+from ltl2pddl.planning import PlannerNotAvailable
 
 LEARN_OUTPUTS = ("dataset.json", "model.json", "domain.pddl", "problem.pddl", "rules.txt")
 
@@ -45,6 +46,7 @@ def _learn(args: argparse.Namespace) -> int:
         dataset, method=args.method, seed=args.seed, epochs=args.epochs,
         conjunctions=args.conjunctions, progress=not args.quiet,
     )
+    model.metadata["world"] = {"domain": args.domain, "layout": args.layout, "seed": args.seed}
     rules = model.format_rules()
     print(f"\nlearned {len(model.operators)} rules in {model.metadata['learning_seconds']:.1f} s "
           f"({args.method}):")
@@ -57,6 +59,81 @@ def _learn(args: argparse.Namespace) -> int:
     atomic_write_text(out / "rules.txt", rules + "\n", overwrite=args.force)
     print(f"\ngoal of problem.pddl: {' & '.join(str(a) for a in goal)}")
     print(f"wrote {', '.join(LEARN_OUTPUTS)} to {out}/")
+    return 0
+
+
+SOLVE_OUTPUTS = ("domain.pddl", "problem.pddl", "plan.txt")
+
+
+def _solve(args: argparse.Namespace) -> int:
+    from ltl2pddl.ltl import ltl_to_automaton, parse_formula
+    from ltl2pddl.model import LearnedModel
+    from ltl2pddl.pddl_export import plan_to_ground_actions, write_pddl
+    from ltl2pddl.planning import solve, up_engine_name
+    from ltl2pddl.product import compile_product, replay
+    from skills.domains import domain
+
+    model = LearnedModel.load(args.model)
+    origin = model.metadata.get("world", {})
+    domain_name = args.domain or origin.get("domain") or "room"
+    layout = args.layout or origin.get("layout")
+    up_engine_name(args.planner)  # a missing engine is reported before any work
+    out = Path(args.out) if args.out else None
+    if out is not None and not args.force:
+        existing = [n for n in SOLVE_OUTPUTS if (out / n).exists()]
+        if existing:
+            raise RefusingToOverwrite(
+                f"{out} already holds {', '.join(existing)}; pass --force to replace them"
+            )
+    world = domain(domain_name).make_world(layout)
+    sig, wsig = model.signature, world.universe.signature
+    if (sig.predicates, sig.operators) != (wsig.predicates, wsig.operators):
+        raise ValueError(
+            f"{args.model} was learned over another vocabulary than the {domain_name} world "
+            f"(predicates {[p.name for p in sig.predicates]})"
+        )
+    init = world.reset(seed=args.seed)
+    formula = parse_formula(args.formula, world.universe, semantics=args.semantics)
+    automaton = ltl_to_automaton(formula, semantics=args.semantics)
+    product = compile_product(model, world.universe, init, automaton,
+                              name=f"{domain_name}-ltl")
+    print(f"formula ({args.semantics}): {formula}")
+    print(f"automaton: {len(automaton.states)} states, product adds "
+          f"{product.sync_actions} sync actions")
+    if out is not None:
+        write_pddl(product.exported, out / "domain.pddl", out / "problem.pddl",
+                   overwrite=args.force, comment=f"ltl2pddl product for: {formula}")
+        print(f"product PDDL written to {out}/domain.pddl and {out}/problem.pddl")
+    result = solve(product.problem, args.planner, timeout=args.timeout)
+    if not result.solved:
+        print(f"{args.planner}: {result.status} after {result.seconds:.1f} s ({result.message})")
+        return 0 if result.status == "unsolvable" else 1
+    plan = plan_to_ground_actions(product.exported, result.plan)
+    check = replay(model, world.universe, init, automaton, plan)
+    if not check.accepted:
+        raise RuntimeError(f"the plan does not satisfy the formula in the model: {check.failure}")
+    print(f"{args.planner}: plan of {len(plan)} operators in {result.seconds:.1f} s, "
+          f"validated by UP's PlanValidator and by replay through the automaton")
+    print(f"   start            automaton q{check.automaton_states[0]}")
+    for step, (action, q) in enumerate(zip(plan, check.automaton_states[1:], strict=True), 1):
+        accept = "  (accepting)" if q in automaton.accepting else ""
+        print(f"{step:3d}. {str(action):<16} automaton q{q}{accept}")
+    if out is not None:
+        text = "".join(f"({a.operator} {' '.join(a.args)})\n" for a in plan)
+        atomic_write_text(out / "plan.txt", text, overwrite=args.force)
+    if args.execute:
+        state, q = init, automaton.step(automaton.initial, frozenset(init))
+        world.reset(seed=args.seed)
+        for action in plan:
+            outcome = world.execute(action)
+            if not outcome.success:
+                print(f"execution: {action} failed in the world")
+                return 1
+            state = outcome.state
+            q = automaton.step(q, frozenset(state))
+        verdict = "satisfied" if q in automaton.accepting else "NOT satisfied"
+        print(f"executed in the {domain_name} world: formula {verdict} on the observed labels")
+        return 0 if q in automaton.accepting else 1
     return 0
 
 
@@ -90,6 +167,25 @@ def build_parser() -> argparse.ArgumentParser:
     learn.add_argument("--force", action="store_true", help="replace existing outputs")
     learn.add_argument("--quiet", action="store_true", help="no progress bars")
     learn.set_defaults(func=_learn)
+
+    solve = sub.add_parser("solve", help="plan for an LTL instruction on a learned model")
+    solve.add_argument("--model", required=True, help="model.json written by `learn`")
+    solve.add_argument("--formula", required=True,
+                       help="LTL over the domain's atoms, e.g. 'F(Visited(r3) & F Visited(r4))'")
+    solve.add_argument("--planner", default="fast-downward",
+                       help="fast-downward, fast-downward-opt, symk-opt, enhsp or pyperplan")
+    solve.add_argument("--semantics", choices=("cosafe", "ltlf"), default="cosafe",
+                       help="co-safe LTL (default: a satisfying finite prefix) or LTLf "
+                       "(finite traces, so G constraints hold along the whole plan)")
+    solve.add_argument("--domain", default=None, help="world (default: the model's)")
+    solve.add_argument("--layout", default=None, help="layout (default: the model's)")
+    solve.add_argument("--seed", type=int, default=0, help="seed of the start state")
+    solve.add_argument("--timeout", type=float, default=60.0, help="seconds (hard limit)")
+    solve.add_argument("--out", default=None, help="write the product PDDL and the plan here")
+    solve.add_argument("--force", action="store_true", help="replace existing outputs")
+    solve.add_argument("--execute", action="store_true",
+                       help="run the plan in the world and check the formula on its labels")
+    solve.set_defaults(func=_solve)
     return parser
 
 
@@ -97,7 +193,8 @@ def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except (RefusingToOverwrite, ValueError, KeyError, FileNotFoundError) as exc:
+    except (RefusingToOverwrite, ValueError, KeyError, FileNotFoundError,
+            PlannerNotAvailable) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"ltl2pddl {args.command}: error: {message}", file=sys.stderr)
         return 2

@@ -105,6 +105,10 @@ class StateIndex:
         for atom in state:
             self.by_predicate[atom.predicate].add(atom.args)
 
+    def fits(self, obj: str, type_name: str) -> bool:
+        """Whether ``obj`` may bind a parameter of ``type_name`` (PDDL typing)."""
+        return self.universe.signature.is_subtype(self.universe.get(obj).type, type_name)
+
     def exists(self, atom: LiftedAtom, binding: Binding, quantified: set[str]) -> bool:
         for args in self.by_predicate.get(atom.predicate, ()):
             local: dict[str, str] = {}
@@ -161,6 +165,15 @@ class LiftedOperator:
             if all(lit.holds(index, binding) for lit in self.precondition):
                 yield binding
 
+    def applicable_bindings(self, index: StateIndex) -> Iterator[dict[str, str]]:
+        """Every binding of *all* parameters (arguments included) satisfying the precondition.
+
+        Planners over the explicit model need the applicable ground actions of a state
+        without trying every grounding: positive literals are joined against the state
+        first, so only the few candidates they allow are checked further.
+        """
+        yield from satisfying_bindings(self.precondition, self.parameters, index)
+
     def format(self) -> str:
         """The paper's notation: ``FromTo(X,Y): pre At(X), Connect(X,Y); eff At(Y)``."""
         head = f"{self.operator}({','.join(v for v, _ in self.parameters[: self.arity])})"
@@ -172,6 +185,41 @@ class LiftedOperator:
                 text += f" [p={outcome.probability:.2f}]"
             effs.append(text)
         return f"{head}: pre {pre}; eff {' | '.join(effs)}"
+
+
+def satisfying_bindings(
+    literals: Sequence[Literal],
+    parameters: Sequence[tuple[str, str]],
+    index: StateIndex,
+) -> Iterator[dict[str, str]]:
+    """Bindings of ``parameters`` under which every literal holds, by joining the
+    positive plain literals against the state first."""
+    joins = [lit for lit in literals if lit.positive and not lit.exists]
+    rest = [lit for lit in literals if lit not in joins]
+    types = dict(parameters)
+
+    def extend(k: int, binding: dict[str, str]) -> Iterator[dict[str, str]]:
+        if k == len(joins):
+            free = [v for v, _ in parameters if v not in binding]
+            domains = [index.universe.of_type(types[v]) for v in free]
+            for combo in itertools.product(*domains):
+                full = dict(binding)
+                full.update(zip(free, combo, strict=True))
+                if all(lit.holds(index, full) for lit in rest):
+                    yield full
+            return
+        atom = joins[k].atom
+        for args in index.by_predicate.get(atom.predicate, ()):
+            new = dict(binding)
+            for var, obj in zip(atom.args, args, strict=True):
+                if var not in new and not index.fits(obj, types[var]):
+                    break
+                if new.setdefault(var, obj) != obj:
+                    break
+            else:
+                yield from extend(k + 1, new)
+
+    yield from extend(0, {})
 
 
 def successor_distribution(
