@@ -60,7 +60,7 @@ def bench_ipc(domain: str, method: str) -> str:
     started = time.perf_counter()
     model = learn_model(train, method=method, progress=False)
     seconds = time.perf_counter() - started
-    hits = total = valid = 0
+    hits = total = valid = solved = 0
     for problem in problems:
         held = random_walk_dataset(problem, 5, 100, seed=99)
         hits += round(model.accuracy(held.transitions, held.universe) * len(held))
@@ -69,12 +69,13 @@ def bench_ipc(domain: str, method: str) -> str:
                                        initial_state_from_up(problem), goal_atoms_from_up(problem))
         result = solve(exported.problem, "fast-downward", timeout=60)
         if result.solved:
+            solved += 1
             plan = plan_to_ground_actions(exported, result.plan)
             valid += validate_plan(problem, up_plan_from_ground_actions(problem, plan))[0]
     literals = sum(len(r.precondition) for r in model.operators)
     return (f"| {domain} | {method} | {sum(len(d) for d in train)} | {seconds:.1f} | "
             f"{100 * hits / total:.1f}% | {len(model.operators)} rules, {literals} literals | "
-            f"{valid}/{len(problems)} |")
+            f"{valid} of {solved} solved ({len(problems)} problems) |")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -85,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     quiet_up()
     print("| data | learner | transitions | learn (s) | held-out accuracy | model | "
-          "valid plans on the original domain |")
+          "plans valid on the original domain |")
     print("|---|---|---|---|---|---|---|")
     for domain in args.domains:
         for method in args.methods:

@@ -67,6 +67,8 @@ def check_tasks(
         for engine in engines:
             result = solve(product.problem, engine, timeout=timeout)
             length, problem = None, ""
+            if result.status in ("error", "timeout", "memout"):
+                problem = result.message
             if result.solved:
                 plan = plan_to_ground_actions(product.exported, result.plan)
                 check = replay(model, universe, init, automaton, plan)
