@@ -7,7 +7,7 @@ Both map an ExampleSet to a crisp DNF over the feature space's literals (index
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
@@ -154,9 +154,3 @@ def _canonical(examples: ExampleSet, index: int) -> int:
 
 def _not_worse(errors: tuple[int, int], baseline: tuple[int, int]) -> bool:
     return errors[0] <= baseline[0] and errors[1] <= baseline[1]
-
-
-def with_seed(learner: PreconditionLearner, seed: int) -> PreconditionLearner:
-    if isinstance(learner, LogicNetworkLearner):
-        return replace(learner, seed=seed)
-    return learner
