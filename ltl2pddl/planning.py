@@ -9,11 +9,15 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 ENGINES: dict[str, tuple[str, str]] = {
@@ -148,14 +152,35 @@ def _run_worker(request: dict[str, Any], hard_limit: float, memory_mb: int | Non
             cap = memory_mb * 1024 * 1024
             resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
 
+    # Each engine gets its own working directory: some UP engines (Fast Downward's
+    # plan files, for one) write fixed file names into the current directory, so two
+    # runs side by side would read each other's plans.
+    workdir = tempfile.mkdtemp(prefix="ltl2pddl-engine-")
+    try:
+        return _run_in(workdir, request, hard_limit, limits if memory_mb is not None else None)
+    finally:
+        shutil.rmtree(workdir, ignore_errors=True)
+
+
+def _run_in(
+    workdir: str,
+    request: dict[str, Any],
+    hard_limit: float,
+    limits: Callable[[], None] | None,
+) -> Any:
+    env = dict(os.environ)
+    package_root = str(Path(__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
     proc = subprocess.Popen(
         [sys.executable, "-m", "ltl2pddl.engine_worker"],
+        cwd=workdir,
+        env=env,
         stdin=subprocess.PIPE,
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
-        preexec_fn=limits if memory_mb is not None else None,
+        preexec_fn=limits,
     )
     try:
         out, err = proc.communicate(json.dumps(request), timeout=hard_limit)
