@@ -9,6 +9,9 @@
    validated by UP's PlanValidator.
 4. The plan runs in the Room environment with the low-level controllers; the route is
    drawn in the terminal and saved as a PNG.
+5. The same rules follow an LTL instruction on the paper's counter-example layout:
+   the automaton is compiled into the domain and SymK finds the shortest plan, which
+   fetches a key the instruction never mentions.
 """
 
 from __future__ import annotations
@@ -19,11 +22,14 @@ from pathlib import Path
 
 from learners import learn_model
 from ltl2pddl.collect import collect_dataset
+from ltl2pddl.ltl import ltl_to_automaton, parse_formula
+from ltl2pddl.model import LearnedModel
 from ltl2pddl.pddl_export import model_to_up_problem, plan_to_ground_actions, write_pddl
 from ltl2pddl.planning import solve
+from ltl2pddl.product import compile_product
 from ltl2pddl.symbolic import Atom, format_state
 from skills.domains import rooms_behind_locks
-from skills.room import RoomWorld, render_ascii, render_png
+from skills.room import RoomLayout, RoomWorld, render_ascii, render_png
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -87,7 +93,36 @@ def main(argv: list[str] | None = None) -> int:
     png = render_png(world, out / "route.png", route=world.route,
                      title=f"Plan to Visited({target}) from {start}")
     print(f"\nroute drawn in {png}; PDDL in {out}/domain.pddl and {out}/problem.pddl")
-    return 0 if reached else 1
+    if not reached:
+        return 1
+    return ltl_instruction(model, out)
+
+
+COUNTER_FORMULA = "F(Visited(r3) & F(Visited(r2) & F(Visited(r1) & F Visited(r4))))"
+
+
+def ltl_instruction(model: LearnedModel, out: Path) -> int:
+    """Part 5: the paper's counter-example, an instruction that never names the key."""
+    print("\n== 5. an LTL instruction on the counter-example layout (same learned rules)")
+    world = RoomWorld(RoomLayout.named("counterexample"))
+    init = world.reset(seed=0)
+    automaton = ltl_to_automaton(parse_formula(COUNTER_FORMULA, world.universe))
+    product = compile_product(model, world.universe, init, automaton, name="counterexample")
+    result = solve(product.problem, "symk-opt", timeout=60)
+    if not result.solved:
+        print(f"   no plan: {result.status} {result.message}")
+        return 1
+    plan = plan_to_ground_actions(product.exported, result.plan)
+    print(f"   {COUNTER_FORMULA}\n   r4 lies behind a red lock; the red key is in r8")
+    print(f"   symk-opt plan ({len(plan)} operators): {', '.join(map(str, plan))}")
+    q = automaton.step(automaton.initial, frozenset(world.labels()))
+    for action in plan:
+        q = automaton.step(q, frozenset(world.execute(action).state))
+    verdict = "satisfied" if q in automaton.accepting else "NOT satisfied"
+    png = render_png(world, out / "counterexample.png", route=world.route,
+                     title="Visit r3, r2, r1, then r4")
+    print(f"   executed: formula {verdict} on the world's labels; route in {png}")
+    return 0 if q in automaton.accepting else 1
 
 
 if __name__ == "__main__":
