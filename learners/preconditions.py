@@ -133,6 +133,13 @@ def simplify(examples: ExampleSet, dnf: DNF, space: FeatureSpace) -> DNF:
     for conj in sorted(result, key=len):
         if not any(set(u) <= set(conj) for u in unique):
             unique.append(conj)
+    # A conjunction that only re-covers what the others cover is a second name for
+    # the same condition (TopEmpty(X) or "nothing on X"); one rule says it.
+    for spare in sorted(unique, key=len, reverse=True):
+        if len(unique) > 1:
+            trial = [c for c in unique if c is not spare]
+            if _not_worse(dnf_errors(examples, trial), baseline):
+                unique = trial
     return unique
 
 
