@@ -137,9 +137,9 @@ def simplify(examples: ExampleSet, dnf: DNF, space: FeatureSpace) -> DNF:
     # the same condition (TopEmpty(X) or "nothing on X"); one rule says it.
     for spare in sorted(unique, key=len, reverse=True):
         if len(unique) > 1:
-            trial = [c for c in unique if c is not spare]
-            if _not_worse(dnf_errors(examples, trial), baseline):
-                unique = trial
+            fewer = [c for c in unique if c is not spare]
+            if _not_worse(dnf_errors(examples, fewer), baseline):
+                unique = fewer
     return unique
 
 
