@@ -81,12 +81,22 @@ def run(request: dict[str, Any]) -> dict[str, Any]:
             steps.append([instance.action.name, args])
     return {
         "status": status,
+        "peak_mb": peak_memory_mb(),
         "engine_status": result.status.name,
         "optimal": result.status == Status.SOLVED_OPTIMALLY,
         "plan": steps,
         "log": log,
         "compilations": [type(c).__name__ for c in compilations],
     }
+
+
+def peak_memory_mb() -> float:
+    """Peak resident memory of this process or of any engine process it waited for."""
+    import resource
+
+    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    children = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    return round(max(own, children) / 1024.0, 1)  # Linux reports kilobytes
 
 
 def main() -> int:

@@ -49,6 +49,7 @@ class PlanResult:
     message: str = ""
     log: str = field(default="", repr=False)
     optimal: bool = False
+    peak_mb: float | None = None
 
     @property
     def solved(self) -> bool:
@@ -129,7 +130,7 @@ def solve(
         if not ok:
             raise InvalidPlan(f"{planner} returned a plan the validator rejects: {reason}")
         return PlanResult(planner, "solved", plan, seconds, log=log,
-                          optimal=bool(reply.get("optimal")))
+                          optimal=bool(reply.get("optimal")), peak_mb=reply.get("peak_mb"))
     messages = {
         "unsolvable": "no plan exists",
         "timeout": f"no plan within {timeout:g} s",
@@ -138,7 +139,7 @@ def solve(
     message = messages.get(status, f"engine status {reply.get('engine_status', status)}")
     if status == "error" and log:
         message += f": {log.strip().splitlines()[-1][:300]}"
-    return PlanResult(planner, status, None, seconds, message, log)
+    return PlanResult(planner, status, None, seconds, message, log, peak_mb=reply.get("peak_mb"))
 
 
 WORKER_GRACE_SECONDS = 15.0
