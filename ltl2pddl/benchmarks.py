@@ -1,0 +1,274 @@
+"""Planner comparison: scalable instance families and a runner that records everything.
+
+Three families, each seeded, with the same operators at every size:
+
+* ``room``: grids from 3x3 to 10x10 rooms with 1-4 lock/key pairs, a sequential
+  instruction over four rooms (the lifted Room rules learned once apply to any grid);
+* ``blocks``: 3 to 20 blocks in random towers (symbolic, no physics), an instruction
+  that builds a tower of up to four blocks in order;
+* ``formula``: the 4x4 Room with instructions of growing length — sequential over 2-8
+  rooms, OR of sequences, and the recursive family.
+
+Every engine runs in its own process with the same time and memory limit
+(``planning.solve``). A record says whether it solved the instance, in how long, at
+what peak memory, with what plan length, and whether the plan is valid (UP's
+PlanValidator on the product, replay through the model and the automaton).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import random
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ltl2pddl.model import LearnedModel
+from ltl2pddl.symbolic import Atom, State, Universe
+
+ROOM_SIZES = (3, 4, 5, 6, 7, 8, 10)
+BLOCK_COUNTS = (3, 4, 5, 6, 8, 10, 12, 15, 20)
+FORMULA_LENGTHS = (2, 3, 4, 5, 6, 7, 8)
+
+
+@dataclass(frozen=True)
+class Instance:
+    family: str
+    size: int
+    label: str
+    model: LearnedModel = dataclasses.field(repr=False)
+    universe: Universe = dataclasses.field(repr=False)
+    init: State = dataclasses.field(repr=False)
+    formula: str
+
+
+@dataclass(frozen=True)
+class Record:
+    family: str
+    size: int
+    instance: str
+    engine: str
+    status: str
+    seconds: float
+    peak_mb: float | None
+    length: int | None
+    cost: float | None
+    valid: bool | None
+    message: str = ""
+
+
+def _sequence(atoms: Sequence[Atom]) -> str:
+    text = str(atoms[-1]).join(("F ", ""))
+    for atom in reversed(atoms[:-1]):
+        text = f"F({atom} & {text})"
+    return text
+
+
+def learned_room_model(seed: int = 0) -> LearnedModel:
+    from learners import learn_model
+    from ltl2pddl.collect import collect_dataset
+    from skills.room import RoomWorld
+
+    return learn_model(collect_dataset(RoomWorld(), 50, 100, seed=seed), seed=seed,
+                       progress=False)
+
+
+def learned_blocks_model(seed: int = 0) -> LearnedModel:
+    from learners import learn_model
+    from ltl2pddl.collect import collect_dataset
+    from skills.blocks import BlocksWorld
+
+    return learn_model(collect_dataset(BlocksWorld(4), 100, 100, seed=seed), seed=seed,
+                       progress=False)
+
+
+def room_instances(model: LearnedModel, sizes: Iterable[int] = ROOM_SIZES,
+                   seed: int = 0) -> list[Instance]:
+    from skills.room import RoomWorld
+
+    out = []
+    for n in sizes:
+        locks = max(1, min(4, n - 2))
+        layout = _plain_layout(n, locks, seed)
+        world = RoomWorld(layout)
+        init = world.reset(seed=seed)
+        rng = random.Random(seed * 1000 + n)
+        rooms = rng.sample(world.universe.of_type("room"), 4)
+        formula = _sequence([Atom("Visited", (r,)) for r in rooms])
+        out.append(Instance("room", n * n, f"room {n}x{n}, {locks} lock(s)", model,
+                            world.universe, init, formula))
+    return out
+
+
+def _plain_layout(n: int, locks: int, seed: int) -> Any:
+    """A random n x n layout whose situations the default layout's data also shows.
+
+    The rules are learned on the default layout, where no room holds two keys and
+    no key lies beside a lock; a world with such a room does things the data never
+    showed (picking up two keys at once), so such layouts are drawn again.
+    """
+    from skills.room import RoomLayout
+
+    for attempt in range(1000):
+        layout = RoomLayout.random(n, n, n_locks=locks, seed=seed * 7919 + n * 101 + attempt)
+        key_rooms = [room for _, room, _ in layout.keys]
+        lock_rooms = {room for a, b, _ in layout.locks for room in (a, b)}
+        if len(set(key_rooms)) == len(key_rooms) and not lock_rooms & set(key_rooms):
+            return layout
+    raise RuntimeError(f"no {n}x{n} layout with {locks} separate keys found")
+
+
+def blocks_instances(model: LearnedModel, counts: Iterable[int] = BLOCK_COUNTS,
+                     seed: int = 0) -> list[Instance]:
+    from skills.blocks import BlocksWorld
+
+    out = []
+    for n in counts:
+        world = BlocksWorld(n)
+        init = world.reset(seed=seed + n)
+        tower = random.Random(seed * 1000 + n).sample(list(world.names), min(n, 4))
+        atoms = [Atom("On", (a, b)) for b, a in zip(tower, tower[1:], strict=False)]
+        out.append(Instance("blocks", n, f"blocks {n}", model, world.universe, init,
+                            _sequence(atoms)))
+    return out
+
+
+def formula_instances(model: LearnedModel, lengths: Iterable[int] = FORMULA_LENGTHS,
+                      seed: int = 0) -> list[Instance]:
+    from ltl2pddl.ltl.samplers import sample_tasks
+    from skills.room import RoomWorld
+
+    world = RoomWorld()
+    init = world.reset(seed=seed)
+    rooms = [Atom("Visited", (r,)) for r in world.universe.of_type("room")]
+    out = []
+    for k in lengths:
+        rng = random.Random(seed * 1000 + k)
+        out.append(Instance("formula", k, f"sequential {k}", model, world.universe, init,
+                            _sequence(rng.sample(rooms, k))))
+    for family in ("or_sequential", "recursive"):
+        for i, task in enumerate(sample_tasks(family, rooms, 3, seed=seed)):
+            out.append(Instance("formula", len(task.formula.atoms()), f"{family} #{i + 1}",
+                                model, world.universe, init, task.text))
+    return out
+
+
+def run_instance(instance: Instance, engine: str, timeout: float,
+                 memory_mb: int | None) -> Record:
+    from ltl2pddl.ltl import ltl_to_automaton, parse_formula
+    from ltl2pddl.pddl_export import plan_to_ground_actions
+    from ltl2pddl.planning import InvalidPlan, solve
+    from ltl2pddl.product import compile_product, replay
+
+    automaton = ltl_to_automaton(parse_formula(instance.formula, instance.universe))
+    product = compile_product(instance.model, instance.universe, instance.init, automaton)
+    base: dict[str, Any] = dict(family=instance.family, size=instance.size,
+                                instance=instance.label, engine=engine)
+    try:
+        result = solve(product.problem, engine, timeout=timeout, memory_mb=memory_mb)
+    except InvalidPlan as exc:
+        return Record(**base, status="invalid", seconds=float("nan"), peak_mb=None,
+                      length=None, cost=None, valid=False, message=str(exc))
+    if not result.solved:
+        return Record(**base, status=result.status, seconds=result.seconds,
+                      peak_mb=result.peak_mb, length=None, cost=None, valid=None,
+                      message=result.message)
+    plan = plan_to_ground_actions(product.exported, result.plan)
+    check = replay(instance.model, instance.universe, instance.init, automaton, plan)
+    return Record(**base, status="solved", seconds=result.seconds, peak_mb=result.peak_mb,
+                  length=len(plan), cost=float(len(plan)), valid=check.accepted,
+                  message=check.failure)
+
+
+def run_comparison(
+    instances: Sequence[Instance],
+    engines: Sequence[str],
+    timeout: float = 60.0,
+    memory_mb: int | None = 4096,
+    progress: Callable[[Record], None] | None = None,
+) -> list[Record]:
+    records = []
+    for instance in instances:
+        for engine in engines:
+            record = run_instance(instance, engine, timeout, memory_mb)
+            records.append(record)
+            if progress is not None:
+                progress(record)
+    return records
+
+
+def write_csv(records: Sequence[Record], path: str | Path) -> Path:
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with target.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=[f.name for f in dataclasses.fields(Record)])
+        writer.writeheader()
+        writer.writerows(dataclasses.asdict(r) for r in records)
+    return target
+
+
+def markdown_table(records: Sequence[Record]) -> str:
+    engines = list(dict.fromkeys(r.engine for r in records))
+    instances = list(dict.fromkeys((r.family, r.instance) for r in records))
+    head = "| instance | " + " | ".join(engines) + " |"
+    rows = [head, "|---|" + "---|" * len(engines)]
+    cell: dict[tuple[str, str, str], Record] = {
+        (r.family, r.instance, r.engine): r for r in records
+    }
+    for family, label in instances:
+        parts = []
+        for engine in engines:
+            r = cell.get((family, label, engine))
+            parts.append("" if r is None else _cell(r))
+        rows.append(f"| {label} | " + " | ".join(parts) + " |")
+    return "\n".join(rows)
+
+
+def _cell(r: Record) -> str:
+    if r.status == "solved":
+        mark = "" if r.valid else " INVALID"
+        mem = f", {r.peak_mb:.0f} MB" if r.peak_mb else ""
+        return f"{r.seconds:.1f} s, len {r.length}{mem}{mark}"
+    return r.status
+
+
+def plot(records: Sequence[Record], path: str | Path) -> Path:
+    """Time against instance size, one line per planner, one panel per family, log scale."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    families = list(dict.fromkeys(r.family for r in records))
+    engines = list(dict.fromkeys(r.engine for r in records))
+    fig, axes = plt.subplots(1, len(families), figsize=(5 * len(families), 4), squeeze=False)
+    for ax, family in zip(axes[0], families, strict=True):
+        for engine in engines:
+            pts = sorted((r.size, r.seconds) for r in records
+                         if r.family == family and r.engine == engine and r.status == "solved")
+            if pts:
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=engine)
+        ax.set_yscale("log")
+        ax.set_title(family)
+        ax.set_xlabel({"room": "rooms", "blocks": "blocks"}.get(family, "atoms in formula"))
+        ax.set_ylabel("wall time (s), solved only")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(target, dpi=110)
+    plt.close(fig)
+    return target
+
+
+def summary(records: Sequence[Record], limit: float = 60.0) -> dict[str, Any]:
+    """Largest size each engine solves within ``limit`` seconds, per family."""
+    out: dict[str, Any] = {}
+    for r in records:
+        if r.status == "solved" and r.valid and r.seconds <= limit:
+            key = (r.family, r.engine)
+            out[f"{key[0]}/{key[1]}"] = max(out.get(f"{key[0]}/{key[1]}", 0), r.size)
+    return out
