@@ -55,6 +55,9 @@ def run(request: dict[str, Any]) -> dict[str, Any]:
     from unified_planning.io import PDDLReader
     from unified_planning.shortcuts import OneshotPlanner, get_environment
 
+    from ltl2pddl.vi_engine import register
+
+    register()
     get_environment().credits_stream = None
     warnings.simplefilter("ignore")
     problem = PDDLReader().parse_problem_string(request["domain"], request["problem"])

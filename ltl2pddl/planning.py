@@ -27,6 +27,7 @@ ENGINES: dict[str, tuple[str, str]] = {
     "symk-opt": ("symk-opt", "up-symk"),
     "enhsp": ("enhsp", "up-enhsp"),
     "pyperplan": ("pyperplan", "up-pyperplan"),
+    "ltl2pddl-vi": ("ltl2pddl-vi", "ltl2pddl"),
 }
 
 
@@ -71,6 +72,9 @@ def up_engine_name(planner: str) -> str:
     up_name, package = ENGINES[planner]
     from unified_planning.shortcuts import get_environment
 
+    from ltl2pddl.vi_engine import register
+
+    register()
     if up_name not in get_environment().factory.engines:
         raise PlannerNotAvailable(
             f"planner {planner!r} is not installed; install it with `pip install {package}`"
@@ -134,10 +138,10 @@ def solve(
     messages = {
         "unsolvable": "no plan exists",
         "timeout": f"no plan within {timeout:g} s",
-        "memout": f"out of memory ({memory_mb} MB)",
+        "memout": f"out of memory ({memory_mb} MB)" if memory_mb else "state or memory limit",
     }
     message = messages.get(status, f"engine status {reply.get('engine_status', status)}")
-    if status == "error" and log:
+    if status in ("error", "memout") and log:
         message += f": {log.strip().splitlines()[-1][:300]}"
     return PlanResult(planner, status, None, seconds, message, log, peak_mb=reply.get("peak_mb"))
 

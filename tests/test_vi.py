@@ -1,0 +1,371 @@
+"""Value iteration over the product MDP (the paper's planner) and its unified-planning engine."""
+
+from __future__ import annotations
+
+import math
+import random
+import subprocess
+import sys
+
+import pytest
+from unified_planning.engines import PlanGenerationResultStatus as Status
+from unified_planning.io import PDDLReader, PDDLWriter
+from unified_planning.shortcuts import OneshotPlanner
+
+from learners import learn_model
+from ltl2pddl.collect import collect_dataset
+from ltl2pddl.explicit import shortest_plan
+from ltl2pddl.ltl import Automaton, Semantics, ltl_to_automaton, parse_formula
+from ltl2pddl.ltl.samplers import sample_tasks
+from ltl2pddl.model import LearnedModel
+from ltl2pddl.pddl_export import plan_to_ground_actions
+from ltl2pddl.planning import quiet_up, validate_plan
+from ltl2pddl.product import compile_product, replay
+from ltl2pddl.symbolic import (
+    Atom,
+    GroundAction,
+    Object,
+    OperatorSignature,
+    Predicate,
+    Signature,
+    State,
+    Universe,
+)
+from ltl2pddl.vi import VIResult, value_iteration
+from ltl2pddl.vi_engine import ValueIterationPlanner, register
+from ltl2pddl.world import ExecutionResult
+from skills.room import RoomLayout, RoomWorld
+
+COUNTER = "F(Visited(r3) & F(Visited(r2) & F(Visited(r1) & F Visited(r4))))"
+AVOID_KEY = "F Visited(r4) & G !Visited(r8)"
+
+
+@pytest.fixture(scope="module", autouse=True)
+def _engine() -> None:
+    quiet_up()
+    register()
+
+
+def counterexample() -> tuple[RoomWorld, State]:
+    world = RoomWorld(RoomLayout.named("counterexample"))
+    return world, world.reset(seed=0)
+
+
+def automaton_for(text: str, world: RoomWorld, semantics: Semantics = "cosafe") -> Automaton:
+    return ltl_to_automaton(parse_formula(text, world.universe, semantics=semantics),
+                            semantics=semantics)
+
+
+# ----------------------------------------------------------------- deterministic Room model
+
+
+def test_counterexample_plan_is_as_short_as_bfs_and_replays(room_model: LearnedModel) -> None:
+    world, init = counterexample()
+    automaton = automaton_for(COUNTER, world)
+    bfs = shortest_plan(room_model, world.universe, init, automaton)
+    result = value_iteration(room_model, world.universe, init, automaton)
+    assert result.status == "solved", result.message
+    assert bfs.plan is not None and result.plan is not None
+    assert len(result.plan) == len(bfs.plan) == result.value
+    assert result.success_probability == 1.0 and result.converged
+    assert replay(room_model, world.universe, init, automaton, result.plan).accepted
+    rooms_left = [a.args[0] for a in result.plan]
+    assert "r8" in rooms_left  # the key the instruction never mentions
+    # The policy is closed under its own successors: execution can go on from anywhere.
+    assert result.start is not None
+    q, state = result.start
+    for action in result.plan:
+        assert result.policy[(q, state)] == action
+        state = room_model.predict(state, action, world.universe)
+        q = automaton.step(q, frozenset(state))
+    assert q in automaton.accepting
+    assert result.success_within(len(result.plan)) == 1.0
+    assert result.success_within(len(result.plan) - 1) == 0.0
+
+
+def test_sampled_tasks_agree_with_bfs(room_model: LearnedModel) -> None:
+    world, init = counterexample()
+    atoms = [Atom("Visited", (f"r{i}",)) for i in range(1, 10)]
+    for task in sample_tasks("sequential", atoms, 3, seed=3):
+        automaton = ltl_to_automaton(task.formula)
+        bfs = shortest_plan(room_model, world.universe, init, automaton)
+        result = value_iteration(room_model, world.universe, init, automaton)
+        if bfs.plan is None:
+            assert result.status == "unsolvable", task
+        else:
+            assert result.plan is not None and len(result.plan) == len(bfs.plan), task
+
+
+def test_action_costs_choose_a_cheaper_longer_route(room_model: LearnedModel) -> None:
+    world, init = counterexample()
+    automaton = automaton_for("F Visited(r2)", world)
+    expensive = {GroundAction("FromTo", ("r6", "r3")), GroundAction("FromTo", ("r6", "r5"))}
+    result = value_iteration(room_model, world.universe, init, automaton,
+                             costs=lambda a: 10.0 if a in expensive else 1.0)
+    assert result.solved and result.plan is not None
+    assert [a.args for a in result.plan] == [("r6", "r9"), ("r9", "r8"), ("r8", "r5"),
+                                             ("r5", "r2")]
+    assert result.value == 4.0
+    assert replay(room_model, world.universe, init, automaton, result.plan).accepted
+
+
+def test_impossible_ltlf_task_is_unsolvable(room_model: LearnedModel) -> None:
+    world, init = counterexample()
+    automaton = automaton_for(AVOID_KEY, world, semantics="ltlf")
+    result = value_iteration(room_model, world.universe, init, automaton)
+    assert result.status == "unsolvable"
+    assert result.plan is None and result.policy == {} and math.isinf(result.value)
+    assert result.success_probability == 0.0
+    assert "cannot be satisfied" in result.message
+
+
+def test_state_limit_and_timeout_stop_cleanly(room_model: LearnedModel) -> None:
+    world, init = counterexample()
+    automaton = automaton_for(COUNTER, world)
+    small = value_iteration(room_model, world.universe, init, automaton, state_limit=50)
+    assert small.status == "too-large" and small.plan is None
+    assert "state_limit=50" in small.message
+    assert 0 < small.expanded <= 50
+    late = value_iteration(room_model, world.universe, init, automaton, timeout=0.0)
+    assert late.status == "timeout" and late.plan is None
+
+
+# ----------------------------------------------------------------- stochastic worlds
+
+
+class Corridor:
+    """Tests/test_learning.py's SlipperyCorridor, with an optional risk: a step moves with
+    probability ``move``, loses the agent for good (no ``At`` anywhere) with ``lose``, and
+    otherwise does nothing."""
+
+    def __init__(self, move: float, lose: float = 0.0, seed: int = 0) -> None:
+        cells = [f"c{i}" for i in range(1, 6)]
+        sig = Signature(
+            "corridor",
+            predicates=(Predicate("At", ("cell",)), Predicate("Adj", ("cell", "cell"))),
+            operators=(OperatorSignature("Step", (("X", "cell"), ("Y", "cell"))),),
+            type_parents=(("object", None), ("cell", "object")),
+        )
+        self.universe = Universe(sig, tuple(Object(c, "cell") for c in cells))
+        pairs = list(zip(cells, cells[1:], strict=False))
+        self.adj = set(pairs) | {(b, a) for a, b in pairs}
+        self.move, self.lose = move, lose
+        self.rng = random.Random(seed)
+        self.at: str | None = "c1"
+
+    def labels(self) -> State:
+        atoms = {Atom("Adj", p) for p in self.adj}
+        if self.at is not None:
+            atoms.add(Atom("At", (self.at,)))
+        return frozenset(atoms)
+
+    def reset(self, seed: int | None = None) -> State:
+        self.at = "c1"
+        return self.labels()
+
+    def local_actions(self) -> list[GroundAction]:
+        return [GroundAction("Step", (self.at, b)) for a, b in sorted(self.adj) if a == self.at]
+
+    def all_actions(self) -> list[GroundAction]:
+        return self.universe.groundings(self.universe.signature.operators[0])
+
+    def execute(self, action: GroundAction) -> ExecutionResult:
+        x, y = action.args
+        if self.at == x and (x, y) in self.adj:
+            r = self.rng.random()
+            if r < self.move:
+                self.at = y
+                return ExecutionResult(self.labels(), True, 1.0)
+            if r < self.move + self.lose:
+                self.at = None
+                return ExecutionResult(self.labels(), True, 1.0)
+        return ExecutionResult(self.labels(), False, 1.0)
+
+
+def rollouts(world: Corridor, automaton: Automaton, result: VIResult, runs: int,
+             horizon: int) -> tuple[float, float]:
+    """Execute the policy in the real world; success rate and mean cost until absorption."""
+    successes, total = 0, 0.0
+    for _ in range(runs):
+        state = world.reset()
+        q = automaton.step(automaton.initial, frozenset(state))
+        for _ in range(horizon):
+            if q in automaton.accepting:
+                successes += 1
+                break
+            action = result.policy.get((q, state))
+            if action is None:  # the task has failed: no policy from here
+                break
+            outcome = world.execute(action)
+            total += outcome.cost
+            state = outcome.state
+            q = automaton.step(q, frozenset(state))
+        else:
+            successes += q in automaton.accepting
+    return successes / runs, total / runs
+
+
+def within(estimate: float, expected: float, sd: float, runs: int, slack: float) -> bool:
+    """Four standard errors, plus ``slack`` for the learned probabilities' own error."""
+    return abs(estimate - expected) <= 4 * sd / math.sqrt(runs) + slack
+
+
+def test_slippery_policy_costs_what_value_iteration_says() -> None:
+    world = Corridor(move=0.8, seed=1)
+    model = learn_model(collect_dataset(world, 40, 100, seed=1), progress=False)
+    automaton = ltl_to_automaton(parse_formula("F(At(c5) & F At(c1))", world.universe))
+    result = value_iteration(model, world.universe, world.reset(), automaton)
+    assert result.solved and result.success_probability == 1.0, result.message
+    (rule,) = model.operators
+    p = rule.outcomes[0].probability
+    assert result.value == pytest.approx(8 / p, rel=1e-6)  # 8 steps, each retried until it works
+    assert result.plan is not None and len(result.plan) == 8
+    runs, horizon = 2000, 200
+    rate, cost = rollouts(Corridor(move=0.8, seed=7), automaton, result, runs, horizon)
+    assert rate == 1.0
+    sd = math.sqrt(8 * (1 - 0.8)) / 0.8  # eight geometric waits
+    assert within(cost, result.value, sd, runs, slack=0.05 * result.value), (cost, result.value)
+    assert result.success_within(horizon) == pytest.approx(1.0, abs=1e-9)
+
+
+def test_risky_policy_succeeds_as_often_as_computed() -> None:
+    world = Corridor(move=0.7, lose=0.1, seed=1)
+    model = learn_model(collect_dataset(world, 60, 60, seed=1), progress=False)
+    (rule,) = model.operators
+    assert len(rule.outcomes) == 2  # moving and getting lost are one stochastic rule
+    automaton = ltl_to_automaton(parse_formula("F At(c5)", world.universe))
+    result = value_iteration(model, world.universe, world.reset(), automaton)
+    assert result.solved, result.message
+    p_move, p_lose = sorted((o.probability for o in rule.outcomes), reverse=True)
+    assert result.success_probability == pytest.approx((p_move / (p_move + p_lose)) ** 4,
+                                                       abs=1e-6)
+    assert 0.4 < result.success_probability < 0.8
+    runs, horizon = 3000, 60
+    bounded = result.success_within(horizon)
+    assert bounded == pytest.approx(result.success_probability, abs=1e-6)
+    rate, cost = rollouts(Corridor(move=0.7, lose=0.1, seed=11), automaton, result, runs,
+                          horizon)
+    sd = math.sqrt(bounded * (1 - bounded))
+    assert within(rate, bounded, sd, runs, slack=0.03), (rate, bounded)
+    assert within(cost, result.value, 3.0, runs, slack=0.1 * result.value), (cost, result.value)
+
+
+def test_stochastic_models_refuse_zero_costs() -> None:
+    world = Corridor(move=0.8, seed=1)
+    model = learn_model(collect_dataset(world, 20, 50, seed=1), progress=False)
+    automaton = ltl_to_automaton(parse_formula("F At(c3)", world.universe))
+    with pytest.raises(ValueError, match="positive action costs"):
+        value_iteration(model, world.universe, world.reset(), automaton, costs=lambda a: 0.0)
+
+
+# ----------------------------------------------------------------- the unified-planning engine
+
+
+def test_engine_solves_the_compiled_product_optimally(room_model: LearnedModel) -> None:
+    world, init = counterexample()
+    automaton = automaton_for(COUNTER, world)
+    bfs = shortest_plan(room_model, world.universe, init, automaton)
+    assert bfs.plan is not None
+    product = compile_product(room_model, world.universe, init, automaton)
+    assert ValueIterationPlanner.supports(product.problem.kind)
+    with OneshotPlanner(name="ltl2pddl-vi") as planner:
+        result = planner.solve(product.problem, timeout=30)
+    assert result.status == Status.SOLVED_OPTIMALLY
+    ok, reason = validate_plan(product.problem, result.plan)
+    assert ok, reason
+    assert len(result.plan.actions) == 2 * len(bfs.plan)  # a sync action after every move
+    plan = plan_to_ground_actions(product.exported, result.plan)
+    assert len(plan) == len(bfs.plan)
+    assert replay(room_model, world.universe, init, automaton, plan).accepted
+
+
+def test_engine_reads_the_product_back_from_pddl(room_model: LearnedModel) -> None:
+    """What ``planning.solve`` would hand it: the product as PDDL text, parsed again."""
+    world, init = counterexample()
+    automaton = automaton_for(COUNTER, world)
+    product = compile_product(room_model, world.universe, init, automaton)
+    writer = PDDLWriter(product.problem)
+    problem = PDDLReader().parse_problem_string(writer.get_domain(), writer.get_problem())
+    with OneshotPlanner(name="ltl2pddl-vi") as planner:
+        result = planner.solve(problem, timeout=30)
+    assert result.status == Status.SOLVED_OPTIMALLY
+    assert validate_plan(problem, result.plan)[0]
+    assert int(result.metrics["plan_cost"]) == len(result.plan.actions)
+
+
+def test_engine_proves_unsolvable_and_reports_the_state_limit(room_model: LearnedModel) -> None:
+    world, init = counterexample()
+    automaton = automaton_for(AVOID_KEY, world, semantics="ltlf")
+    product = compile_product(room_model, world.universe, init, automaton)
+    with OneshotPlanner(name="ltl2pddl-vi") as planner:
+        assert planner.solve(product.problem).status == Status.UNSOLVABLE_PROVEN
+    automaton = automaton_for(COUNTER, world)
+    product = compile_product(room_model, world.universe, init, automaton)
+    with OneshotPlanner(name="ltl2pddl-vi", params={"state_limit": 40}) as planner:
+        result = planner.solve(product.problem)
+    assert result.status == Status.MEMOUT and result.plan is None
+    assert "state_limit=40" in result.log_messages[0].message
+    with OneshotPlanner(name="ltl2pddl-vi") as planner:
+        assert planner.solve(product.problem, timeout=0.0).status == Status.TIMEOUT
+
+
+COST_DOMAIN = """
+(define (domain costs)
+ (:requirements :strips :typing :negative-preconditions :disjunctive-preconditions :equality
+  :existential-preconditions :universal-preconditions :conditional-effects :action-costs)
+ (:types node)
+ (:predicates (at ?n - node) (edge ?a ?b - node) (seen ?n - node) (flag))
+ (:functions (total-cost) - number)
+ (:action toggle :parameters ()
+  :precondition (and)
+  :effect (and (when (flag) (not (flag))) (when (not (flag)) (flag)) (increase (total-cost) 0)))
+ (:action walk :parameters (?a ?b - node)
+  :precondition (and (at ?a) (or (edge ?a ?b) (edge ?b ?a)) (not (= ?a ?b)))
+  :effect (and (not (at ?a)) (at ?b) (when (not (seen ?b)) (seen ?b)) (increase (total-cost) 1)))
+ (:action leap :parameters (?a ?b - node)
+  :precondition (and (at ?a) (exists (?c - node) (and (edge ?a ?c) (edge ?c ?b))))
+  :effect (and (not (at ?a)) (at ?b) (seen ?b) (increase (total-cost) 5)))
+)
+"""
+COST_PROBLEM = """
+(define (problem costs-1) (:domain costs)
+ (:objects n1 n2 n3 n4 n5 - node)
+ (:init (at n1) (seen n1) (edge n1 n2) (edge n2 n3) (edge n3 n4) (edge n4 n5)
+        (= (total-cost) 0))
+ (:goal (and (at n5) (forall (?n - node) (or (seen ?n) (= ?n n3)))))
+ (:metric minimize (total-cost)))
+"""
+
+
+def test_engine_minimises_action_costs_not_length() -> None:
+    """Two leaps (cost 10) would do in 2 steps but skip n2 and n4; four walks cost 4, and the
+    zero-cost toggle makes cost ties that must not trap the plan in a loop."""
+    problem = PDDLReader().parse_problem_string(COST_DOMAIN, COST_PROBLEM)
+    assert ValueIterationPlanner.supports(problem.kind)
+    with OneshotPlanner(name="ltl2pddl-vi") as planner:
+        result = planner.solve(problem)
+    assert result.status == Status.SOLVED_OPTIMALLY
+    assert validate_plan(problem, result.plan)[0]
+    assert result.metrics["plan_cost"] == "4"
+    assert [a.action.name for a in result.plan.actions] == ["walk"] * 4
+
+
+def test_engine_runs_in_the_planning_worker(room_model: LearnedModel) -> None:
+    """``engine_worker.run`` answers for our engine once it is registered in its process, which
+    is all ``planning.solve`` needs besides the ENGINES entry."""
+    from ltl2pddl.engine_worker import run
+
+    world, init = counterexample()
+    product = compile_product(room_model, world.universe, init, automaton_for(COUNTER, world))
+    writer = PDDLWriter(product.problem)
+    reply = run({"domain": writer.get_domain(), "problem": writer.get_problem(),
+                 "engine": "ltl2pddl-vi", "timeout": 30})
+    assert reply["status"] == "solved" and reply["optimal"] and reply["compilations"] == []
+    assert len(reply["plan"]) == 16
+
+
+def test_engine_module_stays_out_of_the_core_import() -> None:
+    code = "import sys, ltl2pddl, ltl2pddl.vi; print('ltl2pddl.vi_engine' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout
+    assert out.strip() == "False"
