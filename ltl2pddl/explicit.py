@@ -48,7 +48,8 @@ def successors(
                     continue
                 seen.add(action)
                 out.append((action, model.predict(state, action, universe)))
-    return out
+    # bindings come from hashed sets; sorting makes the search the same in every run
+    return sorted(out, key=lambda pair: pair[0])
 
 
 def shortest_plan(
