@@ -6,8 +6,8 @@ Three families, each seeded, with the same operators at every size:
   instruction over four rooms (the lifted Room rules learned once apply to any grid);
 * ``blocks``: 3 to 20 blocks in random towers (symbolic, no physics), an instruction
   that builds a tower of up to four blocks in order;
-* ``formula``: the 4x4 Room with instructions of growing length — sequential over 2-8
-  rooms, OR of sequences, and the recursive family.
+* ``sequential``, ``or_sequential``, ``recursive``: the 4x4 Room with instructions
+  of growing length — sequential over 2-8 rooms, and three of each other family.
 
 Every engine runs in its own process with the same time and memory limit
 (``planning.solve``). A record says whether it solved the instance, in how long, at
@@ -146,11 +146,11 @@ def formula_instances(model: LearnedModel, lengths: Iterable[int] = FORMULA_LENG
     out = []
     for k in lengths:
         rng = random.Random(seed * 1000 + k)
-        out.append(Instance("formula", k, f"sequential {k}", model, world.universe, init,
+        out.append(Instance("sequential", k, f"sequential {k}", model, world.universe, init,
                             _sequence(rng.sample(rooms, k))))
     for family in ("or_sequential", "recursive"):
         for i, task in enumerate(sample_tasks(family, rooms, 3, seed=seed)):
-            out.append(Instance("formula", len(task.formula.atoms()), f"{family} #{i + 1}",
+            out.append(Instance(family, len(task.formula.atoms()), f"{family} #{i + 1}",
                                 model, world.universe, init, task.text))
     return out
 
@@ -241,7 +241,8 @@ def plot(records: Sequence[Record], path: str | Path) -> Path:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    families = list(dict.fromkeys(r.family for r in records))
+    families = [f for f in dict.fromkeys(r.family for r in records)
+                if len({r.size for r in records if r.family == f}) >= 3]
     engines = list(dict.fromkeys(r.engine for r in records))
     fig, axes = plt.subplots(1, len(families), figsize=(5 * len(families), 4), squeeze=False)
     for ax, family in zip(axes[0], families, strict=True):
@@ -252,7 +253,8 @@ def plot(records: Sequence[Record], path: str | Path) -> Path:
                 ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=engine)
         ax.set_yscale("log")
         ax.set_title(family)
-        ax.set_xlabel({"room": "rooms", "blocks": "blocks"}.get(family, "atoms in formula"))
+        ax.set_xlabel({"room": "rooms in the grid", "blocks": "blocks"}.get(
+            family, "atoms in the formula (4x4 Room)"))
         ax.set_ylabel("wall time (s), solved only")
         ax.grid(True, which="both", alpha=0.3)
     axes[0][0].legend(fontsize=8)

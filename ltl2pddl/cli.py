@@ -137,6 +137,51 @@ def _solve(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench(args: argparse.Namespace) -> int:
+    if args.what == "learning":
+        import runpy
+
+        sys.argv = ["bench_learning"]
+        runpy.run_path(str(_examples() / "bench_learning.py"), run_name="__main__")
+        return 0
+    from ltl2pddl import benchmarks as bench
+
+    out = Path(args.out)
+    targets = [out / n for n in ("planners.csv", "planners.md", "planners.png")]
+    existing = [t.name for t in targets if t.exists()]
+    if existing and not args.force:
+        raise RefusingToOverwrite(f"{out} already holds {', '.join(existing)}; pass --force")
+    print("learning the Room and blocks rules once (lifted: they hold at every size)")
+    room, blocks = bench.learned_room_model(args.seed), bench.learned_blocks_model(args.seed)
+    quick = args.quick
+    instances = (
+        bench.room_instances(room, (3, 4, 5) if quick else bench.ROOM_SIZES, args.seed)
+        + bench.blocks_instances(blocks, (3, 5, 8) if quick else bench.BLOCK_COUNTS, args.seed)
+        + bench.formula_instances(room, (2, 4) if quick else bench.FORMULA_LENGTHS, args.seed)
+    )
+    engines = args.engines
+    print(f"{len(instances)} instances x {len(engines)} engines, {args.timeout:g} s and "
+          f"{args.memory_mb} MB each")
+
+    def show(r: bench.Record) -> None:
+        detail = f"len {r.length}" if r.status == "solved" else r.message[:60]
+        print(f"  {r.instance:<28} {r.engine:<18} {r.status:<10} {r.seconds:6.1f} s  {detail}",
+              flush=True)
+
+    records = bench.run_comparison(instances, engines, args.timeout, args.memory_mb, show)
+    bench.write_csv(records, targets[0])
+    atomic_write_text(targets[1], bench.markdown_table(records) + "\n", overwrite=True)
+    bench.plot(records, targets[2])
+    print("\n" + bench.markdown_table(records))
+    print(f"\nwrote {', '.join(str(t) for t in targets)}")
+    invalid = [r for r in records if r.status == "solved" and not r.valid]
+    return 1 if invalid else 0
+
+
+def _examples() -> Path:
+    return Path(__file__).resolve().parent.parent / "examples"
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="ltl2pddl",
@@ -186,6 +231,19 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--execute", action="store_true",
                        help="run the plan in the world and check the formula on its labels")
     solve.set_defaults(func=_solve)
+
+    bench = sub.add_parser("bench", help="benchmarks: planners on growing instances, learning")
+    bench.add_argument("what", choices=("planners", "learning"))
+    bench.add_argument("--engines", nargs="*",
+                       default=["fast-downward", "fast-downward-opt", "symk-opt", "enhsp",
+                                "pyperplan", "ltl2pddl-vi"])
+    bench.add_argument("--timeout", type=float, default=60.0)
+    bench.add_argument("--memory-mb", type=int, default=4096)
+    bench.add_argument("--seed", type=int, default=0)
+    bench.add_argument("--quick", action="store_true", help="small sizes only")
+    bench.add_argument("--out", default="out/bench")
+    bench.add_argument("--force", action="store_true")
+    bench.set_defaults(func=_bench)
     return parser
 
 
