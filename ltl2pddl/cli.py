@@ -114,10 +114,10 @@ def _solve(args: argparse.Namespace) -> int:
         raise RuntimeError(f"the plan does not satisfy the formula in the model: {check.failure}")
     print(f"{args.planner}: plan of {len(plan)} operators in {result.seconds:.1f} s, "
           f"validated by UP's PlanValidator and by replay through the automaton")
-    print(f"   start            automaton q{check.automaton_states[0]}")
+    print(f"   {'start':<20} automaton q{check.automaton_states[0]}")
     for step, (action, q) in enumerate(zip(plan, check.automaton_states[1:], strict=True), 1):
         accept = "  (accepting)" if q in automaton.accepting else ""
-        print(f"{step:3d}. {str(action):<16} automaton q{q}{accept}")
+        print(f"{step:3d}. {str(action):<20} automaton q{q}{accept}")
     if out is not None:
         text = "".join(f"({a.operator} {' '.join(a.args)})\n" for a in plan)
         atomic_write_text(out / "plan.txt", text, overwrite=args.force)

@@ -52,6 +52,24 @@ def _room_goal(state: State) -> list[Atom]:
     return [Atom("Visited", (behind[0],))]
 
 
+def _blocks_world(layout: str | None) -> SymbolicWorld:
+    from skills.blocks import BlocksWorld
+
+    if layout is not None and not layout.isdigit():
+        raise ValueError(f"blocks layouts are block counts (e.g. --layout 5), got {layout!r}")
+    return BlocksWorld(int(layout) if layout else 4)
+
+
+def _blocks_goal(state: State) -> list[Atom]:
+    blocks = sorted({a.args[0] for a in state if a.predicate in ("OnTable", "On", "Holding")})
+    on = {a.args for a in state if a.predicate == "On"}
+    for low in blocks:
+        for high in blocks:
+            if high != low and (high, low) not in on:
+                return [Atom("On", (high, low))]
+    raise ValueError("no stacking goal left to choose; give one with --goal")
+
+
 DOMAINS: dict[str, DomainSpec] = {
     "room": DomainSpec(
         "room",
@@ -59,6 +77,13 @@ DOMAINS: dict[str, DomainSpec] = {
         _room_world,
         _room_goal,
         50,
+    ),
+    "blocks": DomainSpec(
+        "blocks",
+        "symbolic block stacking (Pick, Place, PutOnTable); --layout is the block count",
+        _blocks_world,
+        _blocks_goal,
+        100,
     ),
 }
 
