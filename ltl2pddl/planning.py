@@ -119,7 +119,8 @@ def solve(
         "timeout": timeout,
     }
     started = time.perf_counter()
-    reply = _run_worker(request, timeout + WORKER_GRACE_SECONDS, memory_mb)
+    reply = _run_worker(request, timeout + WORKER_GRACE_SECONDS, memory_mb,
+                        java=planner in JAVA_ENGINES)
     seconds = time.perf_counter() - started
     status = reply["status"]
     log = reply.get("log", "")
@@ -149,20 +150,33 @@ def solve(
 WORKER_GRACE_SECONDS = 15.0
 
 
-def _run_worker(request: dict[str, Any], hard_limit: float, memory_mb: int | None) -> Any:
-    def limits() -> None:
-        if memory_mb is not None:
-            import resource
+JAVA_ENGINES = frozenset({"enhsp"})
 
-            cap = memory_mb * 1024 * 1024
-            resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
+
+def _run_worker(
+    request: dict[str, Any], hard_limit: float, memory_mb: int | None, java: bool = False
+) -> Any:
+    """Run the worker under the limits. A Java engine gets its memory limit as a JVM
+    heap limit instead: the JVM reserves far more address space than it uses, so an
+    address-space limit that is fair to the others makes it fail at start-up."""
+
+    def limits() -> None:
+        import resource
+
+        cap = memory_mb * 1024 * 1024  # type: ignore[operator]
+        resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
+
+    extra_env = {}
+    if java and memory_mb is not None:
+        extra_env["JAVA_TOOL_OPTIONS"] = f"-Xmx{max(256, memory_mb - 512)}m"
 
     # Each engine gets its own working directory: some UP engines (Fast Downward's
     # plan files, for one) write fixed file names into the current directory, so two
     # runs side by side would read each other's plans.
     workdir = tempfile.mkdtemp(prefix="ltl2pddl-engine-")
     try:
-        return _run_in(workdir, request, hard_limit, limits if memory_mb is not None else None)
+        use_rlimit = memory_mb is not None and not java
+        return _run_in(workdir, request, hard_limit, limits if use_rlimit else None, extra_env)
     finally:
         shutil.rmtree(workdir, ignore_errors=True)
 
@@ -172,8 +186,9 @@ def _run_in(
     request: dict[str, Any],
     hard_limit: float,
     limits: Callable[[], None] | None,
+    extra_env: dict[str, str],
 ) -> Any:
-    env = dict(os.environ)
+    env = dict(os.environ, **extra_env)
     package_root = str(Path(__file__).resolve().parent.parent)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
     proc = subprocess.Popen(
