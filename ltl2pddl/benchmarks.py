@@ -274,3 +274,68 @@ def summary(records: Sequence[Record], limit: float = 60.0) -> dict[str, Any]:
             key = (r.family, r.engine)
             out[f"{key[0]}/{key[1]}"] = max(out.get(f"{key[0]}/{key[1]}", 0), r.size)
     return out
+
+
+@dataclass(frozen=True)
+class RouteRecord:
+    instance: str
+    route: str  # "product" | "pddl3"
+    compile_seconds: float
+    actions: int
+    fluents: int
+    engine: str
+    status: str
+    plan_seconds: float
+    length: int | None
+
+
+def compare_routes(
+    instances: Sequence[Instance], engine: str = "fast-downward-opt", timeout: float = 60.0,
+    memory_mb: int | None = 4096, progress: Callable[[RouteRecord], None] | None = None,
+) -> list[RouteRecord]:
+    """Our product against UP's PDDL3 route, on the instances PDDL3 expresses exactly."""
+    import time
+
+    from ltl2pddl.ltl import ltl_to_automaton, parse_formula
+    from ltl2pddl.pddl3 import NotExpressible, pddl3_problem
+    from ltl2pddl.pddl_export import plan_to_ground_actions
+    from ltl2pddl.planning import solve
+    from ltl2pddl.product import compile_product
+
+    records = []
+    for inst in instances:
+        formula = parse_formula(inst.formula, inst.universe)
+        try:
+            route3 = pddl3_problem(inst.model, inst.universe, inst.init, formula)
+        except NotExpressible:
+            continue
+        started = time.perf_counter()
+        product = compile_product(inst.model, inst.universe, inst.init,
+                                  ltl_to_automaton(formula))
+        product_seconds = time.perf_counter() - started
+        result = solve(product.problem, engine, timeout=timeout, memory_mb=memory_mb)
+        length = (len(plan_to_ground_actions(product.exported, result.plan))
+                  if result.solved else None)
+        rows = [RouteRecord(inst.label, "product", product_seconds,
+                            len(product.problem.actions), len(product.problem.fluents),
+                            engine, result.status, result.seconds, length)]
+        result3 = solve(route3.compiled, engine, timeout=timeout, memory_mb=memory_mb)
+        actions, fluents = route3.size
+        rows.append(RouteRecord(inst.label, "pddl3", route3.compile_seconds, actions, fluents,
+                                engine, result3.status, result3.seconds,
+                                len(result3.plan.actions) if result3.solved else None))
+        for row in rows:
+            records.append(row)
+            if progress is not None:
+                progress(row)
+    return records
+
+
+def routes_table(records: Sequence[RouteRecord]) -> str:
+    lines = ["| instance | route | compile (s) | actions | fluents | planner | status | "
+             "plan (s) | length |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in records:
+        lines.append(f"| {r.instance} | {r.route} | {r.compile_seconds:.2f} | {r.actions} | "
+                     f"{r.fluents} | {r.engine} | {r.status} | {r.plan_seconds:.1f} | "
+                     f"{'' if r.length is None else r.length} |")
+    return "\n".join(lines)

@@ -63,6 +63,8 @@ def _learn(args: argparse.Namespace) -> int:
 
 
 SOLVE_OUTPUTS = ("domain.pddl", "problem.pddl", "plan.txt")
+BENCH_ENGINES = ("fast-downward", "fast-downward-opt", "symk-opt", "enhsp", "pyperplan",
+                 "ltl2pddl-vi")
 
 
 def _solve(args: argparse.Namespace) -> int:
@@ -146,6 +148,8 @@ def _bench(args: argparse.Namespace) -> int:
         return 0
     from ltl2pddl import benchmarks as bench
 
+    if args.what == "routes":
+        return _bench_routes(args)
     out = Path(args.out)
     targets = [out / n for n in ("planners.csv", "planners.md", "planners.png")]
     existing = [t.name for t in targets if t.exists()]
@@ -159,7 +163,7 @@ def _bench(args: argparse.Namespace) -> int:
         + bench.blocks_instances(blocks, (3, 5, 8) if quick else bench.BLOCK_COUNTS, args.seed)
         + bench.formula_instances(room, (2, 4) if quick else bench.FORMULA_LENGTHS, args.seed)
     )
-    engines = args.engines
+    engines = args.engines or list(BENCH_ENGINES)
     print(f"{len(instances)} instances x {len(engines)} engines, {args.timeout:g} s and "
           f"{args.memory_mb} MB each")
 
@@ -176,6 +180,31 @@ def _bench(args: argparse.Namespace) -> int:
     print(f"\nwrote {', '.join(str(t) for t in targets)}")
     invalid = [r for r in records if r.status == "solved" and not r.valid]
     return 1 if invalid else 0
+
+
+def _bench_routes(args: argparse.Namespace) -> int:
+    from ltl2pddl import benchmarks as bench
+
+    target = Path(args.out) / "routes.md"
+    if target.exists() and not args.force:
+        raise RefusingToOverwrite(f"{target} already exists; pass --force")
+    room = bench.learned_room_model(args.seed)
+    sizes = (3, 4, 5) if args.quick else (3, 4, 5, 6)
+    lengths = (2, 3) if args.quick else (2, 3, 4, 5)
+    instances = (bench.room_instances(room, sizes, args.seed)
+                 + [i for i in bench.formula_instances(room, lengths, args.seed)
+                    if i.family == "sequential"])
+    engine = args.engines[0] if args.engines else "fast-downward-opt"
+    records = bench.compare_routes(
+        instances, engine, args.timeout, args.memory_mb,
+        lambda r: print(f"  {r.instance:<24} {r.route:<8} compile {r.compile_seconds:5.2f} s, "
+                        f"{r.actions:5d} actions, {r.status} in {r.plan_seconds:.1f} s",
+                        flush=True),
+    )
+    table = bench.routes_table(records)
+    atomic_write_text(target, table + "\n", overwrite=True)
+    print("\n" + table + f"\n\nwrote {target}")
+    return 0
 
 
 def _examples() -> Path:
@@ -233,10 +262,11 @@ def build_parser() -> argparse.ArgumentParser:
     solve.set_defaults(func=_solve)
 
     bench = sub.add_parser("bench", help="benchmarks: planners on growing instances, learning")
-    bench.add_argument("what", choices=("planners", "learning"))
-    bench.add_argument("--engines", nargs="*",
-                       default=["fast-downward", "fast-downward-opt", "symk-opt", "enhsp",
-                                "pyperplan", "ltl2pddl-vi"])
+    bench.add_argument("what", choices=("planners", "routes", "learning"),
+                       help="planners: every engine on growing instances; routes: our product "
+                       "against UP's PDDL3 trajectory constraints; learning: learner figures")
+    bench.add_argument("--engines", nargs="*", default=None,
+                       help="planners: all six by default; routes: fast-downward-opt")
     bench.add_argument("--timeout", type=float, default=60.0)
     bench.add_argument("--memory-mb", type=int, default=4096)
     bench.add_argument("--seed", type=int, default=0)
