@@ -1,0 +1,144 @@
+"""Value iteration with a stochastic model, beside the determinised PDDL route.
+
+    python examples/stochastic_vi.py [--slip 0.2] [--runs 500]
+
+Room doors "slip": a FromTo that could succeed fails with probability ``--slip``
+(the agent is put back, as for any failed operator). The learner estimates the
+success probability of each rule from the data; value iteration plans over the
+product MDP and returns a policy. We then run that policy in the slippery world
+many times and compare its simulated success rate and mean number of operators with
+the values VI computed. Beside it: the determinised route (most likely outcome per
+rule, exported to PDDL, Fast Downward), executed open-loop and with replanning after
+every surprise.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import random
+import statistics
+import sys
+
+from learners import learn_model
+from ltl2pddl.collect import collect_dataset
+from ltl2pddl.ltl import Automaton, ltl_to_automaton, parse_formula
+from ltl2pddl.model import LearnedModel
+from ltl2pddl.pddl_export import plan_to_ground_actions
+from ltl2pddl.planning import solve
+from ltl2pddl.product import compile_product
+from ltl2pddl.symbolic import GroundAction, State
+from ltl2pddl.vi import value_iteration
+from ltl2pddl.world import ExecutionResult
+from skills.room import RoomLayout, RoomWorld
+
+FORMULA = "F(Visited(r3) & F(Visited(r2) & F(Visited(r1) & F Visited(r4))))"
+
+
+class SlipperyRoomWorld(RoomWorld):
+    """Room whose operators fail at random even when they could work."""
+
+    def __init__(self, slip: float, seed: int, layout: RoomLayout | None = None) -> None:
+        super().__init__(layout)
+        self.slip, self.rng = slip, random.Random(seed)
+
+    def execute(self, action: GroundAction) -> ExecutionResult:
+        snapshot = self.env.get_snapshot()
+        result = super().execute(action)
+        if result.success and self.rng.random() < self.slip:
+            self.env.set_snapshot(snapshot)
+            return ExecutionResult(self.labels(), False, result.cost)
+        return result
+
+
+def replanning_run(model: LearnedModel, world: SlipperyRoomWorld, horizon: int) -> int | None:
+    """Follow FD's plan on the determinised product, replanning after each surprise."""
+    state = world.reset(seed=0)
+    automaton = ltl_to_automaton(parse_formula(FORMULA, world.universe))
+    q = automaton.step(automaton.initial, frozenset(state))
+    steps = 0
+    while steps < horizon:
+        product = compile_product(model, world.universe, state, _continue_from(automaton, q))
+        result = solve(product.problem, "fast-downward", timeout=30)
+        if not result.solved:
+            return None
+        for action in plan_to_ground_actions(product.exported, result.plan):
+            expected = model.predict(state, action, world.universe)
+            state = world.execute(action).state
+            steps += 1
+            q = automaton.step(q, frozenset(state))
+            if q in automaton.accepting:
+                return steps
+            if state != expected or steps >= horizon:
+                break
+    return None
+
+
+def _continue_from(automaton: Automaton, q: int) -> Automaton:
+    """The same automaton started in ``q``: after a surprise, plan from where we are.
+
+    The compilation reads the current label once more from ``q``; the instruction has
+    no X, so reading a label twice changes nothing it can tell.
+    """
+    return dataclasses.replace(automaton, initial=q)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--slip", type=float, default=0.2)
+    parser.add_argument("--runs", type=int, default=500)
+    parser.add_argument("--horizon", type=int, default=60)
+    args = parser.parse_args(argv)
+    layout = RoomLayout.named("counterexample")
+
+    data = collect_dataset(SlipperyRoomWorld(args.slip, 1), 50, 100, seed=0)
+    model = learn_model(data, seed=0, progress=False)
+    print(f"learned from {len(data)} slippery transitions (slip = {args.slip}):")
+    for line in model.format_rules().splitlines():
+        print("   " + line)
+
+    world = SlipperyRoomWorld(args.slip, 2, layout)
+    init: State = world.reset(seed=0)
+    automaton = ltl_to_automaton(parse_formula(FORMULA, world.universe))
+    vi = value_iteration(model, world.universe, init, automaton)
+    print(f"\nvalue iteration: {vi.status}, {vi.expanded} product states, "
+          f"expected operators {vi.value:.2f}, P(success) {vi.success_probability:.3f}, "
+          f"P(success within {args.horizon}) {vi.success_within(args.horizon):.3f}")
+
+    lengths: list[int] = []
+    for _ in range(args.runs):
+        state = world.reset(seed=0)
+        q = automaton.step(automaton.initial, frozenset(state))
+        for step in range(1, args.horizon + 1):
+            action = vi.policy[(q, state)]
+            state = world.execute(action).state
+            q = automaton.step(q, frozenset(state))
+            if q in automaton.accepting:
+                lengths.append(step)
+                break
+    rate = len(lengths) / args.runs
+    print(f"VI policy, {args.runs} simulated runs: success {rate:.3f}, mean operators "
+          f"{statistics.mean(lengths):.2f} (computed {vi.value:.2f})")
+
+    product = compile_product(model, world.universe, init, automaton)
+    result = solve(product.problem, "fast-downward", timeout=60)
+    plan = plan_to_ground_actions(product.exported, result.plan)
+    open_loop = 0
+    for _ in range(args.runs):
+        state = world.reset(seed=0)
+        q = automaton.step(automaton.initial, frozenset(state))
+        for action in plan:
+            state = world.execute(action).state
+            q = automaton.step(q, frozenset(state))
+        open_loop += q in automaton.accepting
+    print(f"determinised PDDL + Fast Downward: plan of {len(plan)} operators; open-loop "
+          f"success {open_loop / args.runs:.3f} (expected {(1 - args.slip) ** len(plan):.3f})")
+    replans = [replanning_run(model, world, args.horizon) for _ in range(min(args.runs, 50))]
+    done = [r for r in replans if r is not None]
+    print(f"determinised PDDL with replanning after each surprise, {len(replans)} runs: "
+          f"success {len(done) / len(replans):.3f}, mean operators {statistics.mean(done):.2f}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
