@@ -142,8 +142,11 @@ def solve(
         "memout": f"out of memory ({memory_mb} MB)" if memory_mb else "state or memory limit",
     }
     message = messages.get(status, f"engine status {reply.get('engine_status', status)}")
-    if status in ("error", "memout") and log:
-        message += f": {log.strip().splitlines()[-1][:300]}"
+    last = log.strip().splitlines()[-1][:300] if log.strip() else ""
+    if status == "memout" and "state_limit" in last:
+        message = last  # the engine's own limit, not the process's memory
+    elif status in ("error", "memout") and last:
+        message += f": {last}"
     return PlanResult(planner, status, None, seconds, message, log, peak_mb=reply.get("peak_mb"))
 
 
