@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import random
 from pathlib import Path
 
 import pytest
@@ -15,12 +14,6 @@ from ltl2pddl.planning import solve, validate_plan
 from ltl2pddl.symbolic import (
     Atom,
     GroundAction,
-    Object,
-    OperatorSignature,
-    Predicate,
-    Signature,
-    State,
-    Universe,
 )
 from ltl2pddl.up_bridge import (
     goal_atoms_from_up,
@@ -30,8 +23,8 @@ from ltl2pddl.up_bridge import (
     universe_from_up,
     up_plan_from_ground_actions,
 )
-from ltl2pddl.world import ExecutionResult
 from skills.room import RoomWorld
+from tests.worlds import Corridor
 
 IPC = Path(__file__).resolve().parents[2] / "shared" / "benchmarks" / "ipc"
 
@@ -114,46 +107,8 @@ def test_ipc_domain_learned_from_traces_gives_valid_plans(domain: str) -> None:
         assert ok, f"{problem.name}: plan invalid on the original domain: {reason}"
 
 
-class SlipperyCorridor:
-    """A corridor whose Step operator fails at random (p=0.2) even when it could work."""
-
-    def __init__(self, seed: int = 0) -> None:
-        cells = [f"c{i}" for i in range(1, 6)]
-        sig = Signature(
-            "corridor",
-            predicates=(Predicate("At", ("cell",)), Predicate("Adj", ("cell", "cell"))),
-            operators=(OperatorSignature("Step", (("X", "cell"), ("Y", "cell"))),),
-            type_parents=(("object", None), ("cell", "object")),
-        )
-        self.universe = Universe(sig, tuple(Object(c, "cell") for c in cells))
-        pairs = list(zip(cells, cells[1:], strict=False))
-        self.adj = set(pairs) | {(b, a) for a, b in pairs}
-        self.rng = random.Random(seed)
-        self.at = "c1"
-
-    def labels(self) -> State:
-        return frozenset({Atom("At", (self.at,))} | {Atom("Adj", p) for p in self.adj})
-
-    def reset(self, seed: int | None = None) -> State:
-        self.at = "c1"
-        return self.labels()
-
-    def local_actions(self) -> list[GroundAction]:
-        return [GroundAction("Step", (self.at, b)) for a, b in sorted(self.adj) if a == self.at]
-
-    def all_actions(self) -> list[GroundAction]:
-        return self.universe.groundings(self.universe.signature.operators[0])
-
-    def execute(self, action: GroundAction) -> ExecutionResult:
-        x, y = action.args
-        if self.at == x and (x, y) in self.adj and self.rng.random() < 0.8:
-            self.at = y
-            return ExecutionResult(self.labels(), True, 1.0)
-        return ExecutionResult(self.labels(), False, 1.0)
-
-
 def test_stochastic_outcome_probability_is_estimated() -> None:
-    world = SlipperyCorridor(seed=1)
+    world = Corridor(move=0.8, seed=1)
     data = collect_dataset(world, trajectories=40, max_steps=100, seed=1)
     model = learn_model(data, progress=False)
     (rule,) = model.operators
