@@ -266,14 +266,61 @@ def plot(records: Sequence[Record], path: str | Path) -> Path:
     return target
 
 
-def summary(records: Sequence[Record], limit: float = 60.0) -> dict[str, Any]:
-    """Largest size each engine solves within ``limit`` seconds, per family."""
-    out: dict[str, Any] = {}
-    for r in records:
-        if r.status == "solved" and r.valid and r.seconds <= limit:
-            key = (r.family, r.engine)
-            out[f"{key[0]}/{key[1]}"] = max(out.get(f"{key[0]}/{key[1]}", 0), r.size)
+def read_csv(path: str | Path) -> list[Record]:
+    """Records written by ``write_csv``, for re-reading a finished comparison."""
+    out = []
+    with Path(path).open(newline="") as handle:
+        for row in csv.DictReader(handle):
+            out.append(Record(
+                family=row["family"], size=int(row["size"]), instance=row["instance"],
+                engine=row["engine"], status=row["status"], seconds=float(row["seconds"]),
+                peak_mb=float(row["peak_mb"]) if row["peak_mb"] else None,
+                length=int(row["length"]) if row["length"] else None,
+                cost=float(row["cost"]) if row["cost"] else None,
+                valid=row["valid"] == "True" if row["valid"] else None,
+                message=row["message"],
+            ))
     return out
+
+
+def reading(records: Sequence[Record], limit: float = 60.0,
+            fast: str = "fast-downward", slow: str = "ltl2pddl-vi") -> str:
+    """The short reading the README quotes: the largest instance each planner solves
+    within ``limit`` per family, where optimal planners agree, and the ratio of
+    ``fast``'s time to ``slow``'s at the largest size both solve."""
+    lines = []
+    families = list(dict.fromkeys(r.family for r in records if r.family in ("room", "blocks",
+                                                                         "sequential")))
+    engines = list(dict.fromkeys(r.engine for r in records))
+    ok = [r for r in records if r.status == "solved" and r.valid and r.seconds <= limit]
+    for family in families:
+        best = {e: max((r.size for r in ok if r.family == family and r.engine == e),
+                       default=None) for e in engines}
+        unit = {"room": "rooms", "blocks": "blocks"}.get(family, "atoms")
+        parts = [f"{e} {b} {unit}" if b is not None else f"{e} none" for e, b in best.items()]
+        lines.append(f"- {family}: largest solved within {limit:g} s: " + ", ".join(parts))
+        both = sorted({r.size for r in ok if r.family == family and r.engine == fast}
+                      & {r.size for r in ok if r.family == family and r.engine == slow})
+        if both:
+            size = both[-1]
+            t_fast = next(r.seconds for r in ok if (r.family, r.size, r.engine)
+                          == (family, size, fast))
+            t_slow = next(r.seconds for r in ok if (r.family, r.size, r.engine)
+                          == (family, size, slow))
+            lines.append(f"  at {size} {unit}, the largest both solve, {fast} takes "
+                         f"{t_fast:.1f} s and {slow} {t_slow:.1f} s: ratio "
+                         f"{t_fast / t_slow:.2f}")
+    optimal = [r for r in records if r.status == "solved" and r.engine in
+               ("fast-downward-opt", "symk-opt", "ltl2pddl-vi")]
+    by_instance: dict[tuple[str, str], set[int | None]] = {}
+    for r in optimal:
+        by_instance.setdefault((r.family, r.instance), set()).add(r.length)
+    disagree = [k for k, v in by_instance.items() if len(v) > 1]
+    invalid = [r for r in records if r.status == "solved" and not r.valid]
+    lines.append(f"- optimal planners (fast-downward-opt, symk-opt, ltl2pddl-vi) agree on the "
+                 f"plan length on {len(by_instance) - len(disagree)} of {len(by_instance)} "
+                 f"instances solved by at least one of them; invalid plans: {len(invalid)}")
+    return "\n".join(lines)
 
 
 @dataclass(frozen=True)

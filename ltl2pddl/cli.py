@@ -177,6 +177,7 @@ def _bench(args: argparse.Namespace) -> int:
     atomic_write_text(targets[1], bench.markdown_table(records) + "\n", overwrite=True)
     bench.plot(records, targets[2])
     print("\n" + bench.markdown_table(records))
+    print("\n" + bench.reading(records, args.timeout))
     print(f"\nwrote {', '.join(str(t) for t in targets)}")
     invalid = [r for r in records if r.status == "solved" and not r.valid]
     return 1 if invalid else 0
