@@ -15,6 +15,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -87,8 +88,12 @@ def validate_plan(problem: Any, plan: Any) -> tuple[bool, str]:
     from unified_planning.engines import ValidationResultStatus
     from unified_planning.shortcuts import PlanValidator
 
-    with PlanValidator(name="sequential_plan_validator") as validator:
-        result = validator.validate(problem, plan)
+    with warnings.catch_warnings():
+        # UP warns that it "cannot establish" support for kinds its validator handles
+        # fine (e.g. the PDDL3 route's compiled problems); the verdict is what counts.
+        warnings.simplefilter("ignore", UserWarning)
+        with PlanValidator(name="sequential_plan_validator") as validator:
+            result = validator.validate(problem, plan)
     ok = result.status == ValidationResultStatus.VALID
     return ok, "" if ok else str(getattr(result, "reason", result.status))
 
