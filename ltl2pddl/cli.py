@@ -248,7 +248,8 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--formula", required=True,
                        help="LTL over the domain's atoms, e.g. 'F(Visited(r3) & F Visited(r4))'")
     solve.add_argument("--planner", default="fast-downward",
-                       help="fast-downward, fast-downward-opt, symk-opt, enhsp or pyperplan")
+                       help="fast-downward (default), fast-downward-opt, symk-opt, enhsp, "
+                       "pyperplan or ltl2pddl-vi (value iteration)")
     solve.add_argument("--semantics", choices=("cosafe", "ltlf"), default="cosafe",
                        help="co-safe LTL (default: a satisfying finite prefix) or LTLf "
                        "(finite traces, so G constraints hold along the whole plan)")
