@@ -19,7 +19,6 @@ from learners.effects import (
     EffectCluster,
     Sample,
     distinct_samples,
-    explaining_bindings,
     fresh_name,
     state_indexes,
 )
@@ -257,4 +256,4 @@ def _estimate_outcomes(
     return out
 
 
-__all__ = ["METHODS", "ClusterReport", "explaining_bindings", "learn_model", "make_learner"]
+__all__ = ["METHODS", "ClusterReport", "learn_model", "make_learner"]
