@@ -30,6 +30,7 @@ from typing import Any, Protocol
 from unified_planning.shortcuts import And, BoolType, Fluent, InstantaneousAction, Not
 
 from ltl2pddl.model import LearnedModel
+from ltl2pddl.operators import StateIndex
 from ltl2pddl.pddl_export import ExportedProblem, build_export, finish_export
 from ltl2pddl.symbolic import Atom, GroundAction, State, Universe
 
@@ -185,8 +186,6 @@ def replay(
 
 
 def _fires(model: LearnedModel, state: State, action: GroundAction, universe: Universe) -> bool:
-    from ltl2pddl.operators import StateIndex
-
     index = StateIndex(state, universe)
     return any(next(r.bindings(index, action), None) is not None
                for r in model.rules_for(action.operator))
