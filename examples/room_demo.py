@@ -26,7 +26,7 @@ from ltl2pddl.ltl import ltl_to_automaton, parse_formula
 from ltl2pddl.model import LearnedModel
 from ltl2pddl.pddl_export import model_to_up_problem, plan_to_ground_actions, write_pddl
 from ltl2pddl.planning import solve
-from ltl2pddl.product import compile_product
+from ltl2pddl.product import compile_product, execute
 from ltl2pddl.symbolic import Atom, format_state
 from skills.domains import rooms_behind_locks
 from skills.room import RoomLayout, RoomWorld, render_ascii, render_png
@@ -115,14 +115,12 @@ def ltl_instruction(model: LearnedModel, out: Path) -> int:
     plan = plan_to_ground_actions(product.exported, result.plan)
     print(f"   {COUNTER_FORMULA}\n   r4 lies behind a red lock; the red key is in r8")
     print(f"   symk-opt plan ({len(plan)} operators): {', '.join(map(str, plan))}")
-    q = automaton.step(automaton.initial, frozenset(world.labels()))
-    for action in plan:
-        q = automaton.step(q, frozenset(world.execute(action).state))
-    verdict = "satisfied" if q in automaton.accepting else "NOT satisfied"
+    run = execute(world, automaton, plan, seed=0)
+    verdict = "satisfied" if run.accepted else f"NOT satisfied ({run.failure})"
     png = render_png(world, out / "counterexample.png", route=world.route,
                      title="Visit r3, r2, r1, then r4")
     print(f"   executed: formula {verdict} on the world's labels; route in {png}")
-    return 0 if q in automaton.accepting else 1
+    return 0 if run.accepted else 1
 
 
 if __name__ == "__main__":

@@ -117,7 +117,8 @@ def _removal_order(conj: Sequence[int], space: FeatureSpace) -> list[int]:
 def simplify(examples: ExampleSet, dnf: DNF, space: FeatureSpace) -> DNF:
     """Drop literals and conjunctions that do not change the errors on the data."""
     positives = examples.labels == 1
-    dnf = [sorted({_canonical(examples, i) for i in c}) for c in dnf]
+    literals = np.concatenate([examples.features, 1.0 - examples.features], axis=1)
+    dnf = [sorted({_canonical(literals, i) for i in c}) for c in dnf]
     dnf = [c for c in dnf if dnf_fires(examples.features[positives], [c]).any()]
     baseline = dnf_errors(examples, dnf)
     result: DNF = []
@@ -143,15 +144,14 @@ def simplify(examples: ExampleSet, dnf: DNF, space: FeatureSpace) -> DNF:
     return unique
 
 
-def _canonical(examples: ExampleSet, index: int) -> int:
+def _canonical(literals: np.ndarray, index: int) -> int:
     """The first literal that the data cannot tell from literal ``index``.
 
     Symmetric relations make pairs like Connect(X,Y) / Connect(Y,X) equal on every
     example; the network may pick either, and this picks the one in parameter
     order, so the same data always reads out as the same rule.
     """
-    width = examples.features.shape[1]
-    literals = np.concatenate([examples.features, 1.0 - examples.features], axis=1)
+    width = literals.shape[1] // 2
     column = literals[:, index]
     same = np.flatnonzero((literals == column[:, None]).all(axis=0))
     # stay within the same polarity, so a positive literal is never swapped for a negated one

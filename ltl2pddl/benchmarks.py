@@ -20,7 +20,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import random
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -155,31 +155,25 @@ def formula_instances(model: LearnedModel, lengths: Iterable[int] = FORMULA_LENG
     return out
 
 
-def run_instance(instance: Instance, engine: str, timeout: float,
-                 memory_mb: int | None) -> Record:
+def run_instance(instance: Instance, engines: Sequence[str], timeout: float,
+                 memory_mb: int | None) -> Iterator[Record]:
+    """Every engine on one instance, one record as each finishes; the product is
+    compiled once for all of them."""
     from ltl2pddl.ltl import ltl_to_automaton, parse_formula
-    from ltl2pddl.pddl_export import plan_to_ground_actions
-    from ltl2pddl.planning import InvalidPlan, solve
-    from ltl2pddl.product import compile_product, replay
+    from ltl2pddl.product import compile_product
+    from ltl2pddl.taskcheck import solve_and_check
 
     automaton = ltl_to_automaton(parse_formula(instance.formula, instance.universe))
     product = compile_product(instance.model, instance.universe, instance.init, automaton)
-    base: dict[str, Any] = dict(family=instance.family, size=instance.size,
-                                instance=instance.label, engine=engine)
-    try:
-        result = solve(product.problem, engine, timeout=timeout, memory_mb=memory_mb)
-    except InvalidPlan as exc:
-        return Record(**base, status="invalid", seconds=float("nan"), peak_mb=None,
-                      length=None, cost=None, valid=False, message=str(exc))
-    if not result.solved:
-        return Record(**base, status=result.status, seconds=result.seconds,
-                      peak_mb=result.peak_mb, length=None, cost=None, valid=None,
-                      message=result.message)
-    plan = plan_to_ground_actions(product.exported, result.plan)
-    check = replay(instance.model, instance.universe, instance.init, automaton, plan)
-    return Record(**base, status="solved", seconds=result.seconds, peak_mb=result.peak_mb,
-                  length=len(plan), cost=float(len(plan)), valid=check.accepted,
-                  message=check.failure)
+    for engine in engines:
+        answer = solve_and_check(product, instance.model, engine, timeout, memory_mb)
+        length = len(answer.plan) if answer.plan is not None else None
+        yield Record(
+            family=instance.family, size=instance.size, instance=instance.label, engine=engine,
+            status=answer.status, seconds=answer.seconds, peak_mb=answer.peak_mb,
+            length=length, cost=None if length is None else float(length), valid=answer.valid,
+            message=answer.message,
+        )
 
 
 def run_comparison(
@@ -191,8 +185,7 @@ def run_comparison(
 ) -> list[Record]:
     records = []
     for instance in instances:
-        for engine in engines:
-            record = run_instance(instance, engine, timeout, memory_mb)
+        for record in run_instance(instance, engines, timeout, memory_mb):
             records.append(record)
             if progress is not None:
                 progress(record)
@@ -312,14 +305,15 @@ def reading(records: Sequence[Record], limit: float = 60.0,
                          f"{t_fast / t_slow:.2f}")
     optimal = [r for r in records if r.status == "solved" and r.engine in
                ("fast-downward-opt", "symk-opt", "ltl2pddl-vi")]
-    by_instance: dict[tuple[str, str], set[int | None]] = {}
+    by_instance: dict[tuple[str, str], list[int | None]] = {}
     for r in optimal:
-        by_instance.setdefault((r.family, r.instance), set()).add(r.length)
-    disagree = [k for k, v in by_instance.items() if len(v) > 1]
+        by_instance.setdefault((r.family, r.instance), []).append(r.length)
+    compared = {k: v for k, v in by_instance.items() if len(v) >= 2}
+    disagree = [k for k, v in compared.items() if len(set(v)) > 1]
     invalid = [r for r in records if r.status == "solved" and not r.valid]
     lines.append(f"- optimal planners (fast-downward-opt, symk-opt, ltl2pddl-vi) agree on the "
-                 f"plan length on {len(by_instance) - len(disagree)} of {len(by_instance)} "
-                 f"instances solved by at least one of them; invalid plans: {len(invalid)}")
+                 f"plan length on {len(compared) - len(disagree)} of {len(compared)} instances "
+                 f"that at least two of them solved; invalid plans: {len(invalid)}")
     return "\n".join(lines)
 
 
@@ -345,9 +339,9 @@ def compare_routes(
 
     from ltl2pddl.ltl import ltl_to_automaton, parse_formula
     from ltl2pddl.pddl3 import NotExpressible, pddl3_problem
-    from ltl2pddl.pddl_export import plan_to_ground_actions
     from ltl2pddl.planning import solve
     from ltl2pddl.product import compile_product
+    from ltl2pddl.taskcheck import solve_and_check
 
     records = []
     for inst in instances:
@@ -360,12 +354,11 @@ def compare_routes(
         product = compile_product(inst.model, inst.universe, inst.init,
                                   ltl_to_automaton(formula))
         product_seconds = time.perf_counter() - started
-        result = solve(product.problem, engine, timeout=timeout, memory_mb=memory_mb)
-        length = (len(plan_to_ground_actions(product.exported, result.plan))
-                  if result.solved else None)
+        answer = solve_and_check(product, inst.model, engine, timeout, memory_mb)
+        length = len(answer.plan) if answer.plan is not None else None
         rows = [RouteRecord(inst.label, "product", product_seconds,
                             len(product.problem.actions), len(product.problem.fluents),
-                            engine, result.status, result.seconds, length)]
+                            engine, answer.status, answer.seconds, length)]
         result3 = solve(route3.compiled, engine, timeout=timeout, memory_mb=memory_mb)
         actions, fluents = route3.size
         rows.append(RouteRecord(inst.label, "pddl3", route3.compile_seconds, actions, fluents,

@@ -16,6 +16,15 @@ from ltl2pddl.planning import PlannerNotAvailable
 LEARN_OUTPUTS = ("dataset.json", "model.json", "domain.pddl", "problem.pddl", "rules.txt")
 
 
+def _refuse_existing(out: Path, names: tuple[str, ...], force: bool) -> None:
+    """Check every output before any work, so a refusal costs nothing and writes nothing."""
+    existing = [name for name in names if (out / name).exists()]
+    if existing and not force:
+        raise RefusingToOverwrite(
+            f"{out} already holds {', '.join(existing)}; pass --force to replace them"
+        )
+
+
 def _learn(args: argparse.Namespace) -> int:
     from learners import learn_model
     from ltl2pddl.collect import collect_dataset
@@ -25,11 +34,7 @@ def _learn(args: argparse.Namespace) -> int:
 
     spec = domain(args.domain)
     out = Path(args.out)
-    existing = [name for name in LEARN_OUTPUTS if (out / name).exists()]
-    if existing and not args.force:
-        raise RefusingToOverwrite(
-            f"{out} already holds {', '.join(existing)}; pass --force to replace them"
-        )
+    _refuse_existing(out, LEARN_OUTPUTS, args.force)
     world = spec.make_world(args.layout)
     init = world.reset(seed=args.seed)
     goal = parse_atoms(args.goal, world.universe) if args.goal else spec.default_goal(init)
@@ -72,7 +77,7 @@ def _solve(args: argparse.Namespace) -> int:
     from ltl2pddl.model import LearnedModel
     from ltl2pddl.pddl_export import plan_to_ground_actions, write_pddl
     from ltl2pddl.planning import solve, up_engine_name
-    from ltl2pddl.product import compile_product, replay
+    from ltl2pddl.product import compile_product, execute, replay
     from skills.domains import domain
 
     model = LearnedModel.load(args.model)
@@ -81,12 +86,8 @@ def _solve(args: argparse.Namespace) -> int:
     layout = args.layout or origin.get("layout")
     up_engine_name(args.planner)  # a missing engine is reported before any work
     out = Path(args.out) if args.out else None
-    if out is not None and not args.force:
-        existing = [n for n in SOLVE_OUTPUTS if (out / n).exists()]
-        if existing:
-            raise RefusingToOverwrite(
-                f"{out} already holds {', '.join(existing)}; pass --force to replace them"
-            )
+    if out is not None:
+        _refuse_existing(out, SOLVE_OUTPUTS, args.force)
     world = domain(domain_name).make_world(layout)
     sig, wsig = model.signature, world.universe.signature
     if (sig.predicates, sig.operators) != (wsig.predicates, wsig.operators):
@@ -124,18 +125,10 @@ def _solve(args: argparse.Namespace) -> int:
         text = "".join(f"({a.operator} {' '.join(a.args)})\n" for a in plan)
         atomic_write_text(out / "plan.txt", text, overwrite=args.force)
     if args.execute:
-        state, q = init, automaton.step(automaton.initial, frozenset(init))
-        world.reset(seed=args.seed)
-        for action in plan:
-            outcome = world.execute(action)
-            if not outcome.success:
-                print(f"execution: {action} failed in the world")
-                return 1
-            state = outcome.state
-            q = automaton.step(q, frozenset(state))
-        verdict = "satisfied" if q in automaton.accepting else "NOT satisfied"
+        run = execute(world, automaton, plan, seed=args.seed)
+        verdict = "satisfied" if run.accepted else f"NOT satisfied ({run.failure})"
         print(f"executed in the {domain_name} world: formula {verdict} on the observed labels")
-        return 0 if q in automaton.accepting else 1
+        return 0 if run.accepted else 1
     return 0
 
 
@@ -151,10 +144,9 @@ def _bench(args: argparse.Namespace) -> int:
     if args.what == "routes":
         return _bench_routes(args)
     out = Path(args.out)
-    targets = [out / n for n in ("planners.csv", "planners.md", "planners.png")]
-    existing = [t.name for t in targets if t.exists()]
-    if existing and not args.force:
-        raise RefusingToOverwrite(f"{out} already holds {', '.join(existing)}; pass --force")
+    names = ("planners.csv", "planners.md", "planners.png")
+    _refuse_existing(out, names, args.force)
+    targets = [out / n for n in names]
     print("learning the Room and blocks rules once (lifted: they hold at every size)")
     room, blocks = bench.learned_room_model(args.seed), bench.learned_blocks_model(args.seed)
     quick = args.quick
@@ -186,9 +178,8 @@ def _bench(args: argparse.Namespace) -> int:
 def _bench_routes(args: argparse.Namespace) -> int:
     from ltl2pddl import benchmarks as bench
 
+    _refuse_existing(Path(args.out), ("routes.md",), args.force)
     target = Path(args.out) / "routes.md"
-    if target.exists() and not args.force:
-        raise RefusingToOverwrite(f"{target} already exists; pass --force")
     room = bench.learned_room_model(args.seed)
     sizes = (3, 4, 5) if args.quick else (3, 4, 5, 6)
     lengths = (2, 3) if args.quick else (2, 3, 4, 5)

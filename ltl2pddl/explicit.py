@@ -12,7 +12,6 @@ from collections import deque
 from dataclasses import dataclass
 
 from ltl2pddl.model import LearnedModel
-from ltl2pddl.operators import StateIndex
 from ltl2pddl.product import AutomatonLike, live_states
 from ltl2pddl.symbolic import GroundAction, State, Universe
 
@@ -35,21 +34,8 @@ def successors(
     model: LearnedModel, state: State, universe: Universe
 ) -> list[tuple[GroundAction, State]]:
     """Every applicable ground action of the model with its most likely successor."""
-    index = StateIndex(state, universe)
-    seen: set[GroundAction] = set()
-    out: list[tuple[GroundAction, State]] = []
-    for op in model.signature.operators:
-        rules = model.rules_for(op.name)
-        for rule in rules:
-            for binding in rule.applicable_bindings(index):
-                action = GroundAction(rule.operator,
-                                      tuple(binding[v] for v, _ in rule.parameters[: rule.arity]))
-                if action in seen:
-                    continue
-                seen.add(action)
-                out.append((action, model.predict(state, action, universe)))
-    # bindings come from hashed sets; sorting makes the search the same in every run
-    return sorted(out, key=lambda pair: pair[0])
+    return [(a, model.predict(state, a, universe))
+            for a in model.applicable_actions(state, universe)]
 
 
 def shortest_plan(

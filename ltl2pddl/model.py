@@ -15,7 +15,7 @@ from ltl2pddl.codec import (
     signature_to_json,
 )
 from ltl2pddl.fileio import read_json, write_json
-from ltl2pddl.operators import LiftedOperator, successor_distribution
+from ltl2pddl.operators import LiftedOperator, StateIndex, successor_distribution
 from ltl2pddl.symbolic import GroundAction, Signature, State, Transition, Universe
 
 MODEL_FORMAT = "ltl2pddl.model"
@@ -38,9 +38,20 @@ class LearnedModel:
     signature: Signature
     operators: tuple[LiftedOperator, ...]
     metadata: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
+    _by_operator: dict[str, tuple[LiftedOperator, ...]] = field(
+        init=False, repr=False, compare=False, hash=False
+    )
+
+    def __post_init__(self) -> None:
+        # planners call predict() in their inner loop: sort each operator's rules once
+        groups: dict[str, list[LiftedOperator]] = {}
+        for rule in self.operators:
+            groups.setdefault(rule.operator, []).append(rule)
+        ordered = {op: tuple(sorted(rules, key=_specificity)) for op, rules in groups.items()}
+        object.__setattr__(self, "_by_operator", ordered)
 
     def rules_for(self, operator: str) -> list[LiftedOperator]:
-        return sorted((r for r in self.operators if r.operator == operator), key=_specificity)
+        return list(self._by_operator.get(operator, ()))
 
     def distribution(
         self, state: State, action: GroundAction, universe: Universe
@@ -48,18 +59,37 @@ class LearnedModel:
         """Φ(· | s, a) as (successor, probability) pairs, most likely first."""
         return successor_distribution(self.rules_for(action.operator), state, action, universe)
 
+    def applicable_actions(self, state: State, universe: Universe) -> list[GroundAction]:
+        """The ground actions some rule allows in ``state``, in a fixed (sorted) order.
+
+        Rules' preconditions are joined against the state rather than every grounding
+        tried; bindings come from hashed sets, so the result is sorted to make searches
+        over it the same in every run.
+        """
+        index = StateIndex(state, universe)
+        found: set[GroundAction] = set()
+        for rule in self.operators:
+            for binding in rule.applicable_bindings(index):
+                args = tuple(binding[v] for v, _ in rule.parameters[: rule.arity])
+                found.add(GroundAction(rule.operator, args))
+        return sorted(found)
+
+    def is_applicable(self, state: State, action: GroundAction, universe: Universe) -> bool:
+        """Whether some rule of ``action``'s operator fires (a planner may take it)."""
+        index = StateIndex(state, universe)
+        return any(next(r.bindings(index, action), None) is not None
+                   for r in self.rules_for(action.operator))
+
     def predict(self, state: State, action: GroundAction, universe: Universe) -> State:
         """The most likely successor."""
         return self.distribution(state, action, universe)[0][0]
 
     def accuracy(self, transitions: Iterable[Transition], universe: Universe) -> float:
         """Fraction of transitions whose successor the model predicts exactly."""
-        rules = {op.name: self.rules_for(op.name) for op in self.signature.operators}
         total = hits = 0
         for t in transitions:
             total += 1
-            dist = successor_distribution(rules[t.action.operator], t.state, t.action, universe)
-            hits += dist[0][0] == t.next_state
+            hits += self.predict(t.state, t.action, universe) == t.next_state
         return hits / total if total else 0.0
 
     def format_rules(self) -> str:

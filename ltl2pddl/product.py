@@ -30,9 +30,9 @@ from typing import Any, Protocol
 from unified_planning.shortcuts import And, BoolType, Fluent, InstantaneousAction, Not
 
 from ltl2pddl.model import LearnedModel
-from ltl2pddl.operators import StateIndex
 from ltl2pddl.pddl_export import ExportedProblem, build_export, finish_export
 from ltl2pddl.symbolic import Atom, GroundAction, State, Universe
+from ltl2pddl.world import SymbolicWorld
 
 Guard = Sequence[Sequence[tuple[Atom, bool]]]
 
@@ -58,6 +58,7 @@ class ProductProblem:
 
     exported: ExportedProblem
     automaton: AutomatonLike
+    initial_state: State
     initial_automaton_state: int
     live_states: frozenset[int]
     sync_actions: int
@@ -146,7 +147,7 @@ def compile_product(
         ("", f"product with an automaton of {len(live)} live states: "
              f"sync-* actions track it after every domain action")
     )
-    return ProductProblem(finish_export(built), automaton, q_init, live, syncs)
+    return ProductProblem(finish_export(built), automaton, init, q_init, live, syncs)
 
 
 @dataclass(frozen=True)
@@ -173,7 +174,7 @@ def replay(
     states, qs = [state], [q]
     for step, action in enumerate(actions, 1):
         nxt = model.predict(state, action, universe)
-        if not _fires(model, state, action, universe):
+        if not model.is_applicable(state, action, universe):
             return Replay(tuple(states), tuple(qs), False,
                           f"step {step}: {action} is not applicable in the model")
         state = nxt
@@ -185,7 +186,26 @@ def replay(
                   "" if accepted else f"the automaton ends in q{q}, which is not accepting")
 
 
-def _fires(model: LearnedModel, state: State, action: GroundAction, universe: Universe) -> bool:
-    index = StateIndex(state, universe)
-    return any(next(r.bindings(index, action), None) is not None
-               for r in model.rules_for(action.operator))
+def execute(
+    world: SymbolicWorld,
+    automaton: AutomatonLike,
+    actions: Iterable[GroundAction],
+    seed: int | None = None,
+) -> Replay:
+    """Run a plan in the world from ``reset(seed)`` with the automaton reading the labels
+    the world produces — the check that counts, as the model may be wrong."""
+    state = world.reset(seed=seed)
+    q = automaton.step(automaton.initial, frozenset(state))
+    states, qs = [state], [q]
+    for step, action in enumerate(actions, 1):
+        outcome = world.execute(action)
+        if not outcome.success:
+            return Replay(tuple(states), tuple(qs), False,
+                          f"step {step}: {action} failed in the world")
+        state = outcome.state
+        q = automaton.step(q, frozenset(state))
+        states.append(state)
+        qs.append(q)
+    accepted = q in automaton.accepting
+    return Replay(tuple(states), tuple(qs), accepted,
+                  "" if accepted else f"the automaton ends in q{q}, which is not accepting")

@@ -17,9 +17,9 @@ from ltl2pddl.ltl import ltl_to_automaton
 from ltl2pddl.ltl.samplers import Task
 from ltl2pddl.model import LearnedModel
 from ltl2pddl.pddl_export import plan_to_ground_actions
-from ltl2pddl.planning import solve
-from ltl2pddl.product import compile_product, replay
-from ltl2pddl.symbolic import State, Universe
+from ltl2pddl.planning import InvalidPlan, solve
+from ltl2pddl.product import ProductProblem, compile_product, replay
+from ltl2pddl.symbolic import GroundAction, State, Universe
 
 OPTIMAL_ENGINES = frozenset({"fast-downward-opt", "symk-opt"})
 ALL_ENGINES = ("fast-downward", "fast-downward-opt", "symk-opt", "enhsp", "pyperplan")
@@ -50,6 +50,45 @@ class EngineOutcome:
         return self.length >= self.bfs_length
 
 
+@dataclass(frozen=True)
+class CheckedAnswer:
+    """One engine's answer on a product, after both validations.
+
+    ``status`` is the engine's, or "invalid" when UP's PlanValidator rejected its plan;
+    ``valid`` is the replay's verdict on a plan the validator accepted.
+    """
+
+    status: str
+    seconds: float
+    peak_mb: float | None
+    plan: tuple[GroundAction, ...] | None
+    valid: bool | None
+    message: str
+
+
+def solve_and_check(
+    product: ProductProblem,
+    model: LearnedModel,
+    engine: str,
+    timeout: float,
+    memory_mb: int | None = None,
+) -> CheckedAnswer:
+    """Solve a compiled product and validate the plan twice (UP, then replay)."""
+    exported = product.exported
+    try:
+        result = solve(product.problem, engine, timeout=timeout, memory_mb=memory_mb)
+    except InvalidPlan as exc:
+        return CheckedAnswer("invalid", float("nan"), None, None, False, str(exc))
+    if not result.solved:
+        return CheckedAnswer(result.status, result.seconds, result.peak_mb, None, None,
+                             result.message)
+    plan = tuple(plan_to_ground_actions(exported, result.plan))
+    init = product.initial_state
+    check = replay(model, exported.universe, init, product.automaton, plan)
+    return CheckedAnswer("solved", result.seconds, result.peak_mb, plan, check.accepted,
+                         check.failure)
+
+
 def check_tasks(
     model: LearnedModel,
     universe: Universe,
@@ -65,18 +104,15 @@ def check_tasks(
         bfs_length = len(bfs.plan) if bfs.plan is not None else None
         product = compile_product(model, universe, init, automaton)
         for engine in engines:
-            result = solve(product.problem, engine, timeout=timeout)
-            length, problem = None, ""
-            if result.status in ("error", "timeout", "memout"):
-                problem = result.message
-            if result.solved:
-                plan = plan_to_ground_actions(product.exported, result.plan)
-                check = replay(model, universe, init, automaton, plan)
-                length = len(plan)
-                if not check.accepted:
-                    problem = f"replay: {check.failure}"
-            outcomes.append(EngineOutcome(task.text, task.family, engine, result.status, length,
-                                          bfs_length, result.seconds, problem))
+            answer = solve_and_check(product, model, engine, timeout)
+            problem = ""
+            if answer.status in ("error", "timeout", "memout", "invalid"):
+                problem = answer.message
+            elif answer.valid is False:
+                problem = f"replay: {answer.message}"
+            length = len(answer.plan) if answer.plan is not None else None
+            outcomes.append(EngineOutcome(task.text, task.family, engine, answer.status,
+                                          length, bfs_length, answer.seconds, problem))
     return outcomes
 
 

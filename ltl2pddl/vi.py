@@ -36,7 +36,6 @@ import numpy as np
 import numpy.typing as npt
 
 from ltl2pddl.model import LearnedModel
-from ltl2pddl.operators import StateIndex
 from ltl2pddl.product import AutomatonLike, live_states
 from ltl2pddl.symbolic import GroundAction, State, Universe
 
@@ -474,25 +473,6 @@ class VIResult:
         return float(p[self._index[self.start]])
 
 
-def applicable_actions(model: LearnedModel, state: State, universe: Universe) -> list[GroundAction]:
-    """The ground actions some rule of the model allows in ``state`` (as ``explicit.successors``
-    finds them: joining the rules' preconditions against the state, not trying every
-    grounding)."""
-    index = StateIndex(state, universe)
-    seen: set[GroundAction] = set()
-    out: list[GroundAction] = []
-    for op in model.signature.operators:
-        for rule in model.rules_for(op.name):
-            for binding in rule.applicable_bindings(index):
-                action = GroundAction(rule.operator,
-                                      tuple(binding[v] for v, _ in rule.parameters[: rule.arity]))
-                if action not in seen:
-                    seen.add(action)
-                    out.append(action)
-    out.sort()  # sets iterate in hash order; sorting makes ties break the same in every run
-    return out
-
-
 def value_iteration(
     model: LearnedModel,
     universe: Universe,
@@ -597,7 +577,7 @@ def _explore_product(
                 and time.monotonic() > deadline:
             raise DeadlineReached("the timeout passed while exploring the product "
                                   f"({expanded} states expanded)", expanded)
-        for action in applicable_actions(model, state, universe):
+        for action in model.applicable_actions(state, universe):
             successors: dict[int, float] = {}
             for nxt, p in model.distribution(state, action, universe):
                 if p <= 0.0:

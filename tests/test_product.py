@@ -15,7 +15,7 @@ from ltl2pddl.ltl.samplers import FAMILIES, sample_tasks
 from ltl2pddl.model import LearnedModel
 from ltl2pddl.pddl_export import plan_from_pddl_text, plan_to_ground_actions, write_pddl
 from ltl2pddl.planning import solve
-from ltl2pddl.product import compile_product, replay
+from ltl2pddl.product import compile_product, execute, replay
 from ltl2pddl.symbolic import Atom
 from ltl2pddl.taskcheck import ALL_ENGINES, check_tasks
 from skills.room import RoomLayout, RoomWorld
@@ -46,13 +46,9 @@ def test_counterexample_fetches_the_key_and_is_shortest(
     assert replay(room_model, world.universe, init, automaton, plan).accepted
     rooms_left = [a.args[0] for a in plan]
     assert "r8" in rooms_left and rooms_left.index("r8") < len(plan) - 1  # key before r4
-    state = world.reset(seed=0)
-    q = automaton.step(automaton.initial, frozenset(state))
-    for action in plan:
-        outcome = world.execute(action)
-        assert outcome.success, action
-        q = automaton.step(q, frozenset(outcome.state))
-    assert q in automaton.accepting
+    run = execute(world, automaton, plan, seed=0)
+    assert run.accepted, run.failure
+    assert len(run.states) == len(plan) + 1  # every step succeeded in the world
 
 
 @pytest.mark.parametrize("family", FAMILIES)
