@@ -23,7 +23,7 @@ STRIPS features beyond the domain's own are used (negative preconditions on
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -160,6 +160,29 @@ class Replay:
     failure: str = ""
 
 
+def _run(
+    automaton: AutomatonLike,
+    init: State,
+    actions: Iterable[GroundAction],
+    step_fn: Callable[[State, GroundAction], tuple[State | None, str]],
+) -> Replay:
+    """Step the automaton along a trace; ``step_fn`` gives the successor, or None and why."""
+    state = init
+    q = automaton.step(automaton.initial, frozenset(init))
+    states, qs = [state], [q]
+    for step, action in enumerate(actions, 1):
+        nxt, why = step_fn(state, action)
+        if nxt is None:
+            return Replay(tuple(states), tuple(qs), False, f"step {step}: {action} {why}")
+        state = nxt
+        q = automaton.step(q, frozenset(state))
+        states.append(state)
+        qs.append(q)
+    accepted = q in automaton.accepting
+    return Replay(tuple(states), tuple(qs), accepted,
+                  "" if accepted else f"the automaton ends in q{q}, which is not accepting")
+
+
 def replay(
     model: LearnedModel,
     universe: Universe,
@@ -169,21 +192,13 @@ def replay(
 ) -> Replay:
     """Check a plan independently of any planner: every step must be an applicable rule
     of the model, and the automaton must end accepting."""
-    state = init
-    q = automaton.step(automaton.initial, frozenset(init))
-    states, qs = [state], [q]
-    for step, action in enumerate(actions, 1):
-        nxt = model.predict(state, action, universe)
+
+    def through_model(state: State, action: GroundAction) -> tuple[State | None, str]:
         if not model.is_applicable(state, action, universe):
-            return Replay(tuple(states), tuple(qs), False,
-                          f"step {step}: {action} is not applicable in the model")
-        state = nxt
-        q = automaton.step(q, frozenset(state))
-        states.append(state)
-        qs.append(q)
-    accepted = q in automaton.accepting
-    return Replay(tuple(states), tuple(qs), accepted,
-                  "" if accepted else f"the automaton ends in q{q}, which is not accepting")
+            return None, "is not applicable in the model"
+        return model.predict(state, action, universe), ""
+
+    return _run(automaton, init, actions, through_model)
 
 
 def execute(
@@ -194,18 +209,9 @@ def execute(
 ) -> Replay:
     """Run a plan in the world from ``reset(seed)`` with the automaton reading the labels
     the world produces — the check that counts, as the model may be wrong."""
-    state = world.reset(seed=seed)
-    q = automaton.step(automaton.initial, frozenset(state))
-    states, qs = [state], [q]
-    for step, action in enumerate(actions, 1):
+
+    def in_world(_: State, action: GroundAction) -> tuple[State | None, str]:
         outcome = world.execute(action)
-        if not outcome.success:
-            return Replay(tuple(states), tuple(qs), False,
-                          f"step {step}: {action} failed in the world")
-        state = outcome.state
-        q = automaton.step(q, frozenset(state))
-        states.append(state)
-        qs.append(q)
-    accepted = q in automaton.accepting
-    return Replay(tuple(states), tuple(qs), accepted,
-                  "" if accepted else f"the automaton ends in q{q}, which is not accepting")
+        return (outcome.state, "") if outcome.success else (None, "failed in the world")
+
+    return _run(automaton, world.reset(seed=seed), actions, in_world)
