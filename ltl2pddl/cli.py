@@ -7,11 +7,21 @@ need them, so ``ltl2pddl --help`` and ``import ltl2pddl`` stay fast.
 from __future__ import annotations
 
 import argparse
+import functools
+import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ltl2pddl.fileio import RefusingToOverwrite, atomic_write_text
 from ltl2pddl.planning import PlannerNotAvailable
+
+if TYPE_CHECKING:
+    from ltl2pddl.dataset import Dataset
+    from ltl2pddl.symbolic import GroundAction
+    from ltl2pddl.world import SymbolicWorld
+    from skills.domains import DomainSpec
 
 LEARN_OUTPUTS = ("dataset.json", "model.json", "domain.pddl", "problem.pddl", "rules.txt")
 
@@ -25,9 +35,35 @@ def _refuse_existing(out: Path, names: tuple[str, ...], force: bool) -> None:
         )
 
 
+def _world_factory(spec: DomainSpec, args: argparse.Namespace) -> Callable[[], SymbolicWorld]:
+    """A picklable world factory (parallel collection builds one world per process)."""
+    if spec.simulated:
+        return functools.partial(spec.make_world, args.layout, controller=args.controller,
+                                 policy=args.policy)
+    return functools.partial(spec.make_world, args.layout)
+
+
+def _collect(spec: DomainSpec, args: argparse.Namespace,
+             make_world: Callable[[], SymbolicWorld], world: SymbolicWorld) -> Dataset:
+    """The paper's random exploration; simulated worlds in parallel processes."""
+    from ltl2pddl.collect import collect_dataset, collect_parallel
+
+    trajectories = args.trajectories or spec.default_trajectories
+    workers = args.workers or (min(2, os.cpu_count() or 1) if spec.simulated else 1)
+    print(f"collecting {trajectories} random trajectories of at most {args.max_steps} operators "
+          f"in {spec.name} (seed {args.seed}"
+          + (f", {workers} worker processes)" if workers > 1 else ")"))
+    if spec.simulated or workers > 1:
+        return collect_parallel(
+            make_world, trajectories, args.max_steps, seed=args.seed,
+            local_probability=args.local_probability, workers=workers,
+            progress=not args.quiet)
+    return collect_dataset(world, trajectories, args.max_steps, seed=args.seed,
+                           local_probability=args.local_probability, progress=not args.quiet)
+
+
 def _learn(args: argparse.Namespace) -> int:
     from learners import learn_model
-    from ltl2pddl.collect import collect_dataset
     from ltl2pddl.parsing import parse_atoms
     from ltl2pddl.pddl_export import model_to_up_problem, write_pddl
     from skills.domains import domain
@@ -35,16 +71,11 @@ def _learn(args: argparse.Namespace) -> int:
     spec = domain(args.domain)
     out = Path(args.out)
     _refuse_existing(out, LEARN_OUTPUTS, args.force)
-    world = spec.make_world(args.layout)
+    make_world = _world_factory(spec, args)
+    world = make_world()
     init = world.reset(seed=args.seed)
     goal = parse_atoms(args.goal, world.universe) if args.goal else spec.default_goal(init)
-    trajectories = args.trajectories or spec.default_trajectories
-    print(f"collecting {trajectories} random trajectories of at most {args.max_steps} operators "
-          f"in {args.domain} (seed {args.seed})")
-    dataset = collect_dataset(
-        world, trajectories, args.max_steps, seed=args.seed,
-        local_probability=args.local_probability, progress=not args.quiet,
-    )
+    dataset = _collect(spec, args, make_world, world)
     failed = sum(not t.changed for t in dataset.transitions)
     print(f"  {len(dataset)} transitions, {failed} of them failed operators")
     model = learn_model(
@@ -132,6 +163,134 @@ def _solve(args: argparse.Namespace) -> int:
     return 0
 
 
+RUN_DEFAULT_MODEL = "out/{domain}/model.json"
+
+
+def _run(args: argparse.Namespace) -> int:
+    """Follow an instruction in the domain's (simulated) world, end to end."""
+    from learners import learn_model
+    from ltl2pddl.follow import Observer, Step, follow
+    from ltl2pddl.ltl import ltl_to_automaton, parse_formula
+    from ltl2pddl.model import LearnedModel
+    from ltl2pddl.planning import up_engine_name
+    from ltl2pddl.world import RenderedWorld
+    from skills.domains import domain
+
+    up_engine_name(args.planner)  # a missing engine is reported before any work
+    spec = domain(args.domain)
+    if spec.executes_in is not None:
+        spec = domain(spec.executes_in)
+    gif = Path(args.gif) if args.gif else None
+    frames = Path(args.frames) if args.frames else None
+    if gif is not None and gif.exists() and not args.force:
+        raise RefusingToOverwrite(f"{gif} already exists; pass --force to replace it")
+    if frames is not None and frames.exists() and any(frames.glob("frame_*.png")) \
+            and not args.force:
+        raise RefusingToOverwrite(f"{frames} already holds frames; pass --force to replace them")
+    model_path = Path(args.model or RUN_DEFAULT_MODEL.format(domain=spec.name))
+    make_world = _world_factory(spec, args)
+    world = make_world()
+    formula = parse_formula(args.formula, world.universe, semantics=args.semantics)
+    automaton = ltl_to_automaton(formula, semantics=args.semantics)
+    if model_path.exists():
+        model = LearnedModel.load(model_path)
+        sig, wsig = model.signature, world.universe.signature
+        if (sig.predicates, sig.operators) != (wsig.predicates, wsig.operators):
+            raise ValueError(f"{model_path} was learned over another vocabulary than the "
+                             f"{spec.name} world")
+        print(f"model: {model_path} ({len(model.operators)} rules)")
+    else:
+        print(f"no model at {model_path}: learning one in {spec.name} first")
+        dataset = _collect(spec, args, make_world, world)
+        model = learn_model(dataset, seed=args.seed, progress=not args.quiet)
+        model.metadata["world"] = {"domain": spec.name, "layout": args.layout,
+                                   "seed": args.seed}
+        model.save(model_path)
+        print(f"learned {len(model.operators)} rules in "
+              f"{model.metadata['learning_seconds']:.1f} s, saved to {model_path}:")
+        print("  " + model.format_rules().replace("\n", "\n  "))
+    print(f"formula ({args.semantics}): {formula}")
+    print(f"automaton: {len(automaton.states)} states, accepting "
+          f"{', '.join(f'q{q}' for q in sorted(automaton.accepting))}")
+
+    recorder = None
+    if gif is not None or frames is not None:
+        from skills.recording import FrameRecorder
+
+        if not isinstance(world, RenderedWorld):
+            raise ValueError(f"the {spec.name} world does not render; drop --gif/--frames")
+        recorder = FrameRecorder()
+        world.recorder = recorder
+
+    def planned(plan: tuple[GroundAction, ...], seconds: float, replan: int) -> None:
+        what = "plan" if replan == 0 else f"replan {replan}"
+        print(f"{what}: {len(plan)} operators from {args.planner} in {seconds:.1f} s: "
+              + ", ".join(map(str, plan)))
+
+    def executed(step: Step) -> None:
+        accept = "  accepting" if step.automaton_state in automaton.accepting else ""
+        verdict = "ok" if not step.surprise else (
+            "SKILL FAILED, world restored" if not step.success else "UNEXPECTED OUTCOME")
+        print(f"  {str(step.action):<22} {verdict:<28} automaton q{step.automaton_state}"
+              f"{accept}  ({step.seconds:.2f} s)", flush=True)
+        if recorder is not None:
+            recorder.caption = f"after {step.action}: automaton q{step.automaton_state}{accept}"
+
+    def starting(action: GroundAction, q: int) -> None:
+        if recorder is not None:
+            recorder.caption = f"{action}   (automaton q{q})"
+
+    observer = Observer(planned=planned, starting=starting, executed=executed)
+    if recorder is not None:
+        recorder.caption = f"{formula}"
+    result = follow(world, model, automaton, args.planner, seed=args.seed,
+                    timeout=args.timeout, max_replans=args.max_replans, observer=observer)
+    verdict = "satisfied" if result.accepted else f"NOT satisfied: {result.failure}"
+    print(f"instruction {verdict} on the world's labels after {result.operators} operators, "
+          f"{result.replans} replans, {result.seconds:.1f} s "
+          f"({result.planning_seconds:.1f} s planning)")
+    if recorder is not None and isinstance(world, RenderedWorld):
+        recorder.caption = ("done: satisfied" if result.accepted else "stopped: not satisfied")
+        recorder.add(world.render())
+        if frames is not None:
+            paths = recorder.write_pngs(frames, overwrite=args.force)
+            print(f"wrote {len(paths)} frames to {frames}/")
+        if gif is not None:
+            recorder.write_gif(gif, overwrite=args.force)
+            print(f"wrote {gif} ({len(recorder.frames)} frames)")
+    close = getattr(world, "close", None)
+    if callable(close):
+        close()
+    return 0 if result.accepted else 1
+
+
+def _train_skill(args: argparse.Namespace) -> int:
+    """Retrain the reaching policy and report how well it, and the skills built on it, do."""
+    from skills.blocks.reach import THRESHOLD, train_reach_policy
+
+    out = Path(args.out)
+    if out.exists() and not args.force:  # before minutes of training, not after
+        raise RefusingToOverwrite(f"{out} already exists; pass --force to replace it")
+    print(f"training SAC + HER to reach within {1000 * THRESHOLD:.0f} mm, {args.steps} steps "
+          f"(seed {args.seed})")
+    report = train_reach_policy(args.steps, seed=args.seed, path=out, progress=not args.quiet,
+                                overwrite=args.force)
+    print(f"trained in {report.seconds:.0f} s; reaches {100 * report.success_rate:.0f}% of 100 "
+          f"held-out targets; saved to {report.path}")
+    if args.skill_trials:
+        from skills.blocks.evaluation import OPERATORS, skill_trials
+        from skills.blocks.pybullet_world import BulletBlocksWorld
+
+        world = BulletBlocksWorld(4, controller="learned", policy_path=out)
+        for op in OPERATORS:
+            r = skill_trials(world, op, args.skill_trials, seed=args.seed,
+                             progress=not args.quiet)
+            print(f"  {op:<11} {r.successes}/{r.trials} from random applicable states")
+        world.close()
+    print(f"use it with: ltl2pddl run --policy {out} ...")
+    return 0
+
+
 def _bench(args: argparse.Namespace) -> int:
     if args.what == "learning":
         import runpy
@@ -203,6 +362,15 @@ def _examples() -> Path:
     return Path(__file__).resolve().parent.parent / "examples"
 
 
+def _skill_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--controller", choices=("learned", "ik"), default="learned",
+                        help="simulated worlds: skills driven by the SAC+HER reaching policy "
+                        "(default) or by the scripted IK fallback")
+    parser.add_argument("--policy", default=None,
+                        help="reaching policy .zip (default: the one shipped in the package; "
+                        "`ltl2pddl train-skill` makes another)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="ltl2pddl",
@@ -232,6 +400,9 @@ def build_parser() -> argparse.ArgumentParser:
     learn.add_argument("--out", required=True, help="directory for the outputs")
     learn.add_argument("--force", action="store_true", help="replace existing outputs")
     learn.add_argument("--quiet", action="store_true", help="no progress bars")
+    learn.add_argument("--workers", type=int, default=None,
+                       help="collection processes (default: 2 for simulated worlds, else 1)")
+    _skill_arguments(learn)
     learn.set_defaults(func=_learn)
 
     solve = sub.add_parser("solve", help="plan for an LTL instruction on a learned model")
@@ -253,6 +424,47 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--execute", action="store_true",
                        help="run the plan in the world and check the formula on its labels")
     solve.set_defaults(func=_solve)
+
+    run = sub.add_parser("run", help="follow an LTL instruction in the (simulated) world: "
+                         "learn or load the model, plan, execute with the skills, replan")
+    run.add_argument("--domain", default="blocks",
+                     help="blocks (executed by the Panda in PyBullet, default) or room")
+    run.add_argument("--formula", required=True,
+                     help="LTL over the domain's atoms, e.g. 'F(On(red,blue) & F On(green,red))'")
+    run.add_argument("--model", default=None,
+                     help="model.json to use; learned and saved there if missing "
+                     f"(default: {RUN_DEFAULT_MODEL})")
+    run.add_argument("--layout", default=None, help="blocks: the block count, 3..6 (default 4)")
+    run.add_argument("--seed", type=int, default=0, help="seed of the start state (and learning)")
+    run.add_argument("--planner", default="fast-downward", help="any engine `solve` takes")
+    run.add_argument("--semantics", choices=("cosafe", "ltlf"), default="cosafe")
+    run.add_argument("--timeout", type=float, default=60.0, help="seconds per planner call")
+    run.add_argument("--max-replans", type=int, default=10)
+    run.add_argument("--gif", default=None, help="write an animated GIF of the run here")
+    run.add_argument("--frames", default=None, help="write the PNG frames into this folder")
+    run.add_argument("--force", action="store_true", help="replace an existing GIF or frames")
+    run.add_argument("--quiet", action="store_true", help="no progress bars")
+    run.add_argument("--trajectories", type=int, default=None,
+                     help="learning: random trajectories K (default 100)")
+    run.add_argument("--max-steps", type=int, default=100, help="learning: steps per trajectory")
+    run.add_argument("--local-probability", type=float, default=0.5)
+    run.add_argument("--workers", type=int, default=None, help="learning: processes")
+    _skill_arguments(run)
+    run.set_defaults(func=_run)
+
+    train = sub.add_parser("train-skill", help="retrain the Panda's reaching policy (SAC + HER) "
+                           "that the blocks skills are composed from")
+    train.add_argument("--steps", type=int, default=40_000,
+                       help="environment steps (default 40000: about 98%% of targets at 5 mm)")
+    train.add_argument("--seed", type=int, default=0)
+    train.add_argument("--out", default="out/skills/reach_sac.zip",
+                       help="where to save the policy (default: out/skills/reach_sac.zip; the "
+                       "package's own is skills/blocks/data/reach_sac.zip)")
+    train.add_argument("--skill-trials", type=int, default=20,
+                       help="then run each skill this many times with it (0: skip)")
+    train.add_argument("--force", action="store_true", help="replace an existing file")
+    train.add_argument("--quiet", action="store_true", help="no progress bars")
+    train.set_defaults(func=_train_skill)
 
     bench = sub.add_parser("bench", help="benchmarks: planners on growing instances, learning")
     bench.add_argument("what", choices=("planners", "routes", "learning"),

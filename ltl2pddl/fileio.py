@@ -27,6 +27,12 @@ def atomic_write_text(path: str | os.PathLike[str], text: str, *, overwrite: boo
 
     A user's existing file is kept unless ``overwrite`` is set.
     """
+    return atomic_write_bytes(path, text.encode("utf-8"), overwrite=overwrite)
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes, *,
+                       overwrite: bool = False) -> Path:
+    """``atomic_write_text`` for binary files (images, policies)."""
     target = Path(path)
     if target.exists() and not overwrite:
         raise RefusingToOverwrite(
@@ -38,8 +44,8 @@ def atomic_write_text(path: str | os.PathLike[str], text: str, *, overwrite: boo
         umask = os.umask(0)
         os.umask(umask)
         os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a saved file should not be
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(text)
+        with os.fdopen(fd, "wb") as handle:
+            handle.write(data)
             handle.flush()
             os.fsync(handle.fileno())
         os.replace(tmp, target)

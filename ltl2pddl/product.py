@@ -96,8 +96,13 @@ def compile_product(
     init: State,
     automaton: AutomatonLike,
     name: str = "ltl-task",
+    start: int | None = None,
 ) -> ProductProblem:
-    """Build the product problem; see the module docstring for the encoding."""
+    """Build the product problem; see the module docstring for the encoding.
+
+    ``start`` is the automaton state when the run is already under way (replanning):
+    it has read ``L(init)`` already, so it is used as it is instead of ``δ(q0, L(init))``.
+    """
     built = build_export(model, universe, init, goal=None, name=name)
     problem = built.problem
     domain_actions = list(problem.actions)
@@ -116,7 +121,7 @@ def compile_product(
         action.add_precondition(Not(pending()))
         action.add_effect(pending(), True)
 
-    q_init = automaton.step(automaton.initial, frozenset(init))
+    q_init = automaton.step(automaton.initial, frozenset(init)) if start is None else start
     if q_init in live:
         problem.set_initial_value(state_fluents[q_init](), True)
         problem.set_initial_value(accepting(), q_init in automaton.accepting)
@@ -165,10 +170,13 @@ def _run(
     init: State,
     actions: Iterable[GroundAction],
     step_fn: Callable[[State, GroundAction], tuple[State | None, str]],
+    start: int | None = None,
 ) -> Replay:
-    """Step the automaton along a trace; ``step_fn`` gives the successor, or None and why."""
+    """Step the automaton along a trace; ``step_fn`` gives the successor, or None and why.
+    ``start`` is an automaton state that has read ``L(init)`` already (see
+    ``compile_product``)."""
     state = init
-    q = automaton.step(automaton.initial, frozenset(init))
+    q = automaton.step(automaton.initial, frozenset(init)) if start is None else start
     states, qs = [state], [q]
     for step, action in enumerate(actions, 1):
         nxt, why = step_fn(state, action)
@@ -189,16 +197,17 @@ def replay(
     init: State,
     automaton: AutomatonLike,
     actions: Iterable[GroundAction],
+    start: int | None = None,
 ) -> Replay:
     """Check a plan independently of any planner: every step must be an applicable rule
-    of the model, and the automaton must end accepting."""
+    of the model, and the automaton (from ``start`` if given) must end accepting."""
 
     def through_model(state: State, action: GroundAction) -> tuple[State | None, str]:
         if not model.is_applicable(state, action, universe):
             return None, "is not applicable in the model"
         return model.predict(state, action, universe), ""
 
-    return _run(automaton, init, actions, through_model)
+    return _run(automaton, init, actions, through_model, start)
 
 
 def execute(

@@ -84,7 +84,8 @@ def solve_and_check(
                              result.message)
     plan = tuple(plan_to_ground_actions(exported, result.plan))
     init = product.initial_state
-    check = replay(model, exported.universe, init, product.automaton, plan)
+    check = replay(model, exported.universe, init, product.automaton, plan,
+                   start=product.initial_automaton_state)
     return CheckedAnswer("solved", result.seconds, result.peak_mb, plan, check.accepted,
                          check.failure)
 

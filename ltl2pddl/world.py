@@ -6,8 +6,9 @@ grid, PyBullet blocks and a PDDL simulator all look the same from above.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 from ltl2pddl.symbolic import GroundAction, State, Universe
 
@@ -58,3 +59,13 @@ class SymbolicWorld(Protocol):
     def execute(self, action: GroundAction) -> ExecutionResult:
         """Run the skill for ``action``; restore the world if it fails."""
         ...
+
+
+@runtime_checkable
+class RenderedWorld(Protocol):
+    """A world that draws itself: ``render()`` an RGB array, and a ``recorder`` slot that,
+    when set, receives frames while skills run (how ``ltl2pddl run --gif`` films)."""
+
+    recorder: Callable[[Any], None] | None
+
+    def render(self) -> Any: ...

@@ -14,9 +14,14 @@ from ltl2pddl.world import SymbolicWorld
 class DomainSpec:
     name: str
     description: str
-    make_world: Callable[[str | None], SymbolicWorld]
+    make_world: Callable[..., SymbolicWorld]
+    """``make_world(layout)``; a ``simulated`` domain also takes ``controller`` and
+    ``policy`` keywords (the skills that execute its operators)."""
     default_goal: Callable[[State], list[Atom]]
     default_trajectories: int
+    simulated: bool = False
+    executes_in: str | None = None
+    """The domain whose world ``ltl2pddl run`` executes plans in (same vocabulary)."""
 
 
 def _room_world(layout: str | None) -> SymbolicWorld:
@@ -55,9 +60,24 @@ def _room_goal(state: State) -> list[Atom]:
 def _blocks_world(layout: str | None) -> SymbolicWorld:
     from skills.blocks import BlocksWorld
 
+    return BlocksWorld(_block_count(layout))
+
+
+def _block_count(layout: str | None) -> int:
     if layout is not None and not layout.isdigit():
         raise ValueError(f"blocks layouts are block counts (e.g. --layout 5), got {layout!r}")
-    return BlocksWorld(int(layout) if layout else 4)
+    return int(layout) if layout else 4
+
+
+def bullet_blocks_world(layout: str | None, controller: str = "learned",
+                        policy: str | None = None) -> SymbolicWorld:
+    """Module level (picklable), so parallel collection can build one per process."""
+    from skills.blocks.pybullet_world import BulletBlocksWorld
+
+    n = _block_count(layout)
+    if not 3 <= n <= 6:
+        raise ValueError(f"the PyBullet blocks world has 3..6 blocks, got {n}")
+    return BulletBlocksWorld(n, controller=controller, policy_path=policy)
 
 
 def _blocks_goal(state: State) -> list[Atom]:
@@ -84,6 +104,16 @@ DOMAINS: dict[str, DomainSpec] = {
         _blocks_world,
         _blocks_goal,
         100,
+        executes_in="blocks-pybullet",
+    ),
+    "blocks-pybullet": DomainSpec(
+        "blocks-pybullet",
+        "block stacking with a Franka Panda in PyBullet, skills executing each operator; "
+        "--layout is the block count (3..6)",
+        bullet_blocks_world,
+        _blocks_goal,
+        100,
+        simulated=True,
     ),
 }
 

@@ -98,7 +98,7 @@ def test_failed_effect_restores_poses_and_grasp(
     assert result.state == before == world.labels()
     for b in world.names:
         assert np.allclose(world._pos(b), poses[b], atol=2e-3), b
-    world._step(50)  # the grasp constraint was re-created: blue stays in the hand
+    world.simulate(50)  # the grasp constraint was re-created: blue stays in the hand
     assert world.labels() == before
     assert world.execute(act("Place", "blue", "yellow")).success
 

@@ -16,7 +16,6 @@ from skills.blocks.reach import (  # noqa: E402
     GOAL_LOW,
     THRESHOLD,
     PandaReachEnv,
-    _ee,
     load_reach_policy,
     reach,
 )
@@ -38,7 +37,7 @@ def test_env_passes_gymnasium_checker(env: PandaReachEnv) -> None:
 
 def test_compute_reward_is_vectorised_and_sparse(env: PandaReachEnv) -> None:
     desired = np.zeros((4, 3), dtype=np.float32)
-    achieved = np.array([[0, 0, 0], [0.009, 0, 0], [0, 0.011, 0], [0.3, 0.3, 0.3]],
+    achieved = np.array([[0, 0, 0], [0.004, 0, 0], [0, 0.006, 0], [0.3, 0.3, 0.3]],
                         dtype=np.float32)
     reward = env.compute_reward(achieved, desired, [{}] * 4)
     assert reward.shape == (4,)
@@ -56,7 +55,7 @@ def test_step_reward_matches_compute_reward(env: PandaReachEnv) -> None:
 
 
 def test_shipped_policy_reaches_random_targets(env: PandaReachEnv) -> None:
-    """SB3's own loader reads the zip, and the policy hits >= 90% of 20 targets at 1 cm."""
+    """SB3's own loader reads the zip, and the policy hits >= 90% of 20 targets at 5 mm."""
     assert DEFAULT_POLICY.is_file()
     policy = load_reach_policy()
     rng = np.random.default_rng(123)
@@ -66,7 +65,7 @@ def test_shipped_policy_reaches_random_targets(env: PandaReachEnv) -> None:
         target = rng.uniform(GOAL_LOW, GOAL_HIGH)
         ok = reach(env, target, policy)
         # the arm really is there, not just reported so
-        assert ok == bool(np.linalg.norm(_ee(env.client, env.robot) - target) < THRESHOLD)
+        assert ok == bool(np.linalg.norm(env.ee_position() - target) < THRESHOLD)
         hits += ok
     assert hits >= 18, f"reached only {hits}/20 targets"
 

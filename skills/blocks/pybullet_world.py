@@ -16,7 +16,9 @@ from __future__ import annotations
 
 import math
 import random
+from collections.abc import Callable
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pybullet as p
@@ -24,7 +26,8 @@ import pybullet_data
 
 from ltl2pddl.symbolic import Atom, GroundAction, Object, State, Universe
 from ltl2pddl.world import ExecutionResult
-from skills.blocks.symbolic import block_names, blocks_signature
+from skills.blocks.controllers import Controller, make_controller
+from skills.blocks.symbolic import block_names, blocks_signature, blocks_successor
 
 BLOCK = 0.04
 """Cube edge length in metres (the Panda opens to 8 cm, so 4 cm cubes fit easily)."""
@@ -57,11 +60,33 @@ CONTACT = 0.003
 """Closest-point distance treated as touching: ``getClosestPoints`` is computed on
 demand, so it is right even straight after ``restoreState`` (contact caches are not)."""
 
+FRAME_EVERY = 24
+"""Physics steps (1/10 s at 240 Hz) between the frames handed to ``recorder``."""
+
 TABLE_SPOTS: tuple[tuple[float, float], ...] = tuple(
     (x, y) for x in (0.33, 0.6) for y in (-0.3, -0.18, -0.06, 0.06, 0.18, 0.3)
 )
 """Grid of table positions inside the Panda's top-down workspace; the x spacing clears
 the hand's length and the y spacing its width, so a grasp never brushes a tower."""
+
+
+def arm_ik(client: int, robot: int, target: tuple[float, float, float] | np.ndarray
+           ) -> list[float]:
+    """Arm joints putting the hand at ``target`` pointing down (``DOWN``), near ``HOME``."""
+    q = p.calculateInverseKinematics(
+        robot, EE_LINK, [float(v) for v in target], DOWN, lowerLimits=list(LOWER),
+        upperLimits=list(UPPER), jointRanges=[u - lo for lo, u in zip(LOWER, UPPER,
+                                                                      strict=True)],
+        restPoses=list(HOME), maxNumIterations=60, residualThreshold=1e-4,
+        physicsClientId=client)
+    return list(q[:7])
+
+
+def ee_position(client: int, robot: int) -> np.ndarray:
+    """The hand's grasp point (between the fingertips), from forward kinematics."""
+    state = p.getLinkState(robot, EE_LINK, computeForwardKinematics=True,
+                           physicsClientId=client)
+    return np.asarray(state[4], dtype=np.float32)
 
 
 @dataclass(frozen=True)
@@ -84,12 +109,18 @@ class BulletBlocksWorld:
     effect was not achieved) so the reliability of the skills can be reported.
     """
 
-    def __init__(self, n: int = 4, seed: int = 0, gui: bool = False) -> None:
+    def __init__(self, n: int = 4, seed: int = 0, gui: bool = False,
+                 controller: str | Controller = "ik",
+                 policy_path: Path | str | None = None) -> None:
         if not 2 <= n <= len(RGBA):
             raise ValueError(f"the PyBullet blocks world has 2..{len(RGBA)} cubes, got {n}")
         if n > len(TABLE_SPOTS):
             raise ValueError("more blocks than table spots")
         self.n = n
+        self.controller: Controller = (make_controller(controller, policy_path)
+                                       if isinstance(controller, str) else controller)
+        self.recorder: Callable[[np.ndarray], None] | None = None
+        """Called with an RGB frame every ``FRAME_EVERY`` physics steps (for videos)."""
         self.names = block_names(n)
         self._universe = Universe(blocks_signature(), tuple(Object(b, "block")
                                                               for b in self.names))
@@ -158,9 +189,9 @@ class BulletBlocksWorld:
                 p.resetBasePositionAndOrientation(self.bodies[block], (x, y, z), (0, 0, 0, 1),
                                                   **self._p)
                 p.resetBaseVelocity(self.bodies[block], (0, 0, 0), (0, 0, 0), **self._p)
-        self._command_arm(HOME)
+        self.command_arm(HOME)
         self._command_fingers(0.04)
-        self._step(30)
+        self.simulate(30)
         self.steps = 0
         return self.labels()
 
@@ -241,9 +272,10 @@ class BulletBlocksWorld:
         return ExecutionResult(self.labels(), False, cost)
 
     def render(self, width: int = 320, height: int = 240) -> np.ndarray:
-        """An RGB image of the scene from the front, via the CPU TinyRenderer."""
-        view = p.computeViewMatrix((1.2, 0.0, 0.6), (0.45, 0.0, 0.05), (0, 0, 1), **self._p)
-        proj = p.computeProjectionMatrixFOV(55, width / height, 0.05, 5.0, **self._p)
+        """An RGB image of the scene from the front left (the whole arm and every table
+        spot in view), via the CPU TinyRenderer."""
+        view = p.computeViewMatrix((1.3, 0.65, 0.9), (0.33, 0.0, 0.17), (0, 0, 1), **self._p)
+        proj = p.computeProjectionMatrixFOV(45, width / height, 0.05, 5.0, **self._p)
         _, _, rgba, _, _ = p.getCameraImage(width, height, view, proj,
                                             renderer=p.ER_TINY_RENDERER, **self._p)
         return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3].copy()
@@ -254,79 +286,63 @@ class BulletBlocksWorld:
         """The operator's successor of ``state``, or None when its precondition fails.
 
         Used as the skill's success test: the effect must be achieved and nothing else
-        (another tower) may have been disturbed.
+        (another tower) may have been disturbed. PutOnTable also needs a free table spot.
         """
-        name, args = action.operator, action.args
-        if name == "Pick":
-            (x,) = args
-            if Atom("GripperEmpty") not in state or Atom("TopEmpty", (x,)) not in state:
-                return None
-            below = [a for a in state if a.predicate == "On" and a.args[0] == x]
-            on_table = Atom("OnTable", (x,))
-            if not below and on_table not in state:
-                return None
-            out = set(state) - {Atom("GripperEmpty"), Atom("TopEmpty", (x,)), on_table}
-            out -= set(below)
-            out |= {Atom("Holding", (x,))} | {Atom("TopEmpty", (a.args[1],)) for a in below}
-            return frozenset(out)
-        if name == "Place":
-            x, y = args
-            if x == y or Atom("Holding", (x,)) not in state \
-                    or Atom("TopEmpty", (y,)) not in state:
-                return None
-            out = set(state) - {Atom("Holding", (x,)), Atom("TopEmpty", (y,))}
-            out |= {Atom("On", (x, y)), Atom("TopEmpty", (x,)), Atom("GripperEmpty")}
-            return frozenset(out)
-        (x,) = args
-        if Atom("Holding", (x,)) not in state or self._free_spot() is None:
+        if action.operator == "PutOnTable" and self._free_spot() is None:
             return None
-        out = set(state) - {Atom("Holding", (x,))}
-        out |= {Atom("OnTable", (x,)), Atom("TopEmpty", (x,)), Atom("GripperEmpty")}
-        return frozenset(out)
+        return blocks_successor(state, action)
 
     # ---- skills --------------------------------------------------------------------
 
     def _safe_z(self) -> float:
-        """Travel height above the tallest possible tower plus a held block."""
-        return BLOCK * (self.n + 2) + 0.08
+        """Travel height: a held cube (hanging 2.5 cm below the hand) clears a tower of
+        all the other cubes by 3 cm."""
+        return BLOCK * self.n + 0.055
+
+    def _move(self, target: tuple[float, float, float], fine: bool = False) -> bool:
+        return self.controller.move_to(self, target, fine)
 
     def _pick(self, x: str) -> None:
         bx, by, bz = self._pos(x)
         grasp_z = bz + 0.005
         self._command_fingers(0.04)
-        self._move_to((bx, by, self._safe_z()))
-        self._move_to((bx, by, grasp_z + 0.05))
-        self._move_to((bx, by, grasp_z), segments=10)
+        self._move((bx, by, self._safe_z()))
+        self._move((bx, by, grasp_z + 0.05))
+        self._move((bx, by, grasp_z), fine=True)
         self._command_fingers(0.0, force=40.0)
-        self._step(60)
+        self.simulate(60)
         if not all(self._touch(self.robot, self.bodies[x], link) for link in FINGERS):
             return
         self._attach(x)
-        self._move_to((bx, by, grasp_z + 0.05), segments=10)
-        self._move_to((bx, by, self._safe_z()))
+        self._move((bx, by, grasp_z + 0.05), fine=True)
+        self._move((bx, by, self._safe_z()))
 
     def _place(self, y: str) -> None:
         yx, yy, yz = self._pos(y)
         self._put_down((yx, yy), yz + BLOCK)
 
     def _put_down(self, xy: tuple[float, float], block_z: float) -> None:
-        """Carry the held block above ``xy``, lower its centre to ``block_z``, release."""
+        """Carry the held block above ``xy``, lower its centre to ``block_z``, release.
+
+        The hand aims at ``xy`` plus the block's offset in the grasp, so a cube held
+        off-centre still lands centred.
+        """
         if self._grasp is None:
             return
         held = self._pos(self._grasp.block)
-        hand = self._ee()
-        offset = hand[2] - held[2]
-        x, y = xy
-        self._move_to((hand[0], hand[1], self._safe_z()))
-        self._move_to((x, y, self._safe_z()))
-        self._move_to((x, y, block_z + offset + 0.05))
-        self._move_to((x, y, block_z + offset + 0.002), segments=10)
+        hand = self.ee_position()
+        dx, dy, dz = (float(hand[k] - held[k]) for k in range(3))
+        x, y = xy[0] + dx, xy[1] + dy
+        self._move((float(hand[0]), float(hand[1]), self._safe_z()))
+        self._move((x, y, self._safe_z()))
+        self._move((x, y, block_z + dz + 0.05))
+        self._move((x, y, block_z + dz + 0.002), fine=True)
         self._release()
         self._command_fingers(0.04)
-        self._step(40)
-        self._move_to((x, y, block_z + offset + 0.06), segments=10)
-        self._move_to((x, y, self._safe_z()))
-        self._step(20)
+        self.simulate(40)
+        self._move((x, y, block_z + dz + 0.06), fine=True)
+        self._move((x, y, self._safe_z()))
+        self.simulate(20)
 
     def _free_spot(self) -> tuple[float, float] | None:
         """The first table spot with no block (held one excluded) within a cube's reach."""
@@ -339,19 +355,30 @@ class BulletBlocksWorld:
 
     # ---- low level -----------------------------------------------------------------
 
-    def _step(self, k: int) -> None:
-        for _ in range(k):
-            p.stepSimulation(**self._p)
-        self.steps += k
-
     def _pos(self, block: str) -> tuple[float, float, float]:
         pos, _ = p.getBasePositionAndOrientation(self.bodies[block], **self._p)
         return (float(pos[0]), float(pos[1]), float(pos[2]))
 
-    def _ee(self) -> tuple[float, float, float]:
-        state = p.getLinkState(self.robot, EE_LINK, computeForwardKinematics=True, **self._p)
-        pos = state[4]
-        return (float(pos[0]), float(pos[1]), float(pos[2]))
+    # ---- Arm: what a controller drives -------------------------------------------
+
+    def ee_position(self) -> np.ndarray:
+        return ee_position(self.client, self.robot)
+
+    def ik(self, target: tuple[float, float, float] | np.ndarray) -> list[float]:
+        return arm_ik(self.client, self.robot, target)
+
+    def command_arm(self, q: tuple[float, ...] | list[float]) -> None:
+        p.setJointMotorControlArray(self.robot, list(ARM_JOINTS), p.POSITION_CONTROL,
+                                    targetPositions=list(q)[:7], forces=[240.0] * 7,
+                                    **self._p)
+
+    def simulate(self, steps: int) -> None:
+        """Advance physics; every ``FRAME_EVERY`` steps hand a frame to ``recorder``."""
+        for _ in range(steps):
+            p.stepSimulation(**self._p)
+            self.steps += 1
+            if self.recorder is not None and self.steps % FRAME_EVERY == 0:
+                self.recorder(self.render())
 
     def _touch(self, a: int, b: int, link_a: int | None = None) -> bool:
         """Whether bodies (or link ``link_a`` of ``a``) are within ``CONTACT``."""
@@ -377,42 +404,10 @@ class BulletBlocksWorld:
         return not any(o != block and pos[o][2] < pos[block][2] - BLOCK / 2
                        and self._touch(body, self.bodies[o]) for o in self.names)
 
-    def _command_arm(self, q: tuple[float, ...] | list[float]) -> None:
-        p.setJointMotorControlArray(self.robot, list(ARM_JOINTS), p.POSITION_CONTROL,
-                                    targetPositions=list(q)[:7], forces=[240.0] * 7,
-                                    **self._p)
-
     def _command_fingers(self, width: float, force: float = 40.0) -> None:
         p.setJointMotorControlArray(self.robot, list(FINGERS), p.POSITION_CONTROL,
                                     targetPositions=[width, width], forces=[force, force],
                                     **self._p)
-
-    def _ik(self, target: tuple[float, float, float]) -> list[float]:
-        q = p.calculateInverseKinematics(
-            self.robot, EE_LINK, target, DOWN, lowerLimits=list(LOWER),
-            upperLimits=list(UPPER), jointRanges=[u - lo for lo, u in zip(LOWER, UPPER,
-                                                                          strict=True)],
-            restPoses=list(HOME), maxNumIterations=60, residualThreshold=1e-4, **self._p)
-        return list(q[:7])
-
-    def _move_to(self, target: tuple[float, float, float], segments: int = 15,
-                 substeps: int = 4, tol: float = 0.004, settle: int = 120) -> None:
-        """Straight Cartesian line to ``target``: IK per waypoint, position control.
-
-        Interpolating keeps the hand (and held block) clear of other towers, which a
-        single joint-space move would sweep through.
-        """
-        start = np.asarray(self._ee())
-        goal = np.asarray(target)
-        for i in range(1, segments + 1):
-            way = start + (goal - start) * i / segments
-            self._command_arm(self._ik((float(way[0]), float(way[1]), float(way[2]))))
-            self._step(substeps)
-        for _ in range(settle // 10):
-            if np.linalg.norm(np.asarray(self._ee()) - goal) < tol:
-                break
-            self._command_arm(self._ik(target))
-            self._step(10)
 
     def _attach(self, block: str) -> None:
         """The scripted grasp: fix the cube to the hand where the fingers hold it."""
@@ -443,5 +438,5 @@ class BulletBlocksWorld:
         if grasp is not None:
             self._make_constraint(grasp.block, grasp.parent_pos, grasp.parent_orn)
         q = [p.getJointState(self.robot, j, **self._p)[0] for j in ARM_JOINTS]
-        self._command_arm(q)
+        self.command_arm(q)
         self._command_fingers(0.0 if grasp is not None else 0.04)

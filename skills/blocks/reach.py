@@ -3,7 +3,7 @@
 The scripted IK motions of ``BulletBlocksWorld`` are exact but hand-written; this module
 is the learned counterpart the paper compares against. The env exposes the standard
 goal-conditioned ``Dict`` observation so SB3's ``HerReplayBuffer`` can relabel goals,
-which is what makes a sparse 1 cm reward learnable in a few thousand episodes.
+which is what makes a sparse 5 mm reward learnable in a few thousand episodes.
 
 Actions are Cartesian end-effector displacements executed through the same IK (gripper
 pointing down) and position control as the scripted world, so a policy trained here
@@ -16,7 +16,9 @@ loading the env (e.g. for tests or ``check_env``) stays cheap.
 
 from __future__ import annotations
 
+import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -26,16 +28,9 @@ import pybullet as p
 import pybullet_data
 from gymnasium import spaces
 
-from skills.blocks.pybullet_world import (
-    ARM_JOINTS,
-    DOWN,
-    EE_LINK,
-    FINGERS,
-    HOME,
-    LOWER,
-    UPPER,
-    BulletBlocksWorld,
-)
+from ltl2pddl.fileio import RefusingToOverwrite
+from skills.blocks.controllers import Arm
+from skills.blocks.pybullet_world import ARM_JOINTS, FINGERS, HOME, arm_ik, ee_position
 
 if TYPE_CHECKING:
     from stable_baselines3 import SAC
@@ -43,14 +38,18 @@ if TYPE_CHECKING:
 DEFAULT_POLICY = Path(__file__).parent / "data" / "reach_sac.zip"
 """Where ``train_reach_policy`` saves and ``load_reach_policy`` looks by default."""
 
-GOAL_LOW = np.array([0.30, -0.25, 0.05], dtype=np.float32)
-GOAL_HIGH = np.array([0.60, 0.25, 0.35], dtype=np.float32)
-"""Targets (and random starts) lie in this box over the table, inside the top-down
-workspace of ``TABLE_SPOTS`` and high enough that the hand never hits the plane."""
+GOAL_LOW = np.array([0.28, -0.34, 0.02], dtype=np.float32)
+GOAL_HIGH = np.array([0.65, 0.34, 0.40], dtype=np.float32)
+"""Targets (and random starts) lie in this box over the table: it covers every
+``TABLE_SPOTS`` grasp (a table cube's grasp point is 2.5 cm up) and the travel height
+of towers of up to six cubes, so the blocks skills never ask for a goal outside it."""
 
-MARGIN = 0.05
-"""Commanded positions are clipped to the goal box grown by this much, so exploration
-cannot drive the arm into the table or out of reach while goals stay reachable."""
+MARGIN = 0.04
+CLIP_LOW = np.array([GOAL_LOW[0] - MARGIN, GOAL_LOW[1] - MARGIN, 0.012], dtype=np.float32)
+CLIP_HIGH = GOAL_HIGH + MARGIN
+"""Commanded positions are clipped to the goal box grown by ``MARGIN`` (but never below
+1.2 cm, where the fingertips would press on the table), so exploration cannot drive the
+arm into the table or out of reach while every goal stays reachable."""
 
 MAX_STEP = 0.02
 """Largest displacement per axis per action (metres): small enough that one IK target
@@ -59,38 +58,30 @@ is tracked within the substeps, large enough to cross the box in ~25 steps."""
 SUBSTEPS = 10
 """Physics steps (240 Hz) per action: lets position control settle on the IK target."""
 
-THRESHOLD = 0.01
-"""Success distance (1 cm), the precision a grasp above a 4 cm cube needs."""
+THRESHOLD = 0.005
+"""Success distance (5 mm). 1 cm is enough to grasp a 4 cm cube, but a placement error
+adds to the grasp's offset, and on a tower of six the errors add up; 5 mm trains in
+40k steps as 1 cm does in 30k."""
 
 EPISODE_STEPS = 50
 
 
-def _ik(client: int, robot: int, target: np.ndarray) -> list[float]:
-    """Arm joints putting the end effector at ``target`` pointing down (as the world's)."""
-    q = p.calculateInverseKinematics(
-        robot, EE_LINK, [float(v) for v in target], DOWN, lowerLimits=list(LOWER),
-        upperLimits=list(UPPER),
-        jointRanges=[u - lo for lo, u in zip(LOWER, UPPER, strict=True)],
-        restPoses=list(HOME), maxNumIterations=60, residualThreshold=1e-4,
-        physicsClientId=client)
-    return list(q[:7])
-
-
-def _ee(client: int, robot: int) -> np.ndarray:
-    state = p.getLinkState(robot, EE_LINK, computeForwardKinematics=True,
-                           physicsClientId=client)
-    return np.asarray(state[4], dtype=np.float32)
-
-
-def _act(client: int, robot: int, action: np.ndarray) -> None:
-    """Move the end effector by ``action * MAX_STEP`` (clipped) via IK and physics."""
+def commanded_target(ee: np.ndarray, action: np.ndarray) -> np.ndarray:
+    """Where an action sends the hand: ``action * MAX_STEP`` away, clipped to the box."""
     delta = np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0) * MAX_STEP
-    target = np.clip(_ee(client, robot) + delta, GOAL_LOW - MARGIN, GOAL_HIGH + MARGIN)
-    p.setJointMotorControlArray(robot, list(ARM_JOINTS), p.POSITION_CONTROL,
-                                targetPositions=_ik(client, robot, target),
-                                forces=[240.0] * 7, physicsClientId=client)
-    for _ in range(SUBSTEPS):
-        p.stepSimulation(physicsClientId=client)
+    return np.clip(ee + delta, CLIP_LOW, CLIP_HIGH)
+
+
+def act(arm: Arm, action: np.ndarray) -> None:
+    """One action on any ``Arm`` (this env, or a ``BulletBlocksWorld``): IK, physics."""
+    arm.command_arm(arm.ik(commanded_target(arm.ee_position(), action)))
+    arm.simulate(SUBSTEPS)
+
+
+def policy_step(policy: SAC, arm: Arm, ee: np.ndarray, goal: np.ndarray) -> None:
+    """Let the deterministic policy take one action towards ``goal``."""
+    action, _ = policy.predict(_obs(ee, goal), deterministic=True)
+    act(arm, action)
 
 
 def _obs(ee: np.ndarray, goal: np.ndarray) -> dict[str, np.ndarray]:
@@ -99,7 +90,7 @@ def _obs(ee: np.ndarray, goal: np.ndarray) -> dict[str, np.ndarray]:
 
 
 class PandaReachEnv(gym.Env[dict[str, Any], np.ndarray]):
-    """Move the Panda's end effector to a random target within 1 cm (sparse reward).
+    """Move the Panda's end effector to a random target within 5 mm (sparse reward).
 
     Each episode starts from a random end-effector position in the goal box (set
     kinematically), so the policy learns to reach from anywhere it may be left by
@@ -110,8 +101,9 @@ class PandaReachEnv(gym.Env[dict[str, Any], np.ndarray]):
 
     metadata = {"render_modes": []}
 
-    def __init__(self, max_steps: int = EPISODE_STEPS) -> None:
+    def __init__(self, max_steps: int = EPISODE_STEPS, threshold: float = THRESHOLD) -> None:
         self.max_steps = max_steps
+        self.threshold = threshold
         self.client = p.connect(p.DIRECT)
         p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=self.client)
         p.setGravity(0, 0, -9.81, physicsClientId=self.client)
@@ -139,31 +131,45 @@ class PandaReachEnv(gym.Env[dict[str, Any], np.ndarray]):
         start = self.np_random.uniform(GOAL_LOW, GOAL_HIGH).astype(np.float32)
         self._set_joints(HOME)
         for _ in range(3):  # IK from the current joints: repeat to converge on the start
-            self._set_joints(_ik(self.client, self.robot, start))
-        p.setJointMotorControlArray(
-            self.robot, list(ARM_JOINTS), p.POSITION_CONTROL,
-            targetPositions=[p.getJointState(self.robot, j, physicsClientId=self.client)[0]
-                             for j in ARM_JOINTS],
-            forces=[240.0] * 7, physicsClientId=self.client)
+            self._set_joints(self.ik(start))
+        self.command_arm([p.getJointState(self.robot, j, physicsClientId=self.client)[0]
+                          for j in ARM_JOINTS])
         if options is not None and "goal" in options:
             self.goal = np.asarray(options["goal"], dtype=np.float32)
         else:
             self.goal = self.np_random.uniform(GOAL_LOW, GOAL_HIGH).astype(np.float32)
         self._t = 0
-        ee = _ee(self.client, self.robot)
+        ee = self.ee_position()
         return _obs(ee, self.goal), {"is_success": self._success(ee)}
 
     def step(self, action: np.ndarray) -> tuple[dict[str, np.ndarray], float, bool, bool,
                                                   dict[str, Any]]:
-        _act(self.client, self.robot, action)
+        act(self, action)
         self._t += 1
-        ee = _ee(self.client, self.robot)
+        ee = self.ee_position()
         info = {"is_success": self._success(ee)}
         reward = float(self.compute_reward(ee, self.goal, info))
         return _obs(ee, self.goal), reward, False, self._t >= self.max_steps, info
 
+    # ---- Arm (shared with BulletBlocksWorld, so one policy drives both) ----------------
+
+    def ee_position(self) -> np.ndarray:
+        return ee_position(self.client, self.robot)
+
+    def ik(self, target: tuple[float, float, float] | np.ndarray) -> list[float]:
+        return arm_ik(self.client, self.robot, target)
+
+    def command_arm(self, q: list[float]) -> None:
+        p.setJointMotorControlArray(self.robot, list(ARM_JOINTS), p.POSITION_CONTROL,
+                                    targetPositions=q, forces=[240.0] * 7,
+                                    physicsClientId=self.client)
+
+    def simulate(self, steps: int) -> None:
+        for _ in range(steps):
+            p.stepSimulation(physicsClientId=self.client)
+
     def _success(self, ee: np.ndarray) -> bool:
-        return bool(np.linalg.norm(ee - self.goal) < THRESHOLD)
+        return bool(np.linalg.norm(ee - self.goal) < self.threshold)
 
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray,
                        info: Any) -> np.ndarray:
@@ -172,7 +178,7 @@ class PandaReachEnv(gym.Env[dict[str, Any], np.ndarray]):
         Vectorised because ``HerReplayBuffer`` relabels whole batches at once.
         """
         d = np.linalg.norm(np.asarray(achieved_goal) - np.asarray(desired_goal), axis=-1)
-        return -(d >= THRESHOLD).astype(np.float32)
+        return -(d >= self.threshold).astype(np.float32)
 
     def close(self) -> None:
         """Disconnect this env's own physics client (other clients are untouched)."""
@@ -194,31 +200,74 @@ def evaluate(model: SAC, env: PandaReachEnv, episodes: int = 100, seed: int = 0)
     return hits / episodes
 
 
-def train_reach_policy(steps: int = 30_000, seed: int = 0, path: Path | str = DEFAULT_POLICY,
-                       progress: bool = True) -> float:
-    """Train SAC+HER on ``PandaReachEnv``, save to ``path``, return the success rate.
+@dataclass(frozen=True)
+class TrainingReport:
+    steps: int
+    seconds: float
+    success_rate: float
+    """Over 100 evaluation episodes with seeds disjoint from training's."""
+    path: Path
 
-    The rate is over 100 fresh evaluation episodes (seeds disjoint from training's
-    start), so it is what ``load_reach_policy`` users can expect.
+
+def train_reach_policy(steps: int = 40_000, seed: int = 0, path: Path | str = DEFAULT_POLICY,
+                       progress: bool = True, threshold: float = THRESHOLD,
+                       threads: int = 2, overwrite: bool = False) -> TrainingReport:
+    """Train SAC+HER on ``PandaReachEnv``, evaluate, and save the policy to ``path``.
+
+    The file is written only after training and evaluation finished, atomically, and an
+    existing one is kept unless ``overwrite`` (a user's policy is never lost to a
+    half-finished run).
     """
     import torch
     from stable_baselines3 import SAC, HerReplayBuffer
 
-    torch.set_num_threads(2)
-    env = PandaReachEnv()
+    target = Path(path)
+    if target.suffix != ".zip":
+        raise ValueError(f"SB3 policies are .zip files, got {target}")
+    if target.exists() and not overwrite:
+        raise RefusingToOverwrite(f"{target} already exists; pass --force to replace it")
+    torch.set_num_threads(threads)
+    env = PandaReachEnv(threshold=threshold)
     model = SAC("MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer,
                 replay_buffer_kwargs={"n_sampled_goal": 4, "goal_selection_strategy": "future"},
                 learning_starts=1000, policy_kwargs={"net_arch": [256, 256]}, gamma=0.95,
                 seed=seed, verbose=0)
     start = time.perf_counter()
-    model.learn(steps, progress_bar=progress)
-    if progress:
-        print(f"trained {steps} steps in {time.perf_counter() - start:.0f} s")
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    model.save(path, exclude=["replay_buffer"])
+    model.learn(steps, callback=_progress_callback(steps) if progress else None)
+    seconds = time.perf_counter() - start
     rate = evaluate(model, env, 100, seed=10_000 + seed)
     env.close()
-    return rate
+    target.parent.mkdir(parents=True, exist_ok=True)
+    partial = target.with_name(f".{target.stem}.partial.zip")
+    model.save(partial, exclude=["replay_buffer"])
+    os.replace(partial, target)
+    return TrainingReport(steps, seconds, rate, target)
+
+
+def _progress_callback(total: int) -> Any:
+    """A tqdm bar over environment steps (SB3's own bar needs ``rich``, not a dependency),
+    showing the recent success rate that HER training is judged by."""
+    from stable_baselines3.common.callbacks import BaseCallback
+    from tqdm.auto import tqdm
+
+    class Progress(BaseCallback):
+        def _on_training_start(self) -> None:
+            self.bar = tqdm(total=total, desc="training reach (SAC+HER)", unit="step")
+            self.hits: list[bool] = []
+
+        def _on_step(self) -> bool:
+            self.bar.update(1)
+            for info, done in zip(self.locals.get("infos", []), self.locals.get("dones", []),
+                                  strict=False):
+                if done:
+                    self.hits = (self.hits + [bool(info.get("is_success"))])[-50:]
+                    self.bar.set_postfix(success=f"{sum(self.hits) / len(self.hits):.0%}")
+            return True
+
+        def _on_training_end(self) -> None:
+            self.bar.close()
+
+    return Progress()
 
 
 def load_reach_policy(path: Path | str | None = None) -> SAC:
@@ -235,24 +284,16 @@ def load_reach_policy(path: Path | str | None = None) -> SAC:
                                     "buffer_size": 1})
 
 
-def reach(env_or_world: PandaReachEnv | BulletBlocksWorld, target: tuple[float, float, float]
-          | np.ndarray, policy: SAC, max_steps: int = EPISODE_STEPS) -> bool:
-    """Drive the end effector to ``target`` with ``policy``; True if within 1 cm.
+def reach(arm: Arm, target: tuple[float, float, float] | np.ndarray, policy: SAC,
+          max_steps: int = EPISODE_STEPS, tolerance: float = THRESHOLD) -> bool:
+    """Drive the hand of any ``Arm`` to ``target`` with ``policy``; True if within ``tolerance``.
 
-    Works on a ``PandaReachEnv`` (from wherever its arm is) and on a
-    ``BulletBlocksWorld`` arm, since both share the Panda, the IK and the observation.
     It stops as soon as the target is reached so the arm is not dithered afterwards.
     """
     goal = np.asarray(target, dtype=np.float32)
-    if isinstance(env_or_world, PandaReachEnv):
-        client, robot = env_or_world.client, env_or_world.robot
-        env_or_world.goal = goal
-    else:
-        client, robot = env_or_world.client, env_or_world.robot
     for _ in range(max_steps):
-        ee = _ee(client, robot)
-        if np.linalg.norm(ee - goal) < THRESHOLD:
+        ee = arm.ee_position()
+        if np.linalg.norm(ee - goal) < tolerance:
             return True
-        action, _ = policy.predict(_obs(ee, goal), deterministic=True)
-        _act(client, robot, action)
-    return bool(np.linalg.norm(_ee(client, robot) - goal) < THRESHOLD)
+        policy_step(policy, arm, ee, goal)
+    return bool(np.linalg.norm(arm.ee_position() - goal) < tolerance)

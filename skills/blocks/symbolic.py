@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import random
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from ltl2pddl.symbolic import (
     Atom,
@@ -23,6 +24,9 @@ from ltl2pddl.symbolic import (
     Universe,
 )
 from ltl2pddl.world import ExecutionResult
+
+if TYPE_CHECKING:
+    from ltl2pddl.model import LearnedModel
 
 COLOURS = ("red", "blue", "green", "yellow", "purple", "orange", "cyan", "pink")
 
@@ -44,6 +48,67 @@ def blocks_signature() -> Signature:
         ),
         type_parents=(("object", None), ("block", "object")),
     )
+
+
+def blocks_successor(state: State, action: GroundAction) -> State | None:
+    """The true semantics on labels: the successor, or None when the precondition fails.
+
+    Stated once, independently of ``BlocksWorld``'s towers, so it can check both the
+    PyBullet skills (their success test) and learned models (exhaustively).
+    """
+    name, args = action.operator, action.args
+    if name == "Pick":
+        (x,) = args
+        if Atom("GripperEmpty") not in state or Atom("TopEmpty", (x,)) not in state:
+            return None
+        below = [a for a in state if a.predicate == "On" and a.args[0] == x]
+        on_table = Atom("OnTable", (x,))
+        if not below and on_table not in state:
+            return None
+        out = set(state) - {Atom("GripperEmpty"), Atom("TopEmpty", (x,)), on_table}
+        out -= set(below)
+        out |= {Atom("Holding", (x,))} | {Atom("TopEmpty", (a.args[1],)) for a in below}
+        return frozenset(out)
+    if name == "Place":
+        x, y = args
+        if x == y or Atom("Holding", (x,)) not in state or Atom("TopEmpty", (y,)) not in state:
+            return None
+        out = set(state) - {Atom("Holding", (x,)), Atom("TopEmpty", (y,))}
+        out |= {Atom("On", (x, y)), Atom("TopEmpty", (x,)), Atom("GripperEmpty")}
+        return frozenset(out)
+    if name == "PutOnTable":
+        (x,) = args
+        if Atom("Holding", (x,)) not in state:
+            return None
+        out = set(state) - {Atom("Holding", (x,))}
+        out |= {Atom("OnTable", (x,)), Atom("TopEmpty", (x,)), Atom("GripperEmpty")}
+        return frozenset(out)
+    raise KeyError(f"unknown blocks operator {name!r}")
+
+
+def reachable_states(n: int) -> list[State]:
+    """Every labelled state of ``n`` blocks (towers, possibly one block held), by search
+    from all-on-table with ``blocks_successor``; sorted for a stable order."""
+    world = BlocksWorld(n)
+    start = _all_on_table(world.names)
+    actions = world.all_actions()
+    seen = {start}
+    frontier = [start]
+    while frontier:
+        state = frontier.pop()
+        for action in actions:
+            nxt = blocks_successor(state, action)
+            if nxt is not None and nxt not in seen:
+                seen.add(nxt)
+                frontier.append(nxt)
+    return sorted(seen, key=lambda s: sorted(map(str, s)))
+
+
+def _all_on_table(names: tuple[str, ...]) -> State:
+    atoms = {Atom("GripperEmpty")}
+    for b in names:
+        atoms |= {Atom("OnTable", (b,)), Atom("TopEmpty", (b,))}
+    return frozenset(atoms)
 
 
 def block_names(n: int) -> tuple[str, ...]:
@@ -135,3 +200,25 @@ class BlocksWorld:
             self.held = None
             return True
         raise KeyError(f"unknown blocks operator {name!r}")
+
+
+def disagreements(model: LearnedModel, n: int = 4) -> tuple[int, list[tuple[State, GroundAction]]]:
+    """Check a learned model against the true semantics on every state and grounding.
+
+    Returns the number of (state, grounding) pairs checked and those where the model's
+    prediction differs (a failed operator is predicted as "no change"). An empty list
+    means the rules are equivalent to the world's on ``n`` blocks, not just accurate on
+    a sample.
+    """
+    world = BlocksWorld(n)
+    actions = world.all_actions()
+    wrong: list[tuple[State, GroundAction]] = []
+    checked = 0
+    for state in reachable_states(n):
+        for action in actions:
+            want = blocks_successor(state, action)
+            got = model.predict(state, action, world.universe)
+            checked += 1
+            if got != (state if want is None else want):
+                wrong.append((state, action))
+    return checked, wrong

@@ -1,0 +1,75 @@
+"""End to end in PyBullet: random LTL tasks over On atoms, planned, executed by the skills.
+
+    python examples/blocks_tasks.py [--tasks 50] [--planner fast-downward] [--controller learned]
+
+For each of the paper's three families (sequential, OR of sequences, recursive), samples
+``--tasks`` instructions over the 12 atoms On(X,Y) of 4 blocks and follows each from its
+own random start with ``ltl2pddl.follow``: plan on the learned model, execute with the
+skills, let the automaton read the simulator's labels, replan on surprises. Prints the
+success rate and the mean operators, replans and wall time per task; writes
+out/bench/blocks_tasks.{md,csv}. The model is out/blocks-pybullet/model.json, written by
+examples/learn_blocks_pybullet.py.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+from dataclasses import asdict, fields
+from pathlib import Path
+
+from ltl2pddl.fileio import atomic_write_text
+from ltl2pddl.follow import TaskRecord, follow_tasks, tasks_table
+from ltl2pddl.ltl.samplers import FAMILIES, sample_tasks
+from ltl2pddl.model import LearnedModel
+from ltl2pddl.symbolic import Atom
+from skills.blocks.pybullet_world import BulletBlocksWorld
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--tasks", type=int, default=50, help="per family")
+    parser.add_argument("--model", default="out/blocks-pybullet/model.json")
+    parser.add_argument("--planner", default="fast-downward")
+    parser.add_argument("--controller", choices=("learned", "ik"), default="learned")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default="out/bench")
+    args = parser.parse_args()
+    path = Path(args.model)
+    if not path.exists():
+        raise SystemExit(f"no model at {path}: run `python examples/learn_blocks_pybullet.py` "
+                         "first (or pass --model)")
+    model = LearnedModel.load(path)
+    world = BulletBlocksWorld(4, controller=args.controller)
+    atoms = [Atom("On", (x, y)) for x in world.names for y in world.names if x != y]
+    records: list[TaskRecord] = []
+
+    def show(r: TaskRecord) -> None:
+        verdict = "ok  " if r.accepted else "FAIL"
+        print(f"  {verdict} {r.operators:2d} ops {r.replans} replans {r.seconds:5.1f} s  "
+              f"{r.formula}" + ("" if r.accepted else f"  ({r.failure})"), flush=True)
+
+    for k, family in enumerate(FAMILIES):
+        tasks = sample_tasks(family, atoms, args.tasks, seed=args.seed + k)
+        print(f"{family}: {len(tasks)} tasks")
+        records += follow_tasks(world, model, tasks, args.planner,
+                                seed=1000 * (k + 1) + args.seed, progress=show)
+    world.close()
+    table = tasks_table(records)
+    print("\n" + table)
+    out = Path(args.out)
+    atomic_write_text(out / "blocks_tasks.md", table + "\n", overwrite=True)
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, [f.name for f in fields(TaskRecord)])
+    writer.writeheader()
+    writer.writerows(asdict(r) for r in records)
+    atomic_write_text(out / "blocks_tasks.csv", buffer.getvalue(), overwrite=True)
+    print(f"\nwrote {out}/blocks_tasks.md and {out}/blocks_tasks.csv")
+    worst = min(sum(r.accepted for r in records if r.family == f)
+                / sum(r.family == f for r in records) for f in FAMILIES)
+    return 0 if worst >= 0.9 else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,151 @@
+"""How a blocks skill moves the hand: the scripted IK line or the learned SAC+HER policy.
+
+A skill (Pick, Place, PutOnTable) is a fixed sequence of hand targets computed from the
+objects' poses, with a scripted grasp (close the fingers, attach) and release (open,
+detach) between them. Only the motion between targets differs between the two
+controllers, so a controller is one method, ``move_to``; the world does the rest. That
+keeps the two measured on exactly the same task (``examples/bench_skills.py``).
+
+The learned controller follows the paper: a goal-conditioned policy whose goal is the
+next target. Its critic also prices motions (``steps_to_go``), which gives the planners
+an edge cost per grounded operator (``skills.blocks.costs``).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from stable_baselines3 import SAC
+
+CONTROLLERS = ("learned", "ik")
+"""Names accepted by ``make_controller`` (and the command line's ``--controller``)."""
+
+
+class Arm(Protocol):
+    """What a controller may do with the world's Panda."""
+
+    def ee_position(self) -> np.ndarray: ...
+
+    def ik(self, target: tuple[float, float, float] | np.ndarray) -> list[float]: ...
+
+    def command_arm(self, q: list[float]) -> None: ...
+
+    def simulate(self, steps: int) -> None: ...
+
+
+class Controller(Protocol):
+    name: str
+
+    def move_to(self, arm: Arm, target: tuple[float, float, float], fine: bool = False) -> bool:
+        """Bring the hand to ``target``; ``fine`` marks the short last approach of a grasp or
+        a release, which must end close to the target. True if it got there."""
+        ...
+
+
+class IKController:
+    """Straight Cartesian lines: IK per waypoint, position control, then settle.
+
+    Interpolating keeps the hand (and a held block) clear of other towers, which a
+    single joint-space move would sweep through.
+    """
+
+    name = "ik"
+
+    def __init__(self, tolerance: float = 0.004) -> None:
+        self.tolerance = tolerance
+
+    def move_to(self, arm: Arm, target: tuple[float, float, float], fine: bool = False) -> bool:
+        segments, substeps, settle = (10, 4, 120) if fine else (15, 4, 120)
+        start = arm.ee_position()
+        goal = np.asarray(target, dtype=np.float64)
+        for i in range(1, segments + 1):
+            way = start + (goal - start) * i / segments
+            arm.command_arm(arm.ik(way))
+            arm.simulate(substeps)
+        for _ in range(settle // 10):
+            if np.linalg.norm(arm.ee_position() - goal) < self.tolerance:
+                return True
+            arm.command_arm(arm.ik(goal))
+            arm.simulate(10)
+        return bool(np.linalg.norm(arm.ee_position() - goal) < self.tolerance)
+
+
+class PolicyController:
+    """The learned reaching policy, given sub-goals along the line to the target.
+
+    The policy alone would take any path it likes; sub-goals every ``leg`` metres keep
+    the hand near the straight line, as the scripted skills assume (it must not sweep
+    through a neighbouring tower). Intermediate sub-goals are passed at a looser
+    ``via_tolerance`` so the hand does not stop at each; the last one must be within
+    the policy's own threshold.
+    """
+
+    name = "learned"
+
+    def __init__(self, policy: SAC, leg: float = 0.05, via_tolerance: float = 0.02,
+                 max_actions: int = 40) -> None:
+        from skills.blocks.reach import THRESHOLD
+
+        self.policy = policy
+        self.leg = leg
+        self.via_tolerance = via_tolerance
+        self.tolerance = THRESHOLD
+        self.max_actions = max_actions
+
+    @classmethod
+    def load(cls, path: Path | str | None = None) -> PolicyController:
+        from skills.blocks.reach import load_reach_policy
+
+        return cls(load_reach_policy(path))
+
+    def move_to(self, arm: Arm, target: tuple[float, float, float], fine: bool = False) -> bool:
+        from skills.blocks.reach import policy_step
+
+        start = arm.ee_position()
+        goal = np.asarray(target, dtype=np.float32)
+        legs = max(1, math.ceil(float(np.linalg.norm(goal - start)) / self.leg))
+        for i in range(1, legs + 1):
+            way = (start + (goal - start) * i / legs).astype(np.float32)
+            tol = self.tolerance if i == legs else self.via_tolerance
+            for _ in range(self.max_actions):
+                ee = arm.ee_position()
+                if np.linalg.norm(ee - way) < tol:
+                    break
+                policy_step(self.policy, arm, ee, way)
+        return bool(np.linalg.norm(arm.ee_position() - goal) < self.tolerance)
+
+    def steps_to_go(self, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """The critic's estimate of the actions needed from each start to each goal.
+
+        With reward -1 per step until success and discount gamma, Q = -(1 - gamma^T) /
+        (1 - gamma) for T steps to go, so T = log(1 + (1 - gamma) Q) / log(gamma). The
+        twin critics' minimum is SAC's own pessimistic estimate.
+        """
+        import torch
+
+        model = self.policy
+        gamma = float(model.gamma)
+        starts = np.asarray(starts, dtype=np.float32).reshape(-1, 3)
+        goals = np.asarray(goals, dtype=np.float32).reshape(-1, 3)
+        obs: dict[str, Any] = {"observation": starts, "achieved_goal": starts,
+                               "desired_goal": goals}
+        with torch.no_grad():
+            tensors, _ = model.policy.obs_to_tensor(obs)
+            actions = model.policy.actor(tensors, deterministic=True)
+            q = torch.min(torch.cat(model.policy.critic(tensors, actions), dim=1), dim=1)[0]
+        value = np.clip(q.cpu().numpy().astype(np.float64), -1 / (1 - gamma) + 1e-6, 0.0)
+        return np.log1p((1 - gamma) * value) / math.log(gamma)
+
+
+def make_controller(name: str, policy_path: Path | str | None = None) -> Controller:
+    """``"learned"`` (the shipped or given policy) or ``"ik"``; anything else is refused."""
+    if name == "ik":
+        return IKController()
+    if name == "learned":
+        return PolicyController.load(policy_path)
+    raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")

@@ -1,0 +1,70 @@
+"""Frames of a run with a caption, written as numbered PNGs and an animated GIF.
+
+A caption on every frame (the operator being executed, the automaton state) makes a
+GIF readable without the log beside it, which is how people look at one in a README.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from PIL import Image, ImageDraw
+
+from ltl2pddl.fileio import atomic_write_bytes
+
+
+class FrameRecorder:
+    """Collects captioned frames; pass it as ``world.recorder``."""
+
+    def __init__(self, every: int = 1) -> None:
+        self.frames: list[Image.Image] = []
+        self.caption = ""
+        self.every = every
+        self._seen = 0
+
+    def __call__(self, rgb: np.ndarray) -> None:
+        self._seen += 1
+        if (self._seen - 1) % self.every:
+            return
+        self.add(rgb)
+
+    def add(self, rgb: np.ndarray, repeat: int = 1) -> None:
+        image = Image.fromarray(np.asarray(rgb, dtype=np.uint8))
+        if self.caption:
+            draw = ImageDraw.Draw(image)
+            w = image.width
+            draw.rectangle((0, 0, w, 14), fill=(255, 255, 255))
+            draw.text((4, 2), self.caption, fill=(0, 0, 0))
+        self.frames.extend([image] * repeat)
+
+    def write_pngs(self, folder: Path, overwrite: bool = False) -> list[Path]:
+        folder.mkdir(parents=True, exist_ok=True)
+        paths = []
+        for i, frame in enumerate(self.frames):
+            path = folder / f"frame_{i:04d}.png"
+            atomic_write_bytes(path, _encode(frame, "PNG"), overwrite=overwrite)
+            paths.append(path)
+        return paths
+
+    def write_gif(self, path: Path, frame_ms: int = 100, overwrite: bool = False) -> None:
+        """One shared palette keeps the file small; the last frame is held for 2 s."""
+        if not self.frames:
+            raise ValueError("no frames were recorded")
+        first, rest = self.frames[0], self.frames[1:]
+        durations = [frame_ms] * (len(self.frames) - 1) + [2000]
+        import io
+
+        buffer = io.BytesIO()
+        first.save(buffer, format="GIF", save_all=True, append_images=rest, loop=0,
+                   duration=durations, optimize=True)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_write_bytes(path, buffer.getvalue(), overwrite=overwrite)
+
+
+def _encode(image: Image.Image, fmt: str) -> bytes:
+    import io
+
+    buffer = io.BytesIO()
+    image.save(buffer, format=fmt)
+    return buffer.getvalue()
