@@ -5,7 +5,8 @@
 For each of the paper's three families (sequential, OR of sequences, recursive), samples
 ``--tasks`` instructions over the 12 atoms On(X,Y) of 4 blocks and follows each from its
 own random start with ``ltl2pddl.follow``: plan on the learned model, execute with the
-skills, let the automaton read the simulator's labels, replan on surprises. Prints the
+skills, let the automaton read the simulator's labels, replan on surprises. Edge costs
+are the reaching policy's critic (``--costs unit`` for plan length). Prints the
 success rate and the mean operators, replans and wall time per task; writes
 out/bench/blocks_tasks.{md,csv}. The model is out/blocks-pybullet/model.json, written by
 examples/learn_blocks_pybullet.py.
@@ -15,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import functools
 import io
 from dataclasses import asdict, fields
 from pathlib import Path
@@ -24,6 +26,8 @@ from ltl2pddl.follow import TaskRecord, follow_tasks, tasks_table
 from ltl2pddl.ltl.samplers import FAMILIES, sample_tasks
 from ltl2pddl.model import LearnedModel
 from ltl2pddl.symbolic import Atom
+from skills.blocks.controllers import PolicyController
+from skills.blocks.costs import critic_costs
 from skills.blocks.pybullet_world import BulletBlocksWorld
 
 
@@ -33,6 +37,8 @@ def main() -> int:
     parser.add_argument("--model", default="out/blocks-pybullet/model.json")
     parser.add_argument("--planner", default="fast-downward")
     parser.add_argument("--controller", choices=("learned", "ik"), default="learned")
+    parser.add_argument("--costs", choices=("critic", "unit"), default="critic",
+                        help="edge costs: the reaching policy's critic (default) or unit")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="out/bench")
     args = parser.parse_args()
@@ -42,6 +48,11 @@ def main() -> int:
                          "first (or pass --model)")
     model = LearnedModel.load(path)
     world = BulletBlocksWorld(4, controller=args.controller)
+    costs = None
+    if args.costs == "critic":
+        critic = world.controller if isinstance(world.controller, PolicyController) \
+            else PolicyController.load()
+        costs = functools.partial(critic_costs, world, critic)
     atoms = [Atom("On", (x, y)) for x in world.names for y in world.names if x != y]
     records: list[TaskRecord] = []
 
@@ -54,7 +65,7 @@ def main() -> int:
         tasks = sample_tasks(family, atoms, args.tasks, seed=args.seed + k)
         print(f"{family}: {len(tasks)} tasks")
         records += follow_tasks(world, model, tasks, args.planner,
-                                seed=1000 * (k + 1) + args.seed, progress=show)
+                                seed=1000 * (k + 1) + args.seed, progress=show, costs=costs)
     world.close()
     table = tasks_table(records)
     print("\n" + table)

@@ -243,8 +243,12 @@ def _run(args: argparse.Namespace) -> int:
     observer = Observer(planned=planned, starting=starting, executed=executed)
     if recorder is not None:
         recorder.caption = f"{formula}"
+    costs = _edge_costs(spec, args, world)
+    print("edge costs: " + ("the reaching policy's critic, recomputed at every (re)plan"
+                            if costs is not None else "unit (plan length)"))
     result = follow(world, model, automaton, args.planner, seed=args.seed,
-                    timeout=args.timeout, max_replans=args.max_replans, observer=observer)
+                    timeout=args.timeout, max_replans=args.max_replans, observer=observer,
+                    costs=costs)
     verdict = "satisfied" if result.accepted else f"NOT satisfied: {result.failure}"
     print(f"instruction {verdict} on the world's labels after {result.operators} operators, "
           f"{result.replans} replans, {result.seconds:.1f} s "
@@ -289,6 +293,34 @@ def _train_skill(args: argparse.Namespace) -> int:
         world.close()
     print(f"use it with: ltl2pddl run --policy {out} ...")
     return 0
+
+
+COSTLESS_ENGINES = ("pyperplan", "ltl2pddl-vi")
+"""Engines that cannot minimise action costs given as PDDL functions."""
+
+
+def _edge_costs(spec: DomainSpec, args: argparse.Namespace, world: SymbolicWorld
+                ) -> Callable[[], Callable[[GroundAction], float]] | None:
+    """``--costs critic`` (the default where it applies) or unit costs."""
+    choice = args.costs or ("critic" if spec.simulated and args.planner not in COSTLESS_ENGINES
+                            else "unit")
+    if choice == "unit":
+        return None
+    if not spec.simulated:
+        raise ValueError(f"--costs critic needs a world executed by the learned skills; "
+                         f"{spec.name} has none (use --costs unit)")
+    if args.planner in COSTLESS_ENGINES:
+        raise ValueError(f"{args.planner} cannot minimise action costs; pass --costs unit or "
+                         "use fast-downward, fast-downward-opt, symk-opt or enhsp")
+    from skills.blocks.controllers import PolicyController
+    from skills.blocks.costs import critic_costs
+    from skills.blocks.pybullet_world import BulletBlocksWorld
+
+    assert isinstance(world, BulletBlocksWorld)
+    controller = world.controller
+    if not isinstance(controller, PolicyController):  # IK executes, the critic still prices
+        controller = PolicyController.load(args.policy)
+    return functools.partial(critic_costs, world, controller)
 
 
 def _bench(args: argparse.Namespace) -> int:
@@ -440,6 +472,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--semantics", choices=("cosafe", "ltlf"), default="cosafe")
     run.add_argument("--timeout", type=float, default=60.0, help="seconds per planner call")
     run.add_argument("--max-replans", type=int, default=10)
+    run.add_argument("--costs", choices=("critic", "unit"), default=None,
+                     help="edge costs: the reaching policy's critic (default for blocks) or "
+                     "unit (shortest plan)")
     run.add_argument("--gif", default=None, help="write an animated GIF of the run here")
     run.add_argument("--frames", default=None, help="write the PNG frames into this folder")
     run.add_argument("--force", action="store_true", help="replace an existing GIF or frames")

@@ -33,7 +33,7 @@ def _compile(problem: Any, engine_name: str) -> tuple[Any, list[Any]]:
     from unified_planning.shortcuts import Compiler, OneshotPlanner
 
     with OneshotPlanner(name=engine_name) as probe:
-        supported = probe.supports(problem.kind)
+        supported = probe.supports(problem.kind) or _only_integral_costs_missing(problem, probe)
     wanted = list(FORCED_COMPILATIONS.get(engine_name, ()))
     if not supported:
         wanted += [k for k in FALLBACK_COMPILATIONS if k not in wanted]
@@ -48,6 +48,23 @@ def _compile(problem: Any, engine_name: str) -> tuple[Any, list[Any]]:
         problem = result.problem
         results.append(result)
     return problem, results
+
+
+def _only_integral_costs_missing(problem: Any, engine: Any) -> bool:
+    """PDDL functions read back as reals, so integer action costs (ours: the skills'
+    critic costs, see ``compile_product``) look unsupported to engines that take integer
+    costs only; no compiler changes that. They are fine when every value is integral."""
+    missing = set(problem.kind.features) - set(engine.supported_kind().features)
+    if missing != {"REAL_NUMBERS_IN_ACTIONS_COST"}:
+        return False
+    if "INT_NUMBERS_IN_ACTIONS_COST" not in engine.supported_kind().features:
+        return False
+    for fluent, value in problem.initial_values.items():
+        if fluent.type.is_real_type() or fluent.type.is_int_type():
+            number = value.constant_value()
+            if int(number) != number:
+                return False
+    return True
 
 
 def run(request: dict[str, Any]) -> dict[str, Any]:

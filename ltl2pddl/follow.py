@@ -79,8 +79,14 @@ def follow(
     timeout: float = 60.0,
     max_replans: int = 10,
     observer: Observer | None = None,
+    costs: Callable[[], Callable[[GroundAction], float]] | None = None,
 ) -> FollowResult:
-    """Run the instruction from ``world.reset(seed)`` until it is satisfied or hopeless."""
+    """Run the instruction from ``world.reset(seed)`` until it is satisfied or hopeless.
+
+    ``costs``, when given, is asked for a cost function before every (re)plan, since
+    what an operator costs depends on where things are now (see
+    ``skills.blocks.costs``); the planner then minimises the total cost.
+    """
     watch = observer or Observer()
     started = time.perf_counter()
     universe = world.universe
@@ -104,7 +110,8 @@ def follow(
                                  "can no longer be satisfied")
         if len(plans) > max_replans:
             return result(False, f"gave up after {max_replans} replans")
-        product = compile_product(model, universe, state, automaton, start=q)
+        product = compile_product(model, universe, state, automaton, start=q,
+                                  costs=costs() if costs is not None else None)
         try:
             answer = solve(product.problem, planner, timeout=timeout)
         except InvalidPlan as exc:  # the engine's plan failed UP's PlanValidator
@@ -160,6 +167,7 @@ def follow_tasks(
     timeout: float = 60.0,
     max_replans: int = 10,
     progress: Callable[[TaskRecord], None] | None = None,
+    costs: Callable[[], Callable[[GroundAction], float]] | None = None,
 ) -> list[TaskRecord]:
     """Follow each task from its own start and record the outcome.
 
@@ -179,7 +187,7 @@ def follow_tasks(
                 break
             start = seed + i + k * 7919
         run = follow(world, model, automaton, planner, seed=start, timeout=timeout,
-                     max_replans=max_replans)
+                     max_replans=max_replans, costs=costs)
         record = TaskRecord(task.family, task.text, start, run.accepted, run.operators,
                             run.replans, sum(not s.success for s in run.steps), run.seconds,
                             run.planning_seconds, run.failure)

@@ -247,7 +247,7 @@ def build_export(
     fluents: dict[str, Any] = {}
     for predicate in signature.predicates:
         params = OrderedDict(
-            (f"x{i}", types[_declared(t, types)]) for i, t in enumerate(predicate.types, 1)
+            (f"x{i}", types[declared_type(t, types)]) for i, t in enumerate(predicate.types, 1)
         )
         fluent = Fluent(names.take(predicate.name), BoolType(), params)
         problem.add_fluent(fluent, default_initial_value=False)
@@ -255,7 +255,7 @@ def build_export(
 
     objects: dict[str, Any] = {}
     for obj in universe.objects:
-        up_obj = Object(names.take(obj.name), types[_declared(obj.type, types)])
+        up_obj = Object(names.take(obj.name), types[declared_type(obj.type, types)])
         problem.add_object(up_obj)
         objects[obj.name] = up_obj
 
@@ -337,7 +337,7 @@ def finish_export(built: ExportBuilder) -> ExportedProblem:
     )
 
 
-def _declared(type_name: str, types: Mapping[str, Any]) -> str:
+def declared_type(type_name: str, types: Mapping[str, Any]) -> str:
     """The UP type standing for ``type_name`` (in an untyped export, everything is object)."""
     if type_name in types:
         return type_name
@@ -368,7 +368,7 @@ def _action(
     var_names = [v for v, _ in rule.parameters]
     if len(set(var_names)) != len(var_names):
         raise ValueError(f"rule {rule.name!r} repeats a parameter name: {var_names}")
-    params = OrderedDict((v, types[_declared(t, types)]) for v, t in rule.parameters)
+    params = OrderedDict((v, types[declared_type(t, types)]) for v, t in rule.parameters)
     action = InstantaneousAction(names.take(_pddl_safe(rule.name), fold_case=True), params)
     scope = {v: action.parameter(v) for v in var_names}
 
@@ -395,7 +395,7 @@ def _action(
             while fresh in taken:
                 fresh = f"{fresh}_"
             taken.add(fresh)
-            local[var] = Variable(fresh, types[_declared(type_name, types)])
+            local[var] = Variable(fresh, types[declared_type(type_name, types)])
         expr = atom_exp(literal.atom, local)
         if literal.exists:
             expr = Exists(expr, *local.values())

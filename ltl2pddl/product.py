@@ -23,14 +23,31 @@ STRIPS features beyond the domain's own are used (negative preconditions on
 
 from __future__ import annotations
 
+import math
+from collections import OrderedDict
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
-from unified_planning.shortcuts import And, BoolType, Fluent, InstantaneousAction, Not
+from unified_planning.model.metrics import MinimizeActionCosts
+from unified_planning.shortcuts import (
+    And,
+    BoolType,
+    Fluent,
+    InstantaneousAction,
+    Int,
+    IntType,
+    Not,
+)
 
 from ltl2pddl.model import LearnedModel
-from ltl2pddl.pddl_export import ExportedProblem, build_export, finish_export
+from ltl2pddl.pddl_export import (
+    ExportBuilder,
+    ExportedProblem,
+    build_export,
+    declared_type,
+    finish_export,
+)
 from ltl2pddl.symbolic import Atom, GroundAction, State, Universe
 from ltl2pddl.world import SymbolicWorld
 
@@ -97,11 +114,15 @@ def compile_product(
     automaton: AutomatonLike,
     name: str = "ltl-task",
     start: int | None = None,
+    costs: Callable[[GroundAction], float] | None = None,
 ) -> ProductProblem:
     """Build the product problem; see the module docstring for the encoding.
 
     ``start`` is the automaton state when the run is already under way (replanning):
     it has read ``L(init)`` already, so it is used as it is instead of ``δ(q0, L(init))``.
+    ``costs`` prices each grounded operator (e.g. the skills' critic): the problem then
+    minimises the total cost, through one static integer function per operator
+    (``cost-Pick(?x)``) as PDDL's action costs require; sync actions cost nothing.
     """
     built = build_export(model, universe, init, goal=None, name=name)
     problem = built.problem
@@ -147,12 +168,41 @@ def compile_product(
             built.bookkeeping.add(act.name)
             syncs += 1
 
+    if costs is not None:
+        _add_action_costs(built, model, universe, domain_actions, costs)
     problem.add_goal(And(accepting(), Not(pending())))
     built.pending_notes.append(
         ("", f"product with an automaton of {len(live)} live states: "
              f"sync-* actions track it after every domain action")
     )
     return ProductProblem(finish_export(built), automaton, init, q_init, live, syncs)
+
+
+def _add_action_costs(built: ExportBuilder, model: LearnedModel, universe: Universe,
+                      domain_actions: Sequence[Any],
+                      costs: Callable[[GroundAction], float]) -> None:
+    problem = built.problem
+    cost_fluents = {}
+    for op in model.signature.operators:
+        params = OrderedDict((f"x{i}", built.types[declared_type(t, built.types)])
+                             for i, (_, t) in enumerate(op.parameters, 1))
+        fluent = Fluent(built.fresh_name(f"cost-{op.name}"), IntType(0, None), params)
+        problem.add_fluent(fluent, default_initial_value=0)
+        cost_fluents[op.name] = fluent
+        for grounding in universe.groundings(op):
+            value = costs(grounding)
+            if not math.isfinite(value) or value < 0:
+                raise ValueError(f"cost of {grounding} must be finite and >= 0, got {value}")
+            problem.set_initial_value(
+                fluent(*(built.objects[a] for a in grounding.args)), int(round(value)))
+    metric: dict[Any, Any] = {}
+    for action in problem.actions:
+        exported = built.actions.get(action.name)
+        if exported is None or action not in domain_actions:
+            metric[action] = Int(0)
+        else:
+            metric[action] = cost_fluents[exported.operator](*action.parameters[:exported.arity])
+    problem.add_quality_metric(MinimizeActionCosts(metric, default=Int(0)))
 
 
 @dataclass(frozen=True)

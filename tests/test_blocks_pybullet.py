@@ -90,14 +90,14 @@ def test_failed_effect_restores_poses_and_grasp(
     world.reset(0)
     assert world.execute(act("Pick", "blue")).success
     before = world.labels()
-    poses = {b: np.array(world._pos(b)) for b in world.names}
+    poses = {b: np.array(world.block_position(b)) for b in world.names}
     monkeypatch.setattr(world, "_expected", lambda state, action: frozenset())
     result = world.execute(act("Place", "blue", "yellow"))  # moves, then "fails"
     monkeypatch.undo()
     assert not result.success and result.cost > 0
     assert result.state == before == world.labels()
     for b in world.names:
-        assert np.allclose(world._pos(b), poses[b], atol=2e-3), b
+        assert np.allclose(world.block_position(b), poses[b], atol=2e-3), b
     world.simulate(50)  # the grasp constraint was re-created: blue stays in the hand
     assert world.labels() == before
     assert world.execute(act("Place", "blue", "yellow")).success

@@ -7,7 +7,7 @@ controllers, so a controller is one method, ``move_to``; the world does the rest
 keeps the two measured on exactly the same task (``examples/bench_skills.py``).
 
 The learned controller follows the paper: a goal-conditioned policy whose goal is the
-next target. Its critic also prices motions (``steps_to_go``), which gives the planners
+next target. Its critic also prices motions (``cost_to_go``), which gives the planners
 an edge cost per grounded operator (``skills.blocks.costs``).
 """
 
@@ -119,17 +119,19 @@ class PolicyController:
                 policy_step(self.policy, arm, ee, way)
         return bool(np.linalg.norm(arm.ee_position() - goal) < self.tolerance)
 
-    def steps_to_go(self, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
-        """The critic's estimate of the actions needed from each start to each goal.
+    def cost_to_go(self, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
+        """The critic's discounted cost of reaching each goal from each start: -Q(s, pi(s), g).
 
-        With reward -1 per step until success and discount gamma, Q = -(1 - gamma^T) /
-        (1 - gamma) for T steps to go, so T = log(1 + (1 - gamma) Q) / log(gamma). The
-        twin critics' minimum is SAC's own pessimistic estimate.
+        With reward -1 per step until success this is (1 - gamma^T) / (1 - gamma) for a
+        reach of T steps: it orders motions by length and is bounded by 1 / (1 - gamma).
+        It is not inverted into T: SAC's soft Q carries the entropy bonus, which biases
+        such an inversion upwards (measured: 26-148 "steps" for reaches of 14-45 steps),
+        most for the longest reaches. The mean of the twin critics is used, as their
+        minimum is a pessimistic target for training rather than an estimate.
         """
         import torch
 
         model = self.policy
-        gamma = float(model.gamma)
         starts = np.asarray(starts, dtype=np.float32).reshape(-1, 3)
         goals = np.asarray(goals, dtype=np.float32).reshape(-1, 3)
         obs: dict[str, Any] = {"observation": starts, "achieved_goal": starts,
@@ -137,9 +139,9 @@ class PolicyController:
         with torch.no_grad():
             tensors, _ = model.policy.obs_to_tensor(obs)
             actions = model.policy.actor(tensors, deterministic=True)
-            q = torch.min(torch.cat(model.policy.critic(tensors, actions), dim=1), dim=1)[0]
-        value = np.clip(q.cpu().numpy().astype(np.float64), -1 / (1 - gamma) + 1e-6, 0.0)
-        return np.log1p((1 - gamma) * value) / math.log(gamma)
+            q = torch.cat(model.policy.critic(tensors, actions), dim=1).mean(dim=1)
+        horizon = 1.0 / (1.0 - float(model.gamma))
+        return np.clip(-q.cpu().numpy().astype(np.float64), 0.0, horizon)
 
 
 def make_controller(name: str, policy_path: Path | str | None = None) -> Controller:

@@ -197,7 +197,7 @@ class BulletBlocksWorld:
 
     def labels(self) -> State:
         """L(s) from poses and closest points; the held block is on nothing."""
-        pos = {b: self._pos(b) for b in self.names}
+        pos = {b: self.block_position(b) for b in self.names}
         held = [b for b in self.names if self._is_held(b, pos)]
         atoms: set[Atom] = {Atom("Holding", (b,)) for b in held}
         if not held:
@@ -256,7 +256,7 @@ class BulletBlocksWorld:
         elif action.operator == "Place":
             self._place(action.args[1])
         else:
-            spot = self._free_spot()
+            spot = self.free_spot()
             if spot is not None:
                 self._put_down(spot, BLOCK / 2)
         after = self.labels()
@@ -288,13 +288,13 @@ class BulletBlocksWorld:
         Used as the skill's success test: the effect must be achieved and nothing else
         (another tower) may have been disturbed. PutOnTable also needs a free table spot.
         """
-        if action.operator == "PutOnTable" and self._free_spot() is None:
+        if action.operator == "PutOnTable" and self.free_spot() is None:
             return None
         return blocks_successor(state, action)
 
     # ---- skills --------------------------------------------------------------------
 
-    def _safe_z(self) -> float:
+    def safe_height(self) -> float:
         """Travel height: a held cube (hanging 2.5 cm below the hand) clears a tower of
         all the other cubes by 3 cm."""
         return BLOCK * self.n + 0.055
@@ -303,10 +303,10 @@ class BulletBlocksWorld:
         return self.controller.move_to(self, target, fine)
 
     def _pick(self, x: str) -> None:
-        bx, by, bz = self._pos(x)
+        bx, by, bz = self.block_position(x)
         grasp_z = bz + 0.005
         self._command_fingers(0.04)
-        self._move((bx, by, self._safe_z()))
+        self._move((bx, by, self.safe_height()))
         self._move((bx, by, grasp_z + 0.05))
         self._move((bx, by, grasp_z), fine=True)
         self._command_fingers(0.0, force=40.0)
@@ -315,10 +315,10 @@ class BulletBlocksWorld:
             return
         self._attach(x)
         self._move((bx, by, grasp_z + 0.05), fine=True)
-        self._move((bx, by, self._safe_z()))
+        self._move((bx, by, self.safe_height()))
 
     def _place(self, y: str) -> None:
-        yx, yy, yz = self._pos(y)
+        yx, yy, yz = self.block_position(y)
         self._put_down((yx, yy), yz + BLOCK)
 
     def _put_down(self, xy: tuple[float, float], block_z: float) -> None:
@@ -329,25 +329,25 @@ class BulletBlocksWorld:
         """
         if self._grasp is None:
             return
-        held = self._pos(self._grasp.block)
+        held = self.block_position(self._grasp.block)
         hand = self.ee_position()
         dx, dy, dz = (float(hand[k] - held[k]) for k in range(3))
         x, y = xy[0] + dx, xy[1] + dy
-        self._move((float(hand[0]), float(hand[1]), self._safe_z()))
-        self._move((x, y, self._safe_z()))
+        self._move((float(hand[0]), float(hand[1]), self.safe_height()))
+        self._move((x, y, self.safe_height()))
         self._move((x, y, block_z + dz + 0.05))
         self._move((x, y, block_z + dz + 0.002), fine=True)
         self._release()
         self._command_fingers(0.04)
         self.simulate(40)
         self._move((x, y, block_z + dz + 0.06), fine=True)
-        self._move((x, y, self._safe_z()))
+        self._move((x, y, self.safe_height()))
         self.simulate(20)
 
-    def _free_spot(self) -> tuple[float, float] | None:
+    def free_spot(self) -> tuple[float, float] | None:
         """The first table spot with no block (held one excluded) within a cube's reach."""
         held = self._grasp.block if self._grasp else None
-        occupied = [self._pos(b)[:2] for b in self.names if b != held]
+        occupied = [self.block_position(b)[:2] for b in self.names if b != held]
         for sx, sy in TABLE_SPOTS:
             if all(math.hypot(sx - ox, sy - oy) > 2 * BLOCK for ox, oy in occupied):
                 return (sx, sy)
@@ -355,7 +355,7 @@ class BulletBlocksWorld:
 
     # ---- low level -----------------------------------------------------------------
 
-    def _pos(self, block: str) -> tuple[float, float, float]:
+    def block_position(self, block: str) -> tuple[float, float, float]:
         pos, _ = p.getBasePositionAndOrientation(self.bodies[block], **self._p)
         return (float(pos[0]), float(pos[1]), float(pos[2]))
 
