@@ -39,6 +39,9 @@ def main() -> int:
     parser.add_argument("--controller", choices=("learned", "ik"), default="learned")
     parser.add_argument("--costs", choices=("critic", "unit"), default="critic",
                         help="edge costs: the reaching policy's critic (default) or unit")
+    parser.add_argument("--disturb", type=float, default=0.0, metavar="P",
+                        help="after each successful skill, someone else moves a cube with "
+                        "probability P (replanning under surprises)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="out/bench")
     args = parser.parse_args()
@@ -47,7 +50,7 @@ def main() -> int:
         raise SystemExit(f"no model at {path}: run `python examples/learn_blocks_pybullet.py` "
                          "first (or pass --model)")
     model = LearnedModel.load(path)
-    world = BulletBlocksWorld(4, controller=args.controller)
+    world = BulletBlocksWorld(4, controller=args.controller, disturbance=args.disturb)
     costs = None
     if args.costs == "critic":
         critic = world.controller if isinstance(world.controller, PolicyController) \
@@ -66,17 +69,19 @@ def main() -> int:
         print(f"{family}: {len(tasks)} tasks")
         records += follow_tasks(world, model, tasks, args.planner,
                                 seed=1000 * (k + 1) + args.seed, progress=show, costs=costs)
-    world.close()
     table = tasks_table(records)
     print("\n" + table)
     out = Path(args.out)
-    atomic_write_text(out / "blocks_tasks.md", table + "\n", overwrite=True)
+    stem = "blocks_tasks" if not args.disturb else f"blocks_tasks_disturb{args.disturb:g}"
+    print(f"cubes moved by someone else: {world.stats['disturbed']}")
+    atomic_write_text(out / f"{stem}.md", table + "\n", overwrite=True)
     buffer = io.StringIO()
     writer = csv.DictWriter(buffer, [f.name for f in fields(TaskRecord)])
     writer.writeheader()
     writer.writerows(asdict(r) for r in records)
-    atomic_write_text(out / "blocks_tasks.csv", buffer.getvalue(), overwrite=True)
-    print(f"\nwrote {out}/blocks_tasks.md and {out}/blocks_tasks.csv")
+    atomic_write_text(out / f"{stem}.csv", buffer.getvalue(), overwrite=True)
+    print(f"\nwrote {out}/{stem}.md and {out}/{stem}.csv")
+    world.close()
     worst = min(sum(r.accepted for r in records if r.family == f)
                 / sum(r.family == f for r in records) for f in FAMILIES)
     return 0 if worst >= 0.9 else 1

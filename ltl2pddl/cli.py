@@ -35,11 +35,15 @@ def _refuse_existing(out: Path, names: tuple[str, ...], force: bool) -> None:
         )
 
 
-def _world_factory(spec: DomainSpec, args: argparse.Namespace) -> Callable[[], SymbolicWorld]:
-    """A picklable world factory (parallel collection builds one world per process)."""
+def _world_factory(spec: DomainSpec, args: argparse.Namespace, disturbance: float = 0.0
+                   ) -> Callable[[], SymbolicWorld]:
+    """A picklable world factory (parallel collection builds one world per process).
+    ``disturbance`` is for execution only: data are never collected with it."""
     if spec.simulated:
         return functools.partial(spec.make_world, args.layout, controller=args.controller,
-                                 policy=args.policy)
+                                 policy=args.policy, disturbance=disturbance)
+    if disturbance:
+        raise ValueError(f"--disturb applies to simulated worlds; {spec.name} has none")
     return functools.partial(spec.make_world, args.layout)
 
 
@@ -189,7 +193,7 @@ def _run(args: argparse.Namespace) -> int:
         raise RefusingToOverwrite(f"{frames} already holds frames; pass --force to replace them")
     model_path = Path(args.model or RUN_DEFAULT_MODEL.format(domain=spec.name))
     make_world = _world_factory(spec, args)
-    world = make_world()
+    world = _world_factory(spec, args, args.disturb)()
     formula = parse_formula(args.formula, world.universe, semantics=args.semantics)
     automaton = ltl_to_automaton(formula, semantics=args.semantics)
     if model_path.exists():
@@ -233,6 +237,11 @@ def _run(args: argparse.Namespace) -> int:
             "SKILL FAILED, world restored" if not step.success else "UNEXPECTED OUTCOME")
         print(f"  {str(step.action):<22} {verdict:<28} automaton q{step.automaton_state}"
               f"{accept}  ({step.seconds:.2f} s)", flush=True)
+        if step.surprise and step.success:
+            gained = sorted(map(str, step.observed - step.expected))
+            lost = sorted(map(str, step.expected - step.observed))
+            print("      the model expected otherwise: "
+                  + ", ".join([f"+{a}" for a in gained] + [f"-{a}" for a in lost]))
         if recorder is not None:
             recorder.caption = f"after {step.action}: automaton q{step.automaton_state}{accept}"
 
@@ -324,11 +333,21 @@ def _edge_costs(spec: DomainSpec, args: argparse.Namespace, world: SymbolicWorld
 
 
 def _bench(args: argparse.Namespace) -> int:
-    if args.what == "learning":
+    scripts = {"learning": "bench_learning.py", "skills": "bench_skills.py",
+               "blocks-learning": "learn_blocks_pybullet.py", "blocks-tasks": "blocks_tasks.py"}
+    if args.what in scripts:
         import runpy
 
-        sys.argv = ["bench_learning"]
-        runpy.run_path(str(_examples() / "bench_learning.py"), run_name="__main__")
+        script = _examples() / scripts[args.what]
+        sys.argv = [script.stem] + (["--force"] if args.force and args.what == "blocks-learning"
+                                    else [])
+        try:
+            runpy.run_path(str(script), run_name="__main__")
+        except SystemExit as done:
+            if isinstance(done.code, str):
+                print(f"ltl2pddl bench {args.what}: error: {done.code}", file=sys.stderr)
+                return 2
+            return int(done.code or 0)
         return 0
     from ltl2pddl import benchmarks as bench
 
@@ -472,6 +491,9 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--semantics", choices=("cosafe", "ltlf"), default="cosafe")
     run.add_argument("--timeout", type=float, default=60.0, help="seconds per planner call")
     run.add_argument("--max-replans", type=int, default=10)
+    run.add_argument("--disturb", type=float, default=0.0, metavar="P",
+                     help="blocks: after each successful skill, with probability P someone "
+                     "else moves a cube (to watch the run replan)")
     run.add_argument("--costs", choices=("critic", "unit"), default=None,
                      help="edge costs: the reaching policy's critic (default for blocks) or "
                      "unit (shortest plan)")
@@ -502,9 +524,13 @@ def build_parser() -> argparse.ArgumentParser:
     train.set_defaults(func=_train_skill)
 
     bench = sub.add_parser("bench", help="benchmarks: planners on growing instances, learning")
-    bench.add_argument("what", choices=("planners", "routes", "learning"),
+    bench.add_argument("what", choices=("planners", "routes", "learning", "skills",
+                                        "blocks-learning", "blocks-tasks"),
                        help="planners: every engine on growing instances; routes: our product "
-                       "against UP's PDDL3 trajectory constraints; learning: learner figures")
+                       "against UP's PDDL3 trajectory constraints; learning: learner figures; "
+                       "skills: blocks skill success, learned vs IK; blocks-learning: K=100 "
+                       "PyBullet trajectories; blocks-tasks: 50 random LTL tasks per family "
+                       "executed in PyBullet (each runs the example script of that name)")
     bench.add_argument("--engines", nargs="*", default=None,
                        help="planners: all six by default; routes: fast-downward-opt")
     bench.add_argument("--timeout", type=float, default=60.0)

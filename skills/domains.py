@@ -70,14 +70,15 @@ def _block_count(layout: str | None) -> int:
 
 
 def bullet_blocks_world(layout: str | None, controller: str = "learned",
-                        policy: str | None = None) -> SymbolicWorld:
+                        policy: str | None = None, disturbance: float = 0.0) -> SymbolicWorld:
     """Module level (picklable), so parallel collection can build one per process."""
     from skills.blocks.pybullet_world import BulletBlocksWorld
 
     n = _block_count(layout)
     if not 3 <= n <= 6:
         raise ValueError(f"the PyBullet blocks world has 3..6 blocks, got {n}")
-    return BulletBlocksWorld(n, controller=controller, policy_path=policy)
+    return BulletBlocksWorld(n, controller=controller, policy_path=policy,
+                             disturbance=disturbance)
 
 
 def _blocks_goal(state: State) -> list[Atom]:

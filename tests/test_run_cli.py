@@ -76,3 +76,20 @@ def test_train_skill_refuses_to_replace_a_policy_before_training(
     assert main(["train-skill", "--out", str(existing), "--steps", "100"]) == 2
     assert "already exists; pass --force" in capsys.readouterr().err
     assert existing.read_bytes() == b"a user's policy"
+
+
+def test_run_replans_when_someone_else_moves_a_cube(
+    model_file: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """With --disturb the world changes behind the model's back; the run notices on the
+    labels, says what differs, replans from there and still satisfies the instruction."""
+    args = ["run", "--domain", "blocks", "--formula", TASK, "--model", str(model_file),
+            "--controller", "ik", "--disturb", "0.5", "--seed", "0"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    assert "UNEXPECTED OUTCOME" in out and "the model expected otherwise: +" in out
+    assert "replan 1:" in out
+    assert "instruction satisfied on the world's labels" in out
+    assert main(["run", "--domain", "room", "--formula", "F Visited(r3)", "--model",
+                 str(model_file), "--disturb", "0.5"]) == 2
+    assert "--disturb applies to simulated worlds" in capsys.readouterr().err

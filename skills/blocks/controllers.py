@@ -99,8 +99,13 @@ class PolicyController:
 
     @classmethod
     def load(cls, path: Path | str | None = None) -> PolicyController:
+        """The shipped (or given) policy. Torch runs it on one thread: a 3-input MLP
+        gains nothing from more, and parallel collection runs one world per core."""
+        import torch
+
         from skills.blocks.reach import load_reach_policy
 
+        torch.set_num_threads(1)
         return cls(load_reach_policy(path))
 
     def move_to(self, arm: Arm, target: tuple[float, float, float], fine: bool = False) -> bool:

@@ -2,11 +2,13 @@
 
 The symbolic layer only ever sees ``labels()``, which is read from the simulator's
 poses and contacts rather than from bookkeeping, so a skill that knocks a tower over
-shows up as a wrong successor instead of being hidden. Skills are scripted IK
-motions (above, descend, close, lift, move, descend, release); a skill whose
-precondition does not hold in the labels, or whose outcome is not the operator's
-effect, is undone with ``p.restoreState`` and reported as a failure, the convention
-of ``ltl2pddl.world.ExecutionResult``.
+shows up as a wrong successor instead of being hidden. A skill is a fixed sequence of
+hand targets from the cubes' poses (above, descend, close, lift, move, descend,
+release); a ``Controller`` moves the hand between them: the learned SAC+HER reaching
+policy or straight IK lines (``skills.blocks.controllers``). Grasp and release are
+scripted. A skill whose precondition does not hold in the labels, or whose outcome is
+not the operator's effect, is undone with ``p.restoreState`` and reported as a failure,
+the convention of ``ltl2pddl.world.ExecutionResult``.
 
 Every PyBullet call passes this world's own ``physicsClientId`` so several worlds
 (e.g. parallel data collection) can coexist in one process.
@@ -111,11 +113,13 @@ class BulletBlocksWorld:
 
     def __init__(self, n: int = 4, seed: int = 0, gui: bool = False,
                  controller: str | Controller = "ik",
-                 policy_path: Path | str | None = None) -> None:
+                 policy_path: Path | str | None = None, disturbance: float = 0.0) -> None:
         if not 2 <= n <= len(RGBA):
             raise ValueError(f"the PyBullet blocks world has 2..{len(RGBA)} cubes, got {n}")
         if n > len(TABLE_SPOTS):
             raise ValueError("more blocks than table spots")
+        if not 0.0 <= disturbance <= 1.0:
+            raise ValueError(f"disturbance is a probability in [0, 1], got {disturbance}")
         self.n = n
         self.controller: Controller = (make_controller(controller, policy_path)
                                        if isinstance(controller, str) else controller)
@@ -147,7 +151,12 @@ class BulletBlocksWorld:
         """Labels right after the last physical attempt, before any rollback (diagnosis)."""
         self.steps = 0
         self.stats = {"executed": 0, "success": 0, "precondition_failed": 0,
-                      "effect_failed": 0}
+                      "effect_failed": 0, "disturbed": 0}
+        self.disturbance = disturbance
+        """Chance that, after a successful skill, someone else moves a cube (``_disturb``):
+        the outcome then differs from the model's prediction, which is what makes
+        ``ltl2pddl.follow`` replan. Zero for data collection."""
+        self._disturb_rng = random.Random(0)
         self.reset(seed)
 
     # ---- SymbolicWorld -------------------------------------------------------------
@@ -164,6 +173,7 @@ class BulletBlocksWorld:
     def reset(self, seed: int | None = None) -> State:
         """Random towers on random table spots, arm at home with the gripper open."""
         rng = random.Random(seed)
+        self._disturb_rng = random.Random(f"disturb:{seed}")
         order = list(self.names)
         rng.shuffle(order)
         towers: list[list[str]] = []
@@ -265,11 +275,36 @@ class BulletBlocksWorld:
         if after == expected:
             p.removeState(saved, **self._p)
             self.stats["success"] += 1
+            if self.disturbance and self._disturb_rng.random() < self.disturbance:
+                self._disturb()
+                after = self.labels()
             return ExecutionResult(after, True, cost)
         self._restore(saved, grasp_before)
         p.removeState(saved, **self._p)
         self.stats["effect_failed"] += 1
         return ExecutionResult(self.labels(), False, cost)
+
+    def _disturb(self) -> None:
+        """Someone else moves a cube: a clear cube on a tower goes to a free table spot,
+        or a clear cube on the table goes on top of another clear cube."""
+        state = self.labels()
+        clear = [b for b in self.names if Atom("TopEmpty", (b,)) in state]
+        if not clear:
+            return
+        cube = self._disturb_rng.choice(clear)
+        others = [b for b in clear if b != cube]
+        spot = self.free_spot()
+        if Atom("OnTable", (cube,)) in state and others:
+            x, y, z = self.block_position(self._disturb_rng.choice(others))
+            target = (x, y, z + BLOCK + 0.0005)
+        elif spot is not None and Atom("OnTable", (cube,)) not in state:
+            target = (spot[0], spot[1], BLOCK / 2)
+        else:
+            return
+        p.resetBasePositionAndOrientation(self.bodies[cube], target, (0, 0, 0, 1), **self._p)
+        p.resetBaseVelocity(self.bodies[cube], (0, 0, 0), (0, 0, 0), **self._p)
+        self.simulate(30)
+        self.stats["disturbed"] += 1
 
     def render(self, width: int = 320, height: int = 240) -> np.ndarray:
         """An RGB image of the scene from the front left (the whole arm and every table
