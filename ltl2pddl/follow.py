@@ -4,9 +4,11 @@ The plan comes from the learned model, but the automaton reads the labels the wo
 produces, not the model's predictions: that is what the user asked about. When an
 operator does something other than what the model said (a skill failed and the world
 rolled back, or physics did something unexpected), the run replans from the state and
-automaton state it actually reached, up to ``max_replans`` times. A run ends when the
-automaton accepts, when it reaches a state from which acceptance is impossible (the
-instruction is violated for good), or when planning fails.
+automaton state it actually reached, up to ``max_replans`` times. A failed operator is
+not a step of the trace (the world restored itself; in the product only operators that
+apply are steps), so the automaton does not read it. A run ends when the automaton
+accepts, when it reaches a state from which acceptance is impossible (the instruction
+is violated for good), or when planning fails.
 """
 
 from __future__ import annotations
@@ -121,9 +123,9 @@ def follow(
             return result(False, f"{planner}: {answer.status} ({answer.message})")
         plan = tuple(plan_to_ground_actions(product.exported, answer.plan))
         check = replay(model, universe, state, automaton, plan, start=q)
-        if not check.accepted:
-            raise RuntimeError(f"{planner} returned a plan the model does not accept: "
-                               f"{check.failure}")
+        if not check.accepted:  # never executed: a plan is handed on only once checked
+            return result(False, f"{planner} returned a plan that does not replay through "
+                                 f"the model and automaton: {check.failure}")
         plans.append(plan)
         if watch.planned is not None:
             watch.planned(plan, answer.seconds, len(plans) - 1)
@@ -133,7 +135,8 @@ def follow(
                 watch.starting(action, q)
             t = time.perf_counter()
             outcome = world.execute(action)
-            q = automaton.step(q, frozenset(outcome.state))
+            if outcome.success:  # a failed operator restored the world: not a step
+                q = automaton.step(q, frozenset(outcome.state))
             step = Step(action, expected, outcome.state, outcome.success, q,
                         time.perf_counter() - t)
             steps.append(step)

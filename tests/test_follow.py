@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+from collections.abc import Callable
 
 import pytest
 
@@ -119,3 +120,25 @@ def test_parallel_collection_is_the_same_whatever_the_worker_count() -> None:
 def test_parallel_collection_rejects_bad_arguments() -> None:
     with pytest.raises(ValueError, match="workers"):
         collect_parallel(functools.partial(BlocksWorld, 4), 2, 5, workers=0)
+
+
+@pytest.mark.parametrize("engine", ["fast-downward-opt", "symk-opt"])
+def test_action_costs_steer_the_plan(blocks_model: LearnedModel, engine: str) -> None:
+    """Seed 0: blue on red on green, yellow alone. Unit costs let optimal planners park
+    blue on yellow or on the table; pricing Place(blue,yellow) high must rule it out
+    while the plan stays as short (6 operators) and still satisfies the task."""
+    world = BlocksWorld(4)
+    automaton = ltl_to_automaton(parse_formula(TASK, world.universe))
+    dear = GroundAction("Place", ("blue", "yellow"))
+    cheap = GroundAction("PutOnTable", ("blue",))
+
+    def costs() -> Callable[[GroundAction], float]:
+        return lambda action: 50.0 if action == dear else 10.0
+
+    run = follow(world, blocks_model, automaton, engine, seed=0, costs=costs)
+    actions = [s.action for s in run.steps]
+    assert run.accepted and len(actions) == 6
+    assert dear not in actions and cheap in actions
+    with pytest.raises(ValueError, match="finite and >= 0"):
+        follow(world, blocks_model, automaton, engine, seed=0,
+               costs=lambda: (lambda action: -1.0))
