@@ -204,7 +204,9 @@ def _run(args: argparse.Namespace) -> int:
                              f"{spec.name} world")
         print(f"model: {model_path} ({len(model.operators)} rules)")
     else:
-        print(f"no model at {model_path}: learning one in {spec.name} first")
+        print(f"no model at {model_path}: learning one in {spec.name} first"
+              + (" (K=100 takes about 15 min on 2 cores; --trajectories 10 already gives "
+                 "the blocks rules)" if spec.simulated and not args.trajectories else ""))
         dataset = _collect(spec, args, make_world, world)
         model = learn_model(dataset, seed=args.seed, progress=not args.quiet)
         model.metadata["world"] = {"domain": spec.name, "layout": args.layout,

@@ -41,30 +41,31 @@ def critic_costs(world: BulletBlocksWorld, controller: PolicyController
     safe = world.safe_height()
     hand = world.ee_position()
     pos = {b: np.asarray(world.block_position(b), dtype=np.float32) for b in names}
-    spot = world.free_spot()
-    table = np.asarray((*spot, BLOCK / 2) if spot else (*pos[names[0]][:2], BLOCK / 2),
-                       dtype=np.float32)
+    spot = world.free_spot() or (float(pos[names[0]][0]), float(pos[names[0]][1]))
 
-    def above(p: np.ndarray, z: float) -> np.ndarray:
+    def above(p: np.ndarray | tuple[float, ...], z: float) -> np.ndarray:
         return np.asarray((p[0], p[1], z), dtype=np.float32)
+
+    def put_down(start: np.ndarray, xy: np.ndarray | tuple[float, ...], block_z: float
+                 ) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Carry from above ``start`` to above ``xy``, lower to ``block_z``, retreat
+        (the motions of ``BulletBlocksWorld._put_down``)."""
+        drop = block_z + 0.007
+        return [(above(start, safe), above(xy, safe)), (above(xy, safe), above(xy, drop)),
+                (above(xy, drop), above(xy, safe))]
 
     legs: dict[GroundAction, list[tuple[np.ndarray, np.ndarray]]] = {}
     for x in names:
-        grasp = pos[x][2] + 0.005
+        grasp = float(pos[x][2]) + 0.005
         legs[GroundAction("Pick", (x,))] = [
             (hand, above(pos[x], safe)),
             (above(pos[x], safe), above(pos[x], grasp)),
             (above(pos[x], grasp), above(pos[x], safe)),
         ]
-        for target, key in [(pos[y], GroundAction("Place", (x, y))) for y in names] \
-                + [(table - np.asarray((0, 0, BLOCK), dtype=np.float32),
-                    GroundAction("PutOnTable", (x,)))]:
-            drop = target[2] + BLOCK + 0.007
-            legs[key] = [
-                (above(pos[x], safe), above(target, safe)),
-                (above(target, safe), above(target, drop)),
-                (above(target, drop), above(target, safe)),
-            ]
+        for y in names:
+            legs[GroundAction("Place", (x, y))] = put_down(pos[x], pos[y],
+                                                           float(pos[y][2]) + BLOCK)
+        legs[GroundAction("PutOnTable", (x,))] = put_down(pos[x], spot, BLOCK / 2)
     order = list(legs)
     starts = np.stack([a for g in order for a, _ in legs[g]])
     goals = np.stack([b for g in order for _, b in legs[g]])
