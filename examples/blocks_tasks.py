@@ -47,8 +47,8 @@ def main() -> int:
     args = parser.parse_args()
     path = Path(args.model)
     if not path.exists():
-        raise SystemExit(f"no model at {path}: run `python examples/learn_blocks_pybullet.py` "
-                         "first (or pass --model)")
+        raise SystemExit(f"no model at {path}: make it with `ltl2pddl bench blocks-learning` "
+                         "(examples/learn_blocks_pybullet.py), or pass --model to this script")
     model = LearnedModel.load(path)
     world = BulletBlocksWorld(4, controller=args.controller, disturbance=args.disturb)
     costs = None
