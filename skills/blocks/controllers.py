@@ -130,9 +130,9 @@ class PolicyController:
         With reward -1 per step until success this is (1 - gamma^T) / (1 - gamma) for a
         reach of T steps: it orders motions by length and is bounded by 1 / (1 - gamma).
         It is not inverted into T: SAC's soft Q carries the entropy bonus, which biases
-        such an inversion upwards (measured: 26-148 "steps" for reaches of 14-45 steps),
-        most for the longest reaches. The mean of the twin critics is used, as their
-        minimum is a pessimistic target for training rather than an estimate.
+        such an inversion upwards, the more so the longer the reach. The mean of the twin
+        critics is used, as their minimum is a pessimistic target for training rather
+        than an estimate.
         """
         import torch
 
