@@ -19,6 +19,7 @@ from ltl2pddl.planning import PlannerNotAvailable
 
 if TYPE_CHECKING:
     from ltl2pddl.dataset import Dataset
+    from ltl2pddl.model import LearnedModel
     from ltl2pddl.symbolic import GroundAction
     from ltl2pddl.world import SymbolicWorld
     from skills.domains import DomainSpec
@@ -107,6 +108,17 @@ BENCH_ENGINES = ("fast-downward", "fast-downward-opt", "symk-opt", "enhsp", "pyp
                  "ltl2pddl-vi")
 
 
+def _check_vocabulary(model: LearnedModel, world: SymbolicWorld, path: str | Path,
+                      world_name: str) -> None:
+    """A model is only meaningful in a world with its predicates and operators."""
+    sig, wsig = model.signature, world.universe.signature
+    if (sig.predicates, sig.operators) != (wsig.predicates, wsig.operators):
+        raise ValueError(
+            f"{path} was learned over another vocabulary than the {world_name} world "
+            f"(predicates {[p.name for p in sig.predicates]})"
+        )
+
+
 def _solve(args: argparse.Namespace) -> int:
     from ltl2pddl.ltl import ltl_to_automaton, parse_formula
     from ltl2pddl.model import LearnedModel
@@ -124,12 +136,7 @@ def _solve(args: argparse.Namespace) -> int:
     if out is not None:
         _refuse_existing(out, SOLVE_OUTPUTS, args.force)
     world = domain(domain_name).make_world(layout)
-    sig, wsig = model.signature, world.universe.signature
-    if (sig.predicates, sig.operators) != (wsig.predicates, wsig.operators):
-        raise ValueError(
-            f"{args.model} was learned over another vocabulary than the {domain_name} world "
-            f"(predicates {[p.name for p in sig.predicates]})"
-        )
+    _check_vocabulary(model, world, args.model, domain_name)
     init = world.reset(seed=args.seed)
     formula = parse_formula(args.formula, world.universe, semantics=args.semantics)
     automaton = ltl_to_automaton(formula, semantics=args.semantics)
@@ -198,10 +205,7 @@ def _run(args: argparse.Namespace) -> int:
     automaton = ltl_to_automaton(formula, semantics=args.semantics)
     if model_path.exists():
         model = LearnedModel.load(model_path)
-        sig, wsig = model.signature, world.universe.signature
-        if (sig.predicates, sig.operators) != (wsig.predicates, wsig.operators):
-            raise ValueError(f"{model_path} was learned over another vocabulary than the "
-                             f"{spec.name} world")
+        _check_vocabulary(model, world, model_path, spec.name)
         print(f"model: {model_path} ({len(model.operators)} rules)")
     else:
         print(f"no model at {model_path}: learning one in {spec.name} first"

@@ -36,10 +36,7 @@ def collect_dataset(
     itself), as the learner needs them as negative examples. A trajectory ends early
     at a dead end, where the agent's skills offer nothing.
     """
-    if trajectories < 1 or max_steps < 1:
-        raise ValueError("trajectories and max_steps must be at least 1")
-    if not 0.0 <= local_probability <= 1.0:
-        raise ValueError(f"local_probability must lie in [0, 1], got {local_probability}")
+    _check_arguments(trajectories, max_steps, local_probability)
     rng = random.Random(seed)
     draw_anywhere = _anywhere_sampler(world, rng)
     runs: list[tuple[Transition, ...]] = []
@@ -53,6 +50,13 @@ def collect_dataset(
         "trajectories": trajectories, "max_steps": max_steps, "seed": seed,
         "local_probability": local_probability, "failed_steps": failures,
     })
+
+
+def _check_arguments(trajectories: int, max_steps: int, local_probability: float) -> None:
+    if trajectories < 1 or max_steps < 1:
+        raise ValueError("trajectories and max_steps must be at least 1")
+    if not 0.0 <= local_probability <= 1.0:
+        raise ValueError(f"local_probability must lie in [0, 1], got {local_probability}")
 
 
 def _walk(world: SymbolicWorld, rng: random.Random, draw_anywhere: Callable[[], GroundAction],
@@ -124,10 +128,7 @@ def collect_parallel(
     since starting a simulator is the slow part. Processes are spawned, not forked:
     physics engines and torch do not survive a fork.
     """
-    if trajectories < 1 or max_steps < 1:
-        raise ValueError("trajectories and max_steps must be at least 1")
-    if not 0.0 <= local_probability <= 1.0:
-        raise ValueError(f"local_probability must lie in [0, 1], got {local_probability}")
+    _check_arguments(trajectories, max_steps, local_probability)
     if workers < 1:
         raise ValueError(f"workers must be at least 1, got {workers}")
     runs: dict[int, tuple[tuple[Transition, ...], int]] = {}

@@ -169,7 +169,7 @@ def compile_product(
             syncs += 1
 
     if costs is not None:
-        _add_action_costs(built, model, universe, domain_actions, costs)
+        _add_action_costs(built, model, universe, costs)
     problem.add_goal(And(accepting(), Not(pending())))
     built.pending_notes.append(
         ("", f"product with an automaton of {len(live)} live states: "
@@ -179,7 +179,6 @@ def compile_product(
 
 
 def _add_action_costs(built: ExportBuilder, model: LearnedModel, universe: Universe,
-                      domain_actions: Sequence[Any],
                       costs: Callable[[GroundAction], float]) -> None:
     problem = built.problem
     cost_fluents = {}
@@ -198,7 +197,7 @@ def _add_action_costs(built: ExportBuilder, model: LearnedModel, universe: Unive
     metric: dict[Any, Any] = {}
     for action in problem.actions:
         exported = built.actions.get(action.name)
-        if exported is None or action not in domain_actions:
+        if exported is None:  # a sync action of the automaton
             metric[action] = Int(0)
         else:
             metric[action] = cost_fluents[exported.operator](*action.parameters[:exported.arity])

@@ -6,7 +6,9 @@ GIF readable without the log beside it, which is how people look at one in a REA
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from PIL import Image, ImageDraw
@@ -17,16 +19,11 @@ from ltl2pddl.fileio import atomic_write_bytes
 class FrameRecorder:
     """Collects captioned frames; pass it as ``world.recorder``."""
 
-    def __init__(self, every: int = 1) -> None:
+    def __init__(self) -> None:
         self.frames: list[Image.Image] = []
         self.caption = ""
-        self.every = every
-        self._seen = 0
 
     def __call__(self, rgb: np.ndarray) -> None:
-        self._seen += 1
-        if (self._seen - 1) % self.every:
-            return
         self.add(rgb)
 
     def add(self, rgb: np.ndarray, repeat: int = 1) -> None:
@@ -39,7 +36,6 @@ class FrameRecorder:
         self.frames.extend([image] * repeat)
 
     def write_pngs(self, folder: Path, overwrite: bool = False) -> list[Path]:
-        folder.mkdir(parents=True, exist_ok=True)
         paths = []
         for i, frame in enumerate(self.frames):
             path = folder / f"frame_{i:04d}.png"
@@ -51,20 +47,13 @@ class FrameRecorder:
         """One shared palette keeps the file small; the last frame is held for 2 s."""
         if not self.frames:
             raise ValueError("no frames were recorded")
-        first, rest = self.frames[0], self.frames[1:]
         durations = [frame_ms] * (len(self.frames) - 1) + [2000]
-        import io
-
-        buffer = io.BytesIO()
-        first.save(buffer, format="GIF", save_all=True, append_images=rest, loop=0,
-                   duration=durations, optimize=True)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        atomic_write_bytes(path, buffer.getvalue(), overwrite=overwrite)
+        data = _encode(self.frames[0], "GIF", save_all=True, append_images=self.frames[1:],
+                       loop=0, duration=durations, optimize=True)
+        atomic_write_bytes(path, data, overwrite=overwrite)
 
 
-def _encode(image: Image.Image, fmt: str) -> bytes:
-    import io
-
+def _encode(image: Image.Image, fmt: str, **options: Any) -> bytes:
     buffer = io.BytesIO()
-    image.save(buffer, format=fmt)
+    image.save(buffer, format=fmt, **options)
     return buffer.getvalue()

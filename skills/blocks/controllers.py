@@ -109,20 +109,17 @@ class PolicyController:
         return cls(load_reach_policy(path))
 
     def move_to(self, arm: Arm, target: tuple[float, float, float], fine: bool = False) -> bool:
-        from skills.blocks.reach import policy_step
+        from skills.blocks.reach import reach
 
         start = arm.ee_position()
         goal = np.asarray(target, dtype=np.float32)
         legs = max(1, math.ceil(float(np.linalg.norm(goal - start)) / self.leg))
+        reached = False
         for i in range(1, legs + 1):
-            way = (start + (goal - start) * i / legs).astype(np.float32)
+            way = start + (goal - start) * i / legs
             tol = self.tolerance if i == legs else self.via_tolerance
-            for _ in range(self.max_actions):
-                ee = arm.ee_position()
-                if np.linalg.norm(ee - way) < tol:
-                    break
-                policy_step(self.policy, arm, ee, way)
-        return bool(np.linalg.norm(arm.ee_position() - goal) < self.tolerance)
+            reached = reach(arm, way, self.policy, self.max_actions, tol)
+        return reached
 
     def cost_to_go(self, starts: np.ndarray, goals: np.ndarray) -> np.ndarray:
         """The critic's discounted cost of reaching each goal from each start: -Q(s, pi(s), g).
