@@ -13,7 +13,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ltl2pddl.fileio import atomic_write_text
+from ltl2pddl.io.files import atomic_write_text
 from skills.blocks.evaluation import OPERATORS, SkillReport, skill_trials
 from skills.blocks.pybullet_world import BulletBlocksWorld
 

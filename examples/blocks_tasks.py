@@ -4,7 +4,7 @@
 
 For each of the paper's three families (sequential, OR of sequences, recursive), samples
 ``--tasks`` instructions over the 12 atoms On(X,Y) of 4 blocks and follows each from its
-own random start with ``ltl2pddl.follow``: plan on the learned model, execute with the
+own random start with ``ltl2pddl.execution.follow``: plan on the learned model, execute with the
 skills, let the automaton read the simulator's labels, replan on surprises. Edge costs
 are the reaching policy's critic (``--costs unit`` for plan length). Prints the
 success rate and the mean operators, replans and wall time per task; writes
@@ -21,11 +21,11 @@ import io
 from dataclasses import asdict, fields
 from pathlib import Path
 
-from ltl2pddl.fileio import atomic_write_text
-from ltl2pddl.follow import TaskRecord, follow_tasks, tasks_table
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.symbols import Atom
+from ltl2pddl.execution.follow import TaskRecord, follow_tasks, tasks_table
+from ltl2pddl.io.files import atomic_write_text
 from ltl2pddl.ltl.samplers import FAMILIES, sample_tasks
-from ltl2pddl.model import LearnedModel
-from ltl2pddl.symbolic import Atom
 from skills.blocks.controllers import PolicyController
 from skills.blocks.costs import critic_costs
 from skills.blocks.pybullet_world import BulletBlocksWorld

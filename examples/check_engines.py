@@ -21,10 +21,10 @@ from pathlib import Path
 from tqdm.auto import tqdm
 
 from learners import learn_model
-from ltl2pddl.collect import collect_dataset
+from ltl2pddl.app.bench.taskcheck import ALL_ENGINES, check_tasks, summary_table
+from ltl2pddl.core.symbols import Atom
+from ltl2pddl.data.collect import collect_dataset
 from ltl2pddl.ltl.samplers import FAMILIES, sample_tasks
-from ltl2pddl.symbolic import Atom
-from ltl2pddl.taskcheck import ALL_ENGINES, check_tasks, summary_table
 from skills.room import RoomWorld
 
 

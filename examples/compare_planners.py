@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sys
 
-from ltl2pddl.cli import main
+from ltl2pddl.app.cli import main
 
 if __name__ == "__main__":
     extra = sys.argv[1:]

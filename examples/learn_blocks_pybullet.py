@@ -8,7 +8,7 @@ them three ways:
 
 * exact-successor accuracy on 500 held-out transitions from other random starts;
 * equivalence with the true semantics: every labelled state of 4 blocks times every
-  grounding, against ``skills.blocks.symbolic.blocks_successor``;
+  grounding, against ``skills.blocks.symbolic_world.blocks_successor``;
 * the rules printed in the paper's notation.
 
 Writes out/blocks-pybullet/model.json (the model ``ltl2pddl run --domain blocks`` and
@@ -23,10 +23,10 @@ import time
 from pathlib import Path
 
 from learners import learn_model
-from ltl2pddl.collect import collect_parallel
-from ltl2pddl.fileio import RefusingToOverwrite
-from skills.blocks.symbolic import disagreements
-from skills.domains import bullet_blocks_world
+from ltl2pddl.app.domains import bullet_blocks_world
+from ltl2pddl.data.collect import collect_parallel
+from ltl2pddl.io.files import RefusingToOverwrite
+from skills.blocks.symbolic_world import disagreements
 
 HELD_OUT = 500
 

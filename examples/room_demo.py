@@ -21,14 +21,16 @@ import sys
 from pathlib import Path
 
 from learners import learn_model
-from ltl2pddl.collect import collect_dataset
+from ltl2pddl.app.domains import rooms_behind_locks
+from ltl2pddl.compile.product import compile_product
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.symbols import Atom, format_state
+from ltl2pddl.data.collect import collect_dataset
+from ltl2pddl.engines.solve import solve
+from ltl2pddl.execution.replay import execute
+from ltl2pddl.io.pddl_writer import model_to_up_problem, write_pddl
+from ltl2pddl.io.plans import plan_to_ground_actions
 from ltl2pddl.ltl import ltl_to_automaton, parse_formula
-from ltl2pddl.model import LearnedModel
-from ltl2pddl.pddl_export import model_to_up_problem, plan_to_ground_actions, write_pddl
-from ltl2pddl.planning import solve
-from ltl2pddl.product import compile_product, execute
-from ltl2pddl.symbolic import Atom, format_state
-from skills.domains import rooms_behind_locks
 from skills.room import RoomLayout, RoomWorld, render_ascii, render_png
 
 

@@ -21,15 +21,15 @@ import statistics
 import sys
 
 from learners import learn_model
-from ltl2pddl.collect import collect_dataset
+from ltl2pddl.compile.product import compile_product
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.symbols import GroundAction, State
+from ltl2pddl.core.world import ExecutionResult
+from ltl2pddl.data.collect import collect_dataset
+from ltl2pddl.engines.solve import solve
+from ltl2pddl.engines.vi.mdp import value_iteration
+from ltl2pddl.io.plans import plan_to_ground_actions
 from ltl2pddl.ltl import Automaton, ltl_to_automaton, parse_formula
-from ltl2pddl.model import LearnedModel
-from ltl2pddl.pddl_export import plan_to_ground_actions
-from ltl2pddl.planning import solve
-from ltl2pddl.product import compile_product
-from ltl2pddl.symbolic import GroundAction, State
-from ltl2pddl.vi import value_iteration
-from ltl2pddl.world import ExecutionResult
 from skills.room import RoomLayout, RoomWorld
 
 FORMULA = "F(Visited(r3) & F(Visited(r2) & F(Visited(r1) & F Visited(r4))))"

@@ -23,17 +23,15 @@ from learners.effects import (
     state_indexes,
 )
 from learners.effects import cluster_effects as _cluster_effects
-from learners.examples import build_examples, dnf_errors
 from learners.features import FeatureSpace, build_feature_space
-from learners.preconditions import (
-    IntersectLearner,
-    LogicNetworkLearner,
-    PreconditionLearner,
-)
-from ltl2pddl.dataset import Dataset
-from ltl2pddl.model import LearnedModel
-from ltl2pddl.operators import LiftedAtom, LiftedOperator, Literal, Outcome, StateIndex
-from ltl2pddl.symbolic import Signature, State, Transition, Universe
+from learners.labels import build_examples, dnf_errors
+from learners.preconditions.base import PreconditionLearner
+from learners.preconditions.intersect import IntersectLearner
+from learners.preconditions.lnn.learner import LogicNetworkLearner
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.rules import LiftedAtom, LiftedOperator, Literal, Outcome, StateIndex
+from ltl2pddl.core.symbols import Signature, State, Transition, Universe
+from ltl2pddl.data.dataset import Dataset
 
 METHODS = ("lnn", "intersect")
 

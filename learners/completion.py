@@ -20,9 +20,9 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 
-from learners.examples import ExampleSet
 from learners.features import FeatureSpace
-from ltl2pddl.operators import Literal, StateIndex, satisfying_bindings
+from learners.labels import ExampleSet
+from ltl2pddl.core.rules import Literal, StateIndex, satisfying_bindings
 
 MAX_BINDINGS_PER_STATE = 2000
 

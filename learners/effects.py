@@ -18,8 +18,8 @@ from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
-from ltl2pddl.operators import Effect, LiftedAtom, StateIndex
-from ltl2pddl.symbolic import Atom, OperatorSignature, Signature, State, Transition, Universe
+from ltl2pddl.core.rules import Effect, LiftedAtom, StateIndex
+from ltl2pddl.core.symbols import Atom, OperatorSignature, Signature, State, Transition, Universe
 
 MAX_EFFECT_VARIABLES = 4
 

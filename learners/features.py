@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from learners.effects import fresh_name
-from ltl2pddl.operators import LiftedAtom, Literal, StateIndex
-from ltl2pddl.symbolic import Signature
+from ltl2pddl.core.rules import LiftedAtom, Literal, StateIndex
+from ltl2pddl.core.symbols import Signature
 
 
 @dataclass(frozen=True)

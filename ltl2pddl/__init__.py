@@ -4,10 +4,9 @@ This package is the symbolic core. It imports neither torch nor pybullet, so tha
 planning and PDDL work stays light; learners and skills live in sibling packages.
 """
 
-from ltl2pddl.dataset import Dataset
-from ltl2pddl.model import LearnedModel
-from ltl2pddl.operators import Effect, LiftedAtom, LiftedOperator, Literal, Outcome
-from ltl2pddl.symbolic import (
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.rules import Effect, LiftedAtom, LiftedOperator, Literal, Outcome
+from ltl2pddl.core.symbols import (
     Atom,
     GroundAction,
     Object,
@@ -18,7 +17,8 @@ from ltl2pddl.symbolic import (
     Transition,
     Universe,
 )
-from ltl2pddl.world import ExecutionResult, SymbolicWorld
+from ltl2pddl.core.world import ExecutionResult, SymbolicWorld
+from ltl2pddl.data.dataset import Dataset
 
 __version__ = "0.1.0"
 

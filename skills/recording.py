@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from PIL import Image, ImageDraw
 
-from ltl2pddl.fileio import atomic_write_bytes
+from ltl2pddl.io.files import atomic_write_bytes
 
 
 class FrameRecorder:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from learners import learn_model
-from ltl2pddl.collect import collect_dataset
-from ltl2pddl.model import LearnedModel
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.data.collect import collect_dataset
 from skills.room import RoomWorld
 
 

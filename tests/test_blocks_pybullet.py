@@ -10,9 +10,9 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
-from ltl2pddl.symbolic import Atom, GroundAction, State
-from ltl2pddl.world import SymbolicWorld
-from skills.blocks.symbolic import BlocksWorld
+from ltl2pddl.core.symbols import Atom, GroundAction, State
+from ltl2pddl.core.world import SymbolicWorld
+from skills.blocks.symbolic_world import BlocksWorld
 
 pytest.importorskip("pybullet")
 
@@ -132,7 +132,7 @@ def test_learned_symbolic_model_predicts_the_physical_successors(
 ) -> None:
     """Rules learned from the symbolic world alone transfer to the PyBullet one."""
     from learners import learn_model
-    from ltl2pddl.collect import collect_dataset
+    from ltl2pddl.data.collect import collect_dataset
 
     model = learn_model(collect_dataset(BlocksWorld(4), 50, 60, seed=0), progress=False)
     state = world.reset(11)

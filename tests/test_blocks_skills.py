@@ -10,7 +10,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from ltl2pddl.symbolic import Atom, GroundAction  # noqa: E402
+from ltl2pddl.core.symbols import Atom, GroundAction  # noqa: E402
 from skills.blocks.controllers import (  # noqa: E402
     IKController,
     PolicyController,

@@ -8,12 +8,12 @@ import pddl
 import pytest
 from unified_planning.io import PDDLReader
 
-from ltl2pddl.cli import main
-from ltl2pddl.dataset import Dataset
-from ltl2pddl.model import LearnedModel
-from ltl2pddl.planning import solve
-from ltl2pddl.symbolic import Atom, GroundAction
-from ltl2pddl.up_bridge import goal_atoms_from_up
+from ltl2pddl.app.cli import main
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.symbols import Atom, GroundAction
+from ltl2pddl.data.dataset import Dataset
+from ltl2pddl.engines.solve import solve
+from ltl2pddl.io.pddl_reader import goal_atoms_from_up
 from skills.room import RoomWorld
 
 

@@ -25,8 +25,8 @@ from ltl2pddl import (
     Transition,
     Universe,
 )
-from ltl2pddl.fileio import FileFormatError, RefusingToOverwrite
-from ltl2pddl.parsing import AtomError, parse_atom, parse_atoms
+from ltl2pddl.io.atoms import AtomError, parse_atom, parse_atoms
+from ltl2pddl.io.files import FileFormatError, RefusingToOverwrite
 
 SIG = Signature(
     "toy",
@@ -109,7 +109,7 @@ def test_old_schema_version_and_corrupt_files_are_named(tmp_path) -> None:
     with pytest.raises(FileFormatError, match="not valid JSON"):
         LearnedModel.load(path)
     path.write_text(json.dumps({"format": "something-else"}))
-    with pytest.raises(FileFormatError, match="not a ltl2pddl.model file"):
+    with pytest.raises(FileFormatError, match="not a ltl2pddl.core.model file"):
         LearnedModel.load(path)
 
 
@@ -139,7 +139,7 @@ def test_parse_atom_names_what_is_wrong() -> None:
 
 def test_core_imports_without_torch_or_pybullet() -> None:
     code = (
-        "import sys, ltl2pddl, ltl2pddl.cli, ltl2pddl.planning, ltl2pddl.pddl_export; "
+        "import sys, ltl2pddl, ltl2pddl.app.cli, ltl2pddl.engines.solve, ltl2pddl.io.pddl_writer; "
         "print('torch' in sys.modules, 'pybullet' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)

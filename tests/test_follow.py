@@ -7,13 +7,13 @@ from collections.abc import Callable
 
 import pytest
 
-from ltl2pddl.collect import collect_parallel
-from ltl2pddl.follow import follow, follow_tasks, tasks_table
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.symbols import Atom, GroundAction, State
+from ltl2pddl.core.world import ExecutionResult
+from ltl2pddl.data.collect import collect_parallel
+from ltl2pddl.execution.follow import follow, follow_tasks, tasks_table
 from ltl2pddl.ltl import ltl_to_automaton, parse_formula
 from ltl2pddl.ltl.samplers import Task
-from ltl2pddl.model import LearnedModel
-from ltl2pddl.symbolic import Atom, GroundAction, State
-from ltl2pddl.world import ExecutionResult
 from skills.blocks import BlocksWorld
 
 TASK = "F(On(red,blue) & F On(green,red))"

@@ -7,22 +7,19 @@ from pathlib import Path
 import pytest
 
 from learners import learn_model
-from ltl2pddl.collect import collect_dataset
-from ltl2pddl.model import LearnedModel
-from ltl2pddl.pddl_export import model_to_up_problem, plan_to_ground_actions
-from ltl2pddl.planning import solve, validate_plan
-from ltl2pddl.symbolic import (
-    Atom,
-    GroundAction,
-)
-from ltl2pddl.up_bridge import (
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.symbols import Atom, GroundAction
+from ltl2pddl.data.collect import collect_dataset
+from ltl2pddl.engines.solve import solve, validate_plan
+from ltl2pddl.io.pddl_reader import (
     goal_atoms_from_up,
     initial_state_from_up,
-    random_walk_dataset,
     read_pddl_problem,
     universe_from_up,
-    up_plan_from_ground_actions,
 )
+from ltl2pddl.io.pddl_writer import model_to_up_problem
+from ltl2pddl.io.plans import plan_to_ground_actions, up_plan_from_ground_actions
+from skills.pddl.world import random_walk_dataset
 from skills.room import RoomWorld
 from tests.worlds import Corridor
 

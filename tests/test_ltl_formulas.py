@@ -9,6 +9,7 @@ import sys
 import pytest
 
 from ltl2pddl import Atom, Object, Predicate, Signature, Universe
+from ltl2pddl.io.atoms import AtomError
 from ltl2pddl.ltl import (
     Always,
     And,
@@ -31,7 +32,6 @@ from ltl2pddl.ltl import (
     sample_tasks,
 )
 from ltl2pddl.ltl.formula import Release, StrongRelease, WeakUntil
-from ltl2pddl.parsing import AtomError
 
 SIG = Signature(
     "rooms",

@@ -6,13 +6,18 @@ from __future__ import annotations
 import pytest
 
 from learners import learn_model
-from ltl2pddl.collect import collect_dataset
-from ltl2pddl.explicit import shortest_plan
+from ltl2pddl.compile.pddl3 import (
+    NotExpressible,
+    constraints_of,
+    monotone_predicates,
+    pddl3_problem,
+)
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.symbols import Atom
+from ltl2pddl.data.collect import collect_dataset
+from ltl2pddl.engines.bfs import shortest_plan
+from ltl2pddl.engines.solve import solve
 from ltl2pddl.ltl import ltl_to_automaton, parse_formula
-from ltl2pddl.model import LearnedModel
-from ltl2pddl.pddl3 import NotExpressible, constraints_of, monotone_predicates, pddl3_problem
-from ltl2pddl.planning import solve
-from ltl2pddl.symbolic import Atom
 from skills.blocks import BlocksWorld
 from skills.room import RoomLayout, RoomWorld
 

@@ -12,18 +12,9 @@ from unified_planning.io import PDDLReader, PDDLWriter
 from unified_planning.model import Problem
 from unified_planning.shortcuts import OneshotPlanner, PlanValidator, get_environment
 
-from ltl2pddl.fileio import RefusingToOverwrite
-from ltl2pddl.model import LearnedModel
-from ltl2pddl.operators import Effect, LiftedAtom, LiftedOperator, Literal, Outcome
-from ltl2pddl.pddl_export import (
-    ExportedProblem,
-    ground_actions_to_up_plan,
-    model_to_up_problem,
-    plan_from_pddl_text,
-    plan_to_ground_actions,
-    write_pddl,
-)
-from ltl2pddl.symbolic import (
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.rules import Effect, LiftedAtom, LiftedOperator, Literal, Outcome
+from ltl2pddl.core.symbols import (
     Atom,
     GroundAction,
     Object,
@@ -33,13 +24,20 @@ from ltl2pddl.symbolic import (
     State,
     Universe,
 )
-from ltl2pddl.up_bridge import (
+from ltl2pddl.io.files import RefusingToOverwrite
+from ltl2pddl.io.pddl_reader import (
     goal_atoms_from_up,
     initial_state_from_up,
     model_from_up,
     read_pddl_problem,
     signature_from_up,
     universe_from_up,
+)
+from ltl2pddl.io.pddl_writer import ExportedProblem, model_to_up_problem, write_pddl
+from ltl2pddl.io.plans import (
+    ground_actions_to_up_plan,
+    plan_from_pddl_text,
+    plan_to_ground_actions,
     up_plan_from_ground_actions,
 )
 

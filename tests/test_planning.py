@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-from ltl2pddl import planning
-from ltl2pddl.planning import PlannerNotAvailable, up_engine_name
+from ltl2pddl.engines import solve as planning
+from ltl2pddl.engines.solve import PlannerNotAvailable, up_engine_name
 
 
 def test_missing_engine_names_its_pip_package(monkeypatch: pytest.MonkeyPatch) -> None:

@@ -8,16 +8,18 @@ import pddl
 import pytest
 from unified_planning.io import PDDLReader
 
-from ltl2pddl.cli import main
-from ltl2pddl.explicit import shortest_plan
+from ltl2pddl.app.bench.taskcheck import ALL_ENGINES, check_tasks
+from ltl2pddl.app.cli import main
+from ltl2pddl.compile.product import compile_product
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.symbols import Atom
+from ltl2pddl.engines.bfs import shortest_plan
+from ltl2pddl.engines.solve import solve
+from ltl2pddl.execution.replay import execute, replay
+from ltl2pddl.io.pddl_writer import write_pddl
+from ltl2pddl.io.plans import plan_from_pddl_text, plan_to_ground_actions
 from ltl2pddl.ltl import ltl_to_automaton, parse_formula
 from ltl2pddl.ltl.samplers import FAMILIES, sample_tasks
-from ltl2pddl.model import LearnedModel
-from ltl2pddl.pddl_export import plan_from_pddl_text, plan_to_ground_actions, write_pddl
-from ltl2pddl.planning import solve
-from ltl2pddl.product import compile_product, execute, replay
-from ltl2pddl.symbolic import Atom
-from ltl2pddl.taskcheck import ALL_ENGINES, check_tasks
 from skills.room import RoomLayout, RoomWorld
 
 COUNTER = "F(Visited(r3) & F(Visited(r2) & F(Visited(r1) & F Visited(r4))))"

@@ -13,8 +13,8 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 from PIL import Image
 
-from ltl2pddl.symbolic import Atom, GroundAction
-from ltl2pddl.world import SymbolicWorld
+from ltl2pddl.core.symbols import Atom, GroundAction
+from ltl2pddl.core.world import SymbolicWorld
 from skills.room import (
     RoomEnv,
     RoomLayout,

@@ -10,9 +10,9 @@ from PIL import Image
 pytest.importorskip("pybullet")
 pytest.importorskip("stable_baselines3")
 
-from ltl2pddl.cli import main  # noqa: E402
-from ltl2pddl.model import LearnedModel  # noqa: E402
-from skills.blocks.symbolic import disagreements  # noqa: E402
+from ltl2pddl.app.cli import main  # noqa: E402
+from ltl2pddl.core.model import LearnedModel  # noqa: E402
+from skills.blocks.symbolic_world import disagreements  # noqa: E402
 
 TASK = "F(On(red,blue) & F On(green,red))"
 

@@ -24,23 +24,22 @@ from unified_planning.shortcuts import (
     get_environment,
 )
 
-from ltl2pddl.codec import signature_from_json, signature_to_json
-from ltl2pddl.operators import StateIndex
-from ltl2pddl.symbolic import Atom, GroundAction
-from ltl2pddl.up_bridge import (
+from ltl2pddl.core.rules import StateIndex
+from ltl2pddl.core.symbols import Atom, GroundAction
+from ltl2pddl.core.world import SymbolicWorld
+from ltl2pddl.io.codec import signature_from_json, signature_to_json
+from ltl2pddl.io.pddl_reader import (
     UnsupportedPDDLFeature,
-    UPWorld,
     _dedupe_predicate_variables,
     goal_atoms_from_up,
     initial_state_from_up,
     model_from_up,
-    random_walk_dataset,
     read_pddl_problem,
     signature_from_up,
     state_from_up,
     universe_from_up,
 )
-from ltl2pddl.world import SymbolicWorld
+from skills.pddl.world import UPWorld, random_walk_dataset
 
 get_environment().credits_stream = None
 

@@ -12,21 +12,18 @@ from unified_planning.io import PDDLReader, PDDLWriter
 from unified_planning.shortcuts import OneshotPlanner
 
 from learners import learn_model
-from ltl2pddl.collect import collect_dataset
-from ltl2pddl.explicit import shortest_plan
+from ltl2pddl.compile.product import compile_product
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.symbols import Atom, GroundAction, State
+from ltl2pddl.data.collect import collect_dataset
+from ltl2pddl.engines.bfs import shortest_plan
+from ltl2pddl.engines.solve import quiet_up, validate_plan
+from ltl2pddl.engines.vi.engine import ValueIterationPlanner, register
+from ltl2pddl.engines.vi.mdp import VIResult, value_iteration
+from ltl2pddl.execution.replay import replay
+from ltl2pddl.io.plans import plan_to_ground_actions
 from ltl2pddl.ltl import Automaton, Semantics, ltl_to_automaton, parse_formula
 from ltl2pddl.ltl.samplers import sample_tasks
-from ltl2pddl.model import LearnedModel
-from ltl2pddl.pddl_export import plan_to_ground_actions
-from ltl2pddl.planning import quiet_up, validate_plan
-from ltl2pddl.product import compile_product, replay
-from ltl2pddl.symbolic import (
-    Atom,
-    GroundAction,
-    State,
-)
-from ltl2pddl.vi import VIResult, value_iteration
-from ltl2pddl.vi_engine import ValueIterationPlanner, register
 from skills.room import RoomLayout, RoomWorld
 from tests.worlds import Corridor
 
@@ -298,7 +295,7 @@ def test_engine_minimises_action_costs_not_length() -> None:
 def test_engine_runs_in_the_planning_worker(room_model: LearnedModel) -> None:
     """``engine_worker.run`` answers for our engine once it is registered in its process, which
     is all ``planning.solve`` needs besides the ENGINES entry."""
-    from ltl2pddl.engine_worker import run
+    from ltl2pddl.engines.worker import run
 
     world, init = counterexample()
     product = compile_product(room_model, world.universe, init, automaton_for(COUNTER, world))
@@ -310,7 +307,7 @@ def test_engine_runs_in_the_planning_worker(room_model: LearnedModel) -> None:
 
 
 def test_engine_module_stays_out_of_the_core_import() -> None:
-    code = "import sys, ltl2pddl, ltl2pddl.vi; print('ltl2pddl.vi_engine' in sys.modules)"
+    code = "import sys, ltl2pddl, ltl2pddl.engines.vi.mdp; print('ltl2pddl.engines.vi.engine' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert out.strip() == "False"

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import random
 
-from ltl2pddl.symbolic import (
+from ltl2pddl.core.symbols import (
     Atom,
     GroundAction,
     Object,
@@ -14,7 +14,7 @@ from ltl2pddl.symbolic import (
     State,
     Universe,
 )
-from ltl2pddl.world import ExecutionResult
+from ltl2pddl.core.world import ExecutionResult
 
 
 class Corridor:

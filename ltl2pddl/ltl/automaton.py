@@ -34,6 +34,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from ltl2pddl.core.symbols import Atom, Universe
 from ltl2pddl.ltl.formula import (
     Formula,
     NotCoSafeError,
@@ -43,7 +44,6 @@ from ltl2pddl.ltl.formula import (
     check_semantics,
     parse_formula,
 )
-from ltl2pddl.symbolic import Atom, Universe
 
 Conjunction = tuple[tuple[Atom, bool], ...]
 Guard = tuple[Conjunction, ...]

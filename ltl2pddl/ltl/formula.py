@@ -30,8 +30,8 @@ from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
-from ltl2pddl.parsing import AtomError, nearest, parse_atom
-from ltl2pddl.symbolic import Atom, Universe
+from ltl2pddl.core.symbols import Atom, Universe
+from ltl2pddl.io.atoms import AtomError, nearest, parse_atom
 
 Semantics = Literal["cosafe", "ltlf"]
 SEMANTICS: tuple[Semantics, ...] = ("cosafe", "ltlf")

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ltl2pddl.core.symbols import Atom
 from ltl2pddl.ltl.automaton import Automaton, Conjunction, Label, counterexample, ltl_to_automaton
 from ltl2pddl.ltl.formula import (
     Always,
@@ -56,7 +57,6 @@ from ltl2pddl.ltl.formula import (
     WeakNext,
     WeakUntil,
 )
-from ltl2pddl.symbolic import Atom
 
 INSTALL_MONA = "apt-get install -y mona"
 INSTALL_LTLF2DFA = "pip install ltlf2dfa"

@@ -20,6 +20,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
 
+from ltl2pddl.core.symbols import Atom
 from ltl2pddl.ltl.formula import (
     FALSE,
     TRUE,
@@ -44,7 +45,6 @@ from ltl2pddl.ltl.formula import (
     disj,
     is_cosafe,
 )
-from ltl2pddl.symbolic import Atom
 
 Family = Literal["sequential", "or_sequential", "recursive"]
 FAMILIES: tuple[Family, ...] = ("sequential", "or_sequential", "recursive")

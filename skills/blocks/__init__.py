@@ -2,7 +2,7 @@
 
 from typing import TYPE_CHECKING, Any
 
-from skills.blocks.symbolic import BlocksWorld, block_names, blocks_signature
+from skills.blocks.symbolic_world import BlocksWorld, block_names, blocks_signature
 
 __all__ = ["BlocksWorld", "block_names", "blocks_signature"]
 

@@ -7,7 +7,7 @@ are integers). So the planner prefers,
 among plans of equal length, the one whose motions are short — picking from the near
 tower, putting down on the near spot — which unit costs cannot tell apart.
 
-Costs are a function of the poses at planning time; ``ltl2pddl.follow`` asks for fresh
+Costs are a function of the poses at planning time; ``ltl2pddl.execution.follow`` asks for fresh
 ones whenever it (re)plans.
 """
 
@@ -17,7 +17,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from ltl2pddl.symbolic import GroundAction
+from ltl2pddl.core.symbols import GroundAction
 from skills.blocks.controllers import PolicyController
 from skills.blocks.pybullet_world import BLOCK, BulletBlocksWorld
 from skills.blocks.reach import SUBSTEPS

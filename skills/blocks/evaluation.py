@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from tqdm.auto import tqdm
 
-from ltl2pddl.symbolic import GroundAction
+from ltl2pddl.core.symbols import GroundAction
 from skills.blocks.pybullet_world import BulletBlocksWorld
 
 OPERATORS = ("Pick", "Place", "PutOnTable")

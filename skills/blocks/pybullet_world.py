@@ -8,7 +8,7 @@ release); a ``Controller`` moves the hand between them: the learned SAC+HER reac
 policy or straight IK lines (``skills.blocks.controllers``). Grasp and release are
 scripted. A skill whose precondition does not hold in the labels, or whose outcome is
 not the operator's effect, is undone with ``p.restoreState`` and reported as a failure,
-the convention of ``ltl2pddl.world.ExecutionResult``.
+the convention of ``ltl2pddl.core.world.ExecutionResult``.
 
 Every PyBullet call passes this world's own ``physicsClientId`` so several worlds
 (e.g. parallel data collection) can coexist in one process.
@@ -26,10 +26,10 @@ import numpy as np
 import pybullet as p
 import pybullet_data
 
-from ltl2pddl.symbolic import Atom, GroundAction, Object, State, Universe
-from ltl2pddl.world import ExecutionResult
+from ltl2pddl.core.symbols import Atom, GroundAction, Object, State, Universe
+from ltl2pddl.core.world import ExecutionResult
 from skills.blocks.controllers import Controller, make_controller
-from skills.blocks.symbolic import block_names, blocks_signature, blocks_successor
+from skills.blocks.symbolic_world import block_names, blocks_signature, blocks_successor
 
 BLOCK = 0.04
 """Cube edge length in metres (the Panda opens to 8 cm, so 4 cm cubes fit easily)."""
@@ -105,7 +105,7 @@ class BulletBlocksWorld:
     """A ``SymbolicWorld`` of ``n`` physical cubes on a table in front of a Panda.
 
     ``reset(seed)`` draws towers with the same random procedure as
-    ``skills.blocks.symbolic.BlocksWorld`` (so a seed gives the same symbolic start
+    ``skills.blocks.symbolic_world.BlocksWorld`` (so a seed gives the same symbolic start
     in both worlds) and places them on random table spots. ``stats`` counts
     executed skills, successes and physical failures (precondition held but the
     effect was not achieved) so the reliability of the skills can be reported.
@@ -155,7 +155,7 @@ class BulletBlocksWorld:
         self.disturbance = disturbance
         """Chance that, after a successful skill, someone else moves a cube (``_disturb``):
         the outcome then differs from the model's prediction, which is what makes
-        ``ltl2pddl.follow`` replan. Zero for data collection."""
+        ``ltl2pddl.execution.follow`` replan. Zero for data collection."""
         self._disturb_rng = random.Random(0)
         self.reset(seed)
 

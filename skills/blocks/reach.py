@@ -28,7 +28,7 @@ import pybullet as p
 import pybullet_data
 from gymnasium import spaces
 
-from ltl2pddl.fileio import RefusingToOverwrite
+from ltl2pddl.io.files import RefusingToOverwrite
 from skills.blocks.controllers import Arm
 from skills.blocks.pybullet_world import ARM_JOINTS, FINGERS, HOME, arm_ik, ee_position
 

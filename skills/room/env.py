@@ -15,7 +15,7 @@ import gymnasium
 import numpy as np
 from gymnasium import spaces
 
-from ltl2pddl.symbolic import Atom, State
+from ltl2pddl.core.symbols import Atom, State
 from skills.room.layout import Cell, Pair, RoomLayout
 
 UP, DOWN, LEFT, RIGHT = 0, 1, 2, 3

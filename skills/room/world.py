@@ -1,4 +1,4 @@
-"""The Room domain seen through ``ltl2pddl.world.SymbolicWorld``.
+"""The Room domain seen through ``ltl2pddl.core.world.SymbolicWorld``.
 
 This is the only place where the symbolic names (``FromTo``, ``r1``, ``red``) meet
 the low-level env, so learners, planners and the CLI never need to know that rooms
@@ -7,7 +7,7 @@ are made of cells.
 
 from __future__ import annotations
 
-from ltl2pddl.symbolic import (
+from ltl2pddl.core.symbols import (
     GroundAction,
     Object,
     OperatorSignature,
@@ -16,7 +16,7 @@ from ltl2pddl.symbolic import (
     State,
     Universe,
 )
-from ltl2pddl.world import ExecutionResult
+from ltl2pddl.core.world import ExecutionResult
 from skills.room.controllers import SkillResult, run_from_to
 from skills.room.env import RoomEnv
 from skills.room.layout import Cell, RoomLayout

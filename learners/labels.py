@@ -1,0 +1,95 @@
+"""Labelled examples for one effect cluster's precondition.
+
+An example is a transition under one binding of the rule's variables. It is
+positive when it is a member of the cluster under its own binding, negative when
+applying the cluster's effect under that binding would predict the wrong
+successor, and left out when the effect would predict it correctly anyway
+(boarding a passenger who already boarded changes nothing, and the rule may say so).
+Judging each binding separately also forces the rule to pin down its effect
+variables: "some room holds a key" is not enough, it must be *this* key.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from learners.effects import EffectCluster, Sample, explains
+from learners.features import FeatureSpace
+from ltl2pddl.core.rules import StateIndex
+from ltl2pddl.core.symbols import State
+
+
+@dataclass(frozen=True)
+class ExampleSet:
+    """Unique (features, label) rows with their multiplicities."""
+
+    features: np.ndarray
+    labels: np.ndarray
+    counts: np.ndarray
+
+    @property
+    def positives(self) -> int:
+        return int(self.counts[self.labels == 1].sum())
+
+    def __len__(self) -> int:
+        return int(self.features.shape[0])
+
+
+def build_examples(
+    cluster: EffectCluster,
+    samples: Sequence[Sample],
+    space: FeatureSpace,
+    indexes: Mapping[tuple[int, State], StateIndex],
+) -> ExampleSet:
+    arity = cluster.operator.arity
+    params = [v for v, _ in cluster.parameters[:arity]]
+    extra = cluster.extra
+    member_binding = {id(s): b for s, b in cluster.members}
+    rows: dict[tuple[bytes, int], int] = {}
+    width = len(space)
+    for sample in samples:
+        t = sample.transition
+        if t.action.operator != cluster.operator.name:
+            continue
+        index = indexes[(id(sample.universe), t.state)]
+        base = dict(zip(params, t.action.args, strict=True))
+        own = member_binding.get(id(sample))
+        domains = [sample.universe.of_type(tp) for _, tp in extra]
+        for combo in itertools.product(*domains):
+            binding = dict(base)
+            binding.update({v: o for (v, _), o in zip(extra, combo, strict=True)})
+            if own is not None and all(own[v] == binding[v] for v, _ in extra):
+                label = 1
+            elif explains(cluster.effect, t, binding):
+                continue
+            else:
+                label = 0
+            key = (space.row(index, binding).tobytes(), label)
+            rows[key] = rows.get(key, 0) + sample.count
+    if not rows:
+        return ExampleSet(np.zeros((0, width), np.float32), np.zeros(0), np.zeros(0))
+    feats = np.stack([np.frombuffer(k[0], dtype=np.float32) for k in rows])
+    labels = np.array([k[1] for k in rows], dtype=np.float32)
+    counts = np.array(list(rows.values()), dtype=np.float32)
+    return ExampleSet(feats, labels, counts)
+
+
+def dnf_errors(examples: ExampleSet, dnf: Sequence[Sequence[int]]) -> tuple[int, int]:
+    """(false negatives, false positives) of a crisp DNF, weighted by multiplicity."""
+    fire = dnf_fires(examples.features, dnf)
+    fn = int(examples.counts[(examples.labels == 1) & ~fire].sum())
+    fp = int(examples.counts[(examples.labels == 0) & fire].sum())
+    return fn, fp
+
+
+def dnf_fires(features: np.ndarray, dnf: Sequence[Sequence[int]]) -> np.ndarray:
+    literals = np.concatenate([features, 1.0 - features], axis=1) > 0.5
+    fire = np.zeros(features.shape[0], dtype=bool)
+    for conj in dnf:
+        cols = list(conj)
+        fire |= literals[:, cols].all(axis=1) if cols else True
+    return fire

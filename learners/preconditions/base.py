@@ -1,0 +1,86 @@
+"""Precondition learners behind one interface: the logic network and the intersect baseline.
+
+Both map an ExampleSet to a crisp DNF over the feature space's literals (index
+``i < F`` for feature ``i`` true, ``i >= F`` for it false).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Protocol
+
+import numpy as np
+
+from learners.features import FeatureSpace
+from learners.labels import ExampleSet, dnf_errors, dnf_fires
+
+DNF = list[list[int]]
+
+
+class PreconditionLearner(Protocol):
+    @property
+    def name(self) -> str: ...
+
+    def fit(self, examples: ExampleSet, space: FeatureSpace) -> DNF: ...
+
+
+def _removal_order(conj: Sequence[int], space: FeatureSpace) -> list[int]:
+    """Try to drop existential literals first, then negative ones, then positive ones."""
+    width = len(space)
+
+    def rank(i: int) -> tuple[int, int, int]:
+        # Among equally simple literals the later one goes first, so of two
+        # equivalent ones (Connect(X,Y), Connect(Y,X)) the one in parameter order stays.
+        lit = space.literals[i % width]
+        return (0 if lit.exists else 1 if i >= width else 2, -len(lit.atom.args), -(i % width))
+
+    return sorted(conj, key=rank)
+
+
+def simplify(examples: ExampleSet, dnf: DNF, space: FeatureSpace) -> DNF:
+    """Drop literals and conjunctions that do not change the errors on the data."""
+    positives = examples.labels == 1
+    literals = np.concatenate([examples.features, 1.0 - examples.features], axis=1)
+    dnf = [sorted({_canonical(literals, i) for i in c}) for c in dnf]
+    dnf = [c for c in dnf if dnf_fires(examples.features[positives], [c]).any()]
+    baseline = dnf_errors(examples, dnf)
+    result: DNF = []
+    for k, conj in enumerate(dnf):
+        current = list(conj)
+        for lit in _removal_order(current, space):
+            trial = [c for c in current if c != lit]
+            candidate = result + [trial] + dnf[k + 1 :]
+            if _not_worse(dnf_errors(examples, candidate), baseline):
+                current = trial
+        result.append(current)
+    unique: DNF = []
+    for conj in sorted(result, key=len):
+        if not any(set(u) <= set(conj) for u in unique):
+            unique.append(conj)
+    # A conjunction that only re-covers what the others cover is a second name for
+    # the same condition (TopEmpty(X) or "nothing on X"); one rule says it.
+    for spare in sorted(unique, key=len, reverse=True):
+        if len(unique) > 1:
+            fewer = [c for c in unique if c is not spare]
+            if _not_worse(dnf_errors(examples, fewer), baseline):
+                unique = fewer
+    return unique
+
+
+def _canonical(literals: np.ndarray, index: int) -> int:
+    """The first literal that the data cannot tell from literal ``index``.
+
+    Symmetric relations make pairs like Connect(X,Y) / Connect(Y,X) equal on every
+    example; the network may pick either, and this picks the one in parameter
+    order, so the same data always reads out as the same rule.
+    """
+    width = literals.shape[1] // 2
+    column = literals[:, index]
+    same = np.flatnonzero((literals == column[:, None]).all(axis=0))
+    # stay within the same polarity, so a positive literal is never swapped for a negated one
+    same = same[(same >= width) == (index >= width)]
+    return int(same[0]) if same.size else index
+
+
+def _not_worse(errors: tuple[int, int], baseline: tuple[int, int]) -> bool:
+    return errors[0] <= baseline[0] and errors[1] <= baseline[1]

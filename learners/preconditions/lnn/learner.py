@@ -1,0 +1,73 @@
+"""The paper's precondition learner: a logic network trained per effect cluster."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from learners.features import FeatureSpace
+from learners.labels import ExampleSet, dnf_errors
+from learners.preconditions.base import DNF, simplify
+
+
+@dataclass(frozen=True)
+class LogicNetworkLearner:
+    """Train the logic network, read it out crisply, and keep the best of a few restarts.
+
+    The crisp readout is then simplified against the same data: a literal is dropped
+    when the rule classifies every example as well without it, so that redundant
+    literals the network did not bother to switch off do not reach the PDDL.
+    """
+
+    conjunctions: int = 4
+    epochs: int = 150
+    batch_size: int = 32
+    learning_rate: float = 0.05
+    l2: float = 1e-3
+    restarts: int = 3
+    seed: int = 0
+    name: str = "lnn"
+
+    def fit(self, examples: ExampleSet, space: FeatureSpace) -> DNF:
+        from learners.preconditions.lnn.network import (
+            LogicNetwork,
+            TrainConfig,
+            crisp_dnf,
+            train_network,
+        )
+
+        if examples.positives == 0:
+            return []
+        if not (examples.labels == 0).any():
+            return [[]]
+        weights = np.sqrt(examples.counts)
+        positive = examples.labels == 1
+        # Balance the classes: a rare effect (opening a lock) must not lose to the
+        # many transitions where nothing of the kind happened.
+        weights = np.where(
+            positive, weights / weights[positive].sum(), weights / weights[~positive].sum()
+        )
+        best: tuple[tuple[int, int], DNF] | None = None
+        for attempt in range(self.restarts):
+            config = TrainConfig(
+                conjunctions=self.conjunctions,
+                epochs=self.epochs,
+                batch_size=self.batch_size,
+                learning_rate=self.learning_rate,
+                l2=self.l2,
+                seed=self.seed * 1009 + attempt,
+            )
+            def exact(net: LogicNetwork) -> bool:
+                return dnf_errors(examples, crisp_dnf(net)) == (0, 0)
+
+            net = train_network(examples.features, examples.labels, weights, config, exact)
+            dnf = simplify(examples, crisp_dnf(net), space)
+            score = dnf_errors(examples, dnf)
+            key = (score[0] + score[1], sum(len(c) for c in dnf))
+            if best is None or key < best[0]:
+                best = (key, dnf)
+            if score == (0, 0):
+                break
+        assert best is not None
+        return best[1]

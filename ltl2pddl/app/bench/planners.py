@@ -1,0 +1,381 @@
+"""Planner comparison: scalable instance families and a runner that records everything.
+
+Three families, each seeded, with the same operators at every size:
+
+* ``room``: grids from 3x3 to 10x10 rooms with 1-4 lock/key pairs, a sequential
+  instruction over four rooms (the lifted Room rules learned once apply to any grid);
+* ``blocks``: 3 to 20 blocks in random towers (symbolic, no physics), an instruction
+  that builds a tower of up to four blocks in order;
+* ``sequential``, ``or_sequential``, ``recursive``: the 4x4 Room with instructions
+  of growing length — sequential over 2-8 rooms, and three of each other family.
+
+Every engine runs in its own process with the same time and memory limit
+(``planning.solve``). A record says whether it solved the instance, in how long, at
+what peak memory, with what plan length, and whether the plan is valid (UP's
+PlanValidator on the product, replay through the model and the automaton).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import random
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.symbols import Atom, State, Universe
+
+ROOM_SIZES = (3, 4, 5, 6, 7, 8, 10)
+BLOCK_COUNTS = (3, 4, 5, 6, 8, 10, 12, 15, 20)
+FORMULA_LENGTHS = (2, 3, 4, 5, 6, 7, 8)
+
+
+@dataclass(frozen=True)
+class Instance:
+    family: str
+    size: int
+    label: str
+    model: LearnedModel = dataclasses.field(repr=False)
+    universe: Universe = dataclasses.field(repr=False)
+    init: State = dataclasses.field(repr=False)
+    formula: str
+
+
+@dataclass(frozen=True)
+class Record:
+    family: str
+    size: int
+    instance: str
+    engine: str
+    status: str
+    seconds: float
+    peak_mb: float | None
+    length: int | None
+    cost: float | None
+    valid: bool | None
+    message: str = ""
+
+
+def _sequence(atoms: Sequence[Atom]) -> str:
+    text = str(atoms[-1]).join(("F ", ""))
+    for atom in reversed(atoms[:-1]):
+        text = f"F({atom} & {text})"
+    return text
+
+
+def learned_room_model(seed: int = 0) -> LearnedModel:
+    from learners import learn_model
+    from ltl2pddl.data.collect import collect_dataset
+    from skills.room import RoomWorld
+
+    return learn_model(collect_dataset(RoomWorld(), 50, 100, seed=seed), seed=seed,
+                       progress=False)
+
+
+def learned_blocks_model(seed: int = 0) -> LearnedModel:
+    from learners import learn_model
+    from ltl2pddl.data.collect import collect_dataset
+    from skills.blocks import BlocksWorld
+
+    return learn_model(collect_dataset(BlocksWorld(4), 100, 100, seed=seed), seed=seed,
+                       progress=False)
+
+
+def room_instances(model: LearnedModel, sizes: Iterable[int] = ROOM_SIZES,
+                   seed: int = 0) -> list[Instance]:
+    from skills.room import RoomWorld
+
+    out = []
+    for n in sizes:
+        locks = max(1, min(4, n - 2))
+        layout = _plain_layout(n, locks, seed)
+        world = RoomWorld(layout)
+        init = world.reset(seed=seed)
+        rng = random.Random(seed * 1000 + n)
+        rooms = rng.sample(world.universe.of_type("room"), 4)
+        formula = _sequence([Atom("Visited", (r,)) for r in rooms])
+        out.append(Instance("room", n * n, f"room {n}x{n}, {locks} lock(s)", model,
+                            world.universe, init, formula))
+    return out
+
+
+def _plain_layout(n: int, locks: int, seed: int) -> Any:
+    """A random n x n layout whose situations the default layout's data also shows.
+
+    The rules are learned on the default layout, where no room holds two keys and
+    no key lies beside a lock; a world with such a room does things the data never
+    showed (picking up two keys at once), so such layouts are drawn again.
+    """
+    from skills.room import RoomLayout
+
+    for attempt in range(1000):
+        layout = RoomLayout.random(n, n, n_locks=locks, seed=seed * 7919 + n * 101 + attempt)
+        key_rooms = [room for _, room, _ in layout.keys]
+        lock_rooms = {room for a, b, _ in layout.locks for room in (a, b)}
+        if len(set(key_rooms)) == len(key_rooms) and not lock_rooms & set(key_rooms):
+            return layout
+    raise RuntimeError(f"no {n}x{n} layout with {locks} separate keys found")
+
+
+def blocks_instances(model: LearnedModel, counts: Iterable[int] = BLOCK_COUNTS,
+                     seed: int = 0) -> list[Instance]:
+    from skills.blocks import BlocksWorld
+
+    out = []
+    for n in counts:
+        world = BlocksWorld(n)
+        init = world.reset(seed=seed + n)
+        tower = random.Random(seed * 1000 + n).sample(list(world.names), min(n, 4))
+        atoms = [Atom("On", (a, b)) for b, a in zip(tower, tower[1:], strict=False)]
+        out.append(Instance("blocks", n, f"blocks {n}", model, world.universe, init,
+                            _sequence(atoms)))
+    return out
+
+
+def formula_instances(model: LearnedModel, lengths: Iterable[int] = FORMULA_LENGTHS,
+                      seed: int = 0) -> list[Instance]:
+    from ltl2pddl.ltl.samplers import sample_tasks
+    from skills.room import RoomWorld
+
+    world = RoomWorld()
+    init = world.reset(seed=seed)
+    rooms = [Atom("Visited", (r,)) for r in world.universe.of_type("room")]
+    out = []
+    for k in lengths:
+        rng = random.Random(seed * 1000 + k)
+        out.append(Instance("sequential", k, f"sequential {k}", model, world.universe, init,
+                            _sequence(rng.sample(rooms, k))))
+    for family in ("or_sequential", "recursive"):
+        for i, task in enumerate(sample_tasks(family, rooms, 3, seed=seed)):
+            out.append(Instance(family, len(task.formula.atoms()), f"{family} #{i + 1}",
+                                model, world.universe, init, task.text))
+    return out
+
+
+def run_instance(instance: Instance, engines: Sequence[str], timeout: float,
+                 memory_mb: int | None) -> Iterator[Record]:
+    """Every engine on one instance, one record as each finishes; the product is
+    compiled once for all of them."""
+    from ltl2pddl.app.bench.taskcheck import solve_and_check
+    from ltl2pddl.compile.product import compile_product
+    from ltl2pddl.ltl import ltl_to_automaton, parse_formula
+
+    automaton = ltl_to_automaton(parse_formula(instance.formula, instance.universe))
+    product = compile_product(instance.model, instance.universe, instance.init, automaton)
+    for engine in engines:
+        answer = solve_and_check(product, instance.model, engine, timeout, memory_mb)
+        length = len(answer.plan) if answer.plan is not None else None
+        yield Record(
+            family=instance.family, size=instance.size, instance=instance.label, engine=engine,
+            status=answer.status, seconds=answer.seconds, peak_mb=answer.peak_mb,
+            length=length, cost=None if length is None else float(length), valid=answer.valid,
+            message=answer.message,
+        )
+
+
+def run_comparison(
+    instances: Sequence[Instance],
+    engines: Sequence[str],
+    timeout: float = 60.0,
+    memory_mb: int | None = 4096,
+    progress: Callable[[Record], None] | None = None,
+) -> list[Record]:
+    records = []
+    for instance in instances:
+        for record in run_instance(instance, engines, timeout, memory_mb):
+            records.append(record)
+            if progress is not None:
+                progress(record)
+    return records
+
+
+def write_csv(records: Sequence[Record], path: str | Path) -> Path:
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    with target.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=[f.name for f in dataclasses.fields(Record)])
+        writer.writeheader()
+        writer.writerows(dataclasses.asdict(r) for r in records)
+    return target
+
+
+def markdown_table(records: Sequence[Record]) -> str:
+    engines = list(dict.fromkeys(r.engine for r in records))
+    instances = list(dict.fromkeys((r.family, r.instance) for r in records))
+    head = "| instance | " + " | ".join(engines) + " |"
+    rows = [head, "|---|" + "---|" * len(engines)]
+    cell: dict[tuple[str, str, str], Record] = {
+        (r.family, r.instance, r.engine): r for r in records
+    }
+    for family, label in instances:
+        parts = []
+        for engine in engines:
+            r = cell.get((family, label, engine))
+            parts.append("" if r is None else _cell(r))
+        rows.append(f"| {label} | " + " | ".join(parts) + " |")
+    return "\n".join(rows)
+
+
+def _cell(r: Record) -> str:
+    if r.status == "solved":
+        mark = "" if r.valid else " INVALID"
+        mem = f", {r.peak_mb:.0f} MB" if r.peak_mb else ""
+        return f"{r.seconds:.1f} s, len {r.length}{mem}{mark}"
+    return r.status
+
+
+def plot(records: Sequence[Record], path: str | Path) -> Path:
+    """Time against instance size, one line per planner, one panel per family, log scale."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    families = [f for f in dict.fromkeys(r.family for r in records)
+                if len({r.size for r in records if r.family == f}) >= 3]
+    engines = list(dict.fromkeys(r.engine for r in records))
+    fig, axes = plt.subplots(1, len(families), figsize=(5 * len(families), 4), squeeze=False)
+    for ax, family in zip(axes[0], families, strict=True):
+        for engine in engines:
+            pts = sorted((r.size, r.seconds) for r in records
+                         if r.family == family and r.engine == engine and r.status == "solved")
+            if pts:
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=engine)
+        ax.set_yscale("log")
+        ax.set_title(family)
+        ax.set_xlabel({"room": "rooms in the grid", "blocks": "blocks"}.get(
+            family, "atoms in the formula (4x4 Room)"))
+        ax.set_ylabel("wall time (s), solved only")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0][0].legend(fontsize=8)
+    fig.tight_layout()
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(target, dpi=110)
+    plt.close(fig)
+    return target
+
+
+def read_csv(path: str | Path) -> list[Record]:
+    """Records written by ``write_csv``, for re-reading a finished comparison."""
+    out = []
+    with Path(path).open(newline="") as handle:
+        for row in csv.DictReader(handle):
+            out.append(Record(
+                family=row["family"], size=int(row["size"]), instance=row["instance"],
+                engine=row["engine"], status=row["status"], seconds=float(row["seconds"]),
+                peak_mb=float(row["peak_mb"]) if row["peak_mb"] else None,
+                length=int(row["length"]) if row["length"] else None,
+                cost=float(row["cost"]) if row["cost"] else None,
+                valid=row["valid"] == "True" if row["valid"] else None,
+                message=row["message"],
+            ))
+    return out
+
+
+def reading(records: Sequence[Record], limit: float = 60.0,
+            fast: str = "fast-downward", slow: str = "ltl2pddl-vi") -> str:
+    """The short reading the README quotes: the largest instance each planner solves
+    within ``limit`` per family, where optimal planners agree, and the ratio of
+    ``fast``'s time to ``slow``'s at the largest size both solve."""
+    lines = []
+    families = list(dict.fromkeys(r.family for r in records if r.family in ("room", "blocks",
+                                                                         "sequential")))
+    engines = list(dict.fromkeys(r.engine for r in records))
+    ok = [r for r in records if r.status == "solved" and r.valid and r.seconds <= limit]
+    for family in families:
+        best = {e: max((r.size for r in ok if r.family == family and r.engine == e),
+                       default=None) for e in engines}
+        unit = {"room": "rooms", "blocks": "blocks"}.get(family, "atoms")
+        parts = [f"{e} {b} {unit}" if b is not None else f"{e} none" for e, b in best.items()]
+        lines.append(f"- {family}: largest solved within {limit:g} s: " + ", ".join(parts))
+        both = sorted({r.size for r in ok if r.family == family and r.engine == fast}
+                      & {r.size for r in ok if r.family == family and r.engine == slow})
+        if both:
+            size = both[-1]
+            t_fast = next(r.seconds for r in ok if (r.family, r.size, r.engine)
+                          == (family, size, fast))
+            t_slow = next(r.seconds for r in ok if (r.family, r.size, r.engine)
+                          == (family, size, slow))
+            lines.append(f"  at {size} {unit}, the largest both solve, {fast} takes "
+                         f"{t_fast:.1f} s and {slow} {t_slow:.1f} s: ratio "
+                         f"{t_fast / t_slow:.2f}")
+    optimal = [r for r in records if r.status == "solved" and r.engine in
+               ("fast-downward-opt", "symk-opt", "ltl2pddl-vi")]
+    by_instance: dict[tuple[str, str], list[int | None]] = {}
+    for r in optimal:
+        by_instance.setdefault((r.family, r.instance), []).append(r.length)
+    compared = {k: v for k, v in by_instance.items() if len(v) >= 2}
+    disagree = [k for k, v in compared.items() if len(set(v)) > 1]
+    invalid = [r for r in records if r.status == "solved" and not r.valid]
+    lines.append(f"- optimal planners (fast-downward-opt, symk-opt, ltl2pddl-vi) agree on the "
+                 f"plan length on {len(compared) - len(disagree)} of {len(compared)} instances "
+                 f"that at least two of them solved; invalid plans: {len(invalid)}")
+    return "\n".join(lines)
+
+
+@dataclass(frozen=True)
+class RouteRecord:
+    instance: str
+    route: str  # "product" | "pddl3"
+    compile_seconds: float
+    actions: int
+    fluents: int
+    engine: str
+    status: str
+    plan_seconds: float
+    length: int | None
+
+
+def compare_routes(
+    instances: Sequence[Instance], engine: str = "fast-downward-opt", timeout: float = 60.0,
+    memory_mb: int | None = 4096, progress: Callable[[RouteRecord], None] | None = None,
+) -> list[RouteRecord]:
+    """Our product against UP's PDDL3 route, on the instances PDDL3 expresses exactly."""
+    import time
+
+    from ltl2pddl.app.bench.taskcheck import solve_and_check
+    from ltl2pddl.compile.pddl3 import NotExpressible, pddl3_problem
+    from ltl2pddl.compile.product import compile_product
+    from ltl2pddl.engines.solve import solve
+    from ltl2pddl.ltl import ltl_to_automaton, parse_formula
+
+    records = []
+    for inst in instances:
+        formula = parse_formula(inst.formula, inst.universe)
+        try:
+            route3 = pddl3_problem(inst.model, inst.universe, inst.init, formula)
+        except NotExpressible:
+            continue
+        started = time.perf_counter()
+        product = compile_product(inst.model, inst.universe, inst.init,
+                                  ltl_to_automaton(formula))
+        product_seconds = time.perf_counter() - started
+        answer = solve_and_check(product, inst.model, engine, timeout, memory_mb)
+        length = len(answer.plan) if answer.plan is not None else None
+        rows = [RouteRecord(inst.label, "product", product_seconds,
+                            len(product.problem.actions), len(product.problem.fluents),
+                            engine, answer.status, answer.seconds, length)]
+        result3 = solve(route3.compiled, engine, timeout=timeout, memory_mb=memory_mb)
+        actions, fluents = route3.size
+        rows.append(RouteRecord(inst.label, "pddl3", route3.compile_seconds, actions, fluents,
+                                engine, result3.status, result3.seconds,
+                                len(result3.plan.actions) if result3.solved else None))
+        for row in rows:
+            records.append(row)
+            if progress is not None:
+                progress(row)
+    return records
+
+
+def routes_table(records: Sequence[RouteRecord]) -> str:
+    lines = ["| instance | route | compile (s) | actions | fluents | planner | status | "
+             "plan (s) | length |", "|---|---|---|---|---|---|---|---|---|"]
+    for r in records:
+        lines.append(f"| {r.instance} | {r.route} | {r.compile_seconds:.2f} | {r.actions} | "
+                     f"{r.fluents} | {r.engine} | {r.status} | {r.plan_seconds:.1f} | "
+                     f"{'' if r.length is None else r.length} |")
+    return "\n".join(lines)

@@ -1,0 +1,172 @@
+"""The instruction's automaton compiled into the domain: one classical planning problem.
+
+Encoding (sound and complete for traces of domain actions):
+
+* one 0-ary fluent per live automaton state (``aut-qN``), plus ``sync-pending`` and
+  ``accepting``;
+* every domain action requires ``¬sync-pending`` and sets it, so after each action
+  exactly one *sync* action must run before the next;
+* one sync action per automaton edge and guard conjunction: it requires
+  ``sync-pending``, the source state and the guard's literals — evaluated on the
+  state the domain action produced — and moves the automaton to the target;
+* the automaton reads the label of the initial state at compile time: the initial
+  automaton fluent is ``δ(q0, L(s0))``. So for a plan a1..an with states s0..sn the
+  automaton reads L(s0) L(s1) ... L(sn), which is the convention of
+  ``Automaton.accepts``;
+* the goal is ``accepting ∧ ¬sync-pending``.
+
+States from which no accepting state can be reached are left out (no fluent, no
+sync action into them), which lets planners prune dead ends at once. Only plain
+STRIPS features beyond the domain's own are used (negative preconditions on
+0-ary fluents), so every engine that reads the domain reads the product.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import OrderedDict
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from unified_planning.model.metrics import MinimizeActionCosts
+from unified_planning.shortcuts import (
+    And,
+    BoolType,
+    Fluent,
+    InstantaneousAction,
+    Int,
+    IntType,
+    Not,
+)
+
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.symbols import GroundAction, State, Universe
+from ltl2pddl.io.pddl_writer import (
+    ExportBuilder,
+    ExportedProblem,
+    build_export,
+    declared_type,
+    finish_export,
+)
+from ltl2pddl.ltl.liveness import AutomatonLike, live_states
+
+
+@dataclass(frozen=True)
+class ProductProblem:
+    """The product as a UP problem and PDDL text, with what is needed to read plans back."""
+
+    exported: ExportedProblem
+    automaton: AutomatonLike
+    initial_state: State
+    initial_automaton_state: int
+    live_states: frozenset[int]
+    sync_actions: int
+
+    @property
+    def problem(self) -> Any:
+        return self.exported.problem
+
+    @property
+    def solvable_at_all(self) -> bool:
+        """False when the initial label already leads to a dead automaton state."""
+        return self.initial_automaton_state in self.live_states
+
+
+def compile_product(
+    model: LearnedModel,
+    universe: Universe,
+    init: State,
+    automaton: AutomatonLike,
+    name: str = "ltl-task",
+    start: int | None = None,
+    costs: Callable[[GroundAction], float] | None = None,
+) -> ProductProblem:
+    """Build the product problem; see the module docstring for the encoding.
+
+    ``start`` is the automaton state when the run is already under way (replanning):
+    it has read ``L(init)`` already, so it is used as it is instead of ``δ(q0, L(init))``.
+    ``costs`` prices each grounded operator (e.g. the skills' critic): the problem then
+    minimises the total cost, through one static integer function per operator
+    (``cost-Pick(?x)``) as PDDL's action costs require; sync actions cost nothing.
+    """
+    built = build_export(model, universe, init, goal=None, name=name)
+    problem = built.problem
+    domain_actions = list(problem.actions)
+
+    pending = Fluent(built.fresh_name("sync-pending"), BoolType())
+    accepting = Fluent(built.fresh_name("accepting"), BoolType())
+    problem.add_fluent(pending, default_initial_value=False)
+    problem.add_fluent(accepting, default_initial_value=False)
+    live = live_states(automaton)
+    state_fluents = {}
+    for q in sorted(live):
+        state_fluents[q] = Fluent(built.fresh_name(f"aut-q{q}"), BoolType())
+        problem.add_fluent(state_fluents[q], default_initial_value=False)
+
+    for action in domain_actions:
+        action.add_precondition(Not(pending()))
+        action.add_effect(pending(), True)
+
+    q_init = automaton.step(automaton.initial, frozenset(init)) if start is None else start
+    if q_init in live:
+        problem.set_initial_value(state_fluents[q_init](), True)
+        problem.set_initial_value(accepting(), q_init in automaton.accepting)
+
+    syncs = 0
+    for src, guard, dst in automaton.edges:
+        if src not in live or dst not in live:
+            continue
+        for k, conjunction in enumerate(guard):
+            act = InstantaneousAction(built.fresh_name(f"sync-q{src}-q{dst}-{k}"))
+            act.add_precondition(pending())
+            act.add_precondition(state_fluents[src]())
+            for atom, positive in conjunction:
+                expr = built.ground(atom, f"automaton edge q{src}->q{dst}")
+                act.add_precondition(expr if positive else Not(expr))
+            act.add_effect(pending(), False)
+            if src != dst:
+                act.add_effect(state_fluents[src](), False)
+                act.add_effect(state_fluents[dst](), True)
+            if (src in automaton.accepting) != (dst in automaton.accepting):
+                act.add_effect(accepting(), dst in automaton.accepting)
+            problem.add_action(act)
+            built.bookkeeping.add(act.name)
+            syncs += 1
+
+    if costs is not None:
+        _add_action_costs(built, model, universe, costs)
+    problem.add_goal(And(accepting(), Not(pending())))
+    built.pending_notes.append(
+        ("", f"product with an automaton of {len(live)} live states: "
+             f"sync-* actions track it after every domain action")
+    )
+    return ProductProblem(finish_export(built), automaton, init, q_init, live, syncs)
+
+
+def _add_action_costs(built: ExportBuilder, model: LearnedModel, universe: Universe,
+                      costs: Callable[[GroundAction], float]) -> None:
+    problem = built.problem
+    cost_fluents = {}
+    for op in model.signature.operators:
+        params = OrderedDict((f"x{i}", built.types[declared_type(t, built.types)])
+                             for i, (_, t) in enumerate(op.parameters, 1))
+        fluent = Fluent(built.fresh_name(f"cost-{op.name}"), IntType(0, None), params)
+        problem.add_fluent(fluent, default_initial_value=0)
+        cost_fluents[op.name] = fluent
+        for grounding in universe.groundings(op):
+            value = costs(grounding)
+            if not math.isfinite(value) or value < 0:
+                raise ValueError(f"cost of {grounding} must be finite and >= 0, got {value}")
+            problem.set_initial_value(
+                fluent(*(built.objects[a] for a in grounding.args)), int(round(value)))
+    metric: dict[Any, Any] = {}
+    for action in problem.actions:
+        exported = built.actions.get(action.name)
+        if exported is None:  # a sync action of the automaton
+            metric[action] = Int(0)
+        else:
+            metric[action] = cost_fluents[exported.operator](*action.parameters[:exported.arity])
+    problem.add_quality_metric(MinimizeActionCosts(metric, default=Int(0)))
+
+

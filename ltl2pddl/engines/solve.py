@@ -1,0 +1,228 @@
+"""Classical planners through unified-planning, with every plan validated before use.
+
+Engines are chosen by our names, which map to UP engine names and to the pip
+package that provides them, so a missing engine is reported with what to install.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+ENGINES: dict[str, tuple[str, str]] = {
+    # our name: (UP engine name, pip package)
+    "fast-downward": ("fast-downward", "up-fast-downward"),
+    "fast-downward-opt": ("fast-downward-opt", "up-fast-downward"),
+    "symk-opt": ("symk-opt", "up-symk"),
+    "enhsp": ("enhsp", "up-enhsp"),
+    "pyperplan": ("pyperplan", "up-pyperplan"),
+    "ltl2pddl-vi": ("ltl2pddl-vi", "ltl2pddl"),
+}
+
+
+class PlannerNotAvailable(RuntimeError):
+    """The engine is unknown, or its package is not installed."""
+
+
+class InvalidPlan(RuntimeError):
+    """An engine returned a plan that the validator rejects."""
+
+
+@dataclass(frozen=True)
+class PlanResult:
+    """The outcome of one planner call; ``plan`` is validated when ``status == 'solved'``."""
+
+    engine: str
+    status: str  # solved | unsolvable | timeout | error
+    plan: Any = None
+    seconds: float = 0.0
+    message: str = ""
+    log: str = field(default="", repr=False)
+    optimal: bool = False
+    peak_mb: float | None = None
+
+    @property
+    def solved(self) -> bool:
+        return self.status == "solved"
+
+
+def quiet_up() -> None:
+    """UP prints engine credits on first use; keep our output readable."""
+    from unified_planning.shortcuts import get_environment
+
+    get_environment().credits_stream = None
+
+
+def up_engine_name(planner: str) -> str:
+    if planner not in ENGINES:
+        raise PlannerNotAvailable(
+            f"unknown planner {planner!r}; choose one of {', '.join(ENGINES)}"
+        )
+    up_name, package = ENGINES[planner]
+    from unified_planning.shortcuts import get_environment
+
+    from ltl2pddl.engines.vi.engine import register
+
+    register()
+    if up_name not in get_environment().factory.engines:
+        raise PlannerNotAvailable(
+            f"planner {planner!r} is not installed; install it with `pip install {package}`"
+        )
+    return up_name
+
+
+def validate_plan(problem: Any, plan: Any) -> tuple[bool, str]:
+    """UP's sequential plan validator on ``problem``."""
+    from unified_planning.engines import ValidationResultStatus
+    from unified_planning.shortcuts import PlanValidator
+
+    with warnings.catch_warnings():
+        # UP warns that it "cannot establish" support for kinds its validator handles
+        # fine (e.g. the PDDL3 route's compiled problems); the verdict is what counts.
+        warnings.simplefilter("ignore", UserWarning)
+        with PlanValidator(name="sequential_plan_validator") as validator:
+            result = validator.validate(problem, plan)
+    ok = result.status == ValidationResultStatus.VALID
+    return ok, "" if ok else str(getattr(result, "reason", result.status))
+
+
+def solve(
+    problem: Any,
+    planner: str = "fast-downward",
+    timeout: float = 60.0,
+    memory_mb: int | None = None,
+) -> PlanResult:
+    """Solve a UP problem in a separate process and validate the plan.
+
+    The engine runs in its own process group under a hard ``timeout`` (plus a few
+    seconds for start-up) and an optional address-space limit, so an engine that
+    ignores UP's timeout or eats memory cannot take the caller down with it. A plan
+    the validator rejects raises InvalidPlan: a wrong answer is worse than none.
+    """
+    from unified_planning.io import PDDLWriter
+    from unified_planning.plans import ActionInstance, SequentialPlan
+
+    quiet_up()
+    up_name = up_engine_name(planner)
+    writer = PDDLWriter(problem)
+    request = {
+        "domain": writer.get_domain(),
+        "problem": writer.get_problem(),
+        "engine": up_name,
+        "timeout": timeout,
+    }
+    started = time.perf_counter()
+    reply = _run_worker(request, timeout + WORKER_GRACE_SECONDS, memory_mb,
+                        java=planner in JAVA_ENGINES)
+    seconds = time.perf_counter() - started
+    status = reply["status"]
+    log = reply.get("log", "")
+    if status == "solved":
+        instances = []
+        for name, args in reply["plan"]:
+            action = writer.get_item_named(name)
+            objects = [writer.get_item_named(a) for a in args]
+            instances.append(ActionInstance(action, objects))
+        plan = SequentialPlan(instances)
+        ok, reason = validate_plan(problem, plan)
+        if not ok:
+            raise InvalidPlan(f"{planner} returned a plan the validator rejects: {reason}")
+        return PlanResult(planner, "solved", plan, seconds, log=log,
+                          optimal=bool(reply.get("optimal")), peak_mb=reply.get("peak_mb"))
+    messages = {
+        "unsolvable": "no plan exists",
+        "timeout": f"no plan within {timeout:g} s",
+        "memout": f"out of memory ({memory_mb} MB)" if memory_mb else "state or memory limit",
+    }
+    message = messages.get(status, f"engine status {reply.get('engine_status', status)}")
+    last = log.strip().splitlines()[-1][:300] if log.strip() else ""
+    if status == "memout" and "state_limit" in last:
+        message = last  # the engine's own limit, not the process's memory
+    elif status in ("error", "memout") and last:
+        message += f": {last}"
+    return PlanResult(planner, status, None, seconds, message, log, peak_mb=reply.get("peak_mb"))
+
+
+WORKER_GRACE_SECONDS = 15.0
+
+
+JAVA_ENGINES = frozenset({"enhsp"})
+
+
+def _run_worker(
+    request: dict[str, Any], hard_limit: float, memory_mb: int | None, java: bool = False
+) -> Any:
+    """Run the worker under the limits. A Java engine gets its memory limit as a JVM
+    heap limit instead: the JVM reserves far more address space than it uses, so an
+    address-space limit that is fair to the others makes it fail at start-up."""
+
+    def limits() -> None:
+        import resource
+
+        cap = memory_mb * 1024 * 1024  # type: ignore[operator]
+        resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
+
+    extra_env = {}
+    if java and memory_mb is not None:
+        extra_env["JAVA_TOOL_OPTIONS"] = f"-Xmx{max(256, memory_mb - 512)}m"
+
+    # Each engine gets its own working directory: some UP engines (Fast Downward's
+    # plan files, for one) write fixed file names into the current directory, so two
+    # runs side by side would read each other's plans.
+    workdir = tempfile.mkdtemp(prefix="ltl2pddl-engine-")
+    try:
+        use_rlimit = memory_mb is not None and not java
+        return _run_in(workdir, request, hard_limit, limits if use_rlimit else None, extra_env)
+    finally:
+        shutil.rmtree(workdir, ignore_errors=True)
+
+
+def _run_in(
+    workdir: str,
+    request: dict[str, Any],
+    hard_limit: float,
+    limits: Callable[[], None] | None,
+    extra_env: dict[str, str],
+) -> Any:
+    env = dict(os.environ, **extra_env)
+    package_root = str(Path(__file__).resolve().parent.parent)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ltl2pddl.engines.worker"],
+        cwd=workdir,
+        env=env,
+        stdin=subprocess.PIPE,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=limits,
+    )
+    try:
+        out, err = proc.communicate(json.dumps(request), timeout=hard_limit)
+    except subprocess.TimeoutExpired:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        return {"status": "timeout", "plan": [], "log": "killed at the process-level timeout"}
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)  # children the engine left behind
+    try:
+        return json.loads(out)
+    except json.JSONDecodeError:
+        tail = (err or out or "").strip().splitlines()[-1:] or ["no output"]
+        status = "memout" if "MemoryError" in (err or "") else "error"
+        return {"status": status, "plan": [], "log": f"engine process died: {tail[0]}"}

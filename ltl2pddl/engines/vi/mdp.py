@@ -1,0 +1,635 @@
+"""Value iteration over the product MDP of a learned model and an automaton (Xu & Fekri 2022,
+Algorithm 1).
+
+The classical compilation (``product.compile_product``) keeps only each rule's most likely
+outcome, so a planner there cannot tell a safe route from a risky one. Here the model's full
+distribution Φ(s' | s, a) is kept, including the chance that nothing changes, and the Bellman
+equation is solved on the product of that MDP with the instruction's automaton:
+
+    Q(x, a) = c(a) + Σ_x' p(x' | x, a) V(x'),   V(x) = min_a Q(x, a),   V(accepting) = 0
+
+Product states are ``(q, s)`` pairs reachable from the start under the word convention of
+``ltl2pddl.ltl.automaton`` (the automaton reads L(s0), then the label of every successor), so
+for a deterministic model the greedy plan is as long as ``explicit.shortest_plan``'s.
+
+Plain value iteration is only correct where the task can be finished with probability one, and
+it never converges on states that can fail: started at 0 their values creep up forever, started
+at infinity the states whose actions can *fail and retry* (self-loops) never leave infinity. So
+the table is first analysed as a graph (which states can accept at all, which can accept almost
+surely), the probability of acceptance is maximised where it is below one, and the expected
+cost is then minimised among the actions that keep that probability. Everything works on flat
+numpy arrays built once, so a sweep costs a few vector operations whatever the state count.
+The same solver runs the ``ltl2pddl-vi`` unified-planning engine (``ltl2pddl.engines.vi.engine``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections import deque
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Generic, TypeVar
+
+import numpy as np
+import numpy.typing as npt
+
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.symbols import GroundAction, State, Universe
+from ltl2pddl.ltl.liveness import AutomatonLike, live_states
+
+ProductState = tuple[int, State]
+CostFunction = Callable[[GroundAction], float]
+IntArray = npt.NDArray[np.int64]
+FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
+
+A = TypeVar("A")
+
+STATUSES = ("solved", "unsolvable", "too-large", "timeout")
+_TOLERANCE = 1e-9
+_DEADLINE_CHECK_EVERY = 256
+
+
+class StateLimitReached(Exception):
+    """Raised inside builders when the reachable space outgrows its budget; callers turn it
+    into a ``too-large`` status, never let it escape."""
+
+    def __init__(self, message: str, expanded: int) -> None:
+        super().__init__(message)
+        self.expanded = expanded
+
+
+class DeadlineReached(Exception):
+    """Raised inside builders at the deadline; callers turn it into a ``timeout`` status."""
+
+    def __init__(self, message: str, expanded: int) -> None:
+        super().__init__(message)
+        self.expanded = expanded
+
+
+# --------------------------------------------------------------------------- explicit MDPs
+
+
+@dataclass(frozen=True)
+class ExplicitMDP(Generic[A]):
+    """A finite MDP as flat arrays (CSR-like), so a Bellman sweep is a handful of numpy calls.
+
+    State ``i`` owns choices ``choice_start[i]:choice_start[i+1]``; choice ``c`` owns the
+    successor entries ``entry_start[c]:entry_start[c+1]``. ``choice_label[c]`` is whatever the
+    caller needs to turn a choice back into an action. Goal states own no choices; other states
+    without choices are dead ends.
+    """
+
+    goal: BoolArray
+    choice_start: IntArray
+    choice_cost: FloatArray
+    choice_label: Sequence[A]
+    entry_start: IntArray
+    entry_dst: IntArray
+    entry_prob: FloatArray
+    choice_state: IntArray = field(init=False, repr=False, compare=False)
+    entry_choice: IntArray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        n, m = self.n_states, self.n_choices
+        object.__setattr__(
+            self, "choice_state", np.repeat(np.arange(n), np.diff(self.choice_start))
+        )
+        object.__setattr__(
+            self, "entry_choice", np.repeat(np.arange(m), np.diff(self.entry_start))
+        )
+
+    @property
+    def n_states(self) -> int:
+        return len(self.goal)
+
+    @property
+    def n_choices(self) -> int:
+        return len(self.choice_cost)
+
+    @property
+    def deterministic(self) -> bool:
+        """Every choice has one successor: exact Bellman-Ford from infinity then applies."""
+        return bool(np.all(np.diff(self.entry_start) == 1))
+
+    def successors(self, choice: int) -> list[tuple[int, float]]:
+        lo, hi = int(self.entry_start[choice]), int(self.entry_start[choice + 1])
+        return [(int(d), float(p)) for d, p in
+                zip(self.entry_dst[lo:hi], self.entry_prob[lo:hi], strict=True)]
+
+
+class MDPBuilder(Generic[A]):
+    """Accumulates states and choices in discovery order, which must also be expansion order
+    (breadth first), so that each state's choices are contiguous without sorting."""
+
+    def __init__(self) -> None:
+        self._goal: list[bool] = []
+        self._owner: list[int] = []
+        self._cost: list[float] = []
+        self._label: list[A] = []
+        self._entry_start: list[int] = [0]
+        self._dst: list[int] = []
+        self._prob: list[float] = []
+
+    def add_state(self, goal: bool) -> int:
+        self._goal.append(goal)
+        return len(self._goal) - 1
+
+    @property
+    def n_states(self) -> int:
+        return len(self._goal)
+
+    def add_choice(
+        self, state: int, cost: float, label: A, successors: Sequence[tuple[int, float]]
+    ) -> None:
+        if self._owner and state < self._owner[-1]:
+            raise ValueError("choices must be added state by state, in state order")
+        if not math.isfinite(cost) or cost < 0:
+            raise ValueError(f"action costs must be finite and non-negative, got {cost} "
+                             f"for {label}")
+        self._owner.append(state)
+        self._cost.append(float(cost))
+        self._label.append(label)
+        for dst, p in successors:
+            self._dst.append(dst)
+            self._prob.append(p)
+        self._entry_start.append(len(self._dst))
+
+    def build(self) -> ExplicitMDP[A]:
+        n = len(self._goal)
+        owners = np.asarray(self._owner, dtype=np.int64)
+        counts = np.bincount(owners, minlength=n) if n else np.zeros(0, dtype=np.int64)
+        choice_start = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(counts, out=choice_start[1:])
+        return ExplicitMDP(
+            goal=np.asarray(self._goal, dtype=np.bool_),
+            choice_start=choice_start,
+            choice_cost=np.asarray(self._cost, dtype=np.float64),
+            choice_label=tuple(self._label),
+            entry_start=np.asarray(self._entry_start, dtype=np.int64),
+            entry_dst=np.asarray(self._dst, dtype=np.int64),
+            entry_prob=np.asarray(self._prob, dtype=np.float64),
+        )
+
+
+@dataclass(frozen=True)
+class MDPSolution:
+    """Per-state results of ``solve_mdp``; ``policy[i]`` is a choice index or -1.
+
+    ``value`` is the expected cost until the run is absorbed (acceptance, or a state from which
+    acceptance is impossible); where ``success`` is 1 that is the expected cost to acceptance,
+    the paper's V. It is infinite where acceptance is impossible.
+    """
+
+    value: FloatArray
+    success: FloatArray
+    policy: IntArray
+    sweeps: int
+    converged: bool
+    timed_out: bool
+
+
+def solve_mdp(
+    mdp: ExplicitMDP[A],
+    *,
+    epsilon: float = 1e-9,
+    max_iterations: int = 10_000,
+    deadline: float | None = None,
+) -> MDPSolution:
+    """Maximise the probability of reaching a goal, then minimise the expected cost among the
+    choices that keep it; see the module docstring for why both are needed."""
+    n, m = mdp.n_states, mdp.n_choices
+    goal = mdp.goal
+    all_choices = np.ones(m, dtype=np.bool_)
+    can_reach = _reach(mdp, goal, all_choices)
+    deterministic = mdp.deterministic
+    sweeps = 0
+    converged = True
+    timed_out = False
+
+    if deterministic:
+        sure = can_reach
+        success = sure.astype(np.float64)
+    else:
+        sure = _almost_sure(mdp, goal, all_choices)
+        success, k, ok, late = _max_probability(mdp, can_reach, sure, epsilon, max_iterations,
+                                                deadline)
+        sweeps += k
+        converged &= ok
+        timed_out |= late
+
+    # Which choices the cost criterion may use in each state.
+    owner = mdp.choice_state
+    if deterministic:
+        allowed = can_reach[mdp.entry_dst]  # one entry per choice, in choice order
+        absorbing = goal.copy()
+        proper = can_reach
+    else:
+        outside_sure = np.bincount(mdp.entry_choice, weights=~sure[mdp.entry_dst],
+                                   minlength=m) > 0
+        q_success = _choice_sums(mdp, success)
+        keeps = q_success >= success[owner] - max(_TOLERANCE, 10 * epsilon)
+        allowed = np.where(sure[owner], ~outside_sure, keeps)
+        absorbing = goal | ~can_reach
+        proper = _almost_sure(mdp, absorbing | sure, allowed) & can_reach
+        if np.any((mdp.choice_cost <= 0) & allowed):
+            raise ValueError("a stochastic model needs positive action costs: value iteration "
+                             "from zero cannot rule out zero-cost loops")
+
+    value, k, ok, late = _min_cost(mdp, allowed, absorbing, proper, deterministic, epsilon,
+                                   max_iterations, deadline)
+    sweeps += k
+    converged &= ok
+    timed_out |= late
+
+    q = mdp.choice_cost + _choice_sums(mdp, value)
+    q[~allowed] = math.inf
+    best = _segment_reduce(mdp, q, math.inf, use_max=False)
+    scale = np.maximum(1.0, np.abs(np.where(np.isfinite(best), best, 0.0)))
+    candidate = allowed & (q <= best[owner] + _TOLERANCE * scale[owner])
+    candidate &= np.isfinite(q)
+    if deterministic:
+        candidate = _shortest_hops(mdp, candidate, goal)
+    # States that cannot finish almost surely but can still accept keep a max-probability move.
+    fallback = ~proper[owner] & can_reach[owner] & allowed
+    candidate |= fallback & ~np.isin(owner, owner[candidate])
+    policy = np.full(n, -1, dtype=np.int64)
+    chosen = np.flatnonzero(candidate)
+    states, first = np.unique(owner[chosen], return_index=True)
+    policy[states] = chosen[first]
+    policy[goal | ~can_reach] = -1
+    value[~can_reach] = math.inf  # failure was free inside the sweeps; it is not an answer
+    return MDPSolution(value, success, policy, sweeps, converged, timed_out)
+
+
+def _choice_sums(mdp: ExplicitMDP[A], x: FloatArray) -> FloatArray:
+    """Σ_x' p(x') x[x'] for every choice; infinite entries stay infinite (p > 0 always)."""
+    sums = np.bincount(mdp.entry_choice, weights=mdp.entry_prob * x[mdp.entry_dst],
+                       minlength=mdp.n_choices)
+    return sums.astype(np.float64, copy=False)
+
+
+def _reverse(mdp: ExplicitMDP[A]) -> tuple[IntArray, IntArray]:
+    """Entries sorted by successor, with their offsets: who leads into each state."""
+    order = np.argsort(mdp.entry_dst, kind="stable")
+    starts = np.zeros(mdp.n_states + 1, dtype=np.int64)
+    np.cumsum(np.bincount(mdp.entry_dst, minlength=mdp.n_states), out=starts[1:])
+    return order, starts
+
+
+def _reach(mdp: ExplicitMDP[A], target: BoolArray, allowed: BoolArray) -> BoolArray:
+    """States with some path of allowed choices into ``target``: a backward BFS whose every
+    level is vectorised, so the work is linear in the entries."""
+    order, starts = _reverse(mdp)
+    reached = target.copy()
+    frontier = np.flatnonzero(target)
+    while frontier.size:
+        lo, hi = starts[frontier], starts[frontier + 1]
+        lengths = hi - lo
+        total = int(lengths.sum())
+        if total == 0:
+            break
+        offsets = np.repeat(lo - np.cumsum(lengths) + lengths, lengths) + np.arange(total)
+        choices = mdp.entry_choice[order[offsets]]
+        choices = choices[allowed[choices]]
+        sources = np.unique(mdp.choice_state[choices])
+        frontier = sources[~reached[sources]]
+        reached[frontier] = True
+    return reached
+
+
+def _almost_sure(mdp: ExplicitMDP[A], target: BoolArray, allowed: BoolArray) -> BoolArray:
+    """States that reach ``target`` with probability one under some policy (the Prob1E
+    fixpoint): repeatedly drop choices that may leave the candidate set, then keep the states
+    that can still reach the target with what remains."""
+    keep = np.ones(mdp.n_states, dtype=np.bool_)
+    while True:
+        leaves = np.bincount(mdp.entry_choice, weights=~keep[mdp.entry_dst],
+                             minlength=mdp.n_choices) > 0
+        usable = allowed & ~leaves & keep[mdp.choice_state]
+        new = _reach(mdp, target & keep, usable)
+        if np.array_equal(new, keep):
+            return keep
+        keep = new
+
+
+def _segment_reduce(mdp: ExplicitMDP[A], q: FloatArray, fill: float, use_max: bool) -> FloatArray:
+    out = np.full(mdp.n_states, fill)
+    has = np.diff(mdp.choice_start) > 0
+    if mdp.n_choices and has.any():
+        op = np.maximum if use_max else np.minimum
+        out[has] = op.reduceat(q, mdp.choice_start[:-1][has])
+    return out
+
+
+def _max_probability(
+    mdp: ExplicitMDP[A],
+    can_reach: BoolArray,
+    sure: BoolArray,
+    epsilon: float,
+    max_iterations: int,
+    deadline: float | None,
+) -> tuple[FloatArray, int, bool, bool]:
+    """MaxProb value iteration from below; exact 0 and 1 regions come from the graph."""
+    p = sure.astype(np.float64)
+    free = can_reach & ~sure
+    if not free.any():
+        return p, 0, True, False
+    for sweep in range(1, max_iterations + 1):
+        new = _segment_reduce(mdp, _choice_sums(mdp, p), 0.0, use_max=True)
+        new = np.where(free, new, p)
+        change = float(np.max(np.abs(new - p)))
+        p = new
+        if change < epsilon:
+            return p, sweep, True, False
+        if deadline is not None and time.monotonic() > deadline:
+            return p, sweep, False, True
+    return p, max_iterations, False, False
+
+
+def _min_cost(
+    mdp: ExplicitMDP[A],
+    allowed: BoolArray,
+    absorbing: BoolArray,
+    proper: BoolArray,
+    deterministic: bool,
+    epsilon: float,
+    max_iterations: int,
+    deadline: float | None,
+) -> tuple[FloatArray, int, bool, bool]:
+    """Expected-cost value iteration over the allowed choices.
+
+    Deterministic tables start at infinity (Bellman-Ford: exact after at most n sweeps, and
+    correct with zero-cost actions); stochastic ones start at zero, which converges from below
+    for positive costs on states that are absorbed almost surely (``proper``). Absorbing
+    states cost nothing more, failures included: among choices that already maximise the
+    probability of acceptance, what a failure "costs" cannot change the choice.
+    """
+    update = proper & ~absorbing
+    if deterministic:
+        v = np.where(absorbing & proper, 0.0, math.inf)
+    else:
+        v = np.where(proper | absorbing, 0.0, math.inf)
+    cost = mdp.choice_cost
+    if deterministic:
+        max_iterations = max(max_iterations, mdp.n_states + 1)  # exact within n sweeps
+    for sweep in range(1, max_iterations + 1):
+        q = cost + _choice_sums(mdp, v)
+        q[~allowed] = math.inf
+        new = np.where(update, _segment_reduce(mdp, q, math.inf, use_max=False), v)
+        finite = np.isfinite(new)
+        same_support = np.array_equal(finite, np.isfinite(v))
+        change = float(np.max(np.abs(new[finite] - v[finite]))) if finite.any() else 0.0
+        v = new
+        if same_support and change < epsilon:
+            return v, sweep, True, False
+        if deadline is not None and time.monotonic() > deadline:
+            return v, sweep, False, True
+    return v, max_iterations, False, False
+
+
+def _shortest_hops(mdp: ExplicitMDP[A], candidate: BoolArray, goal: BoolArray) -> BoolArray:
+    """Among cost-optimal choices keep those on a fewest-steps route, so zero-cost cycles
+    cannot trap the greedy policy (the hop count strictly decreases along it)."""
+    hops = np.where(goal, 0.0, math.inf)
+    ones = np.ones(mdp.n_choices)
+    while True:
+        q = np.where(candidate, ones + hops[mdp.entry_dst], math.inf)
+        new = np.minimum(hops, _segment_reduce(mdp, q, math.inf, use_max=False))
+        if np.array_equal(new, hops):
+            break
+        hops = new
+    q = np.where(candidate, ones + hops[mdp.entry_dst], math.inf)
+    return candidate & np.isfinite(q) & (q == hops[mdp.choice_state])
+
+
+# --------------------------------------------------------------------------- the product
+
+
+@dataclass(frozen=True)
+class VIResult:
+    """The outcome of ``value_iteration``.
+
+    ``value`` is the expected cost from the start until acceptance when ``success_probability``
+    is 1 (with unit costs and a deterministic model: the shortest plan's length); when
+    acceptance is possible but not certain it is the expected cost until the run accepts or the
+    task becomes impossible, and the policy maximises the probability first. ``policy`` covers
+    every product state reached from the start from which acceptance is still possible, so
+    execution can continue wherever the real world takes it. ``plan`` follows the policy and
+    the most likely successor from the start; it is None if that path does not accept.
+    """
+
+    status: str
+    message: str
+    start: ProductState | None = field(repr=False)
+    value: float
+    success_probability: float
+    expanded: int
+    iterations: int
+    converged: bool
+    seconds: float
+    policy: Mapping[ProductState, GroundAction] = field(repr=False)
+    plan: tuple[GroundAction, ...] | None
+    state_limit: int
+    _index: Mapping[ProductState, int] = field(default_factory=dict, repr=False, compare=False)
+    _mdp: ExplicitMDP[GroundAction] | None = field(default=None, repr=False, compare=False)
+    _solution: MDPSolution | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def solved(self) -> bool:
+        return self.status == "solved"
+
+    def value_of(self, state: ProductState) -> float:
+        """V of a reachable product state (infinite when it can no longer accept, NaN when it
+        was never reached from the start)."""
+        if self._solution is None or state not in self._index:
+            return math.nan
+        return float(self._solution.value[self._index[state]])
+
+    def success_probability_of(self, state: ProductState) -> float:
+        if self._solution is None or state not in self._index:
+            return math.nan
+        return float(self._solution.success[self._index[state]])
+
+    def success_within(self, horizon: int) -> float:
+        """Probability that the policy accepts within ``horizon`` actions, under the model:
+        what bounded Monte-Carlo rollouts in the world estimate."""
+        if self._mdp is None or self._solution is None or self.start is None:
+            return 1.0 if self.plan == () else 0.0
+        mdp, policy = self._mdp, self._solution.policy
+        active = np.flatnonzero(policy >= 0)
+        chosen = policy[active]
+        lo, hi = mdp.entry_start[chosen], mdp.entry_start[chosen + 1]
+        lengths = hi - lo
+        idx = np.repeat(lo - np.cumsum(lengths) + lengths, lengths) + np.arange(int(lengths.sum()))
+        owner = np.repeat(active, lengths)
+        dst, prob = mdp.entry_dst[idx], mdp.entry_prob[idx]
+        p = mdp.goal.astype(np.float64)
+        for _ in range(horizon):
+            step = np.bincount(owner, weights=prob * p[dst], minlength=mdp.n_states)
+            p = np.where(mdp.goal, 1.0, step)
+        return float(p[self._index[self.start]])
+
+
+def value_iteration(
+    model: LearnedModel,
+    universe: Universe,
+    init: State,
+    automaton: AutomatonLike,
+    *,
+    costs: CostFunction | None = None,
+    state_limit: int = 200_000,
+    epsilon: float = 1e-9,
+    max_iterations: int = 10_000,
+    timeout: float | None = None,
+) -> VIResult:
+    """Solve the instruction on the product MDP; see ``VIResult`` for what comes back.
+
+    ``costs`` gives the cost of each ground action (e.g. the skills' step counts), unit when
+    omitted; a stochastic model needs them positive. Exploration stops with status
+    ``too-large`` once more than ``state_limit`` product states are reachable, and with
+    ``timeout`` after ``timeout`` seconds, instead of exhausting memory or time.
+    """
+    started = time.monotonic()
+    deadline = None if timeout is None else started + timeout
+    live = live_states(automaton)
+    q0 = automaton.step(automaton.initial, frozenset(init))
+    start: ProductState = (q0, init)
+
+    blank = VIResult(status="unsolvable", message="", start=start, value=math.inf,
+                     success_probability=0.0, expanded=0, iterations=0, converged=True,
+                     seconds=0.0, policy={}, plan=None, state_limit=state_limit)
+
+    def finish(status: str, message: str, **changes: Any) -> VIResult:
+        return dataclasses.replace(blank, status=status, message=message,
+                                   seconds=time.monotonic() - started, **changes)
+
+    if q0 not in live:
+        return finish("unsolvable", f"the initial label already leads the automaton to q{q0}, "
+                                    "from which no accepting state is reachable")
+    if q0 in automaton.accepting:
+        return finish("solved", "the initial state already satisfies the instruction",
+                      value=0.0, success_probability=1.0, plan=())
+    try:
+        mdp, states, expanded = _explore_product(model, universe, start, automaton, live, costs,
+                                                 state_limit, deadline)
+    except (StateLimitReached, DeadlineReached) as exc:
+        status = "too-large" if isinstance(exc, StateLimitReached) else "timeout"
+        return finish(status, str(exc), expanded=exc.expanded)
+    index = {x: i for i, x in enumerate(states) if x is not None}
+    solution = solve_mdp(mdp, epsilon=epsilon, max_iterations=max_iterations, deadline=deadline)
+    policy = {x: mdp.choice_label[c] for x, c in zip(states, solution.policy, strict=True)
+              if c >= 0 and x is not None}
+    value, success = float(solution.value[0]), float(solution.success[0])
+    common: dict[str, Any] = {
+        "expanded": expanded, "value": value, "success_probability": success,
+        "iterations": solution.sweeps, "converged": solution.converged, "policy": policy,
+        "_index": index, "_mdp": mdp, "_solution": solution,
+    }
+    if solution.timed_out:
+        return finish("timeout", f"value iteration stopped at the {timeout:g} s timeout after "
+                                 f"{solution.sweeps} sweeps", **common)
+    if success <= 0.0:
+        return finish("unsolvable", f"none of the {len(index)} reachable product states "
+                                    "accepts: the instruction cannot be satisfied in the model",
+                      **common)
+    plan, why = _most_likely_plan(mdp, solution.policy)
+    if success >= 1.0:
+        message = f"acceptance is certain; expected cost {value:g}"
+    else:
+        message = (f"acceptance is reachable with probability {success:.6g} only; the policy "
+                   "maximises it, then minimises the expected cost")
+    if why:
+        message += f"; {why}"
+    if not solution.converged:
+        message += f"; value iteration had not converged after {max_iterations} sweeps"
+    return finish("solved", message, plan=plan, **common)
+
+def _explore_product(
+    model: LearnedModel,
+    universe: Universe,
+    start: ProductState,
+    automaton: AutomatonLike,
+    live: frozenset[int],
+    costs: CostFunction | None,
+    state_limit: int,
+    deadline: float | None,
+) -> tuple[ExplicitMDP[GroundAction], list[ProductState | None], int]:
+    """Breadth-first expansion with the model's full distributions. All successors in dead
+    automaton states share one sink (index kept as ``None`` in the state list), since they
+    are equally hopeless and need no expansion."""
+    builder: MDPBuilder[GroundAction] = MDPBuilder()
+    states: list[ProductState | None] = [start]
+    index: dict[ProductState, int] = {start: builder.add_state(False)}
+    sink: int | None = None
+    action_cost: dict[GroundAction, float] = {}
+    queue = deque([0])
+    expanded = 0
+    while queue:
+        i = queue.popleft()
+        node = states[i]
+        assert node is not None
+        q, state = node
+        expanded += 1
+        if deadline is not None and expanded % _DEADLINE_CHECK_EVERY == 0 \
+                and time.monotonic() > deadline:
+            raise DeadlineReached("the timeout passed while exploring the product "
+                                  f"({expanded} states expanded)", expanded)
+        for action in model.applicable_actions(state, universe):
+            successors: dict[int, float] = {}
+            for nxt, p in model.distribution(state, action, universe):
+                if p <= 0.0:
+                    continue
+                q2 = automaton.step(q, frozenset(nxt))
+                if q2 not in live:
+                    if sink is None:
+                        sink = builder.add_state(False)
+                        states.append(None)
+                    j = sink
+                else:
+                    child = (q2, nxt)
+                    j = index.get(child, -1)
+                    if j < 0:
+                        if builder.n_states >= state_limit:
+                            raise StateLimitReached(
+                                f"more than state_limit={state_limit} product states are "
+                                f"reachable (stopped after expanding {expanded}); raise "
+                                "state_limit or simplify the task", expanded)
+                        j = builder.add_state(q2 in automaton.accepting)
+                        index[child] = j
+                        states.append(child)
+                        if q2 not in automaton.accepting:
+                            queue.append(j)
+                successors[j] = successors.get(j, 0.0) + p
+            if list(successors) == [i]:
+                continue  # certainly changes nothing: never worth its cost
+            if action not in action_cost:
+                action_cost[action] = 1.0 if costs is None else float(costs(action))
+            total = sum(successors.values())
+            builder.add_choice(i, action_cost[action], action,
+                               [(j, p / total) for j, p in successors.items()])
+    return builder.build(), states, expanded
+
+
+def _most_likely_plan(
+    mdp: ExplicitMDP[A], policy: IntArray, start: int = 0
+) -> tuple[tuple[A, ...] | None, str]:
+    """Follow the policy from ``start``, taking each action's most likely outcome (the most
+    likely *change* when failing is likelier), until a goal; None with a reason otherwise."""
+    plan: list[A] = []
+    seen = {start}
+    x = start
+    while not mdp.goal[x]:
+        c = int(policy[x])
+        if c < 0:
+            return None, "the most likely run reaches a state where the task has failed"
+        plan.append(mdp.choice_label[c])
+        outcomes = sorted(mdp.successors(c), key=lambda kv: -kv[1])
+        moves = [d for d, _ in outcomes if d != x]
+        x = moves[0] if moves else outcomes[0][0]
+        if x in seen:
+            return None, "the most likely run loops, so no single plan is given"
+        seen.add(x)
+    return tuple(plan), ""

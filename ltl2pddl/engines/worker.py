@@ -1,0 +1,133 @@
+"""Runs one unified-planning engine on PDDL text, in its own process.
+
+``ltl2pddl.engines.solve.solve`` starts this as ``python -m ltl2pddl.engines.worker`` and
+kills the whole process group when its time is up, because some engines ignore
+UP's ``timeout`` (pyperplan, tamer) and others spawn children. Input and output
+are JSON on stdin/stdout; the plan comes back in the PDDL names of the input.
+
+Engines that cannot read a feature get UP's compilers first. The quantifier
+remover runs alone (chained with others in one call it fails on existential
+conditions in UP 1.3), and optimal Fast Downward always gets it: FD turns negated
+existential preconditions into axioms, which its admissible heuristics refuse.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import warnings
+from typing import Any
+
+FORCED_COMPILATIONS: dict[str, tuple[str, ...]] = {
+    "fast-downward-opt": ("QUANTIFIERS_REMOVING",),
+}
+FALLBACK_COMPILATIONS = (
+    "QUANTIFIERS_REMOVING",
+    "DISJUNCTIVE_CONDITIONS_REMOVING",
+    "NEGATIVE_CONDITIONS_REMOVING",
+)
+
+
+def _compile(problem: Any, engine_name: str) -> tuple[Any, list[Any]]:
+    from unified_planning.engines import CompilationKind
+    from unified_planning.shortcuts import Compiler, OneshotPlanner
+
+    with OneshotPlanner(name=engine_name) as probe:
+        supported = probe.supports(problem.kind) or _only_integral_costs_missing(problem, probe)
+    wanted = list(FORCED_COMPILATIONS.get(engine_name, ()))
+    if not supported:
+        wanted += [k for k in FALLBACK_COMPILATIONS if k not in wanted]
+    results = []
+    for kind_name in wanted:
+        kind = getattr(CompilationKind, kind_name)
+        try:
+            with Compiler(problem_kind=problem.kind, compilation_kind=kind) as compiler:
+                result = compiler.compile(problem, kind)
+        except Exception:  # noqa: BLE001 - a compiler that does not apply is skipped
+            continue
+        problem = result.problem
+        results.append(result)
+    return problem, results
+
+
+def _only_integral_costs_missing(problem: Any, engine: Any) -> bool:
+    """PDDL functions read back as reals, so integer action costs (ours: the skills'
+    critic costs, see ``compile_product``) look unsupported to engines that take integer
+    costs only; no compiler changes that. They are fine when every value is integral."""
+    missing = set(problem.kind.features) - set(engine.supported_kind().features)
+    if missing != {"REAL_NUMBERS_IN_ACTIONS_COST"}:
+        return False
+    if "INT_NUMBERS_IN_ACTIONS_COST" not in engine.supported_kind().features:
+        return False
+    for fluent, value in problem.initial_values.items():
+        if fluent.type.is_real_type() or fluent.type.is_int_type():
+            number = value.constant_value()
+            if int(number) != number:
+                return False
+    return True
+
+
+def run(request: dict[str, Any]) -> dict[str, Any]:
+    from unified_planning.engines import PlanGenerationResultStatus as Status
+    from unified_planning.io import PDDLReader
+    from unified_planning.shortcuts import OneshotPlanner, get_environment
+
+    from ltl2pddl.engines.vi.engine import register
+
+    register()
+    get_environment().credits_stream = None
+    warnings.simplefilter("ignore")
+    problem = PDDLReader().parse_problem_string(request["domain"], request["problem"])
+    engine_name = request["engine"]
+    compiled, compilations = _compile(problem, engine_name)
+    with OneshotPlanner(name=engine_name) as engine:
+        result = engine.solve(compiled, timeout=request.get("timeout"))
+    log = "\n".join(str(m.message) for m in (result.log_messages or []))[-20000:]
+    status = {
+        Status.SOLVED_SATISFICING: "solved",
+        Status.SOLVED_OPTIMALLY: "solved",
+        Status.UNSOLVABLE_PROVEN: "unsolvable",
+        Status.UNSOLVABLE_INCOMPLETELY: "unsolvable",
+        Status.TIMEOUT: "timeout",
+        Status.MEMOUT: "memout",
+    }.get(result.status, "error")
+    steps: list[list[Any]] = []
+    if status == "solved":
+        plan = result.plan
+        for compilation in reversed(compilations):
+            plan = plan.replace_action_instances(compilation.map_back_action_instance)
+        for instance in plan.actions:
+            args = [p.object().name for p in instance.actual_parameters]
+            steps.append([instance.action.name, args])
+    return {
+        "status": status,
+        "peak_mb": peak_memory_mb(),
+        "engine_status": result.status.name,
+        "optimal": result.status == Status.SOLVED_OPTIMALLY,
+        "plan": steps,
+        "log": log,
+        "compilations": [type(c).__name__ for c in compilations],
+    }
+
+
+def peak_memory_mb() -> float:
+    """Peak resident memory of this process or of any engine process it waited for."""
+    import resource
+
+    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    children = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    return round(max(own, children) / 1024.0, 1)  # Linux reports kilobytes
+
+
+def main() -> int:
+    request = json.load(sys.stdin)
+    try:
+        reply = run(request)
+    except Exception as exc:  # noqa: BLE001 - reported to the parent, which raises
+        reply = {"status": "error", "plan": [], "log": f"{type(exc).__name__}: {exc}"}
+    json.dump(reply, sys.stdout)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

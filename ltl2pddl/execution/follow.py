@@ -1,0 +1,223 @@
+"""Following an instruction in a world: plan, execute, watch the automaton, replan.
+
+The plan comes from the learned model, but the automaton reads the labels the world
+produces, not the model's predictions: that is what the user asked about. When an
+operator does something other than what the model said (a skill failed and the world
+rolled back, or physics did something unexpected), the run replans from the state and
+automaton state it actually reached, up to ``max_replans`` times. A failed operator is
+not a step of the trace (the world restored itself; in the product only operators that
+apply are steps), so the automaton does not read it. A run ends when the automaton
+accepts, when it reaches a state from which acceptance is impossible (the instruction
+is violated for good), or when planning fails.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass
+
+from ltl2pddl.compile.product import compile_product
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.symbols import GroundAction, State
+from ltl2pddl.core.world import SymbolicWorld
+from ltl2pddl.engines.solve import InvalidPlan, solve
+from ltl2pddl.execution.replay import replay
+from ltl2pddl.io.plans import plan_to_ground_actions
+from ltl2pddl.ltl.liveness import AutomatonLike, live_states
+from ltl2pddl.ltl.samplers import Task
+
+
+@dataclass(frozen=True)
+class Step:
+    """One executed operator: what the model expected, what the world did."""
+
+    action: GroundAction
+    expected: State
+    observed: State
+    success: bool
+    automaton_state: int
+    seconds: float
+
+    @property
+    def surprise(self) -> bool:
+        return self.observed != self.expected
+
+
+@dataclass(frozen=True)
+class FollowResult:
+    accepted: bool
+    steps: tuple[Step, ...]
+    plans: tuple[tuple[GroundAction, ...], ...]
+    """Every plan made, the first and one per replan."""
+    initial_automaton_state: int
+    planning_seconds: float
+    seconds: float
+    failure: str = ""
+
+    @property
+    def replans(self) -> int:
+        return max(0, len(self.plans) - 1)
+
+    @property
+    def operators(self) -> int:
+        return len(self.steps)
+
+
+@dataclass
+class Observer:
+    """Callbacks for progress output; all optional."""
+
+    planned: Callable[[tuple[GroundAction, ...], float, int], None] | None = None
+    starting: Callable[[GroundAction, int], None] | None = None
+    """Called before each operator with the automaton state so far."""
+    executed: Callable[[Step], None] | None = None
+
+
+def follow(
+    world: SymbolicWorld,
+    model: LearnedModel,
+    automaton: AutomatonLike,
+    planner: str = "fast-downward",
+    seed: int | None = None,
+    timeout: float = 60.0,
+    max_replans: int = 10,
+    observer: Observer | None = None,
+    costs: Callable[[], Callable[[GroundAction], float]] | None = None,
+) -> FollowResult:
+    """Run the instruction from ``world.reset(seed)`` until it is satisfied or hopeless.
+
+    ``costs``, when given, is asked for a cost function before every (re)plan, since
+    what an operator costs depends on where things are now (see
+    ``skills.blocks.costs``); the planner then minimises the total cost.
+    """
+    watch = observer or Observer()
+    started = time.perf_counter()
+    universe = world.universe
+    live = live_states(automaton)
+    state = world.reset(seed=seed)
+    q0 = automaton.step(automaton.initial, frozenset(state))
+    q = q0
+    steps: list[Step] = []
+    plans: list[tuple[GroundAction, ...]] = []
+    planning = 0.0
+
+    def result(accepted: bool, failure: str = "") -> FollowResult:
+        return FollowResult(accepted, tuple(steps), tuple(plans), q0, planning,
+                            time.perf_counter() - started, failure)
+
+    while True:
+        if q in automaton.accepting:
+            return result(True)
+        if q not in live:
+            return result(False, f"the automaton reached q{q}, from which the instruction "
+                                 "can no longer be satisfied")
+        if len(plans) > max_replans:
+            return result(False, f"gave up after {max_replans} replans")
+        product = compile_product(model, universe, state, automaton, start=q,
+                                  costs=costs() if costs is not None else None)
+        try:
+            answer = solve(product.problem, planner, timeout=timeout)
+        except InvalidPlan as exc:  # the engine's plan failed UP's PlanValidator
+            return result(False, str(exc))
+        planning += answer.seconds
+        if not answer.solved:
+            return result(False, f"{planner}: {answer.status} ({answer.message})")
+        plan = tuple(plan_to_ground_actions(product.exported, answer.plan))
+        check = replay(model, universe, state, automaton, plan, start=q)
+        if not check.accepted:  # never executed: a plan is handed on only once checked
+            return result(False, f"{planner} returned a plan that does not replay through "
+                                 f"the model and automaton: {check.failure}")
+        plans.append(plan)
+        if watch.planned is not None:
+            watch.planned(plan, answer.seconds, len(plans) - 1)
+        for action in plan:
+            expected = model.predict(state, action, universe)
+            if watch.starting is not None:
+                watch.starting(action, q)
+            t = time.perf_counter()
+            outcome = world.execute(action)
+            if outcome.success:  # a failed operator restored the world: not a step
+                q = automaton.step(q, frozenset(outcome.state))
+            step = Step(action, expected, outcome.state, outcome.success, q,
+                        time.perf_counter() - t)
+            steps.append(step)
+            state = outcome.state
+            if watch.executed is not None:
+                watch.executed(step)
+            if q in automaton.accepting or q not in live or step.surprise:
+                break
+
+
+@dataclass(frozen=True)
+class TaskRecord:
+    family: str
+    formula: str
+    seed: int
+    accepted: bool
+    operators: int
+    replans: int
+    skill_failures: int
+    seconds: float
+    planning_seconds: float
+    failure: str
+
+
+def follow_tasks(
+    world: SymbolicWorld,
+    model: LearnedModel,
+    tasks: Iterable[Task],
+    planner: str = "fast-downward",
+    seed: int = 0,
+    timeout: float = 60.0,
+    max_replans: int = 10,
+    progress: Callable[[TaskRecord], None] | None = None,
+    costs: Callable[[], Callable[[GroundAction], float]] | None = None,
+) -> list[TaskRecord]:
+    """Follow each task from its own start and record the outcome.
+
+    Task ``i`` starts from ``reset(seed + i)``, or from the next of ``seed + i + k * 7919``
+    where the instruction is not already satisfied: a task that holds before the robot
+    moves would count as a success without testing anything.
+    """
+    from ltl2pddl.ltl import ltl_to_automaton
+
+    records = []
+    for i, task in enumerate(tasks):
+        automaton = ltl_to_automaton(task.formula)
+        start = seed + i
+        for k in range(1, 50):
+            if automaton.step(automaton.initial, world.reset(seed=start)) \
+                    not in automaton.accepting:
+                break
+            start = seed + i + k * 7919
+        run = follow(world, model, automaton, planner, seed=start, timeout=timeout,
+                     max_replans=max_replans, costs=costs)
+        record = TaskRecord(task.family, task.text, start, run.accepted, run.operators,
+                            run.replans, sum(not s.success for s in run.steps), run.seconds,
+                            run.planning_seconds, run.failure)
+        records.append(record)
+        if progress is not None:
+            progress(record)
+    return records
+
+
+def tasks_table(records: Sequence[TaskRecord]) -> str:
+    """Markdown: per family, success rate and the means a user would ask about."""
+    lines = ["| family | tasks | satisfied | mean operators | mean replans | "
+             "mean skill failures | mean wall s | of which planning s |",
+             "|---|---|---|---|---|---|---|---|"]
+    for family in dict.fromkeys(r.family for r in records):
+        rows = [r for r in records if r.family == family]
+        n = len(rows)
+        ok = sum(r.accepted for r in rows)
+
+        def mean(values: Iterable[float], count: int = n) -> float:
+            return sum(values) / count
+
+        lines.append(
+            f"| {family} | {n} | {ok} ({100 * ok / n:.0f}%) | "
+            f"{mean(r.operators for r in rows):.1f} | {mean(r.replans for r in rows):.2f} | "
+            f"{mean(r.skill_failures for r in rows):.2f} | {mean(r.seconds for r in rows):.1f} | "
+            f"{mean(r.planning_seconds for r in rows):.1f} |")
+    return "\n".join(lines)
