@@ -2,7 +2,7 @@
 PYTHON ?= python3
 PIP := $(PYTHON) -m pip
 
-.PHONY: install demo test lint bench
+.PHONY: install demo test test-fast lint bench
 
 install:
 	# CPU torch first: a plain `pip install torch` would pull a multi-GB CUDA build.
@@ -18,9 +18,14 @@ demo: install
 test: install
 	$(PYTHON) -m pytest -q
 
+# The inner loop (under a minute): no planner processes, no PyBullet, no MONA, none of the
+# longer end-to-end checks, and no reinstall. `make test` runs everything.
+test-fast:
+	$(PYTHON) -m pytest -q -m "not slow and not engines and not pybullet and not mona"
+
 lint:
 	ruff check ltl2pddl learners skills tests examples
 	mypy
 
 bench: install
-	$(PYTHON) examples/bench_learning.py
+	$(PYTHON) examples/bench_learning.py $(if $(IPC),--ipc $(IPC))

@@ -27,6 +27,7 @@ from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom, format_state
 from ltl2pddl.data.collect import collect_dataset
 from ltl2pddl.engines.solve import solve
+from ltl2pddl.execution.plan import plan_task
 from ltl2pddl.execution.replay import execute
 from ltl2pddl.io.pddl_writer import model_to_up_problem, write_pddl
 from ltl2pddl.io.plans import plan_to_ground_actions
@@ -57,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     start = next(a.args[0] for a in init if a.predicate == "At")
     target = rooms_behind_locks(init)[0]
     goal = [Atom("Visited", (target,))]
-    lock = next(a for a in init if a.predicate == "Lock")
+    lock = min(a for a in init if a.predicate == "Lock")  # sets have no stable order
     print(f"   start in {start}; goal Visited({target}), behind a locked door "
           f"(e.g. {lock}); the goal never mentions a key")
     exported = model_to_up_problem(model, world.universe, init, goal, name="room-demo")
@@ -110,11 +111,11 @@ def ltl_instruction(model: LearnedModel, out: Path) -> int:
     init = world.reset(seed=0)
     automaton = ltl_to_automaton(parse_formula(COUNTER_FORMULA, world.universe))
     product = compile_product(model, world.universe, init, automaton, name="counterexample")
-    result = solve(product.problem, "symk-opt", timeout=60)
-    if not result.solved:
-        print(f"   no plan: {result.status} {result.message}")
+    task = plan_task(model, product, "symk-opt", timeout=60)
+    if not task.solved:
+        print(f"   no plan: {task.failure}")
         return 1
-    plan = plan_to_ground_actions(product.exported, result.plan)
+    plan = task.actions
     print(f"   {COUNTER_FORMULA}\n   r4 lies behind a red lock; the red key is in r8")
     print(f"   symk-opt plan ({len(plan)} operators): {', '.join(map(str, plan))}")
     run = execute(world, automaton, plan, seed=0)

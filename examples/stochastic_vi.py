@@ -15,7 +15,6 @@ every surprise.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import random
 import statistics
 import sys
@@ -26,9 +25,8 @@ from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import GroundAction, State
 from ltl2pddl.core.world import ExecutionResult
 from ltl2pddl.data.collect import collect_dataset
-from ltl2pddl.engines.solve import solve
-from ltl2pddl.engines.vi.mdp import value_iteration
-from ltl2pddl.io.plans import plan_to_ground_actions
+from ltl2pddl.engines.vi.mdp import VIResult, value_iteration
+from ltl2pddl.execution.plan import plan_task
 from ltl2pddl.ltl import Automaton, ltl_to_automaton, parse_formula
 from skills.room import RoomLayout, RoomWorld
 
@@ -51,6 +49,37 @@ class SlipperyRoomWorld(RoomWorld):
         return result
 
 
+def step(world: SlipperyRoomWorld, automaton: Automaton, q: int, action: GroundAction
+         ) -> tuple[State, int]:
+    """One operator in the world, the automaton reading the label it leaves. A failed
+    operator (a slip) restored the world and is not a step of the trace, so the automaton
+    does not read it, as in ``ltl2pddl.execution.replay`` and ``follow``."""
+    outcome = world.execute(action)
+    return outcome.state, automaton.step(q, outcome.state) if outcome.success else q
+
+
+def policy_run(world: SlipperyRoomWorld, automaton: Automaton, vi: VIResult,
+               horizon: int) -> int | None:
+    """Operators until VI's policy satisfies the instruction, or None within ``horizon``."""
+    state = world.reset(seed=0)
+    q = automaton.step(automaton.initial, frozenset(state))
+    for steps in range(1, horizon + 1):
+        state, q = step(world, automaton, q, vi.policy[(q, state)])
+        if q in automaton.accepting:
+            return steps
+    return None
+
+
+def open_loop_run(world: SlipperyRoomWorld, automaton: Automaton,
+                  plan: tuple[GroundAction, ...]) -> bool:
+    """Every operator of the plan in turn, whatever happens: does the instruction hold?"""
+    state = world.reset(seed=0)
+    q = automaton.step(automaton.initial, frozenset(state))
+    for action in plan:
+        state, q = step(world, automaton, q, action)
+    return q in automaton.accepting
+
+
 def replanning_run(model: LearnedModel, world: SlipperyRoomWorld, horizon: int) -> int | None:
     """Follow FD's plan on the determinised product, replanning after each surprise."""
     state = world.reset(seed=0)
@@ -58,29 +87,19 @@ def replanning_run(model: LearnedModel, world: SlipperyRoomWorld, horizon: int) 
     q = automaton.step(automaton.initial, frozenset(state))
     steps = 0
     while steps < horizon:
-        product = compile_product(model, world.universe, state, _continue_from(automaton, q))
-        result = solve(product.problem, "fast-downward", timeout=30)
-        if not result.solved:
+        product = compile_product(model, world.universe, state, automaton, start=q)
+        task = plan_task(model, product, "fast-downward", timeout=30)
+        if not task.solved:
             return None
-        for action in plan_to_ground_actions(product.exported, result.plan):
+        for action in task.actions:
             expected = model.predict(state, action, world.universe)
-            state = world.execute(action).state
+            state, q = step(world, automaton, q, action)
             steps += 1
-            q = automaton.step(q, frozenset(state))
             if q in automaton.accepting:
                 return steps
             if state != expected or steps >= horizon:
                 break
     return None
-
-
-def _continue_from(automaton: Automaton, q: int) -> Automaton:
-    """The same automaton started in ``q``: after a surprise, plan from where we are.
-
-    The compilation reads the current label once more from ``q``; the instruction has
-    no X, so reading a label twice changes nothing it can tell.
-    """
-    return dataclasses.replace(automaton, initial=q)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -105,32 +124,19 @@ def main(argv: list[str] | None = None) -> int:
           f"expected operators {vi.value:.2f}, P(success) {vi.success_probability:.3f}, "
           f"P(success within {args.horizon}) {vi.success_within(args.horizon):.3f}")
 
-    lengths: list[int] = []
-    for _ in range(args.runs):
-        state = world.reset(seed=0)
-        q = automaton.step(automaton.initial, frozenset(state))
-        for step in range(1, args.horizon + 1):
-            action = vi.policy[(q, state)]
-            state = world.execute(action).state
-            q = automaton.step(q, frozenset(state))
-            if q in automaton.accepting:
-                lengths.append(step)
-                break
+    runs = [policy_run(world, automaton, vi, args.horizon) for _ in range(args.runs)]
+    lengths = [n for n in runs if n is not None]
     rate = len(lengths) / args.runs
     print(f"VI policy, {args.runs} simulated runs: success {rate:.3f}, mean operators "
           f"{statistics.mean(lengths):.2f} (computed {vi.value:.2f})")
 
     product = compile_product(model, world.universe, init, automaton)
-    result = solve(product.problem, "fast-downward", timeout=60)
-    plan = plan_to_ground_actions(product.exported, result.plan)
-    open_loop = 0
-    for _ in range(args.runs):
-        state = world.reset(seed=0)
-        q = automaton.step(automaton.initial, frozenset(state))
-        for action in plan:
-            state = world.execute(action).state
-            q = automaton.step(q, frozenset(state))
-        open_loop += q in automaton.accepting
+    task = plan_task(model, product, "fast-downward", timeout=60)
+    if not task.solved:
+        print(f"determinised PDDL + Fast Downward: no plan: {task.failure}")
+        return 1
+    plan = task.actions
+    open_loop = sum(open_loop_run(world, automaton, plan) for _ in range(args.runs))
     print(f"determinised PDDL + Fast Downward: plan of {len(plan)} operators; open-loop "
           f"success {open_loop / args.runs:.3f} (expected {(1 - args.slip) ** len(plan):.3f})")
     replans = [replanning_run(model, world, args.horizon) for _ in range(min(args.runs, 50))]

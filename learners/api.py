@@ -10,11 +10,13 @@ from __future__ import annotations
 import time
 from collections import defaultdict
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from typing import Any
 
 from tqdm.auto import tqdm
 
 from learners.completion import complete
+from learners.config import METHODS, LNNConfig
 from learners.effects import (
     EffectCluster,
     Sample,
@@ -29,11 +31,10 @@ from learners.preconditions.base import PreconditionLearner
 from learners.preconditions.intersect import IntersectLearner
 from learners.preconditions.lnn.learner import LogicNetworkLearner
 from ltl2pddl.core.model import LearnedModel
-from ltl2pddl.core.rules import LiftedAtom, LiftedOperator, Literal, Outcome, StateIndex
+from ltl2pddl.core.rules import LiftedAtom, Literal, Outcome, Rule, StateIndex
 from ltl2pddl.core.symbols import Signature, State, Transition, Universe
 from ltl2pddl.data.dataset import Dataset
-
-METHODS = ("lnn", "intersect")
+from ltl2pddl.errors import InputError, UnknownName
 
 
 @dataclass(frozen=True)
@@ -48,16 +49,19 @@ class ClusterReport:
     false_positives: int
 
 
-def make_learner(method: str, **hyper: object) -> PreconditionLearner:
+def make_learner(
+    method: str, config: LNNConfig | None = None, seed: int = 0
+) -> PreconditionLearner:
+    """The precondition learner called ``method``; ``config`` and ``seed`` are the logic
+    network's, and the intersect baseline refuses a config rather than ignore it."""
     if method == "lnn":
-        return LogicNetworkLearner(**hyper)  # type: ignore[arg-type]
+        return LogicNetworkLearner(config or LNNConfig(), seed)
     if method == "intersect":
-        if hyper:
-            raise ValueError(
-                f"the intersect learner takes no hyper-parameters, got {sorted(hyper)}"
-            )
+        if config is not None and config != LNNConfig():
+            raise InputError("the intersect learner takes no hyper-parameters, got "
+                             f"{config}; leave them at their defaults or use method='lnn'")
         return IntersectLearner()
-    raise ValueError(f"unknown learning method {method!r}; choose one of {', '.join(METHODS)}")
+    raise UnknownName(f"unknown learning method {method!r}; choose one of {', '.join(METHODS)}")
 
 
 def learn_model(
@@ -65,15 +69,11 @@ def learn_model(
     universe: Universe | None = None,
     *,
     method: str = "lnn",
-    conjunctions: int = 4,
-    epochs: int = 150,
-    batch_size: int = 32,
-    learning_rate: float = 0.05,
-    l2: float = 1e-3,
-    restarts: int = 3,
+    config: LNNConfig | None = None,
     seed: int = 0,
     completion: bool = True,
     progress: bool = True,
+    **overrides: Any,
 ) -> LearnedModel:
     """Learn lifted rules from transitions.
 
@@ -83,28 +83,22 @@ def learn_model(
     the effect happened and that the data cannot show to be redundant (see
     ``learners.completion``); without it the logic network's rules are the shortest
     the negatives allow, which can be too general where failures are rare.
+
+    ``config`` holds the logic network's hyper-parameters (``LNNConfig``'s defaults
+    when omitted); keyword ``overrides`` change single fields of it, so that
+    ``learn_model(data, epochs=300, l2=1e-2)`` needs no config object. ``seed`` seeds
+    the network's initialisations and minibatches.
     """
     samples, signature = _samples(data, universe)
-    hyper = (
-        {
-            "conjunctions": conjunctions,
-            "epochs": epochs,
-            "batch_size": batch_size,
-            "learning_rate": learning_rate,
-            "l2": l2,
-            "restarts": restarts,
-            "seed": seed,
-        }
-        if method == "lnn"
-        else {}
-    )
-    learner = make_learner(method, **hyper)
+    lnn = (config or LNNConfig()).updated(**overrides)
+    learner = make_learner(method, lnn, seed)
+    hyper = {**asdict(lnn), "seed": seed} if method == "lnn" else {}
     started = time.perf_counter()
     clusters = _cluster_effects(samples, signature)
     indexes = state_indexes(samples)
     observed = list(indexes.values())
     work = [c for op in signature.operators for c in clusters.get(op.name, []) if not c.is_empty]
-    rules: list[LiftedOperator] = []
+    rules: list[Rule] = []
     reports: list[ClusterReport] = []
     bar = tqdm(work, desc=f"learning ({method})", disable=not progress, unit="cluster")
     counters: dict[str, int] = defaultdict(int)
@@ -152,7 +146,7 @@ def _samples(
 
         for d in datasets[1:]:
             if vocabulary(d.universe.signature) != vocabulary(signature):
-                raise ValueError(
+                raise InputError(
                     "all datasets must share one signature; "
                     f"{d.universe.signature.name!r} differs from {signature.name!r}"
                 )
@@ -161,9 +155,9 @@ def _samples(
             out.extend(distinct_samples(d.transitions, d.universe))
         return out, signature
     if universe is None:
-        raise ValueError("plain transitions need the universe (objects) they come from")
+        raise InputError("plain transitions need the universe (objects) they come from")
     if not items:
-        raise ValueError("no transitions to learn from")
+        raise InputError("no transitions to learn from")
     return distinct_samples(items, universe), universe.signature  # type: ignore[arg-type]
 
 
@@ -173,7 +167,7 @@ def _make_rule(
     conj: Sequence[int],
     space: FeatureSpace,
     signature: Signature,
-) -> LiftedOperator:
+) -> Rule:
     width = len(space)
     taken = {v for v, _ in cluster.parameters}
     literals = []
@@ -189,7 +183,7 @@ def _make_rule(
     order = {p.name: k for k, p in enumerate(signature.predicates)}
     literals.sort(key=lambda lit: (not lit.positive, bool(lit.exists), order[lit.atom.predicate],
                                    lit.atom.args))
-    return LiftedOperator(
+    return Rule(
         name=name,
         operator=cluster.operator.name,
         parameters=cluster.parameters,
@@ -201,23 +195,23 @@ def _make_rule(
 
 
 def _estimate_outcomes(
-    rules: list[LiftedOperator],
+    rules: list[Rule],
     samples: Sequence[Sample],
     indexes: dict[tuple[int, State], StateIndex],
     signature: Signature,
-) -> list[LiftedOperator]:
+) -> list[Rule]:
     """Merge rules with equal conditions into one stochastic rule, then count outcomes.
 
     Each rule's outcome probability is the share of the transitions it fires on
     (first match, as the model predicts) that its effect explains; the rest is the
     chance that the operator does nothing.
     """
-    merged: dict[tuple[str, tuple[tuple[str, str], ...], frozenset[Literal]], LiftedOperator] = {}
+    merged: dict[tuple[str, tuple[tuple[str, str], ...], frozenset[Literal]], Rule] = {}
     for rule in rules:
         key = (rule.operator, rule.parameters, frozenset(rule.precondition))
         if key in merged:
             host = merged[key]
-            merged[key] = LiftedOperator(
+            merged[key] = Rule(
                 host.name, host.operator, host.parameters, host.arity, host.precondition,
                 host.outcomes + rule.outcomes, host.support + rule.support,
             )
@@ -239,7 +233,7 @@ def _estimate_outcomes(
                 explained[(rule.name, k)] += sample.count * ok
             break
     out = []
-    for rule in model.operators:
+    for rule in model.rules:
         total = fired[rule.name]
         if total == 0:
             out.append(rule)
@@ -249,7 +243,7 @@ def _estimate_outcomes(
         outcomes = tuple(
             Outcome(o.effect, round(p / scale, 6)) for o, p in zip(rule.outcomes, raw, strict=True)
         )
-        out.append(LiftedOperator(rule.name, rule.operator, rule.parameters, rule.arity,
+        out.append(Rule(rule.name, rule.operator, rule.parameters, rule.arity,
                                   rule.precondition, outcomes, rule.support))
     return out
 

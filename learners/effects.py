@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 from ltl2pddl.core.rules import Effect, LiftedAtom, StateIndex
 from ltl2pddl.core.symbols import Atom, OperatorSignature, Signature, State, Transition, Universe
+from ltl2pddl.errors import InputError
 
 MAX_EFFECT_VARIABLES = 4
 
@@ -95,7 +96,7 @@ def lift_transition(
     changed = t.added | t.deleted
     extra_objs = sorted({o for a in changed for o in a.args if o not in names})
     if len(extra_objs) > MAX_EFFECT_VARIABLES:
-        raise ValueError(
+        raise InputError(
             f"{t.action} changes {len(extra_objs)} objects it does not name "
             f"(more than {MAX_EFFECT_VARIABLES}); such effects cannot be lifted"
         )

@@ -5,7 +5,7 @@ planning and PDDL work stays light; learners and skills live in sibling packages
 """
 
 from ltl2pddl.core.model import LearnedModel
-from ltl2pddl.core.rules import Effect, LiftedAtom, LiftedOperator, Literal, Outcome
+from ltl2pddl.core.rules import Effect, LiftedAtom, Literal, Outcome, Rule
 from ltl2pddl.core.symbols import (
     Atom,
     GroundAction,
@@ -19,6 +19,7 @@ from ltl2pddl.core.symbols import (
 )
 from ltl2pddl.core.world import ExecutionResult, SymbolicWorld
 from ltl2pddl.data.dataset import Dataset
+from ltl2pddl.errors import Ltl2pddlError
 
 __version__ = "0.1.0"
 
@@ -30,12 +31,13 @@ __all__ = [
     "GroundAction",
     "LearnedModel",
     "LiftedAtom",
-    "LiftedOperator",
+    "Ltl2pddlError",
     "Literal",
     "Object",
     "OperatorSignature",
     "Outcome",
     "Predicate",
+    "Rule",
     "Signature",
     "State",
     "SymbolicWorld",

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from PIL import Image, ImageDraw
 
+from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import atomic_write_bytes
 
 
@@ -46,7 +47,7 @@ class FrameRecorder:
     def write_gif(self, path: Path, frame_ms: int = 100, overwrite: bool = False) -> None:
         """One shared palette keeps the file small; the last frame is held for 2 s."""
         if not self.frames:
-            raise ValueError("no frames were recorded")
+            raise InputError("no frames were recorded")
         durations = [frame_ms] * (len(self.frames) - 1) + [2000]
         data = _encode(self.frames[0], "GIF", save_all=True, append_images=self.frames[1:],
                        loop=0, duration=durations, optimize=True)

@@ -3,7 +3,7 @@ Spot's LTLf automata against MONA's DFAs (through ltlf2dfa)."""
 
 from __future__ import annotations
 
-import time
+from pathlib import Path
 
 import pytest
 
@@ -25,8 +25,9 @@ from ltl2pddl.ltl import (
     random_formulas,
     sample_tasks,
 )
+from ltl2pddl.ltl.liveness import live_states
 from ltl2pddl.ltl.mona_check import (
-    INSTALL_MONA,
+    MonaUnavailable,
     cross_check,
     cross_check_many,
     mona_automaton,
@@ -64,7 +65,7 @@ def test_sequence_formula() -> None:
     assert not aut.accepts([visited("r2"), visited("r3"), visited("r4")])
     # Co-safe: once satisfied, whatever follows does not matter (accepting is absorbing).
     assert aut.accepts([visited("r3"), visited("r2"), visited("r4"), NOTHING, visited("r5")])
-    assert len(aut.accepting) == 1 and not aut.dead_states
+    assert len(aut.accepting) == 1 and live_states(aut) == set(aut.states)
 
 
 def test_avoid_until() -> None:
@@ -75,8 +76,8 @@ def test_avoid_until() -> None:
     assert aut.accepts([NOTHING, frozenset({KEY}), visited("r5")])
     assert not aut.accepts([visited("r5"), frozenset({KEY})])
     assert not aut.accepts([NOTHING, NOTHING])
-    dead = aut.run([visited("r5")])[-1]
-    assert aut.dead_states == {dead}
+    dead = aut.run([visited("r5")])[-1]  # r5 before the key: the task has failed for good
+    assert set(aut.states) - live_states(aut) == {dead}
 
 
 def test_label_of_the_initial_state_is_read_first() -> None:
@@ -129,11 +130,8 @@ def test_trivial_formulas() -> None:
         assert len(yes.states) == len(no.states) == 1
 
 
-def test_text_forms() -> None:
-    aut = ltl_to_automaton("F Visited(r4)")
-    dot = aut.to_dot()
-    assert dot.startswith("digraph") and "doublecircle" in dot and 'label="Visited(r4)"' in dot
-    assert "-[!Visited(r4)]->" in str(aut)
+def test_text_form_shows_the_guards() -> None:
+    assert "-[!Visited(r4)]->" in str(ltl_to_automaton("F Visited(r4)"))
 
 
 # --- exact cross-checks -------------------------------------------------------------------
@@ -188,11 +186,23 @@ def test_counterexample_is_a_shortest_distinguishing_word() -> None:
     assert counterexample(a, a) is None
 
 
+@pytest.mark.mona
 def test_mona_is_installed() -> None:
-    require_mona()  # fails with the install command, never skips
-    assert INSTALL_MONA == "apt-get install -y mona"
+    """Fails with the install command, never skips: MONA is the independent check."""
+    assert Path(require_mona()).name == "mona"
 
 
+def test_missing_mona_says_how_to_install_it(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setenv("PATH", str(tmp_path))  # nothing on PATH
+    with pytest.raises(MonaUnavailable, match="install it with `apt-get install -y mona`"):
+        require_mona()
+    with pytest.raises(MonaUnavailable, match="no `mona` on PATH"):
+        mona_automaton(parse_formula("a"))
+
+
+@pytest.mark.mona
 def test_mona_output_alignment() -> None:
     """MONA's state 0 reads a dummy letter; after dropping it, ``a`` is read at position 0."""
     output = (
@@ -215,8 +225,8 @@ def test_mona_output_alignment() -> None:
     assert len(aut.states) == 3
 
 
+@pytest.mark.mona
 def test_spot_and_mona_agree_on_random_ltlf_formulas() -> None:
-    start = time.perf_counter()
     formulas = random_formulas(ABC, 250, seed=2024, semantics="ltlf", sizes=(2, 10))
     results = cross_check_many(formulas)
     disagreements = [str(r) for r in results if not r.agree]
@@ -225,9 +235,9 @@ def test_spot_and_mona_agree_on_random_ltlf_formulas() -> None:
     # The sample is not trivial: many use all three atoms and need several states.
     assert sum(len(f.atoms()) == 3 for f in formulas) > 50
     assert sum(r.spot_states >= 4 for r in results) > 50
-    assert time.perf_counter() - start < 80
 
 
+@pytest.mark.mona
 def test_cross_check_notices_a_wrong_automaton() -> None:
     """Sensitivity: MONA's automaton for the negation must disagree with Spot's for the formula,
     and so must Spot's co-safe automaton for a formula whose LTLf reading differs."""

@@ -12,11 +12,11 @@ import pytest
 
 from ltl2pddl.core.symbols import Atom, GroundAction, State
 from ltl2pddl.core.world import SymbolicWorld
+from skills.blocks import BulletBlocksWorld
 from skills.blocks.symbolic_world import BlocksWorld
+from tests.clumsy import Clumsy
 
-pytest.importorskip("pybullet")
-
-from skills.blocks import BulletBlocksWorld  # noqa: E402
+pytestmark = pytest.mark.pybullet
 
 
 @pytest.fixture(scope="module")
@@ -91,8 +91,8 @@ def test_failed_effect_restores_poses_and_grasp(
     assert world.execute(act("Pick", "blue")).success
     before = world.labels()
     poses = {b: np.array(world.block_position(b)) for b in world.names}
-    monkeypatch.setattr(world, "_expected", lambda state, action: frozenset())
-    result = world.execute(act("Place", "blue", "yellow"))  # moves, then "fails"
+    monkeypatch.setattr(world, "controller", Clumsy(world.controller))
+    result = world.execute(act("Place", "blue", "yellow"))  # moves, releases beside yellow
     monkeypatch.undo()
     assert not result.success and result.cost > 0
     assert result.state == before == world.labels()
@@ -159,6 +159,24 @@ def test_worlds_coexist_and_render() -> None:
     finally:
         a.close()
         b.close()
+
+
+def test_closing_disconnects_once_and_spares_newer_worlds() -> None:
+    """``with`` disconnects the world's client; closing again does nothing, even after
+    PyBullet has handed the same client id to a newer world."""
+    import pybullet as p
+
+    with BulletBlocksWorld(n=2, seed=0) as old:
+        assert p.isConnected(old.client)
+    assert not p.isConnected(old.client)
+    old.close()
+    new = BulletBlocksWorld(n=2, seed=0)
+    try:
+        old.close()
+        assert p.isConnected(new.client)
+        assert Atom("GripperEmpty") in new.labels()
+    finally:
+        new.close()
 
 
 def test_import_skills_blocks_does_not_load_pybullet() -> None:

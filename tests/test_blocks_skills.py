@@ -8,17 +8,18 @@ import numpy as np
 import pybullet as p
 import pytest
 
-pytest.importorskip("stable_baselines3")
-
-from ltl2pddl.core.symbols import Atom, GroundAction  # noqa: E402
-from skills.blocks.controllers import (  # noqa: E402
+from ltl2pddl.core.symbols import Atom, GroundAction
+from skills.blocks.controllers import (
     IKController,
     PolicyController,
     make_controller,
 )
-from skills.blocks.costs import critic_costs  # noqa: E402
-from skills.blocks.evaluation import skill_trials  # noqa: E402
-from skills.blocks.pybullet_world import BLOCK, BulletBlocksWorld  # noqa: E402
+from skills.blocks.costs import critic_costs
+from skills.blocks.evaluation import skill_trials
+from skills.blocks.pybullet_world import BLOCK, BulletBlocksWorld
+from tests.clumsy import Clumsy
+
+pytestmark = pytest.mark.pybullet
 
 
 @pytest.fixture(scope="module")
@@ -117,10 +118,8 @@ def test_skill_trials_count_only_exact_effects(world: BulletBlocksWorld,
                                                monkeypatch: pytest.MonkeyPatch) -> None:
     report = skill_trials(world, "Pick", 3, seed=5)
     assert report.trials == 3 and report.successes == 3 and report.mean_sim_steps > 0
-    monkeypatch.setattr(world, "_expected",
-                        lambda state, action: None if action.operator != "Pick"
-                        else frozenset({Atom("GripperEmpty")}))
-    assert skill_trials(world, "Pick", 2, seed=5).successes == 0
+    monkeypatch.setattr(world, "controller", Clumsy(world.controller))
+    assert skill_trials(world, "Pick", 2, seed=5).successes == 0  # the fingers close beside
     with pytest.raises(ValueError, match="unknown blocks operator"):
         skill_trials(world, "Stack", 1)
 

@@ -26,6 +26,7 @@ def learned(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
+@pytest.mark.slow
 def test_learn_writes_every_output(learned: Path, capsys: pytest.CaptureFixture[str]) -> None:
     for name in ("dataset.json", "model.json", "domain.pddl", "problem.pddl", "rules.txt"):
         assert (learned / name).stat().st_size > 0, name
@@ -36,6 +37,7 @@ def test_learn_writes_every_output(learned: Path, capsys: pytest.CaptureFixture[
     assert "FromTo(X,Y): pre At(X), Lock(X,Y,C), HasKey(C);" in rules
 
 
+@pytest.mark.engines
 def test_exported_files_parse_and_solve_and_the_plan_runs(learned: Path) -> None:
     domain, problem_file = learned / "domain.pddl", learned / "problem.pddl"
     pddl.parse_domain(domain)
@@ -45,7 +47,7 @@ def test_exported_files_parse_and_solve_and_the_plan_runs(learned: Path) -> None
     assert result.solved
     # Read the plan back the way a user would: PDDL action names are the rule names.
     model = LearnedModel.load(learned / "model.json")
-    by_action = {rule.name.lower(): rule for rule in model.operators}
+    by_action = {rule.name.lower(): rule for rule in model.rules}
     world = RoomWorld()
     state = world.reset(seed=0)
     (goal,) = goal_atoms_from_up(problem)  # read back from PDDL: names are lower case
@@ -63,6 +65,7 @@ def test_exported_files_parse_and_solve_and_the_plan_runs(learned: Path) -> None
     assert any(a.predicate == "HasKey" for a in state), "the goal lies behind a lock"
 
 
+@pytest.mark.slow
 def test_learn_refuses_to_overwrite(learned: Path, capsys: pytest.CaptureFixture[str]) -> None:
     before = (learned / "model.json").read_text()
     assert main(["learn", "--out", str(learned), "--quiet"]) == 2

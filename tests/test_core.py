@@ -15,12 +15,12 @@ from ltl2pddl import (
     GroundAction,
     LearnedModel,
     LiftedAtom,
-    LiftedOperator,
     Literal,
     Object,
     OperatorSignature,
     Outcome,
     Predicate,
+    Rule,
     Signature,
     Transition,
     Universe,
@@ -46,13 +46,13 @@ def la(p: str, *args: str) -> LiftedAtom:
     return LiftedAtom(p, args)
 
 
-GO_KEY = LiftedOperator(
+GO_KEY = Rule(
     "Go_1", "Go", (("X", "room"), ("Y", "room"), ("C", "color")), 2,
     (Literal(la("At", "X")), Literal(la("Key", "X", "C"))),
     (Outcome(Effect(frozenset({la("At", "Y"), la("Has", "C")}),
                     frozenset({la("At", "X"), la("Key", "X", "C")})), 1.0),),
 )
-GO_PLAIN = LiftedOperator(
+GO_PLAIN = Rule(
     "Go_2", "Go", (("X", "room"), ("Y", "room")), 2,
     (Literal(la("At", "X")), Literal(la("Key", "X", "C"), False, (("C", "color"),))),
     (Outcome(Effect(frozenset({la("At", "Y")}), frozenset({la("At", "X")})), 0.8),),
@@ -90,7 +90,7 @@ def test_model_round_trip_and_refuses_to_overwrite(tmp_path) -> None:
     path = tmp_path / "model.json"
     MODEL.save(path)
     loaded = LearnedModel.load(path)
-    assert loaded.operators == MODEL.operators and loaded.signature == SIG
+    assert loaded.rules == MODEL.rules and loaded.signature == SIG
     with pytest.raises(RefusingToOverwrite, match="--force"):
         MODEL.save(path)
     MODEL.save(path, overwrite=True)
@@ -109,8 +109,41 @@ def test_old_schema_version_and_corrupt_files_are_named(tmp_path) -> None:
     with pytest.raises(FileFormatError, match="not valid JSON"):
         LearnedModel.load(path)
     path.write_text(json.dumps({"format": "something-else"}))
-    with pytest.raises(FileFormatError, match="not a ltl2pddl.core.model file"):
+    with pytest.raises(FileFormatError, match="not a ltl2pddl.model file"):
         LearnedModel.load(path)
+
+
+# A model file as the previous release wrote it (schema 1: the rules under "operators").
+SCHEMA_1_MODEL = """{"format": "ltl2pddl.model", "schema_version": 1,
+ "signature": {"name": "toy", "types": [["object", null], ["room", "object"], ["color", "object"]],
+  "predicates": [["At", ["room"]], ["Key", ["room", "color"]], ["Has", ["color"]]],
+  "operators": [["Go", [["X", "room"], ["Y", "room"]]]]},
+ "operators": [
+  {"name": "Go_2", "operator": "Go", "parameters": [["X", "room"], ["Y", "room"]], "arity": 2,
+   "precondition": [{"atom": ["At", ["X"]], "positive": true, "exists": []},
+                    {"atom": ["Key", ["X", "C"]], "positive": false, "exists": [["C", "color"]]}],
+   "outcomes": [{"add": [["At", ["Y"]]], "delete": [["At", ["X"]]], "probability": 0.8}],
+   "support": 0},
+  {"name": "Go_1", "operator": "Go", "parameters": [["X", "room"], ["Y", "room"], ["C", "color"]],
+   "arity": 2,
+   "precondition": [{"atom": ["At", ["X"]], "positive": true, "exists": []},
+                    {"atom": ["Key", ["X", "C"]], "positive": true, "exists": []}],
+   "outcomes": [{"add": [["At", ["Y"]], ["Has", ["C"]]],
+                 "delete": [["At", ["X"]], ["Key", ["X", "C"]]], "probability": 1.0}],
+   "support": 0}],
+ "metadata": {"note": "hand-written"}}
+"""
+
+
+def test_model_file_of_the_previous_schema_still_loads(tmp_path) -> None:
+    old = tmp_path / "old.json"
+    old.write_text(SCHEMA_1_MODEL)
+    loaded = LearnedModel.load(old)
+    assert loaded.rules == MODEL.rules and loaded.signature == SIG
+    assert loaded.metadata == {"note": "hand-written"}
+    loaded.save(tmp_path / "new.json")  # saved again, it is a current file
+    doc = json.loads((tmp_path / "new.json").read_text())
+    assert doc["schema_version"] == 2 and "rules" in doc and "operators" not in doc
 
 
 def test_dataset_round_trip(tmp_path) -> None:
@@ -140,7 +173,8 @@ def test_parse_atom_names_what_is_wrong() -> None:
 def test_core_imports_without_torch_or_pybullet() -> None:
     code = (
         "import sys, ltl2pddl, ltl2pddl.app.cli, ltl2pddl.engines.solve, ltl2pddl.io.pddl_writer; "
-        "print('torch' in sys.modules, 'pybullet' in sys.modules)"
+        "ltl2pddl.app.cli.build_parser(); "  # its defaults come from learners.config
+        "print('torch' in sys.modules, 'pybullet' in sys.modules, 'learners.api' in sys.modules)"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.split() == ["False", "False"]
+    assert out.stdout.split() == ["False", "False", "False"]

@@ -40,6 +40,7 @@ def satisfied(world: BlocksWorld, formula: str, trace: list[State]) -> bool:
     return ltl_to_automaton(parse_formula(formula, world.universe)).accepts(trace)
 
 
+@pytest.mark.engines
 def test_plan_executes_and_automaton_reads_the_world(blocks_model: LearnedModel) -> None:
     world = BlocksWorld(4)
     automaton = ltl_to_automaton(parse_formula(TASK, world.universe))
@@ -52,6 +53,7 @@ def test_plan_executes_and_automaton_reads_the_world(blocks_model: LearnedModel)
     assert all(s.automaton_state not in automaton.accepting for s in run.steps[:-1])
 
 
+@pytest.mark.engines
 def test_failed_skill_triggers_a_replan_from_the_reached_state(
     blocks_model: LearnedModel,
 ) -> None:
@@ -68,6 +70,7 @@ def test_failed_skill_triggers_a_replan_from_the_reached_state(
     assert world.attempts[:3] == [GroundAction("Pick", ("blue",))] * 3
 
 
+@pytest.mark.engines
 def test_gives_up_after_max_replans(blocks_model: LearnedModel) -> None:
     world = FlakyBlocks(GroundAction("Pick", ("blue",)), failures=100)
     automaton = ltl_to_automaton(parse_formula(TASK, world.universe))
@@ -76,6 +79,7 @@ def test_gives_up_after_max_replans(blocks_model: LearnedModel) -> None:
     assert run.replans == 2 and "gave up after 2 replans" in run.failure
 
 
+@pytest.mark.engines
 def test_unexpected_outcome_that_violates_the_instruction_stops_the_run(
     blocks_model: LearnedModel,
 ) -> None:
@@ -97,6 +101,7 @@ def test_unexpected_outcome_that_violates_the_instruction_stops_the_run(
     assert Atom("Holding", ("blue",)) in run.steps[-1].observed
 
 
+@pytest.mark.engines
 def test_tasks_already_true_at_the_start_get_another_start(blocks_model: LearnedModel) -> None:
     world = BlocksWorld(4)
     # seed 0 starts with blue on red: this task holds before any move from there
@@ -122,7 +127,8 @@ def test_parallel_collection_rejects_bad_arguments() -> None:
         collect_parallel(functools.partial(BlocksWorld, 4), 2, 5, workers=0)
 
 
-@pytest.mark.parametrize("engine", ["fast-downward-opt", "symk-opt"])
+@pytest.mark.engines
+@pytest.mark.parametrize("engine", ["fast-downward-opt", "symk-opt", "ltl2pddl-vi"])
 def test_action_costs_steer_the_plan(blocks_model: LearnedModel, engine: str) -> None:
     """Seed 0: blue on red on green, yellow alone. Unit costs let optimal planners park
     blue on yellow or on the table; pricing Place(blue,yellow) high must rule it out

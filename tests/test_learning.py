@@ -1,12 +1,15 @@
-"""Operator learning recovers the world's rules: Room as in the paper, and real IPC domains."""
+"""Operator learning recovers the world's rules: Room as in the paper, and PDDL domains
+written by hand (tests/pddl/) from random walks in UP's simulator."""
 
 from __future__ import annotations
 
+from dataclasses import asdict
 from pathlib import Path
 
 import pytest
 
-from learners import learn_model
+from learners import LNNConfig, learn_model
+from ltl2pddl.app.cli import build_parser
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom, GroundAction
 from ltl2pddl.data.collect import collect_dataset
@@ -14,16 +17,14 @@ from ltl2pddl.engines.solve import solve, validate_plan
 from ltl2pddl.io.pddl_reader import (
     goal_atoms_from_up,
     initial_state_from_up,
-    read_pddl_problem,
     universe_from_up,
 )
 from ltl2pddl.io.pddl_writer import model_to_up_problem
 from ltl2pddl.io.plans import plan_to_ground_actions, up_plan_from_ground_actions
 from skills.pddl.world import random_walk_dataset
 from skills.room import RoomWorld
+from tests.pddl_problems import ProblemFiles
 from tests.worlds import Corridor
-
-IPC = Path(__file__).resolve().parents[2] / "shared" / "benchmarks" / "ipc"
 
 # The paper's three FromTo rules in our notation. Beyond the paper's text they say
 # what the paper leaves implicit: the agent leaves X (¬At(X)), an opened door opens
@@ -39,12 +40,20 @@ PAPER_RULES = {
 }
 
 
-@pytest.mark.parametrize("seed", range(10))
-def test_room_rules_match_the_paper_and_predict_held_out_data(seed: int) -> None:
+# Seed 0 in the fast tier, all ten in the full suite.
+@pytest.mark.parametrize(
+    "seed", [0, *(pytest.param(s, marks=pytest.mark.slow) for s in range(1, 10))]
+)
+def test_room_rules_match_the_paper_and_predict_held_out_data(
+    seed: int, request: pytest.FixtureRequest
+) -> None:
     world = RoomWorld()
-    data = collect_dataset(world, trajectories=50, max_steps=100, seed=seed)
-    model = learn_model(data, seed=seed, progress=False)
-    assert {rule.format() for rule in model.operators} == PAPER_RULES
+    if seed == 0:  # the session's ``room_model`` is exactly this run: learn it once
+        model = request.getfixturevalue("room_model")
+    else:
+        data = collect_dataset(world, trajectories=50, max_steps=100, seed=seed)
+        model = learn_model(data, seed=seed, progress=False)
+    assert {rule.format() for rule in model.rules} == PAPER_RULES
     held_out = collect_dataset(world, trajectories=10, max_steps=100, seed=10_000 + seed)
     assert len(held_out) == 1000
     assert sum(not t.changed for t in held_out) > 100  # failed operators are part of it
@@ -56,9 +65,9 @@ def test_learning_is_reproducible_and_survives_a_round_trip(tmp_path: Path) -> N
     data = collect_dataset(world, trajectories=20, max_steps=100, seed=4)
     first = learn_model(data, seed=4, progress=False)
     second = learn_model(data, seed=4, progress=False)
-    assert first.operators == second.operators
+    assert first.rules == second.rules
     first.save(tmp_path / "model.json")
-    assert LearnedModel.load(tmp_path / "model.json").operators == first.operators
+    assert LearnedModel.load(tmp_path / "model.json").rules == first.rules
 
 
 def test_intersect_baseline_keeps_coincidences() -> None:
@@ -66,10 +75,10 @@ def test_intersect_baseline_keeps_coincidences() -> None:
     world = RoomWorld()
     data = collect_dataset(world, trajectories=50, max_steps=100, seed=0)
     model = learn_model(data, method="intersect", progress=False)
-    assert len(model.operators) == 3
-    literals = {str(lit) for rule in model.operators for lit in rule.precondition}
+    assert len(model.rules) == 3
+    literals = {str(lit) for rule in model.rules for lit in rule.precondition}
     assert "Visited(X)" in literals  # true whenever At(X): a coincidence, not a cause
-    assert not any(lit.exists for rule in model.operators for lit in rule.precondition)
+    assert not any(lit.exists for rule in model.rules for lit in rule.precondition)
 
 
 def test_unknown_method_is_named() -> None:
@@ -79,20 +88,43 @@ def test_unknown_method_is_named() -> None:
         learn_model(data, method="svm", progress=False)
 
 
-def _problems(domain: str) -> list[Path]:
-    folder = IPC / domain
-    return sorted(p for p in folder.glob("*.pddl") if p.name != "domain.pddl")
+@pytest.mark.slow
+def test_hyper_parameters_come_from_one_config_and_single_ones_can_be_overridden() -> None:
+    """``learn_model(data, epochs=...)`` and ``learn_model(data, config=...)`` are the same
+    run; the model says which hyper-parameters made it, and a misspelt one is refused."""
+    world = RoomWorld()
+    data = collect_dataset(world, trajectories=20, max_steps=100, seed=4)
+    by_keyword = learn_model(data, seed=4, epochs=60, l2=1e-2, progress=False)
+    by_config = learn_model(data, seed=4, config=LNNConfig(epochs=60, l2=1e-2), progress=False)
+    assert by_keyword.rules == by_config.rules
+    recorded = by_keyword.metadata["hyper_parameters"]
+    assert recorded == {**asdict(LNNConfig(epochs=60, l2=1e-2)), "seed": 4}
+    assert recorded["conjunctions"] == LNNConfig().conjunctions  # the rest: the defaults
+    with pytest.raises(ValueError, match="unknown logic-network hyper-parameter.*epoch.*known"):
+        learn_model(data, epoch=60, progress=False)
+    with pytest.raises(ValueError, match="epochs must be at least 1"):
+        learn_model(data, epochs=0, progress=False)
+    with pytest.raises(ValueError, match="intersect learner takes no hyper-parameters"):
+        learn_model(data, method="intersect", epochs=60, progress=False)
 
 
-@pytest.mark.parametrize("domain", ["blocks", "gripper", "miconic"])
-def test_ipc_domain_learned_from_traces_gives_valid_plans(domain: str) -> None:
-    """Learned from random walks, the exported domain solves every problem of the folder,
-    and each plan is valid on the *original* IPC domain."""
-    problems = [read_pddl_problem(IPC / domain / "domain.pddl", p) for p in _problems(domain)]
-    assert len(problems) >= 6
+def test_command_line_defaults_are_the_config_defaults() -> None:
+    args = build_parser().parse_args(["learn", "--out", "unused"])
+    assert (args.epochs, args.conjunctions) == (LNNConfig().epochs, LNNConfig().conjunctions)
+
+
+@pytest.mark.engines
+@pytest.mark.parametrize("domain", ["blocks", "porter", "lift", "transport"])
+def test_pddl_domain_learned_from_traces_gives_valid_plans(
+    domain: str, pddl_files: ProblemFiles
+) -> None:
+    """Learned from random walks in the three smallest problems, the exported domain solves
+    the three larger ones, and each plan is valid on the *original* domain: untyped STRIPS
+    (blocks, porter, lift) and typed with a negative precondition (transport)."""
+    problems = [pddl_files.read(domain, i) for i in range(6)]
     train = [random_walk_dataset(p, 20, 100, seed=i) for i, p in enumerate(problems[:3])]
     model = learn_model(train, progress=False)
-    for problem in problems:
+    for problem in problems[3:]:
         exported = model_to_up_problem(
             model, universe_from_up(problem), initial_state_from_up(problem),
             goal_atoms_from_up(problem),
@@ -100,6 +132,7 @@ def test_ipc_domain_learned_from_traces_gives_valid_plans(domain: str) -> None:
         result = solve(exported.problem, "fast-downward", timeout=60)
         assert result.solved, f"{problem.name}: {result.status} {result.message}"
         plan = plan_to_ground_actions(exported, result.plan)
+        assert plan, f"{problem.name}: the goal is not true at the start"
         ok, reason = validate_plan(problem, up_plan_from_ground_actions(problem, plan))
         assert ok, f"{problem.name}: plan invalid on the original domain: {reason}"
 
@@ -108,7 +141,7 @@ def test_stochastic_outcome_probability_is_estimated() -> None:
     world = Corridor(move=0.8, seed=1)
     data = collect_dataset(world, trajectories=40, max_steps=100, seed=1)
     model = learn_model(data, progress=False)
-    (rule,) = model.operators
+    (rule,) = model.rules
     assert {str(lit) for lit in rule.precondition} == {"At(X)", "Adj(X,Y)"}
     assert rule.outcomes[0].probability == pytest.approx(0.8, abs=0.04)
     s = world.reset()

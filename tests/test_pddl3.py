@@ -22,6 +22,7 @@ from skills.blocks import BlocksWorld
 from skills.room import RoomLayout, RoomWorld
 
 
+@pytest.mark.engines
 def test_sequence_of_visits_becomes_sometime_constraints(room_model: LearnedModel) -> None:
     assert "Visited" in monotone_predicates(room_model)
     assert "At" not in monotone_predicates(room_model)

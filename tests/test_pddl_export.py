@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from functools import cache
 from pathlib import Path
 
 import pytest
@@ -13,7 +12,7 @@ from unified_planning.model import Problem
 from unified_planning.shortcuts import OneshotPlanner, PlanValidator, get_environment
 
 from ltl2pddl.core.model import LearnedModel
-from ltl2pddl.core.rules import Effect, LiftedAtom, LiftedOperator, Literal, Outcome
+from ltl2pddl.core.rules import Effect, LiftedAtom, Literal, Outcome, Rule
 from ltl2pddl.core.symbols import (
     Atom,
     GroundAction,
@@ -29,7 +28,6 @@ from ltl2pddl.io.pddl_reader import (
     goal_atoms_from_up,
     initial_state_from_up,
     model_from_up,
-    read_pddl_problem,
     signature_from_up,
     universe_from_up,
 )
@@ -40,22 +38,11 @@ from ltl2pddl.io.plans import (
     plan_to_ground_actions,
     up_plan_from_ground_actions,
 )
+from tests.pddl_problems import ProblemFiles
 
 get_environment().credits_stream = None
 
-IPC = Path("/work/shared/benchmarks/ipc")
-DOMAINS = ["blocks", "gripper", "miconic", "logistics00", "depot", "visitall-opt11-strips"]
-
-pytestmark = pytest.mark.skipif(not IPC.is_dir(), reason="IPC benchmarks not available")
-
-
-def problems_of(domain: str) -> list[Path]:
-    return sorted(p for p in (IPC / domain).glob("*.pddl") if p.name != "domain.pddl")
-
-
-@cache
-def original(domain: str, problem: str) -> Problem:
-    return read_pddl_problem(IPC / domain / "domain.pddl", IPC / domain / problem)
+DOMAINS = ["blocks", "porter", "lift", "transport"]
 
 
 def export_original(problem: Problem) -> ExportedProblem:
@@ -89,33 +76,43 @@ def read_back(paths: tuple[Path, Path]) -> Problem:
     return PDDLReader().parse_problem(str(domain), str(problem))
 
 
+# The two smallest problems of each domain in the fast tier, all six in the full suite.
+@pytest.mark.parametrize("index", [0, 1, *(pytest.param(i, marks=pytest.mark.slow)
+                                           for i in range(2, 6))])
 @pytest.mark.parametrize("domain", DOMAINS)
-def test_every_problem_exports_and_reads_back(domain: str, tmp_path: Path) -> None:
-    for path in problems_of(domain):
-        source = original(domain, path.name)
-        exported = export_original(source)
-        back = read_back(
-            write_pddl(exported, tmp_path / f"{path.stem}-d.pddl", tmp_path / path.name)
-        )
-        # same vocabulary (IPC names are already PDDL-safe, so nothing was renamed)
-        assert signature_from_up(back).operators == signature_from_up(source).operators
-        assert dict(signature_from_up(back).type_parents) == dict(
-            signature_from_up(source).type_parents
-        )
-        assert {o.name for o in back.all_objects} == {o.name for o in source.all_objects}
-        assert initial_state_from_up(back) == initial_state_from_up(source)
-        assert set(goal_atoms_from_up(back)) == set(goal_atoms_from_up(source))
+def test_every_problem_exports_and_reads_back(
+    domain: str, index: int, pddl_files: ProblemFiles, tmp_path: Path
+) -> None:
+    path = pddl_files.paths(domain)[index]
+    source = pddl_files.read(domain, index)
+    exported = export_original(source)
+    back = read_back(
+        write_pddl(exported, tmp_path / f"{path.stem}-d.pddl", tmp_path / path.name)
+    )
+    # same vocabulary (the names are already PDDL-safe, so nothing was renamed) and
+    # the same rules: negative preconditions, subtype parameters and all
+    assert signature_from_up(back).operators == signature_from_up(source).operators
+    assert dict(signature_from_up(back).type_parents) == dict(
+        signature_from_up(source).type_parents
+    )
+    assert {r.format() for r in model_from_up(back).rules} == {
+        r.format() for r in model_from_up(source).rules
+    }
+    assert {o.name for o in back.all_objects} == {o.name for o in source.all_objects}
+    assert initial_state_from_up(back) == initial_state_from_up(source)
+    assert set(goal_atoms_from_up(back)) == set(goal_atoms_from_up(source))
 
 
 @pytest.mark.slow
+@pytest.mark.engines
 @pytest.mark.parametrize("domain", DOMAINS)
-def test_fast_downward_plans_for_the_original(domain: str) -> None:
-    for path in problems_of(domain)[:2]:
-        source = original(domain, path.name)
+def test_fast_downward_plans_for_the_original(domain: str, pddl_files: ProblemFiles) -> None:
+    for index in range(2):
+        source = pddl_files.read(domain, index)
         exported = export_original(source)
         plan = solve(exported.problem)
         steps = plan_to_ground_actions(exported, plan)
-        assert steps, "every first-two IPC problem needs at least one step"
+        assert steps, "no generated problem has its goal true at the start"
         assert_valid(source, up_plan_from_ground_actions(source, steps))
         assert_valid(
             exported.problem,
@@ -123,12 +120,15 @@ def test_fast_downward_plans_for_the_original(domain: str) -> None:
         )
 
 
-def test_untyped_export_has_no_types() -> None:
-    exported = export_original(original("gripper", "prob01.pddl"))
+def test_untyped_export_has_no_types(pddl_files: ProblemFiles) -> None:
+    exported = export_original(pddl_files.read("porter"))
     assert "- object" not in exported.domain_pddl + exported.problem_pddl
     assert ":typing" not in exported.domain_pddl
-    typed = export_original(original("visitall-opt11-strips", "problem02-full.pddl"))
-    assert "(:types place)" in typed.domain_pddl
+    typed = export_original(pddl_files.read("transport"))
+    assert ":typing" in typed.domain_pddl and ":negative-preconditions" in typed.domain_pddl
+    # the hierarchy; the domain's constant becomes an object of the problem
+    assert "depot - place" in typed.domain_pddl and "truck - vehicle" in typed.domain_pddl
+    assert typed.problem.object("hub").type.name == "depot"
 
 
 # ---------------------------------------------------------------- a learned model
@@ -149,7 +149,7 @@ SIGNATURE = Signature(
     ),
     (("object", None), ("room", "object"), ("color", "object")),
 )
-FROM_TO = LiftedOperator(
+FROM_TO = Rule(
     "FromTo_1",
     "FromTo",
     (("X", "room"), ("Y", "room")),
@@ -161,7 +161,7 @@ FROM_TO = LiftedOperator(
     ),
     (Outcome(Effect(frozenset({A("At", ("Y",)), A("at", ("Y",))}), frozenset({A("At", ("X",))}))),),
 )
-PICK = LiftedOperator(
+PICK = Rule(
     "Pick_1",
     "Pick",
     (("X", "room"), ("C", "color")),  # C: an effect variable bound by the precondition
@@ -193,6 +193,7 @@ EXPECTED_PLAN = [
 ]
 
 
+@pytest.mark.engines
 def test_case_sensitive_names_round_trip(tmp_path: Path) -> None:
     exported = model_to_up_problem(MODEL, UNIVERSE, INIT, GOAL)
     text = exported.domain_pddl + exported.problem_pddl
@@ -262,7 +263,7 @@ def test_goal_none_and_bad_atoms() -> None:
 
 
 def test_rules_of_one_operator_stay_distinct_and_unapplicable_plans_fail() -> None:
-    second = LiftedOperator(
+    second = Rule(
         "fromto_1",  # collides with FromTo_1 once lowercased
         "FromTo",
         (("X", "room"), ("Y", "room")),
@@ -270,7 +271,8 @@ def test_rules_of_one_operator_stay_distinct_and_unapplicable_plans_fail() -> No
         (Literal(A("At", ("X",))), Literal(A("Connect", ("Y", "X")))),
         (Outcome(Effect(frozenset({A("At", ("Y",))}), frozenset({A("At", ("X",))}))),),
     )
-    exported = model_to_up_problem(MODEL.with_operators([FROM_TO, second, PICK]), UNIVERSE, INIT)
+    model = LearnedModel(SIGNATURE, (FROM_TO, second, PICK))
+    exported = model_to_up_problem(model, UNIVERSE, INIT)
     assert {a.rule for a in exported.actions.values()} == {"FromTo_1", "fromto_1", "Pick_1"}
     assert len(set(exported.pddl_actions)) == 3
     assert any("2 rules exported as separate actions" in n for n in exported.notes)
@@ -279,7 +281,7 @@ def test_rules_of_one_operator_stay_distinct_and_unapplicable_plans_fail() -> No
 
 
 def test_ill_typed_rule_is_reported() -> None:
-    sloppy = LiftedOperator(
+    sloppy = Rule(
         "Pick_2",
         "Pick",
         (("X", "room"), ("C", "room")),  # HasKey wants a colour second
@@ -288,6 +290,6 @@ def test_ill_typed_rule_is_reported() -> None:
         (Outcome(Effect(delete=frozenset({A("HasKey", ("X", "C"))}))),),
     )
     with pytest.raises(ValueError, match="Pick_2.*ill-typed"):
-        model_to_up_problem(MODEL.with_operators([sloppy]), UNIVERSE, INIT)
-    exported = model_to_up_problem(MODEL.with_operators([PICK]), UNIVERSE, INIT)
+        model_to_up_problem(LearnedModel(SIGNATURE, (sloppy,)), UNIVERSE, INIT)
+    exported = model_to_up_problem(LearnedModel(SIGNATURE, (PICK,)), UNIVERSE, INIT)
     assert "FromTo: no rules, not exported" in exported.notes

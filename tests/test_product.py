@@ -29,6 +29,7 @@ def counterexample_world() -> RoomWorld:
     return RoomWorld(RoomLayout.named("counterexample"))
 
 
+@pytest.mark.engines
 @pytest.mark.parametrize("engine", ["symk-opt", "fast-downward-opt"])
 def test_counterexample_fetches_the_key_and_is_shortest(
     room_model: LearnedModel, engine: str
@@ -53,6 +54,7 @@ def test_counterexample_fetches_the_key_and_is_shortest(
     assert len(run.states) == len(plan) + 1  # every step succeeded in the world
 
 
+@pytest.mark.engines
 @pytest.mark.parametrize("family", FAMILIES)
 def test_every_engine_answers_sampled_tasks_correctly(
     room_model: LearnedModel, family: str
@@ -67,6 +69,7 @@ def test_every_engine_answers_sampled_tasks_correctly(
     assert not bad, bad
 
 
+@pytest.mark.engines
 def test_ltlf_constraint_shapes_the_plan_and_can_make_it_impossible(
     room_model: LearnedModel,
 ) -> None:
@@ -92,6 +95,7 @@ def test_ltlf_constraint_shapes_the_plan_and_can_make_it_impossible(
     assert plans[avoid8] is None  # the key lies in r8
 
 
+@pytest.mark.engines
 def test_product_files_are_plain_pddl_for_any_planner(
     room_model: LearnedModel, tmp_path: Path
 ) -> None:
@@ -148,6 +152,7 @@ def test_solve_rejects_unknown_planner(model_file: Path,
     assert "unknown planner 'lama'; choose one of fast-downward" in capsys.readouterr().err
 
 
+@pytest.mark.engines
 def test_solve_session_writes_product_and_plan(
     model_file: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

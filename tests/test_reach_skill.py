@@ -7,10 +7,7 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 
-pytest.importorskip("pybullet")
-pytest.importorskip("stable_baselines3")
-
-from skills.blocks.reach import (  # noqa: E402
+from skills.blocks.reach import (
     DEFAULT_POLICY,
     GOAL_HIGH,
     GOAL_LOW,
@@ -19,6 +16,8 @@ from skills.blocks.reach import (  # noqa: E402
     load_reach_policy,
     reach,
 )
+
+pytestmark = pytest.mark.pybullet
 
 
 @pytest.fixture(scope="module")

@@ -20,6 +20,7 @@ from skills.room import (
     RoomLayout,
     RoomWorld,
     render_ascii,
+    render_image,
     render_png,
     room_signature,
 )
@@ -183,6 +184,23 @@ def test_universe_and_actions() -> None:
     assert sig.operator("FromTo").parameters == (("X", "room"), ("Y", "room"))
 
 
+def test_world_closes_at_the_end_of_a_with_block(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``with RoomWorld() as world`` hands out the world itself and closes its env on
+    the way out, also when the block raises; closing again is harmless."""
+    closed: list[RoomEnv] = []
+    with RoomWorld() as world:
+        assert isinstance(world, RoomWorld)
+        monkeypatch.setattr(world.env, "close", lambda: closed.append(world.env))
+        world.reset(seed=0)
+    assert closed == [world.env]
+    monkeypatch.undo()
+    world.close()
+    with pytest.raises(RuntimeError, match="inside"), RoomWorld() as other:
+        monkeypatch.setattr(other.env, "close", lambda: closed.append(other.env))
+        raise RuntimeError("inside")
+    assert closed == [world.env, other.env]
+
+
 # ---------------------------------------------------------------------- skills
 
 
@@ -297,7 +315,7 @@ def test_env_steps_walls_keys_and_locks() -> None:
     )
     for _ in range(3):
         env.step(RIGHT)
-    assert env.room == "r6" and not env.is_locked("r6", "r7")  # on the door, now open
+    assert env.room == "r6" and Atom("Connect", ("r6", "r7")) in env.labels()  # door open
     obs, *_ = env.step(RIGHT)
     assert env.room == "r7" and list(obs[2:]) == [1, 0, 1, 0]
     env.step(UP)
@@ -349,6 +367,10 @@ def test_render_png_writes_a_sensible_image(tmp_path: Path) -> None:
         pixels = np.asarray(img.convert("RGB"))
     # the blue locked door is drawn in blue
     assert (np.abs(pixels.astype(int) - (31, 111, 199)).sum(axis=2) < 30).sum() > 50
+    # a world draws its own route by default, its env (which has none) does not
+    drawn = np.asarray(render_image(world))
+    assert np.array_equal(drawn, np.asarray(render_image(world, route=world.route)))
+    assert not np.array_equal(drawn, np.asarray(render_image(world.env)))
     env = RoomEnv(render_mode="rgb_array")
     env.reset(seed=0)
     frame = env.render()

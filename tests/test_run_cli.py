@@ -7,12 +7,11 @@ from pathlib import Path
 import pytest
 from PIL import Image
 
-pytest.importorskip("pybullet")
-pytest.importorskip("stable_baselines3")
+from ltl2pddl.app.cli import main
+from ltl2pddl.core.model import LearnedModel
+from skills.blocks.symbolic_world import disagreements
 
-from ltl2pddl.app.cli import main  # noqa: E402
-from ltl2pddl.core.model import LearnedModel  # noqa: E402
-from skills.blocks.symbolic_world import disagreements  # noqa: E402
+pytestmark = [pytest.mark.pybullet, pytest.mark.engines]
 
 TASK = "F(On(red,blue) & F On(green,red))"
 

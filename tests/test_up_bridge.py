@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import random
-from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +29,6 @@ from ltl2pddl.core.world import SymbolicWorld
 from ltl2pddl.io.codec import signature_from_json, signature_to_json
 from ltl2pddl.io.pddl_reader import (
     UnsupportedPDDLFeature,
-    _dedupe_predicate_variables,
     goal_atoms_from_up,
     initial_state_from_up,
     model_from_up,
@@ -40,36 +38,18 @@ from ltl2pddl.io.pddl_reader import (
     universe_from_up,
 )
 from skills.pddl.world import UPWorld, random_walk_dataset
+from tests.pddl_problems import DOMAINS, ProblemFiles, domain_file
 
 get_environment().credits_stream = None
-
-IPC = Path("/work/shared/benchmarks/ipc")
-FIRST_PROBLEM = {
-    "blocks": "probBLOCKS-4-0.pddl",
-    "gripper": "prob01.pddl",
-    "miconic": "s2-0.pddl",
-    "logistics00": "probLOGISTICS-4-0.pddl",
-    "depot": "p01.pddl",
-    "visitall-opt11-strips": "problem03-full.pddl",
-}
-
-pytestmark = pytest.mark.skipif(not IPC.is_dir(), reason="IPC benchmarks not available")
-
-
-@cache
-def ipc_problem(domain: str, problem: str | None = None) -> Problem:
-    folder = IPC / domain
-    return read_pddl_problem(folder / "domain.pddl", folder / (problem or FIRST_PROBLEM[domain]))
-
 
 def _matches(model_rules: list, world: UPWorld, action: GroundAction) -> bool:
     index = StateIndex(world.labels(), world.universe)
     return any(next(rule.bindings(index, action), None) is not None for rule in model_rules)
 
 
-@pytest.mark.parametrize("domain", sorted(FIRST_PROBLEM))
-def test_true_model_predicts_simulator(domain: str) -> None:
-    problem = ipc_problem(domain)
+@pytest.mark.parametrize("domain", DOMAINS)
+def test_true_model_predicts_simulator(domain: str, pddl_files: ProblemFiles) -> None:
+    problem = pddl_files.read(domain, 1)
     model = model_from_up(problem)
     world = UPWorld(problem)
     universe = world.universe
@@ -99,8 +79,36 @@ def test_true_model_predicts_simulator(domain: str) -> None:
     assert state_from_up(problem, world.up_state) == world.labels()
 
 
-def test_local_actions_are_applicable_groundings() -> None:
-    problem = ipc_problem("gripper")
+TWO_CRATES_AT_THE_HUB = """
+(define (problem two-crates) (:domain transport)
+  (:objects truck1 - truck crate1 crate2 - cargo)
+  (:init (parked truck1 hub) (stored crate1 hub) (stored crate2 hub))
+  (:goal (and (aboard crate2 truck1))))
+"""
+
+
+def test_negative_precondition_holds_in_the_simulator_and_the_model(tmp_path: Path) -> None:
+    """transport: a vehicle carries one cargo at a time, ``(not (full ?v))``."""
+    path = tmp_path / "two-crates.pddl"
+    path.write_text(TWO_CRATES_AT_THE_HUB)
+    problem = read_pddl_problem(domain_file("transport"), path)
+    model = model_from_up(problem)
+    world = UPWorld(problem)
+    state = world.reset()
+    steps = [("load", "crate1", True), ("load", "crate2", False), ("unload", "crate1", True),
+             ("load", "crate2", True)]
+    for operator, crate, succeeds in steps:
+        action = GroundAction(operator, (crate, "truck1", "hub"))
+        result = world.execute(action)
+        assert result.success == succeeds, action
+        assert result.state == model.predict(state, action, world.universe), action
+        state = result.state
+    assert Atom("aboard", ("crate2", "truck1")) in state
+    assert Atom("stored", ("crate1", "hub")) in state
+
+
+def test_local_actions_are_applicable_groundings(pddl_files: ProblemFiles) -> None:
+    problem = pddl_files.read("porter")
     world = UPWorld(problem)
     assert isinstance(world, SymbolicWorld)
     world.reset()
@@ -109,58 +117,87 @@ def test_local_actions_are_applicable_groundings() -> None:
     assert set(local) <= set(everything)
     assert len(everything) == world.action_count() == len(set(everything))
     assert [world.action_at(i) for i in range(len(everything))] == everything
-    assert GroundAction("move", ("rooma", "roomb")) in local
-    assert GroundAction("move", ("roomb", "rooma")) not in local
+    assert GroundAction("go", ("rooma", "roomb")) in local
+    assert GroundAction("go", ("roomb", "rooma")) not in local
 
 
-def test_execute_rejects_what_is_not_a_grounding() -> None:
-    world = UPWorld(ipc_problem("visitall-opt11-strips"))
+def test_execute_rejects_what_is_not_a_grounding(pddl_files: ProblemFiles) -> None:
+    world = UPWorld(pddl_files.read("transport"))
     with pytest.raises(ValueError, match="unknown operator"):
-        world.execute(GroundAction("fly", ("loc-x0-y0",)))
-    with pytest.raises(ValueError, match="takes 2 arguments"):
-        world.execute(GroundAction("move", ("loc-x0-y0",)))
+        world.execute(GroundAction("fly", ("truck1",)))
+    with pytest.raises(ValueError, match="takes 3 arguments"):
+        world.execute(GroundAction("drive", ("truck1", "hub")))
     with pytest.raises(ValueError, match="not an object of type place"):
-        world.execute(GroundAction("move", ("loc-x0-y0", "nowhere")))
+        world.execute(GroundAction("drive", ("truck1", "hub", "nowhere")))
+    # the cart is a vehicle, not a truck: drive's parameter type is checked with subtypes
+    with pytest.raises(ValueError, match="not an object of type truck"):
+        world.execute(GroundAction("drive", ("cart", "hub", "depot1")))
 
 
-def test_signature_and_universe() -> None:
-    gripper = ipc_problem("gripper")
-    sig = signature_from_up(gripper)
+def test_signature_and_universe(pddl_files: ProblemFiles) -> None:
+    porter = pddl_files.read("porter")  # rooms a-b, parcels 1-2
+    sig = signature_from_up(porter)
     assert sig.types == ("object",)
-    assert sig.predicate("at").types == ("object", "object")
-    assert str(sig.operator("pick")) == "pick(obj,room,gripper)"
-    universe = universe_from_up(gripper)
-    assert universe.of_type("object") == (
-        "rooma", "roomb", "ball4", "ball3", "ball2", "ball1", "left", "right"
-    )
+    assert sig.predicate("lies-in").types == ("object", "object")
+    assert sig.predicate("room").types == ("object",)
+    assert str(sig.operator("pick")) == "pick(p,r,h)"
+    universe = universe_from_up(porter)
+    assert universe.of_type("object") == ("rooma", "roomb", "parcel1", "parcel2", "left", "right")
     assert signature_from_json(signature_to_json(sig)) == sig
 
-    visitall = ipc_problem("visitall-opt11-strips")
-    typed = signature_from_up(visitall)
-    assert dict(typed.type_parents) == {"object": None, "place": "object"}
-    assert typed.operator("move").parameters == (("curpos", "place"), ("nextpos", "place"))
-    assert typed.predicate("connected").types == ("place", "place")
-    assert all(o.type == "place" for o in universe_from_up(visitall))
+    transport = pddl_files.read("transport")
+    typed = signature_from_up(transport)
+    assert dict(typed.type_parents) == {
+        "object": None, "place": "object", "vehicle": "object", "cargo": "object",
+        "depot": "place", "truck": "vehicle",
+    }
+    assert typed.operator("drive").parameters == (("t", "truck"), ("from", "place"),
+                                                  ("to", "place"))
+    assert typed.operator("unload").parameters[2] == ("d", "depot")
+    assert typed.predicate("parked").types == ("vehicle", "place")
+    assert signature_from_json(signature_to_json(typed)) == typed
+    places = universe_from_up(transport)
+    assert set(places.of_type("depot")) == {"hub", "depot1", "depot2"}  # with the constant
+    assert set(places.of_type("place")) == {"hub", "depot1", "depot2", "town1", "town2"}
+    assert places.of_type("vehicle") == ("truck1", "truck2", "cart")
+    assert places.of_type("truck") == ("truck1", "truck2")
 
 
-def test_initial_state_and_goal() -> None:
-    gripper = ipc_problem("gripper")
-    init = initial_state_from_up(gripper)
-    assert Atom("at-robby", ("rooma",)) in init and len(init) == 15
-    assert goal_atoms_from_up(gripper) == tuple(
-        Atom("at", (b, "roomb")) for b in ("ball4", "ball3", "ball2", "ball1")
-    )
+def test_initial_state_and_goal(pddl_files: ProblemFiles) -> None:
+    porter = pddl_files.read("porter")
+    init = initial_state_from_up(porter)
+    assert Atom("robot-in", ("rooma",)) in init and Atom("hand-empty", ()) not in init
+    # 2 rooms, 2 parcels, 2 hands, 2 empty hands, the robot, where the 2 parcels lie
+    assert len(init) == 11
+    goal = goal_atoms_from_up(porter)
+    assert [a.args[0] for a in goal] == ["parcel1", "parcel2"]
+    for atom in goal:
+        assert atom.predicate == "lies-in" and atom not in init
+    transport = pddl_files.read("transport")
+    assert Atom("parked", ("cart", "hub")) in initial_state_from_up(transport)
 
 
-def test_logistics_predicate_with_repeated_variable() -> None:
-    # UP 1.3's reader turns `(in ?obj ?obj)` into a unary fluent and then fails.
-    problem = ipc_problem("logistics00")
-    assert problem.fluent("in").arity == 2
-    domain_text = (IPC / "logistics00" / "domain.pddl").read_text()
-    assert "(in ?obj ?obj_2)" in _dedupe_predicate_variables(domain_text)
-    for domain in ("blocks", "gripper", "miconic", "depot"):
-        text = (IPC / domain / "domain.pddl").read_text()
-        assert _dedupe_predicate_variables(text) == text
+def test_predicate_declared_with_a_repeated_variable_is_read(pddl_files: ProblemFiles) -> None:
+    """lift declares ``(above ?floor ?floor)``; unified-planning 1.3 alone makes it unary
+    and then fails on its uses. Our reader keeps it binary and the rules intact."""
+    problem = read_pddl_problem(domain_file("lift"), pddl_files.paths("lift")[0])
+    assert problem.fluent("above").arity == 2
+    assert signature_from_up(problem).predicate("above").types == ("object", "object")
+    (rise,) = model_from_up(problem).rules_for("rise")
+    assert "above(from,to)" in rise.format()
+    (sink,) = model_from_up(problem).rules_for("sink")
+    assert "above(to,from)" in sink.format()
+
+
+def test_plain_up_reader_agrees_where_it_works(pddl_files: ProblemFiles) -> None:
+    """Where no declaration repeats a variable, our reader reads what UP's reader reads."""
+    for domain in ("blocks", "porter", "transport"):
+        path = pddl_files.paths(domain)[0]
+        plain = PDDLReader().parse_problem(str(domain_file(domain)), str(path))
+        ours = pddl_files.read(domain)
+        assert signature_from_up(plain) == signature_from_up(ours), domain
+        assert model_from_up(plain).rules == model_from_up(ours).rules, domain
+        assert initial_state_from_up(plain) == initial_state_from_up(ours), domain
 
 
 def _tiny_problem() -> tuple[Problem, Any, Any]:
@@ -216,7 +253,7 @@ def test_existential_precondition_in_true_model() -> None:
     grab.add_effect(on(x), True)
     problem.add_action(grab)
     model = model_from_up(problem)
-    (rule,) = model.operators
+    (rule,) = model.rules
     (literal,) = rule.precondition
     assert not literal.positive and literal.exists == (("z", "thing"),)
     world = UPWorld(problem)
@@ -230,8 +267,10 @@ def test_existential_precondition_in_true_model() -> None:
     assert model.predict(first.state, GroundAction("grab", ("b",)), world.universe) == first.state
 
 
-def test_random_walk_is_reproducible_and_has_failures() -> None:
-    problem = ipc_problem("gripper")
+def test_random_walk_is_reproducible_and_has_failures(
+    pddl_files: ProblemFiles,
+) -> None:
+    problem = pddl_files.read("porter")
     first = random_walk_dataset(problem, trajectories=3, max_steps=40, seed=11)
     again = random_walk_dataset(UPWorld(problem), trajectories=3, max_steps=40, seed=11)
     other = random_walk_dataset(problem, trajectories=3, max_steps=40, seed=12)
@@ -244,23 +283,17 @@ def test_random_walk_is_reproducible_and_has_failures() -> None:
         for prev, nxt in zip(traj, traj[1:], strict=False):
             assert prev.next_state == nxt.state
     # every failed step leaves the state as it was (successful no-ops also exist:
-    # move(rooma, rooma))
+    # go(rooma, rooma))
     assert 0 < first.metadata["failed_steps"] <= sum(not t.changed for t in first)
     assert any(t.changed for t in first)
     model = model_from_up(problem)
     assert model.accuracy(first.transitions, first.universe) == 1.0
 
 
-def test_random_walk_local_only_never_fails() -> None:
+def test_random_walk_local_only_never_fails(pddl_files: ProblemFiles) -> None:
     data = random_walk_dataset(
-        ipc_problem("blocks"), 2, 30, seed=0, local_probability=1.0, progress=True
+        pddl_files.read("blocks"), 2, 30, seed=0, local_probability=1.0, progress=True
     )
     assert data.metadata["failed_steps"] == 0
     with pytest.raises(ValueError, match="local_probability"):
-        random_walk_dataset(ipc_problem("blocks"), 1, 1, seed=0, local_probability=1.5)
-
-
-def test_plain_up_reader_agrees_where_it_works() -> None:
-    folder = IPC / "gripper"
-    plain = PDDLReader().parse_problem(str(folder / "domain.pddl"), str(folder / "prob01.pddl"))
-    assert signature_from_up(plain) == signature_from_up(ipc_problem("gripper"))
+        random_walk_dataset(pddl_files.read("blocks"), 1, 1, seed=0, local_probability=1.5)

@@ -16,8 +16,10 @@ from ltl2pddl.compile.product import compile_product
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom, GroundAction, State
 from ltl2pddl.data.collect import collect_dataset
+from ltl2pddl.engines import registry
 from ltl2pddl.engines.bfs import shortest_plan
-from ltl2pddl.engines.solve import quiet_up, validate_plan
+from ltl2pddl.engines.solve import quiet_up, solve, validate_plan
+from ltl2pddl.engines.status import PlanStatus
 from ltl2pddl.engines.vi.engine import ValueIterationPlanner, register
 from ltl2pddl.engines.vi.mdp import VIResult, value_iteration
 from ltl2pddl.execution.replay import replay
@@ -55,7 +57,7 @@ def test_counterexample_plan_is_as_short_as_bfs_and_replays(room_model: LearnedM
     automaton = automaton_for(COUNTER, world)
     bfs = shortest_plan(room_model, world.universe, init, automaton)
     result = value_iteration(room_model, world.universe, init, automaton)
-    assert result.status == "solved", result.message
+    assert result.status is PlanStatus.SOLVED, result.message
     assert bfs.plan is not None and result.plan is not None
     assert len(result.plan) == len(bfs.plan) == result.value
     assert result.success_probability == 1.0 and result.converged
@@ -82,7 +84,7 @@ def test_sampled_tasks_agree_with_bfs(room_model: LearnedModel) -> None:
         bfs = shortest_plan(room_model, world.universe, init, automaton)
         result = value_iteration(room_model, world.universe, init, automaton)
         if bfs.plan is None:
-            assert result.status == "unsolvable", task
+            assert result.status is PlanStatus.UNSOLVABLE, task
         else:
             assert result.plan is not None and len(result.plan) == len(bfs.plan), task
 
@@ -104,7 +106,7 @@ def test_impossible_ltlf_task_is_unsolvable(room_model: LearnedModel) -> None:
     world, init = counterexample()
     automaton = automaton_for(AVOID_KEY, world, semantics="ltlf")
     result = value_iteration(room_model, world.universe, init, automaton)
-    assert result.status == "unsolvable"
+    assert result.status is PlanStatus.UNSOLVABLE
     assert result.plan is None and result.policy == {} and math.isinf(result.value)
     assert result.success_probability == 0.0
     assert "cannot be satisfied" in result.message
@@ -114,11 +116,11 @@ def test_state_limit_and_timeout_stop_cleanly(room_model: LearnedModel) -> None:
     world, init = counterexample()
     automaton = automaton_for(COUNTER, world)
     small = value_iteration(room_model, world.universe, init, automaton, state_limit=50)
-    assert small.status == "too-large" and small.plan is None
+    assert small.status is PlanStatus.TOO_LARGE and small.plan is None
     assert "state_limit=50" in small.message
     assert 0 < small.expanded <= 50
     late = value_iteration(room_model, world.universe, init, automaton, timeout=0.0)
-    assert late.status == "timeout" and late.plan is None
+    assert late.status is PlanStatus.TIMEOUT and late.plan is None
 
 
 # ----------------------------------------------------------------- stochastic worlds
@@ -158,7 +160,7 @@ def test_slippery_policy_costs_what_value_iteration_says() -> None:
     automaton = ltl_to_automaton(parse_formula("F(At(c5) & F At(c1))", world.universe))
     result = value_iteration(model, world.universe, world.reset(), automaton)
     assert result.solved and result.success_probability == 1.0, result.message
-    (rule,) = model.operators
+    (rule,) = model.rules
     p = rule.outcomes[0].probability
     assert result.value == pytest.approx(8 / p, rel=1e-6)  # 8 steps, each retried until it works
     assert result.plan is not None and len(result.plan) == 8
@@ -173,7 +175,7 @@ def test_slippery_policy_costs_what_value_iteration_says() -> None:
 def test_risky_policy_succeeds_as_often_as_computed() -> None:
     world = Corridor(move=0.7, lose=0.1, seed=1)
     model = learn_model(collect_dataset(world, 60, 60, seed=1), progress=False)
-    (rule,) = model.operators
+    (rule,) = model.rules
     assert len(rule.outcomes) == 2  # moving and getting lost are one stochastic rule
     automaton = ltl_to_automaton(parse_formula("F At(c5)", world.universe))
     result = value_iteration(model, world.universe, world.reset(), automaton)
@@ -292,9 +294,28 @@ def test_engine_minimises_action_costs_not_length() -> None:
     assert [a.action.name for a in result.plan.actions] == ["walk"] * 4
 
 
+@pytest.mark.engines
+def test_engine_minimises_the_products_cost_functions(room_model: LearnedModel) -> None:
+    """Priced operators become static functions (``cost-FromTo(?x1, ?x2)``) in the product,
+    as ``ltl2pddl run --costs critic`` writes them; UP's class says the engine reads them,
+    and the plan through ``solve`` (PDDL text, another process) takes the cheaper detour
+    that ``test_action_costs_choose_a_cheaper_longer_route`` finds in the model."""
+    world, init = counterexample()
+    automaton = automaton_for("F Visited(r2)", world)
+    expensive = {GroundAction("FromTo", ("r6", "r3")), GroundAction("FromTo", ("r6", "r5"))}
+    product = compile_product(room_model, world.universe, init, automaton,
+                              costs=lambda a: 10.0 if a in expensive else 1.0)
+    assert registry.takes_action_costs("ltl2pddl-vi")
+    assert ValueIterationPlanner.supports(product.problem.kind)
+    result = solve(product.problem, "ltl2pddl-vi", timeout=30)
+    assert result.solved and result.optimal, result.message
+    plan = plan_to_ground_actions(product.exported, result.plan)
+    assert [a.args for a in plan] == [("r6", "r9"), ("r9", "r8"), ("r8", "r5"), ("r5", "r2")]
+
+
 def test_engine_runs_in_the_planning_worker(room_model: LearnedModel) -> None:
-    """``engine_worker.run`` answers for our engine once it is registered in its process, which
-    is all ``planning.solve`` needs besides the ENGINES entry."""
+    """``worker.run`` answers for our engine once it is registered in its process, which is
+    all ``solve`` needs besides the registry's row."""
     from ltl2pddl.engines.worker import run
 
     world, init = counterexample()
@@ -302,12 +323,15 @@ def test_engine_runs_in_the_planning_worker(room_model: LearnedModel) -> None:
     writer = PDDLWriter(product.problem)
     reply = run({"domain": writer.get_domain(), "problem": writer.get_problem(),
                  "engine": "ltl2pddl-vi", "timeout": 30})
-    assert reply["status"] == "solved" and reply["optimal"] and reply["compilations"] == []
+    assert reply["status"] == PlanStatus.SOLVED and reply["optimal"]
+    assert reply["compilations"] == []
     assert len(reply["plan"]) == 16
 
 
 def test_engine_module_stays_out_of_the_core_import() -> None:
-    code = "import sys, ltl2pddl, ltl2pddl.engines.vi.mdp; print('ltl2pddl.engines.vi.engine' in sys.modules)"
+    code = ("import sys, ltl2pddl, ltl2pddl.engines.vi.mdp, ltl2pddl.engines.registry; "
+            "print('ltl2pddl.engines.vi.engine' in sys.modules, "
+            "'unified_planning' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
-    assert out.strip() == "False"
+    assert out.strip() == "False False"

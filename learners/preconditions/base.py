@@ -18,9 +18,6 @@ DNF = list[list[int]]
 
 
 class PreconditionLearner(Protocol):
-    @property
-    def name(self) -> str: ...
-
     def fit(self, examples: ExampleSet, space: FeatureSpace) -> DNF: ...
 
 

@@ -19,8 +19,6 @@ class IntersectLearner:
     the positives and cannot express "no key here", so its rules overlap.
     """
 
-    name: str = "intersect"
-
     def fit(self, examples: ExampleSet, space: FeatureSpace) -> DNF:
         positives = examples.features[examples.labels == 1]
         if positives.shape[0] == 0:

@@ -7,22 +7,31 @@ need them, so ``ltl2pddl --help`` and ``import ltl2pddl`` stay fast.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import dataclasses
 import functools
 import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
-from ltl2pddl.engines.solve import PlannerNotAvailable
+from ltl2pddl.engines import registry
+from ltl2pddl.errors import InputError, Ltl2pddlError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
 
 if TYPE_CHECKING:
     from ltl2pddl.app.domains import DomainSpec
+    from ltl2pddl.compile.product import ProductProblem
     from ltl2pddl.core.model import LearnedModel
     from ltl2pddl.core.symbols import GroundAction
     from ltl2pddl.core.world import SymbolicWorld
     from ltl2pddl.data.dataset import Dataset
+    from ltl2pddl.execution.follow import Observer, Step
+    from ltl2pddl.execution.plan import PlannedTask
+    from ltl2pddl.ltl import Automaton
+    from ltl2pddl.ltl.formula import Formula
+    from skills.recording import FrameRecorder
 
 LEARN_OUTPUTS = ("dataset.json", "model.json", "domain.pddl", "problem.pddl", "rules.txt")
 
@@ -44,7 +53,7 @@ def _world_factory(spec: DomainSpec, args: argparse.Namespace, disturbance: floa
         return functools.partial(spec.make_world, args.layout, controller=args.controller,
                                  policy=args.policy, disturbance=disturbance)
     if disturbance:
-        raise ValueError(f"--disturb applies to simulated worlds; {spec.name} has none")
+        raise InputError(f"--disturb applies to simulated worlds; {spec.name} has none")
     return functools.partial(spec.make_world, args.layout)
 
 
@@ -89,7 +98,7 @@ def _learn(args: argparse.Namespace) -> int:
     )
     model.metadata["world"] = {"domain": args.domain, "layout": args.layout, "seed": args.seed}
     rules = model.format_rules()
-    print(f"\nlearned {len(model.operators)} rules in {model.metadata['learning_seconds']:.1f} s "
+    print(f"\nlearned {len(model.rules)} rules in {model.metadata['learning_seconds']:.1f} s "
           f"({args.method}):")
     print("  " + rules.replace("\n", "\n  "))
 
@@ -104,8 +113,6 @@ def _learn(args: argparse.Namespace) -> int:
 
 
 SOLVE_OUTPUTS = ("domain.pddl", "problem.pddl", "plan.txt")
-BENCH_ENGINES = ("fast-downward", "fast-downward-opt", "symk-opt", "enhsp", "pyperplan",
-                 "ltl2pddl-vi")
 
 
 def _check_vocabulary(model: LearnedModel, world: SymbolicWorld, path: str | Path,
@@ -113,130 +120,192 @@ def _check_vocabulary(model: LearnedModel, world: SymbolicWorld, path: str | Pat
     """A model is only meaningful in a world with its predicates and operators."""
     sig, wsig = model.signature, world.universe.signature
     if (sig.predicates, sig.operators) != (wsig.predicates, wsig.operators):
-        raise ValueError(
+        raise InputError(
             f"{path} was learned over another vocabulary than the {world_name} world "
             f"(predicates {[p.name for p in sig.predicates]})"
         )
 
 
+def _instruction(args: argparse.Namespace, world: SymbolicWorld) -> tuple[Formula, Automaton]:
+    """The user's formula, checked against the world's atoms, and its automaton."""
+    from ltl2pddl.ltl import ltl_to_automaton, parse_formula
+
+    formula = parse_formula(args.formula, world.universe, semantics=args.semantics)
+    return formula, ltl_to_automaton(formula, semantics=args.semantics)
+
+
 def _solve(args: argparse.Namespace) -> int:
+    """Plan for an instruction on a learned model: compile the product, solve, check both
+    ways, print the plan with the automaton's states, optionally execute it."""
     from ltl2pddl.app.domains import domain
     from ltl2pddl.compile.product import compile_product
     from ltl2pddl.core.model import LearnedModel
-    from ltl2pddl.engines.solve import solve, up_engine_name
-    from ltl2pddl.execution.replay import execute, replay
-    from ltl2pddl.io.pddl_writer import write_pddl
-    from ltl2pddl.io.plans import plan_to_ground_actions
-    from ltl2pddl.ltl import ltl_to_automaton, parse_formula
+    from ltl2pddl.engines.status import PlanStatus
+    from ltl2pddl.execution.plan import plan_task
 
-    model = LearnedModel.load(args.model)
-    origin = model.metadata.get("world", {})
-    domain_name = args.domain or origin.get("domain") or "room"
-    layout = args.layout or origin.get("layout")
-    up_engine_name(args.planner)  # a missing engine is reported before any work
+    registry.require(args.planner)  # a missing engine is reported before any work
     out = Path(args.out) if args.out else None
     if out is not None:
         _refuse_existing(out, SOLVE_OUTPUTS, args.force)
-    world = domain(domain_name).make_world(layout)
-    _check_vocabulary(model, world, args.model, domain_name)
-    init = world.reset(seed=args.seed)
-    formula = parse_formula(args.formula, world.universe, semantics=args.semantics)
-    automaton = ltl_to_automaton(formula, semantics=args.semantics)
-    product = compile_product(model, world.universe, init, automaton,
-                              name=f"{domain_name}-ltl")
-    print(f"formula ({args.semantics}): {formula}")
-    print(f"automaton: {len(automaton.states)} states, product adds "
-          f"{product.sync_actions} sync actions")
-    if out is not None:
-        write_pddl(product.exported, out / "domain.pddl", out / "problem.pddl",
-                   overwrite=args.force, comment=f"ltl2pddl product for: {formula}")
-        print(f"product PDDL written to {out}/domain.pddl and {out}/problem.pddl")
-    result = solve(product.problem, args.planner, timeout=args.timeout)
-    if not result.solved:
-        print(f"{args.planner}: {result.status} after {result.seconds:.1f} s ({result.message})")
-        return 0 if result.status == "unsolvable" else 1
-    plan = plan_to_ground_actions(product.exported, result.plan)
-    check = replay(model, world.universe, init, automaton, plan)
-    if not check.accepted:
-        raise RuntimeError(f"the plan does not satisfy the formula in the model: {check.failure}")
-    print(f"{args.planner}: plan of {len(plan)} operators in {result.seconds:.1f} s, "
+    model = LearnedModel.load(args.model)
+    origin = model.metadata.get("world", {})
+    domain_name = args.domain or origin.get("domain") or "room"
+    with contextlib.closing(domain(domain_name).make_world(args.layout or origin.get("layout"))
+                            ) as world:
+        _check_vocabulary(model, world, args.model, domain_name)
+        init = world.reset(seed=args.seed)
+        formula, automaton = _instruction(args, world)
+        product = compile_product(model, world.universe, init, automaton,
+                                  name=f"{domain_name}-ltl")
+        print(f"formula ({args.semantics}): {formula}")
+        print(f"automaton: {len(automaton.states)} states, product adds "
+              f"{product.sync_actions} sync actions")
+        if out is not None:
+            _write_product(product, formula, out, args.force)
+        task = plan_task(model, product, args.planner, timeout=args.timeout)
+        if not task.solved:
+            print(f"{args.planner}: {task.status} after {task.seconds:.1f} s ({task.message})")
+            return 0 if task.status is PlanStatus.UNSOLVABLE else 1
+        _print_plan(task, automaton)
+        if out is not None:
+            text = "".join(f"({a.operator} {' '.join(a.args)})\n" for a in task.actions)
+            atomic_write_text(out / "plan.txt", text, overwrite=args.force)
+        if args.execute:
+            return _execute_plan(world, automaton, task.actions, args.seed, domain_name)
+    return 0
+
+
+def _write_product(product: ProductProblem, formula: Formula, out: Path, force: bool) -> None:
+    from ltl2pddl.io.pddl_writer import write_pddl
+
+    write_pddl(product.exported, out / "domain.pddl", out / "problem.pddl",
+               overwrite=force, comment=f"ltl2pddl product for: {formula}")
+    print(f"product PDDL written to {out}/domain.pddl and {out}/problem.pddl")
+
+
+def _print_plan(task: PlannedTask, automaton: Automaton) -> None:
+    """The checked plan, one operator a line, with the automaton state after it."""
+    assert task.replay is not None  # a solved task has been replayed
+    states = task.replay.automaton_states
+    print(f"{task.planner}: plan of {len(task.actions)} operators in {task.seconds:.1f} s, "
           f"validated by UP's PlanValidator and by replay through the automaton")
-    print(f"   {'start':<20} automaton q{check.automaton_states[0]}")
-    for step, (action, q) in enumerate(zip(plan, check.automaton_states[1:], strict=True), 1):
+    print(f"   {'start':<20} automaton q{states[0]}")
+    for step, (action, q) in enumerate(zip(task.actions, states[1:], strict=True), 1):
         accept = "  (accepting)" if q in automaton.accepting else ""
         print(f"{step:3d}. {str(action):<20} automaton q{q}{accept}")
-    if out is not None:
-        text = "".join(f"({a.operator} {' '.join(a.args)})\n" for a in plan)
-        atomic_write_text(out / "plan.txt", text, overwrite=args.force)
-    if args.execute:
-        run = execute(world, automaton, plan, seed=args.seed)
-        verdict = "satisfied" if run.accepted else f"NOT satisfied ({run.failure})"
-        print(f"executed in the {domain_name} world: formula {verdict} on the observed labels")
-        return 0 if run.accepted else 1
-    return 0
+
+
+def _execute_plan(world: SymbolicWorld, automaton: Automaton,
+                  plan: tuple[GroundAction, ...], seed: int, domain_name: str) -> int:
+    """Run the plan in the world; the formula is judged on the labels the world produces."""
+    from ltl2pddl.execution.replay import execute
+
+    run = execute(world, automaton, plan, seed=seed)
+    verdict = "satisfied" if run.accepted else f"NOT satisfied ({run.failure})"
+    print(f"executed in the {domain_name} world: formula {verdict} on the observed labels")
+    return 0 if run.accepted else 1
 
 
 RUN_DEFAULT_MODEL = "out/{domain}/model.json"
 
 
 def _run(args: argparse.Namespace) -> int:
-    """Follow an instruction in the domain's (simulated) world, end to end."""
-    from learners import learn_model
+    """Follow an instruction in the domain's (simulated) world, end to end: load or learn
+    the model, then plan, execute, watch and replan (``follow``), filming if asked."""
     from ltl2pddl.app.domains import domain
-    from ltl2pddl.core.model import LearnedModel
-    from ltl2pddl.core.world import RenderedWorld
-    from ltl2pddl.engines.solve import up_engine_name
-    from ltl2pddl.execution.follow import Observer, Step, follow
-    from ltl2pddl.ltl import ltl_to_automaton, parse_formula
+    from ltl2pddl.execution.follow import follow
 
-    up_engine_name(args.planner)  # a missing engine is reported before any work
+    registry.require(args.planner)  # a missing engine is reported before any work
     spec = domain(args.domain)
     if spec.executes_in is not None:
         spec = domain(spec.executes_in)
     gif = Path(args.gif) if args.gif else None
     frames = Path(args.frames) if args.frames else None
-    if gif is not None and gif.exists() and not args.force:
+    _refuse_recordings(gif, frames, args.force)
+    make_world = _world_factory(spec, args)
+    with contextlib.closing(_world_factory(spec, args, args.disturb)()) as world:
+        formula, automaton = _instruction(args, world)
+        model = _run_model(spec, args, make_world, world)
+        print(f"formula ({args.semantics}): {formula}")
+        print(f"automaton: {len(automaton.states)} states, accepting "
+              f"{', '.join(f'q{q}' for q in sorted(automaton.accepting))}")
+        recorder = _recorder(world, spec, gif, frames)
+        if recorder is not None:
+            recorder.caption = f"{formula}"
+        costs = _edge_costs(spec, args, world)
+        print("edge costs: " + ("the reaching policy's critic, recomputed at every (re)plan"
+                                if costs is not None else "unit (plan length)"))
+        result = follow(world, model, automaton, args.planner, seed=args.seed,
+                        timeout=args.timeout, max_replans=args.max_replans,
+                        observer=_run_observer(args.planner, automaton, recorder), costs=costs)
+        verdict = "satisfied" if result.accepted else f"NOT satisfied: {result.failure}"
+        print(f"instruction {verdict} on the world's labels after {result.operators} "
+              f"operators, {result.replans} replans, {result.seconds:.1f} s "
+              f"({result.planning_seconds:.1f} s planning)")
+        if recorder is not None:
+            _write_recording(recorder, world, result.accepted, gif, frames, args.force)
+    return 0 if result.accepted else 1
+
+
+def _refuse_recordings(gif: Path | None, frames: Path | None, force: bool) -> None:
+    """Before any work: a run's film never replaces another without --force."""
+    if gif is not None and gif.exists() and not force:
         raise RefusingToOverwrite(f"{gif} already exists; pass --force to replace it")
     if frames is not None and frames.exists() and any(frames.glob("frame_*.png")) \
-            and not args.force:
+            and not force:
         raise RefusingToOverwrite(f"{frames} already holds frames; pass --force to replace them")
+
+
+def _run_model(spec: DomainSpec, args: argparse.Namespace,
+               make_world: Callable[[], SymbolicWorld], world: SymbolicWorld) -> LearnedModel:
+    """The model at --model (or the domain's default path), learned and saved there first
+    if it does not exist yet."""
+    from learners import learn_model
+    from ltl2pddl.core.model import LearnedModel
+
     model_path = Path(args.model or RUN_DEFAULT_MODEL.format(domain=spec.name))
-    make_world = _world_factory(spec, args)
-    world = _world_factory(spec, args, args.disturb)()
-    formula = parse_formula(args.formula, world.universe, semantics=args.semantics)
-    automaton = ltl_to_automaton(formula, semantics=args.semantics)
     if model_path.exists():
         model = LearnedModel.load(model_path)
         _check_vocabulary(model, world, model_path, spec.name)
-        print(f"model: {model_path} ({len(model.operators)} rules)")
-    else:
-        print(f"no model at {model_path}: learning one in {spec.name} first"
-              + (" (K=100 takes about 15 min on 2 cores; --trajectories 10 already gives "
-                 "the blocks rules)" if spec.simulated and not args.trajectories else ""))
-        dataset = _collect(spec, args, make_world, world)
-        model = learn_model(dataset, seed=args.seed, progress=not args.quiet)
-        model.metadata["world"] = {"domain": spec.name, "layout": args.layout,
-                                   "seed": args.seed}
-        model.save(model_path)
-        print(f"learned {len(model.operators)} rules in "
-              f"{model.metadata['learning_seconds']:.1f} s, saved to {model_path}:")
-        print("  " + model.format_rules().replace("\n", "\n  "))
-    print(f"formula ({args.semantics}): {formula}")
-    print(f"automaton: {len(automaton.states)} states, accepting "
-          f"{', '.join(f'q{q}' for q in sorted(automaton.accepting))}")
+        print(f"model: {model_path} ({len(model.rules)} rules)")
+        return model
+    print(f"no model at {model_path}: learning one in {spec.name} first"
+          + (" (K=100 takes about 15 min on 2 cores; --trajectories 10 already gives "
+             "the blocks rules)" if spec.simulated and not args.trajectories else ""))
+    dataset = _collect(spec, args, make_world, world)
+    model = learn_model(dataset, seed=args.seed, progress=not args.quiet)
+    model.metadata["world"] = {"domain": spec.name, "layout": args.layout, "seed": args.seed}
+    model.save(model_path)
+    print(f"learned {len(model.rules)} rules in "
+          f"{model.metadata['learning_seconds']:.1f} s, saved to {model_path}:")
+    print("  " + model.format_rules().replace("\n", "\n  "))
+    return model
 
-    recorder = None
-    if gif is not None or frames is not None:
-        from skills.recording import FrameRecorder
 
-        if not isinstance(world, RenderedWorld):
-            raise ValueError(f"the {spec.name} world does not render; drop --gif/--frames")
-        recorder = FrameRecorder()
-        world.recorder = recorder
+def _recorder(world: SymbolicWorld, spec: DomainSpec, gif: Path | None,
+              frames: Path | None) -> FrameRecorder | None:
+    """A recorder plugged into the world when --gif or --frames asks for a film."""
+    from ltl2pddl.core.world import RenderedWorld
+
+    if gif is None and frames is None:
+        return None
+    from skills.recording import FrameRecorder
+
+    if not isinstance(world, RenderedWorld):
+        raise InputError(f"the {spec.name} world does not render; drop --gif/--frames")
+    recorder = FrameRecorder()
+    world.recorder = recorder
+    return recorder
+
+
+def _run_observer(planner: str, automaton: Automaton, recorder: FrameRecorder | None
+                  ) -> Observer:
+    """Progress lines for every (re)plan and operator, and the film's captions."""
+    from ltl2pddl.execution.follow import Observer
 
     def planned(plan: tuple[GroundAction, ...], seconds: float, replan: int) -> None:
         what = "plan" if replan == 0 else f"replan {replan}"
-        print(f"{what}: {len(plan)} operators from {args.planner} in {seconds:.1f} s: "
+        print(f"{what}: {len(plan)} operators from {planner} in {seconds:.1f} s: "
               + ", ".join(map(str, plan)))
 
     def executed(step: Step) -> None:
@@ -257,32 +326,23 @@ def _run(args: argparse.Namespace) -> int:
         if recorder is not None:
             recorder.caption = f"{action}   (automaton q{q})"
 
-    observer = Observer(planned=planned, starting=starting, executed=executed)
-    if recorder is not None:
-        recorder.caption = f"{formula}"
-    costs = _edge_costs(spec, args, world)
-    print("edge costs: " + ("the reaching policy's critic, recomputed at every (re)plan"
-                            if costs is not None else "unit (plan length)"))
-    result = follow(world, model, automaton, args.planner, seed=args.seed,
-                    timeout=args.timeout, max_replans=args.max_replans, observer=observer,
-                    costs=costs)
-    verdict = "satisfied" if result.accepted else f"NOT satisfied: {result.failure}"
-    print(f"instruction {verdict} on the world's labels after {result.operators} operators, "
-          f"{result.replans} replans, {result.seconds:.1f} s "
-          f"({result.planning_seconds:.1f} s planning)")
-    if recorder is not None and isinstance(world, RenderedWorld):
-        recorder.caption = ("done: satisfied" if result.accepted else "stopped: not satisfied")
+    return Observer(planned=planned, starting=starting, executed=executed)
+
+
+def _write_recording(recorder: FrameRecorder, world: SymbolicWorld, accepted: bool,
+                     gif: Path | None, frames: Path | None, force: bool) -> None:
+    """The last frame with the verdict, then the PNG frames and/or the GIF."""
+    from ltl2pddl.core.world import RenderedWorld
+
+    recorder.caption = "done: satisfied" if accepted else "stopped: not satisfied"
+    if isinstance(world, RenderedWorld):
         recorder.add(world.render())
-        if frames is not None:
-            paths = recorder.write_pngs(frames, overwrite=args.force)
-            print(f"wrote {len(paths)} frames to {frames}/")
-        if gif is not None:
-            recorder.write_gif(gif, overwrite=args.force)
-            print(f"wrote {gif} ({len(recorder.frames)} frames)")
-    close = getattr(world, "close", None)
-    if callable(close):
-        close()
-    return 0 if result.accepted else 1
+    if frames is not None:
+        paths = recorder.write_pngs(frames, overwrite=force)
+        print(f"wrote {len(paths)} frames to {frames}/")
+    if gif is not None:
+        recorder.write_gif(gif, overwrite=force)
+        print(f"wrote {gif} ({len(recorder.frames)} frames)")
 
 
 def _train_skill(args: argparse.Namespace) -> int:
@@ -312,73 +372,117 @@ def _train_skill(args: argparse.Namespace) -> int:
     return 0
 
 
-COSTLESS_ENGINES = ("pyperplan", "ltl2pddl-vi")
-"""Engines that cannot minimise action costs given as PDDL functions."""
-
-
 def _edge_costs(spec: DomainSpec, args: argparse.Namespace, world: SymbolicWorld
                 ) -> Callable[[], Callable[[GroundAction], float]] | None:
-    """``--costs critic`` (the default where it applies) or unit costs."""
-    choice = args.costs or ("critic" if spec.simulated and args.planner not in COSTLESS_ENGINES
-                            else "unit")
+    """``--costs critic`` or unit costs. Critic costs are the default where the domain's
+    skills price operators (``DomainSpec.costs``) and the planner takes action costs (as
+    its UP engine class says, see ``registry.takes_action_costs``)."""
+
+    takes_costs = registry.takes_action_costs(args.planner)
+    choice = args.costs or ("critic" if spec.costs is not None and takes_costs else "unit")
     if choice == "unit":
         return None
-    if not spec.simulated:
-        raise ValueError(f"--costs critic needs a world executed by the learned skills; "
+    if spec.costs is None:
+        raise InputError(f"--costs critic needs a world executed by the learned skills; "
                          f"{spec.name} has none (use --costs unit)")
-    if args.planner in COSTLESS_ENGINES:
-        raise ValueError(f"{args.planner} cannot minimise action costs; pass --costs unit or "
-                         "use fast-downward, fast-downward-opt, symk-opt or enhsp")
-    from skills.blocks.controllers import PolicyController
-    from skills.blocks.costs import critic_costs
-    from skills.blocks.pybullet_world import BulletBlocksWorld
-
-    assert isinstance(world, BulletBlocksWorld)
-    controller = world.controller
-    if not isinstance(controller, PolicyController):  # IK executes, the critic still prices
-        controller = PolicyController.load(args.policy)
-    return functools.partial(critic_costs, world, controller)
+    if not takes_costs:
+        raise InputError(f"{args.planner} cannot minimise action costs; pass --costs unit or "
+                         f"use {', '.join(registry.cost_engines())}")
+    return spec.costs(world, args.policy)
 
 
-def _bench(args: argparse.Namespace) -> int:
-    scripts = {"learning": "bench_learning.py", "skills": "bench_skills.py",
-               "blocks-learning": "learn_blocks_pybullet.py", "blocks-tasks": "blocks_tasks.py"}
-    if args.what in scripts:
-        import runpy
+def _bench_options(args: argparse.Namespace, full: Any, quick: Any, **given: Any) -> Any:
+    """The benchmark's full or ``--quick`` options, with what the command line gave
+    (``None``: not given) on top, and the options every benchmark takes."""
+    base = quick if args.quick else full
+    given.update(out=Path(args.out) if args.out else base.out, force=args.force)
+    if "seed" in {f.name for f in dataclasses.fields(base)}:
+        given["seed"] = args.seed
+    return dataclasses.replace(base, **{k: v for k, v in given.items() if v is not None})
 
-        script = _examples() / scripts[args.what]
-        sys.argv = [script.stem] + (["--force"] if args.force and args.what == "blocks-learning"
-                                    else [])
-        try:
-            runpy.run_path(str(script), run_name="__main__")
-        except SystemExit as done:
-            if isinstance(done.code, str):
-                print(f"ltl2pddl bench {args.what}: error: {done.code}", file=sys.stderr)
-                return 2
-            return int(done.code or 0)
-        return 0
+
+def _bench_learning(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.bench import learning
+
+    return learning.run(_bench_options(
+        args, learning.LearningOptions(), learning.QUICK,
+        ipc=Path(args.ipc) if args.ipc else None,
+        domains=tuple(args.domains) if args.domains else None,
+        methods=tuple(args.methods) if args.methods else None,
+        room_seeds=args.room_seeds, trajectories=args.trajectories))
+
+
+def _bench_skills(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.bench import skills
+
+    return skills.run(_bench_options(
+        args, skills.SkillsOptions(), skills.QUICK, trials=args.trials, blocks=args.blocks,
+        policy=args.policy, progress=not args.quiet))
+
+
+def _bench_blocks_learning(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.bench import blocks_learning
+
+    return blocks_learning.run(_bench_options(
+        args, blocks_learning.BlocksLearningOptions(), blocks_learning.QUICK,
+        trajectories=args.trajectories, max_steps=args.max_steps, workers=args.workers,
+        controller=args.controller, progress=not args.quiet))
+
+
+def _bench_blocks_tasks(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.bench import blocks_tasks
+
+    return blocks_tasks.run(_bench_options(
+        args, blocks_tasks.BlocksTasksOptions(), blocks_tasks.QUICK, tasks=args.tasks,
+        model=Path(args.model) if args.model else None, planner=args.planner,
+        controller=args.controller, costs=args.costs, disturb=args.disturb))
+
+
+def _bench_engines(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.bench import engines_check
+
+    return engines_check.run(_bench_options(
+        args, engines_check.EnginesOptions(), engines_check.QUICK, tasks=args.tasks,
+        engines=tuple(args.engines) if args.engines else None, timeout=args.timeout,
+        progress=not args.quiet))
+
+
+BENCH_TIMEOUT, QUICK_TIMEOUT = 60.0, 20.0
+"""Seconds per planner call in the planner and route comparisons; a quick run is a
+check that everything runs, not a measurement, so it gives up sooner."""
+
+
+def _bench_timeout(args: argparse.Namespace) -> float:
+    if args.timeout is not None:
+        return float(args.timeout)
+    return QUICK_TIMEOUT if args.quick else BENCH_TIMEOUT
+
+
+def _bench_planners(args: argparse.Namespace) -> int:
     from ltl2pddl.app.bench import planners as bench
+    from ltl2pddl.app.domains import room_model, symbolic_blocks_model
+    from ltl2pddl.engines.status import PlanStatus
 
-    if args.what == "routes":
-        return _bench_routes(args)
-    out = Path(args.out)
+    args.timeout = _bench_timeout(args)
+    out = Path(args.out or BENCH_OUT)
     names = ("planners.csv", "planners.md", "planners.png")
     _refuse_existing(out, names, args.force)
     targets = [out / n for n in names]
     print("learning the Room and blocks rules once (lifted: they hold at every size)")
-    room, blocks = bench.learned_room_model(args.seed), bench.learned_blocks_model(args.seed)
+    room, blocks = room_model(args.seed), symbolic_blocks_model(args.seed)
     quick = args.quick
     instances = (
         bench.room_instances(room, (3, 4, 5) if quick else bench.ROOM_SIZES, args.seed)
         + bench.blocks_instances(blocks, (3, 5, 8) if quick else bench.BLOCK_COUNTS, args.seed)
-        + bench.formula_instances(room, (2, 4) if quick else bench.FORMULA_LENGTHS, args.seed)
+        + bench.formula_instances(room, (2, 4) if quick else bench.FORMULA_LENGTHS, args.seed,
+                                  per_family=1 if quick else 3)
     )
-    engines = args.engines or list(BENCH_ENGINES)
+    engines = args.engines or list(registry.names())
     print(f"{len(instances)} instances x {len(engines)} engines, {args.timeout:g} s and "
           f"{args.memory_mb} MB each")
 
     def show(r: bench.Record) -> None:
-        detail = f"len {r.length}" if r.status == "solved" else r.message[:60]
+        detail = f"len {r.length}" if r.status == PlanStatus.SOLVED else r.message[:60]
         print(f"  {r.instance:<28} {r.engine:<18} {r.status:<10} {r.seconds:6.1f} s  {detail}",
               flush=True)
 
@@ -389,18 +493,22 @@ def _bench(args: argparse.Namespace) -> int:
     print("\n" + bench.markdown_table(records))
     print("\n" + bench.reading(records, args.timeout))
     print(f"\nwrote {', '.join(str(t) for t in targets)}")
-    invalid = [r for r in records if r.status == "solved" and not r.valid]
+    invalid = [r for r in records if r.status == PlanStatus.INVALID
+               or (r.status == PlanStatus.SOLVED and not r.valid)]
     return 1 if invalid else 0
 
 
 def _bench_routes(args: argparse.Namespace) -> int:
     from ltl2pddl.app.bench import planners as bench
+    from ltl2pddl.app.domains import room_model
 
-    _refuse_existing(Path(args.out), ("routes.md",), args.force)
-    target = Path(args.out) / "routes.md"
-    room = bench.learned_room_model(args.seed)
-    sizes = (3, 4, 5) if args.quick else (3, 4, 5, 6)
-    lengths = (2, 3) if args.quick else (2, 3, 4, 5)
+    args.timeout = _bench_timeout(args)
+    out = Path(args.out or BENCH_OUT)
+    _refuse_existing(out, ("routes.md",), args.force)
+    target = out / "routes.md"
+    room = room_model(args.seed)
+    sizes = (3, 4) if args.quick else (3, 4, 5, 6)
+    lengths = (2,) if args.quick else (2, 3, 4, 5)
     instances = (bench.room_instances(room, sizes, args.seed)
                  + [i for i in bench.formula_instances(room, lengths, args.seed)
                     if i.family == "sequential"])
@@ -417,8 +525,98 @@ def _bench_routes(args: argparse.Namespace) -> int:
     return 0
 
 
-def _examples() -> Path:
-    return Path(__file__).resolve().parent.parent / "examples"
+BENCH_OUT = "out/bench"
+
+
+def _bench_parser(sub: Any) -> None:
+    """``ltl2pddl bench <what>``: one sub-command per benchmark, each with the options it
+    uses, and ``--quick`` (a small variant, a few minutes at most), ``--out``, ``--seed``
+    and ``--force`` for all."""
+    bench = sub.add_parser("bench", help="benchmarks: planners, learning, skills, engines",
+                           description="Benchmarks; each prints its figures and writes its "
+                           "table(s) into --out. --quick runs a small variant.")
+    what = bench.add_subparsers(dest="what", required=True, metavar="what")
+
+    def command(name: str, help: str, func: Callable[[argparse.Namespace], int],
+                out: str = BENCH_OUT) -> argparse.ArgumentParser:
+        p = what.add_parser(name, help=help, description=help)
+        p.add_argument("--quick", action="store_true",
+                       help="a small, fast variant (a couple of minutes)")
+        p.add_argument("--out", default=None, help=f"directory for the outputs (default: {out})")
+        p.add_argument("--seed", type=int, default=0)
+        p.add_argument("--force", action="store_true", help="replace existing outputs")
+        p.set_defaults(func=func)
+        return p
+
+    def limits(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--timeout", type=float, default=None,
+                       help=f"seconds per planner call (default {BENCH_TIMEOUT:g}, "
+                       f"quick {QUICK_TIMEOUT:g})")
+        p.add_argument("--memory-mb", type=int, default=4096, help="memory per planner call")
+
+    planners = command("planners", "every engine on growing Room, blocks and formula "
+                       "instances: planners.{csv,md,png}", _bench_planners)
+    planners.add_argument("--engines", nargs="*", default=None,
+                          help="default: all of " + ", ".join(registry.names()))
+    limits(planners)
+    routes = command("routes", "our product against UP's PDDL3 trajectory constraints: "
+                     "routes.md", _bench_routes)
+    routes.add_argument("--engines", nargs="*", default=None,
+                        help="the first is used (default: fast-downward-opt)")
+    limits(routes)
+
+    learning = command("learning", "learning time and held-out accuracy on Room (K=50) and, "
+                       "with --ipc, on random walks of IPC domains: learning.md",
+                       _bench_learning)
+    learning.add_argument("--ipc", default=None, metavar="DIR",
+                          help="a folder of domain folders, each with domain.pddl and "
+                          "problem files (without it: Room only)")
+    learning.add_argument("--domains", nargs="*", default=None,
+                          help="room and/or folders of --ipc (default: all)")
+    learning.add_argument("--methods", nargs="*", choices=("lnn", "intersect"), default=None,
+                          help="precondition learners (default: both)")
+    learning.add_argument("--room-seeds", type=int, default=None,
+                          help="Room runs, seeds --seed, --seed+1, ... (default 3, quick 1)")
+    learning.add_argument("--trajectories", type=int, default=None,
+                          help="Room's K (default 50)")
+
+    skills = command("skills", "blocks skill success in PyBullet, learned policy vs IK: "
+                     "skills.md", _bench_skills)
+    skills.add_argument("--trials", type=int, default=None,
+                        help="per operator and controller (default 100, quick 5)")
+    skills.add_argument("--blocks", type=int, default=None, help="cubes (default 4)")
+    skills.add_argument("--policy", default=None, help="reaching policy (default: shipped)")
+    skills.add_argument("--quiet", action="store_true", help="no progress bars")
+
+    blearn = command("blocks-learning", "the paper's blocks learning in PyBullet (K=100, "
+                     "quick 6): model.json, dataset.json", _bench_blocks_learning,
+                     out="out/blocks-pybullet")
+    blearn.add_argument("--trajectories", type=int, default=None)
+    blearn.add_argument("--max-steps", type=int, default=None)
+    blearn.add_argument("--workers", type=int, default=None, help="processes (default 2)")
+    blearn.add_argument("--controller", choices=("learned", "ik"), default=None)
+    blearn.add_argument("--quiet", action="store_true", help="no progress bars")
+
+    tasks = command("blocks-tasks", "random LTL tasks per family executed in PyBullet "
+                    "(50, quick 2): blocks_tasks.{md,csv}", _bench_blocks_tasks)
+    tasks.add_argument("--tasks", type=int, default=None, help="per family")
+    tasks.add_argument("--model", default=None,
+                       help="learned blocks model (default: out/blocks-pybullet/model.json; "
+                       "where it is missing, --quick learns a small one and keeps it in --out)")
+    tasks.add_argument("--planner", default=None, help="default: fast-downward")
+    tasks.add_argument("--controller", choices=("learned", "ik"), default=None)
+    tasks.add_argument("--costs", choices=("critic", "unit"), default=None,
+                       help="edge costs: the reaching policy's critic (default) or unit")
+    tasks.add_argument("--disturb", type=float, default=None, metavar="P",
+                       help="after each successful skill, someone else moves a cube with "
+                       "probability P (replanning under surprises)")
+
+    engines = command("engines", "every engine on sampled Room tasks, checked against BFS "
+                      "(100 per family, quick 1): engines.{md,csv}", _bench_engines)
+    engines.add_argument("--tasks", type=int, default=None, help="per family")
+    engines.add_argument("--engines", nargs="*", default=None)
+    engines.add_argument("--timeout", type=float, default=None, help="seconds per planner call")
+    engines.add_argument("--quiet", action="store_true", help="no progress bars")
 
 
 def _skill_arguments(parser: argparse.ArgumentParser) -> None:
@@ -431,6 +629,8 @@ def _skill_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from learners.config import METHODS, LNNConfig  # light: no numpy, no torch
+
     parser = argparse.ArgumentParser(
         prog="ltl2pddl",
         description="Learn a world's operators from random exploration, export them as PDDL, "
@@ -447,11 +647,13 @@ def build_parser() -> argparse.ArgumentParser:
     learn.add_argument("--local-probability", type=float, default=0.5,
                        help="chance the random policy picks among the skills available where "
                        "the agent is, rather than among all groundings (default 0.5)")
-    learn.add_argument("--method", choices=("lnn", "intersect"), default="lnn",
+    learn.add_argument("--method", choices=METHODS, default="lnn",
                        help="precondition learner: logic network (default) or the "
                        "cluster-and-intersect baseline")
-    learn.add_argument("--epochs", type=int, default=150)
-    learn.add_argument("--conjunctions", type=int, default=4)
+    learn.add_argument("--epochs", type=int, default=LNNConfig.epochs,
+                       help="logic network: most training epochs (default %(default)s)")
+    learn.add_argument("--conjunctions", type=int, default=LNNConfig.conjunctions,
+                       help="logic network: most rules per effect (default %(default)s)")
     learn.add_argument("--seed", type=int, default=0)
     learn.add_argument("--goal", default=None,
                        help="goal atoms of problem.pddl, e.g. 'Visited(r7) & HasKey(red)' "
@@ -469,8 +671,7 @@ def build_parser() -> argparse.ArgumentParser:
     solve.add_argument("--formula", required=True,
                        help="LTL over the domain's atoms, e.g. 'F(Visited(r3) & F Visited(r4))'")
     solve.add_argument("--planner", default="fast-downward",
-                       help="fast-downward (default), fast-downward-opt, symk-opt, enhsp, "
-                       "pyperplan or ltl2pddl-vi (value iteration)")
+                       help="one of " + ", ".join(registry.names()) + " (default: %(default)s)")
     solve.add_argument("--semantics", choices=("cosafe", "ltlf"), default="cosafe",
                        help="co-safe LTL (default: a satisfying finite prefix) or LTLf "
                        "(finite traces, so G constraints hold along the whole plan)")
@@ -531,34 +732,19 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--quiet", action="store_true", help="no progress bars")
     train.set_defaults(func=_train_skill)
 
-    bench = sub.add_parser("bench", help="benchmarks: planners on growing instances, learning")
-    bench.add_argument("what", choices=("planners", "routes", "learning", "skills",
-                                        "blocks-learning", "blocks-tasks"),
-                       help="planners: every engine on growing instances; routes: our product "
-                       "against UP's PDDL3 trajectory constraints; learning: learner figures; "
-                       "skills: blocks skill success, learned vs IK; blocks-learning: K=100 "
-                       "PyBullet trajectories; blocks-tasks: 50 random LTL tasks per family "
-                       "executed in PyBullet (each runs the example script of that name)")
-    bench.add_argument("--engines", nargs="*", default=None,
-                       help="planners: all six by default; routes: fast-downward-opt")
-    bench.add_argument("--timeout", type=float, default=60.0)
-    bench.add_argument("--memory-mb", type=int, default=4096)
-    bench.add_argument("--seed", type=int, default=0)
-    bench.add_argument("--quick", action="store_true", help="small sizes only")
-    bench.add_argument("--out", default="out/bench")
-    bench.add_argument("--force", action="store_true")
-    bench.set_defaults(func=_bench)
+    _bench_parser(sub)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run one command. A user's mistake (any :class:`Ltl2pddlError`) prints one
+    ``ltl2pddl: error: ...`` report and returns 2, like argparse's own errors; anything
+    else is a bug and keeps its traceback."""
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except (RefusingToOverwrite, ValueError, KeyError, FileNotFoundError,
-            PlannerNotAvailable) as exc:
-        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-        print(f"ltl2pddl {args.command}: error: {message}", file=sys.stderr)
+    except Ltl2pddlError as exc:
+        print(f"ltl2pddl: error: {exc}", file=sys.stderr)
         return 2
 
 

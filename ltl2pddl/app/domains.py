@@ -2,12 +2,24 @@
 
 from __future__ import annotations
 
+import functools
 from collections import deque
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from ltl2pddl.core.symbols import Atom, State
+from ltl2pddl.core.symbols import Atom, GroundAction, State
 from ltl2pddl.core.world import SymbolicWorld
+from ltl2pddl.errors import InputError, UnknownName
+
+if TYPE_CHECKING:
+    from ltl2pddl.core.model import LearnedModel
+    from ltl2pddl.data.dataset import Dataset
+
+
+EdgeCosts = Callable[[SymbolicWorld, str | None], Callable[[], Callable[[GroundAction], float]]]
+"""Edge costs of a domain: from the world (and the reaching policy's path, for a world
+whose own controller has no critic) to a factory of cost functions."""
 
 
 @dataclass(frozen=True)
@@ -22,6 +34,10 @@ class DomainSpec:
     simulated: bool = False
     executes_in: str | None = None
     """The domain whose world ``ltl2pddl run`` executes plans in (same vocabulary)."""
+    costs: EdgeCosts | None = None
+    """``costs(world, policy)``: how the domain's skills price operators (``ltl2pddl run
+    --costs critic``), a factory the run asks for fresh costs at every (re)plan; None
+    where the skills have no such measure."""
 
 
 def _room_world(layout: str | None) -> SymbolicWorld:
@@ -53,7 +69,7 @@ def rooms_behind_locks(state: State) -> list[str]:
 def _room_goal(state: State) -> list[Atom]:
     behind = rooms_behind_locks(state)
     if not behind:
-        raise ValueError("every room is reachable without a key; give a goal with --goal")
+        raise InputError("every room is reachable without a key; give a goal with --goal")
     return [Atom("Visited", (behind[0],))]
 
 
@@ -65,7 +81,7 @@ def _blocks_world(layout: str | None) -> SymbolicWorld:
 
 def _block_count(layout: str | None) -> int:
     if layout is not None and not layout.isdigit():
-        raise ValueError(f"blocks layouts are block counts (e.g. --layout 5), got {layout!r}")
+        raise InputError(f"blocks layouts are block counts (e.g. --layout 5), got {layout!r}")
     return int(layout) if layout else 4
 
 
@@ -76,9 +92,25 @@ def bullet_blocks_world(layout: str | None, controller: str = "learned",
 
     n = _block_count(layout)
     if not 3 <= n <= 6:
-        raise ValueError(f"the PyBullet blocks world has 3..6 blocks, got {n}")
+        raise InputError(f"the PyBullet blocks world has 3..6 blocks, got {n}")
     return BulletBlocksWorld(n, controller=controller, policy_path=policy,
                              disturbance=disturbance)
+
+
+def bullet_critic_costs(world: SymbolicWorld, policy: str | None
+                        ) -> Callable[[], Callable[[GroundAction], float]]:
+    """The reaching policy's critic prices each operator from the current poses (see
+    ``skills.blocks.costs``). IK may execute; the critic still prices, from ``policy``."""
+    from skills.blocks.controllers import PolicyController
+    from skills.blocks.costs import critic_costs
+    from skills.blocks.pybullet_world import BulletBlocksWorld
+
+    if not isinstance(world, BulletBlocksWorld):
+        raise InputError(f"critic costs need the PyBullet blocks world, not {type(world).__name__}")
+    controller = world.controller
+    if not isinstance(controller, PolicyController):
+        controller = PolicyController.load(policy)
+    return functools.partial(critic_costs, world, controller)
 
 
 def _blocks_goal(state: State) -> list[Atom]:
@@ -88,7 +120,7 @@ def _blocks_goal(state: State) -> list[Atom]:
         for high in blocks:
             if high != low and (high, low) not in on:
                 return [Atom("On", (high, low))]
-    raise ValueError("no stacking goal left to choose; give one with --goal")
+    raise InputError("no stacking goal left to choose; give one with --goal")
 
 
 DOMAINS: dict[str, DomainSpec] = {
@@ -115,6 +147,7 @@ DOMAINS: dict[str, DomainSpec] = {
         _blocks_goal,
         100,
         simulated=True,
+        costs=bullet_critic_costs,
     ),
 }
 
@@ -123,4 +156,54 @@ def domain(name: str) -> DomainSpec:
     try:
         return DOMAINS[name]
     except KeyError:
-        raise KeyError(f"unknown domain {name!r}; known: {', '.join(DOMAINS)}") from None
+        raise UnknownName(f"unknown domain {name!r}; known: {', '.join(DOMAINS)}") from None
+
+
+HELD_OUT_OFFSET = 10_000
+"""Held-out data of a run seeded ``s`` use seed ``s + HELD_OUT_OFFSET``."""
+
+
+def held_out_seed(seed: int) -> int:
+    """The seed of the held-out data for a run whose training data used ``seed``.
+
+    Far above every training seed the benchmarks use (0, 1, 2, ...), so held-out
+    trajectories never repeat training ones, and the same for every benchmark, so
+    their accuracies are measured on the same kind of data.
+    """
+    return seed + HELD_OUT_OFFSET
+
+
+ROOM_TRAJECTORIES = 50
+"""The paper's Room data: K = 50 random trajectories of at most 100 operators."""
+
+
+def room_dataset(seed: int = 0, trajectories: int = ROOM_TRAJECTORIES,
+                 max_steps: int = 100) -> Dataset:
+    """Random exploration of the default Room layout (the data every Room benchmark learns
+    from), seeded so that two benchmarks with the same seed learn from the same data."""
+    from ltl2pddl.data.collect import collect_dataset
+    from skills.room import RoomWorld
+
+    return collect_dataset(RoomWorld(), trajectories, max_steps, seed=seed)
+
+
+def room_model(seed: int = 0, trajectories: int = ROOM_TRAJECTORIES,
+               method: str = "lnn") -> LearnedModel:
+    """The Room rules learned from ``room_dataset(seed, trajectories)``; lifted, so they
+    hold on every Room layout and grid size."""
+    from learners import learn_model
+
+    return learn_model(room_dataset(seed, trajectories), method=method, seed=seed,
+                       progress=False)
+
+
+def symbolic_blocks_model(seed: int = 0, trajectories: int = 100, blocks: int = 4
+                          ) -> LearnedModel:
+    """The blocks rules learned without physics (K trajectories of 100 operators in the
+    symbolic world of ``blocks`` cubes); lifted, so they hold for any number of blocks."""
+    from learners import learn_model
+    from ltl2pddl.data.collect import collect_dataset
+    from skills.blocks import BlocksWorld
+
+    return learn_model(collect_dataset(BlocksWorld(blocks), trajectories, 100, seed=seed),
+                       seed=seed, progress=False)

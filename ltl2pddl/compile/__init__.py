@@ -1,1 +1,1 @@
-"""compile"""
+"""Instructions compiled into the domain: the product with the automaton, UP's PDDL3 route."""

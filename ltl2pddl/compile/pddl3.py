@@ -23,11 +23,12 @@ from typing import Any
 
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom, State, Universe
+from ltl2pddl.errors import InputError
 from ltl2pddl.io.pddl_writer import build_export
 from ltl2pddl.ltl.formula import Always, And, Eventually, Formula, Not, Prop
 
 
-class NotExpressible(ValueError):
+class NotExpressible(InputError):
     """The instruction lies outside what PDDL3 trajectory constraints express exactly."""
 
 
@@ -47,7 +48,7 @@ class Pddl3Problem:
 
 def monotone_predicates(model: LearnedModel) -> frozenset[str]:
     """Predicates that no rule deletes: once true, true for good."""
-    deleted = {a.predicate for r in model.operators for o in r.outcomes for a in o.effect.delete}
+    deleted = {a.predicate for r in model.rules for o in r.outcomes for a in o.effect.delete}
     return frozenset(p.name for p in model.signature.predicates) - deleted
 
 

@@ -42,6 +42,7 @@ from unified_planning.shortcuts import (
 
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import GroundAction, State, Universe
+from ltl2pddl.errors import InputError
 from ltl2pddl.io.pddl_writer import (
     ExportBuilder,
     ExportedProblem,
@@ -66,11 +67,6 @@ class ProductProblem:
     @property
     def problem(self) -> Any:
         return self.exported.problem
-
-    @property
-    def solvable_at_all(self) -> bool:
-        """False when the initial label already leads to a dead automaton state."""
-        return self.initial_automaton_state in self.live_states
 
 
 def compile_product(
@@ -157,7 +153,7 @@ def _add_action_costs(built: ExportBuilder, model: LearnedModel, universe: Unive
         for grounding in universe.groundings(op):
             value = costs(grounding)
             if not math.isfinite(value) or value < 0:
-                raise ValueError(f"cost of {grounding} must be finite and >= 0, got {value}")
+                raise InputError(f"cost of {grounding} must be finite and >= 0, got {value}")
             problem.set_initial_value(
                 fluent(*(built.objects[a] for a in grounding.args)), int(round(value)))
     metric: dict[Any, Any] = {}

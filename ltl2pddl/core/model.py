@@ -3,27 +3,31 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ltl2pddl.core.rules import LiftedOperator, StateIndex, successor_distribution
+from ltl2pddl.core.rules import Rule, StateIndex, successor_distribution
 from ltl2pddl.core.symbols import GroundAction, Signature, State, Transition, Universe
 from ltl2pddl.io.codec import (
-    operator_from_json,
-    operator_to_json,
+    rule_from_json,
+    rule_to_json,
     signature_from_json,
     signature_to_json,
 )
 from ltl2pddl.io.files import read_json, write_json
 
-MODEL_FORMAT = "ltl2pddl.core.model"
-MODEL_SCHEMA_VERSION = 1
+# The format tag names the kind of file, not the module that writes it: it stays when
+# code moves. Version 2 renamed the list of rules from "operators" to "rules"; version 1
+# files are still read.
+MODEL_FORMAT = "ltl2pddl.model"
+MODEL_SCHEMA_VERSION = 2
+_OLDER_SCHEMAS = (1,)
 
 
-def _specificity(op: LiftedOperator) -> tuple[int, int]:
-    return (-len(op.precondition), -op.support)
+def _specificity(rule: Rule) -> tuple[int, int]:
+    return (-len(rule.precondition), -rule.support)
 
 
 @dataclass(frozen=True)
@@ -36,21 +40,21 @@ class LearnedModel:
     """
 
     signature: Signature
-    operators: tuple[LiftedOperator, ...]
+    rules: tuple[Rule, ...]
     metadata: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
-    _by_operator: dict[str, tuple[LiftedOperator, ...]] = field(
+    _by_operator: dict[str, tuple[Rule, ...]] = field(
         init=False, repr=False, compare=False, hash=False
     )
 
     def __post_init__(self) -> None:
         # planners call predict() in their inner loop: sort each operator's rules once
-        groups: dict[str, list[LiftedOperator]] = {}
-        for rule in self.operators:
+        groups: dict[str, list[Rule]] = {}
+        for rule in self.rules:
             groups.setdefault(rule.operator, []).append(rule)
         ordered = {op: tuple(sorted(rules, key=_specificity)) for op, rules in groups.items()}
         object.__setattr__(self, "_by_operator", ordered)
 
-    def rules_for(self, operator: str) -> list[LiftedOperator]:
+    def rules_for(self, operator: str) -> list[Rule]:
         return list(self._by_operator.get(operator, ()))
 
     def distribution(
@@ -68,7 +72,7 @@ class LearnedModel:
         """
         index = StateIndex(state, universe)
         found: set[GroundAction] = set()
-        for rule in self.operators:
+        for rule in self.rules:
             for binding in rule.applicable_bindings(index):
                 args = tuple(binding[v] for v, _ in rule.parameters[: rule.arity])
                 found.add(GroundAction(rule.operator, args))
@@ -102,7 +106,7 @@ class LearnedModel:
     def to_json(self) -> dict[str, Any]:
         return {
             "signature": signature_to_json(self.signature),
-            "operators": [operator_to_json(o) for o in self.operators],
+            "rules": [rule_to_json(r) for r in self.rules],
             "metadata": self.metadata,
         }
 
@@ -114,13 +118,13 @@ class LearnedModel:
     def from_json(cls, data: dict[str, Any]) -> LearnedModel:
         return cls(
             signature=signature_from_json(data["signature"]),
-            operators=tuple(operator_from_json(o) for o in data["operators"]),
+            rules=tuple(rule_from_json(r) for r in data["rules"]),
             metadata=dict(data.get("metadata", {})),
         )
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> LearnedModel:
-        return cls.from_json(read_json(path, MODEL_FORMAT, MODEL_SCHEMA_VERSION))
-
-    def with_operators(self, operators: Sequence[LiftedOperator]) -> LearnedModel:
-        return LearnedModel(self.signature, tuple(operators), dict(self.metadata))
+        document = read_json(path, MODEL_FORMAT, MODEL_SCHEMA_VERSION, older=_OLDER_SCHEMAS)
+        if document["schema_version"] == 1 and "operators" in document:
+            document["rules"] = document.pop("operators")
+        return cls.from_json(document)

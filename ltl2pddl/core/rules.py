@@ -1,7 +1,8 @@
-"""Lifted operators: typed parameters, literal preconditions and probabilistic effects.
+"""Rules: typed parameters, literal preconditions and probabilistic effects.
 
-A learned rule is one ``LiftedOperator``. Its first ``arity`` parameters are the
-arguments of the ground action it explains; any further parameters are *effect
+A rule is one way an operator behaves (one effect cluster, one precondition); an
+operator (``OperatorSignature``) may have several. A rule's first ``arity`` parameters are
+the arguments of the ground action it explains; any further parameters are *effect
 variables* (objects the effect touches that the action does not name, such as the
 key colour ``C`` in ``FromTo(X,Y)``); they are bound by the precondition, exactly as
 PDDL binds extra action parameters.
@@ -11,7 +12,7 @@ from __future__ import annotations
 
 import itertools
 from collections import defaultdict
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 from ltl2pddl.core.symbols import Atom, GroundAction, State, Universe
@@ -45,11 +46,6 @@ class Literal:
     atom: LiftedAtom
     positive: bool = True
     exists: tuple[tuple[str, str], ...] = ()
-
-    @property
-    def free_variables(self) -> frozenset[str]:
-        bound = {v for v, _ in self.exists}
-        return frozenset(a for a in self.atom.args if a not in bound)
 
     def holds(self, index: StateIndex, binding: Binding) -> bool:
         if not self.exists:
@@ -124,8 +120,13 @@ class StateIndex:
 
 
 @dataclass(frozen=True)
-class LiftedOperator:
-    """One learned rule of an operator (one effect cluster, one conjunction)."""
+class Rule:
+    """One way an operator behaves: where ``precondition`` holds, one of ``outcomes`` happens.
+
+    ``operator`` names the operator (``OperatorSignature``) the rule belongs to; ``name``
+    is the rule's own (``FromTo_2``), which the PDDL export uses for its action, since
+    an operator learned as several rules is exported as several actions.
+    """
 
     name: str
     operator: str
@@ -138,10 +139,6 @@ class LiftedOperator:
     @property
     def effect_variables(self) -> tuple[tuple[str, str], ...]:
         return self.parameters[self.arity :]
-
-    @property
-    def most_likely(self) -> Outcome:
-        return max(self.outcomes, key=lambda o: o.probability)
 
     @property
     def no_change_probability(self) -> float:
@@ -223,7 +220,7 @@ def satisfying_bindings(
 
 
 def successor_distribution(
-    rules: Sequence[LiftedOperator], state: State, action: GroundAction, universe: Universe
+    rules: Sequence[Rule], state: State, action: GroundAction, universe: Universe
 ) -> list[tuple[State, float]]:
     """Φ(s' | s, a): the first matching rule decides (rules come most specific first).
 
@@ -242,7 +239,3 @@ def successor_distribution(
             dist[state] += rule.no_change_probability
         return sorted(dist.items(), key=lambda kv: -kv[1])
     return [(state, 1.0)]
-
-
-def lift_atoms(atoms: Iterable[Atom], names: Mapping[str, str]) -> frozenset[LiftedAtom]:
-    return frozenset(LiftedAtom(a.predicate, tuple(names[o] for o in a.args)) for a in atoms)

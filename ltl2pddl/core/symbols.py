@@ -9,6 +9,8 @@ from __future__ import annotations
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 
+from ltl2pddl.errors import UnknownName
+
 OBJECT_TYPE = "object"
 
 
@@ -47,10 +49,6 @@ class Atom:
 
 
 State = frozenset[Atom]
-
-
-def make_state(atoms: Iterable[Atom]) -> State:
-    return frozenset(atoms)
 
 
 def format_state(state: Iterable[Atom]) -> str:
@@ -148,13 +146,14 @@ class Signature:
             return self._pred_index[name]
         except KeyError:
             known = sorted(self._pred_index)
-            raise KeyError(f"unknown predicate {name!r}; known: {known}") from None
+            raise UnknownName(f"unknown predicate {name!r}; known: {known}") from None
 
     def operator(self, name: str) -> OperatorSignature:
         try:
             return self._op_index[name]
         except KeyError:
-            raise KeyError(f"unknown operator {name!r}; known: {sorted(self._op_index)}") from None
+            known = sorted(self._op_index)
+            raise UnknownName(f"unknown operator {name!r}; known: {known}") from None
 
     def has_predicate(self, name: str) -> bool:
         return name in self._pred_index
@@ -178,7 +177,7 @@ class Universe:
         try:
             return self._by_name[name]
         except KeyError:
-            raise KeyError(f"unknown object {name!r}") from None
+            raise UnknownName(f"unknown object {name!r}") from None
 
     def has(self, name: str) -> bool:
         return name in self._by_name

@@ -1,14 +1,18 @@
 """The interface between an environment and the symbolic layer.
 
 Learners collect data through it, and plans are executed through it, so the Room
-grid, PyBullet blocks and a PDDL simulator all look the same from above.
+grid, PyBullet blocks and a PDDL simulator all look the same from above. A world may
+hold a resource (a physics client, a simulator), so it is closed when done with:
+``with make_world() as world:`` or ``world.close()``; ``WorldBase`` supplies the
+context-manager half.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Protocol, runtime_checkable
+from types import TracebackType
+from typing import Any, Protocol, Self, runtime_checkable
 
 from ltl2pddl.core.symbols import GroundAction, State, Universe
 
@@ -59,6 +63,45 @@ class SymbolicWorld(Protocol):
     def execute(self, action: GroundAction) -> ExecutionResult:
         """Run the skill for ``action``; restore the world if it fails."""
         ...
+
+    def close(self) -> None:
+        """Release what the world holds (a physics client, a simulator).
+
+        Closing twice is harmless; using the world after closing it is not supported.
+        """
+        ...
+
+    def __enter__(self) -> Self: ...
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None: ...
+
+
+class WorldBase:
+    """The context-manager half of ``SymbolicWorld``, written once for every world.
+
+    ``with World() as world:`` calls ``close()`` on the way out, also when the block
+    raises. This ``close`` has nothing to release; worlds holding something (a physics
+    client, a simulator) override it, idempotently as the protocol asks.
+    """
+
+    def close(self) -> None:
+        """Nothing to release by default."""
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
+    ) -> None:
+        self.close()
 
 
 @runtime_checkable

@@ -1,1 +1,1 @@
-"""data"""
+"""Transitions collected from a world, and the datasets that hold them."""

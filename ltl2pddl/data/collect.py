@@ -18,6 +18,7 @@ from tqdm.auto import tqdm
 from ltl2pddl.core.symbols import GroundAction, Transition, Universe
 from ltl2pddl.core.world import SymbolicWorld
 from ltl2pddl.data.dataset import Dataset
+from ltl2pddl.errors import InputError
 
 
 def collect_dataset(
@@ -54,9 +55,9 @@ def collect_dataset(
 
 def _check_arguments(trajectories: int, max_steps: int, local_probability: float) -> None:
     if trajectories < 1 or max_steps < 1:
-        raise ValueError("trajectories and max_steps must be at least 1")
+        raise InputError("trajectories and max_steps must be at least 1")
     if not 0.0 <= local_probability <= 1.0:
-        raise ValueError(f"local_probability must lie in [0, 1], got {local_probability}")
+        raise InputError(f"local_probability must lie in [0, 1], got {local_probability}")
 
 
 def _walk(world: SymbolicWorld, rng: random.Random, draw_anywhere: Callable[[], GroundAction],
@@ -130,7 +131,7 @@ def collect_parallel(
     """
     _check_arguments(trajectories, max_steps, local_probability)
     if workers < 1:
-        raise ValueError(f"workers must be at least 1, got {workers}")
+        raise InputError(f"workers must be at least 1, got {workers}")
     runs: dict[int, tuple[tuple[Transition, ...], int]] = {}
     bar = tqdm(total=trajectories, desc=description, disable=not progress, unit="traj")
     if workers == 1:
@@ -167,5 +168,5 @@ def _anywhere_sampler(world: SymbolicWorld, rng: random.Random) -> Callable[[], 
         return lambda: sample(rng)
     everywhere = world.all_actions()
     if not everywhere:
-        raise ValueError("the world offers no actions to explore")
+        raise InputError("the world offers no actions to explore")
     return lambda: everywhere[rng.randrange(len(everywhere))]

@@ -7,7 +7,7 @@ successor as a diff, which keeps a 5000-step Room dataset to a few megabytes.
 from __future__ import annotations
 
 import os
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,7 +21,8 @@ from ltl2pddl.io.codec import (
 )
 from ltl2pddl.io.files import FileFormatError, read_json, write_json
 
-DATASET_FORMAT = "ltl2pddl.data.dataset"
+# names the kind of file, not the module that writes it, so it stays when code moves
+DATASET_FORMAT = "ltl2pddl.dataset"
 DATASET_SCHEMA_VERSION = 1
 
 
@@ -106,9 +107,3 @@ class Dataset:
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Dataset:
         return cls.from_json(read_json(path, DATASET_FORMAT, DATASET_SCHEMA_VERSION))
-
-    @classmethod
-    def from_transitions(
-        cls, universe: Universe, transitions: Sequence[Transition], **metadata: Any
-    ) -> Dataset:
-        return cls(universe, (tuple(transitions),), dict(metadata))

@@ -13,10 +13,11 @@ from dataclasses import dataclass
 
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import GroundAction, State, Universe
+from ltl2pddl.errors import EngineError
 from ltl2pddl.ltl.liveness import AutomatonLike, live_states
 
 
-class SearchLimitReached(RuntimeError):
+class SearchLimitReached(EngineError):
     """The reachable product is larger than the state limit."""
 
 
@@ -24,10 +25,6 @@ class SearchLimitReached(RuntimeError):
 class SearchResult:
     plan: tuple[GroundAction, ...] | None
     expanded: int
-
-    @property
-    def solvable(self) -> bool:
-        return self.plan is not None
 
 
 def successors(

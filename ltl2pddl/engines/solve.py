@@ -1,7 +1,8 @@
 """Classical planners through unified-planning, with every plan validated before use.
 
-Engines are chosen by our names, which map to UP engine names and to the pip
-package that provides them, so a missing engine is reported with what to install.
+Engines are chosen by our names (``registry.ENGINES``), which map to UP engine names and
+to the pip package that provides them, so a missing engine is reported with what to
+install. Each call runs in its own process under hard limits; see ``solve``.
 """
 
 from __future__ import annotations
@@ -19,34 +20,32 @@ import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-ENGINES: dict[str, tuple[str, str]] = {
-    # our name: (UP engine name, pip package)
-    "fast-downward": ("fast-downward", "up-fast-downward"),
-    "fast-downward-opt": ("fast-downward-opt", "up-fast-downward"),
-    "symk-opt": ("symk-opt", "up-symk"),
-    "enhsp": ("enhsp", "up-enhsp"),
-    "pyperplan": ("pyperplan", "up-pyperplan"),
-    "ltl2pddl-vi": ("ltl2pddl-vi", "ltl2pddl"),
-}
+from ltl2pddl.engines.registry import PlannerNotAvailable, require
+from ltl2pddl.engines.status import PlanStatus
+from ltl2pddl.errors import EngineError
 
+if TYPE_CHECKING:
+    from unified_planning.io import PDDLWriter
+    from unified_planning.model import Problem
+    from unified_planning.plans import Plan, SequentialPlan
 
-class PlannerNotAvailable(RuntimeError):
-    """The engine is unknown, or its package is not installed."""
+__all__ = ["InvalidPlan", "PlanResult", "PlanStatus", "PlannerNotAvailable", "quiet_up",
+           "solve", "validate_plan"]
 
 
-class InvalidPlan(RuntimeError):
+class InvalidPlan(EngineError):
     """An engine returned a plan that the validator rejects."""
 
 
 @dataclass(frozen=True)
 class PlanResult:
-    """The outcome of one planner call; ``plan`` is validated when ``status == 'solved'``."""
+    """The outcome of one planner call; ``plan`` is validated when ``status`` is SOLVED."""
 
     engine: str
-    status: str  # solved | unsolvable | timeout | error
-    plan: Any = None
+    status: PlanStatus
+    plan: SequentialPlan | None = None
     seconds: float = 0.0
     message: str = ""
     log: str = field(default="", repr=False)
@@ -55,7 +54,7 @@ class PlanResult:
 
     @property
     def solved(self) -> bool:
-        return self.status == "solved"
+        return self.status is PlanStatus.SOLVED
 
 
 def quiet_up() -> None:
@@ -65,25 +64,7 @@ def quiet_up() -> None:
     get_environment().credits_stream = None
 
 
-def up_engine_name(planner: str) -> str:
-    if planner not in ENGINES:
-        raise PlannerNotAvailable(
-            f"unknown planner {planner!r}; choose one of {', '.join(ENGINES)}"
-        )
-    up_name, package = ENGINES[planner]
-    from unified_planning.shortcuts import get_environment
-
-    from ltl2pddl.engines.vi.engine import register
-
-    register()
-    if up_name not in get_environment().factory.engines:
-        raise PlannerNotAvailable(
-            f"planner {planner!r} is not installed; install it with `pip install {package}`"
-        )
-    return up_name
-
-
-def validate_plan(problem: Any, plan: Any) -> tuple[bool, str]:
+def validate_plan(problem: Problem, plan: Plan) -> tuple[bool, str]:
     """UP's sequential plan validator on ``problem``."""
     from unified_planning.engines import ValidationResultStatus
     from unified_planning.shortcuts import PlanValidator
@@ -99,7 +80,7 @@ def validate_plan(problem: Any, plan: Any) -> tuple[bool, str]:
 
 
 def solve(
-    problem: Any,
+    problem: Problem,
     planner: str = "fast-downward",
     timeout: float = 60.0,
     memory_mb: int | None = None,
@@ -112,53 +93,70 @@ def solve(
     the validator rejects raises InvalidPlan: a wrong answer is worse than none.
     """
     from unified_planning.io import PDDLWriter
-    from unified_planning.plans import ActionInstance, SequentialPlan
 
     quiet_up()
-    up_name = up_engine_name(planner)
+    spec = require(planner)
     writer = PDDLWriter(problem)
     request = {
         "domain": writer.get_domain(),
         "problem": writer.get_problem(),
-        "engine": up_name,
+        "engine": spec.up_name,
         "timeout": timeout,
+        "compilations": list(spec.forced_compilations),
     }
     started = time.perf_counter()
-    reply = _run_worker(request, timeout + WORKER_GRACE_SECONDS, memory_mb,
-                        java=planner in JAVA_ENGINES)
+    reply = _run_worker(request, timeout + WORKER_GRACE_SECONDS, memory_mb, java=spec.java)
     seconds = time.perf_counter() - started
-    status = reply["status"]
+    status = PlanStatus(reply["status"]) if reply.get("status") in _WORDS else PlanStatus.ERROR
     log = reply.get("log", "")
-    if status == "solved":
-        instances = []
-        for name, args in reply["plan"]:
-            action = writer.get_item_named(name)
-            objects = [writer.get_item_named(a) for a in args]
-            instances.append(ActionInstance(action, objects))
-        plan = SequentialPlan(instances)
+    if status is PlanStatus.SOLVED:
+        plan = _plan_from_reply(writer, reply["plan"])
         ok, reason = validate_plan(problem, plan)
         if not ok:
             raise InvalidPlan(f"{planner} returned a plan the validator rejects: {reason}")
-        return PlanResult(planner, "solved", plan, seconds, log=log,
+        return PlanResult(planner, status, plan, seconds, log=log,
                           optimal=bool(reply.get("optimal")), peak_mb=reply.get("peak_mb"))
-    messages = {
-        "unsolvable": "no plan exists",
-        "timeout": f"no plan within {timeout:g} s",
-        "memout": f"out of memory ({memory_mb} MB)" if memory_mb else "state or memory limit",
-    }
-    message = messages.get(status, f"engine status {reply.get('engine_status', status)}")
-    last = log.strip().splitlines()[-1][:300] if log.strip() else ""
-    if status == "memout" and "state_limit" in last:
-        message = last  # the engine's own limit, not the process's memory
-    elif status in ("error", "memout") and last:
-        message += f": {last}"
+    status, message = _failure(status, reply, timeout, memory_mb)
     return PlanResult(planner, status, None, seconds, message, log, peak_mb=reply.get("peak_mb"))
 
 
+_WORDS = frozenset(s.value for s in PlanStatus)
+
+
+def _plan_from_reply(writer: PDDLWriter, steps: list[list[Any]]) -> SequentialPlan:
+    """The worker's plan, in the PDDL names of the text it was given, as UP objects of the
+    caller's problem."""
+    from unified_planning.plans import ActionInstance, SequentialPlan
+
+    instances = []
+    for name, args in steps:
+        action = writer.get_item_named(name)
+        objects = [writer.get_item_named(a) for a in args]
+        instances.append(ActionInstance(action, objects))
+    return SequentialPlan(instances)
+
+
+def _failure(status: PlanStatus, reply: dict[str, Any], timeout: float,
+             memory_mb: int | None) -> tuple[PlanStatus, str]:
+    """What a user should read when there is no plan. An engine's own state limit (MEMOUT
+    in UP, which has no other word for it) is told apart from running out of memory."""
+    log = reply.get("log", "")
+    last = log.strip().splitlines()[-1][:300] if log.strip() else ""
+    if status is PlanStatus.MEMOUT and "state_limit" in last:
+        return PlanStatus.TOO_LARGE, last
+    messages = {
+        PlanStatus.UNSOLVABLE: "no plan exists",
+        PlanStatus.TIMEOUT: f"no plan within {timeout:g} s",
+        PlanStatus.MEMOUT: f"out of memory ({memory_mb} MB)" if memory_mb
+        else "out of memory",
+    }
+    message = messages.get(status, f"engine status {reply.get('engine_status', status)}")
+    if status in (PlanStatus.ERROR, PlanStatus.MEMOUT) and last:
+        message += f": {last}"
+    return status, message
+
+
 WORKER_GRACE_SECONDS = 15.0
-
-
-JAVA_ENGINES = frozenset({"enhsp"})
 
 
 def _run_worker(
@@ -216,7 +214,8 @@ def _run_in(
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
         proc.communicate()
-        return {"status": "timeout", "plan": [], "log": "killed at the process-level timeout"}
+        return {"status": PlanStatus.TIMEOUT.value, "plan": [],
+                "log": "killed at the process-level timeout"}
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)  # children the engine left behind
@@ -224,5 +223,5 @@ def _run_in(
         return json.loads(out)
     except json.JSONDecodeError:
         tail = (err or out or "").strip().splitlines()[-1:] or ["no output"]
-        status = "memout" if "MemoryError" in (err or "") else "error"
-        return {"status": status, "plan": [], "log": f"engine process died: {tail[0]}"}
+        status = PlanStatus.MEMOUT if "MemoryError" in (err or "") else PlanStatus.ERROR
+        return {"status": status.value, "plan": [], "log": f"engine process died: {tail[0]}"}

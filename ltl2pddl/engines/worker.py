@@ -7,7 +7,8 @@ are JSON on stdin/stdout; the plan comes back in the PDDL names of the input.
 
 Engines that cannot read a feature get UP's compilers first. The quantifier
 remover runs alone (chained with others in one call it fails on existential
-conditions in UP 1.3), and optimal Fast Downward always gets it: FD turns negated
+conditions in UP 1.3), and optimal Fast Downward always gets it (the request's
+``compilations``, from ``registry.EngineSpec.forced_compilations``): FD turns negated
 existential preconditions into axioms, which its admissible heuristics refuse.
 """
 
@@ -16,11 +17,11 @@ from __future__ import annotations
 import json
 import sys
 import warnings
+from collections.abc import Sequence
 from typing import Any
 
-FORCED_COMPILATIONS: dict[str, tuple[str, ...]] = {
-    "fast-downward-opt": ("QUANTIFIERS_REMOVING",),
-}
+from ltl2pddl.engines.status import PlanStatus
+
 FALLBACK_COMPILATIONS = (
     "QUANTIFIERS_REMOVING",
     "DISJUNCTIVE_CONDITIONS_REMOVING",
@@ -28,13 +29,14 @@ FALLBACK_COMPILATIONS = (
 )
 
 
-def _compile(problem: Any, engine_name: str) -> tuple[Any, list[Any]]:
+def _compile(problem: Any, engine_name: str, forced: Sequence[str] = ()
+             ) -> tuple[Any, list[Any]]:
     from unified_planning.engines import CompilationKind
     from unified_planning.shortcuts import Compiler, OneshotPlanner
 
     with OneshotPlanner(name=engine_name) as probe:
         supported = probe.supports(problem.kind) or _only_integral_costs_missing(problem, probe)
-    wanted = list(FORCED_COMPILATIONS.get(engine_name, ()))
+    wanted = list(forced)
     if not supported:
         wanted += [k for k in FALLBACK_COMPILATIONS if k not in wanted]
     results = []
@@ -79,20 +81,13 @@ def run(request: dict[str, Any]) -> dict[str, Any]:
     warnings.simplefilter("ignore")
     problem = PDDLReader().parse_problem_string(request["domain"], request["problem"])
     engine_name = request["engine"]
-    compiled, compilations = _compile(problem, engine_name)
+    compiled, compilations = _compile(problem, engine_name, request.get("compilations", ()))
     with OneshotPlanner(name=engine_name) as engine:
         result = engine.solve(compiled, timeout=request.get("timeout"))
     log = "\n".join(str(m.message) for m in (result.log_messages or []))[-20000:]
-    status = {
-        Status.SOLVED_SATISFICING: "solved",
-        Status.SOLVED_OPTIMALLY: "solved",
-        Status.UNSOLVABLE_PROVEN: "unsolvable",
-        Status.UNSOLVABLE_INCOMPLETELY: "unsolvable",
-        Status.TIMEOUT: "timeout",
-        Status.MEMOUT: "memout",
-    }.get(result.status, "error")
+    status = PlanStatus.from_up(result.status)
     steps: list[list[Any]] = []
-    if status == "solved":
+    if status is PlanStatus.SOLVED:
         plan = result.plan
         for compilation in reversed(compilations):
             plan = plan.replace_action_instances(compilation.map_back_action_instance)
@@ -100,7 +95,7 @@ def run(request: dict[str, Any]) -> dict[str, Any]:
             args = [p.object().name for p in instance.actual_parameters]
             steps.append([instance.action.name, args])
     return {
-        "status": status,
+        "status": status.value,
         "peak_mb": peak_memory_mb(),
         "engine_status": result.status.name,
         "optimal": result.status == Status.SOLVED_OPTIMALLY,
@@ -124,7 +119,8 @@ def main() -> int:
     try:
         reply = run(request)
     except Exception as exc:  # noqa: BLE001 - reported to the parent, which raises
-        reply = {"status": "error", "plan": [], "log": f"{type(exc).__name__}: {exc}"}
+        reply = {"status": PlanStatus.ERROR.value, "plan": [],
+                 "log": f"{type(exc).__name__}: {exc}"}
     json.dump(reply, sys.stdout)
     return 0
 

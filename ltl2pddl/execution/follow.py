@@ -21,9 +21,7 @@ from ltl2pddl.compile.product import compile_product
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import GroundAction, State
 from ltl2pddl.core.world import SymbolicWorld
-from ltl2pddl.engines.solve import InvalidPlan, solve
-from ltl2pddl.execution.replay import replay
-from ltl2pddl.io.plans import plan_to_ground_actions
+from ltl2pddl.execution.plan import plan_task
 from ltl2pddl.ltl.liveness import AutomatonLike, live_states
 from ltl2pddl.ltl.samplers import Task
 
@@ -116,18 +114,11 @@ def follow(
             return result(False, f"gave up after {max_replans} replans")
         product = compile_product(model, universe, state, automaton, start=q,
                                   costs=costs() if costs is not None else None)
-        try:
-            answer = solve(product.problem, planner, timeout=timeout)
-        except InvalidPlan as exc:  # the engine's plan failed UP's PlanValidator
-            return result(False, str(exc))
+        answer = plan_task(model, product, planner, timeout=timeout)
         planning += answer.seconds
-        if not answer.solved:
-            return result(False, f"{planner}: {answer.status} ({answer.message})")
-        plan = tuple(plan_to_ground_actions(product.exported, answer.plan))
-        check = replay(model, universe, state, automaton, plan, start=q)
-        if not check.accepted:  # never executed: a plan is handed on only once checked
-            return result(False, f"{planner} returned a plan that does not replay through "
-                                 f"the model and automaton: {check.failure}")
+        if not answer.solved:  # never executed: a plan is handed on only once checked
+            return result(False, answer.failure)
+        plan = answer.actions
         plans.append(plan)
         if watch.planned is not None:
             watch.planned(plan, answer.seconds, len(plans) - 1)

@@ -1,1 +1,1 @@
-"""io"""
+"""What is read and written: versioned JSON, atoms, PDDL domains and problems, plans."""

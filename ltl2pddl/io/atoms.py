@@ -7,11 +7,12 @@ import re
 from collections.abc import Iterable
 
 from ltl2pddl.core.symbols import Atom, Universe
+from ltl2pddl.errors import InputError
 
 _ATOM = re.compile(r"\s*([A-Za-z_][\w-]*)\s*(?:\(\s*([^()]*?)\s*\))?\s*$")
 
 
-class AtomError(ValueError):
+class AtomError(InputError):
     """A user-written atom names an unknown predicate or object, or has the wrong arity."""
 
 

@@ -1,10 +1,10 @@
-"""JSON encodings of signatures, operators and states, shared by model and dataset files."""
+"""JSON encodings of signatures, rules and objects, shared by model and dataset files."""
 
 from __future__ import annotations
 
 from typing import Any
 
-from ltl2pddl.core.rules import Effect, LiftedAtom, LiftedOperator, Literal, Outcome
+from ltl2pddl.core.rules import Effect, LiftedAtom, Literal, Outcome, Rule
 from ltl2pddl.core.symbols import Object, OperatorSignature, Predicate, Signature
 from ltl2pddl.io.files import FileFormatError
 
@@ -48,19 +48,19 @@ def _atom_from_json(data: list[Any]) -> LiftedAtom:
     return LiftedAtom(data[0], tuple(data[1]))
 
 
-def operator_to_json(op: LiftedOperator) -> dict[str, Any]:
+def rule_to_json(rule: Rule) -> dict[str, Any]:
     return {
-        "name": op.name,
-        "operator": op.operator,
-        "parameters": [list(p) for p in op.parameters],
-        "arity": op.arity,
+        "name": rule.name,
+        "operator": rule.operator,
+        "parameters": [list(p) for p in rule.parameters],
+        "arity": rule.arity,
         "precondition": [
             {
                 "atom": _atom_to_json(lit.atom),
                 "positive": lit.positive,
                 "exists": [list(e) for e in lit.exists],
             }
-            for lit in op.precondition
+            for lit in rule.precondition
         ],
         "outcomes": [
             {
@@ -68,15 +68,15 @@ def operator_to_json(op: LiftedOperator) -> dict[str, Any]:
                 "delete": sorted(_atom_to_json(a) for a in o.effect.delete),
                 "probability": o.probability,
             }
-            for o in op.outcomes
+            for o in rule.outcomes
         ],
-        "support": op.support,
+        "support": rule.support,
     }
 
 
-def operator_from_json(data: dict[str, Any]) -> LiftedOperator:
+def rule_from_json(data: dict[str, Any]) -> Rule:
     try:
-        return LiftedOperator(
+        return Rule(
             name=data["name"],
             operator=data["operator"],
             parameters=tuple((v, t) for v, t in data["parameters"]),
@@ -102,4 +102,4 @@ def operator_from_json(data: dict[str, Any]) -> LiftedOperator:
             support=int(data.get("support", 0)),
         )
     except (KeyError, TypeError, ValueError, IndexError) as exc:
-        raise FileFormatError(f"malformed operator entry: {exc!r}") from None
+        raise FileFormatError(f"malformed rule entry: {exc!r}") from None

@@ -10,16 +10,45 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+from collections.abc import Collection
 from pathlib import Path
 from typing import Any
 
+from ltl2pddl.errors import InputError, Ltl2pddlError
 
-class FileFormatError(ValueError):
+
+class FileFormatError(InputError):
     """A file is not ours, is corrupt, or was written by another schema version."""
 
 
-class RefusingToOverwrite(FileExistsError):
+class RefusingToOverwrite(Ltl2pddlError, FileExistsError):
     """A user's file would be replaced without ``overwrite=True`` (``--force``)."""
+
+
+class UnreadableFile(Ltl2pddlError, OSError):
+    """An input file cannot be read (a directory, no permission); the message names the
+    file, so a user with several inputs knows which one to fix."""
+
+
+class NoSuchFile(UnreadableFile, FileNotFoundError):
+    """An input file does not exist; still a ``FileNotFoundError`` for callers that ask."""
+
+
+def read_text(path: str | os.PathLike[str]) -> str:
+    """The UTF-8 text of a user's input file, or an error that names the file."""
+    source = Path(path)
+    try:
+        return source.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise NoSuchFile(f"{source}: no such file") from None
+    except IsADirectoryError:
+        raise UnreadableFile(f"{source} is a directory, not a file") from None
+    except UnicodeDecodeError as exc:
+        raise FileFormatError(
+            f"{source} is not UTF-8 text ({exc.reason} at byte {exc.start})"
+        ) from None
+    except OSError as exc:
+        raise UnreadableFile(f"{source}: cannot read it ({exc.strerror or exc})") from None
 
 
 def atomic_write_text(path: str | os.PathLike[str], text: str, *, overwrite: bool = False) -> Path:
@@ -67,13 +96,17 @@ def write_json(
     return atomic_write_text(path, json.dumps(document, indent=1) + "\n", overwrite=overwrite)
 
 
-def read_json(path: str | os.PathLike[str], fmt: str, version: int) -> dict[str, Any]:
-    """Read one of our files, checking its format tag and schema version."""
+def read_json(
+    path: str | os.PathLike[str], fmt: str, version: int, *, older: Collection[int] = ()
+) -> dict[str, Any]:
+    """Read one of our files, checking its format tag and schema version.
+
+    ``older`` lists earlier schema versions the caller still converts, so that files
+    written before a format change keep loading; the document keeps its
+    ``schema_version`` for the caller to tell them apart.
+    """
     source = Path(path)
-    try:
-        text = source.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise FileNotFoundError(f"{source}: no such file") from None
+    text = read_text(source)
     try:
         document = json.loads(text)
     except json.JSONDecodeError as exc:
@@ -85,7 +118,7 @@ def read_json(path: str | os.PathLike[str], fmt: str, version: int) -> dict[str,
         found = document.get("format") if isinstance(document, dict) else type(document).__name__
         raise FileFormatError(f"{source} is not a {fmt} file (format tag: {found!r})")
     found_version = document.get("schema_version")
-    if found_version != version:
+    if found_version != version and found_version not in older:
         raise FileFormatError(
             f"{source} has schema version {found_version!r}, but this ltl2pddl reads version "
             f"{version}; re-create it with this version (e.g. `ltl2pddl learn ...`)"

@@ -1,10 +1,10 @@
-"""unified-planning problems seen as our symbolic core, and as a world to explore.
+"""unified-planning problems read as our symbolic core: vocabulary, states and true rules.
 
-A PDDL domain read by unified-planning (UP) gives three things the project needs
-without any learning: its vocabulary (``Signature``/``Universe``), its *true* rules as
-``LiftedOperator``s (a ground-truth ``LearnedModel`` to test export and successor
-semantics against), and a ``SymbolicWorld`` driven by UP's own simulator, so that
-learners can be fed traces of a domain nobody on the project wrote.
+A PDDL domain read by unified-planning (UP) gives what the project needs without any
+learning: its vocabulary (``Signature``/``Universe``) and its *true* rules (a
+ground-truth ``LearnedModel`` to test export and successor semantics against).
+``skills.pddl.world.UPWorld`` builds on them a ``SymbolicWorld`` driven by UP's own
+simulator, so that learners can be fed traces of a domain nobody on the project wrote.
 
 Names are kept exactly as UP reports them (PDDL names, lower case, ``?`` dropped
 from parameters), so a ground action read back from a plan can be matched against
@@ -22,7 +22,6 @@ from __future__ import annotations
 import os
 import re
 from collections.abc import Iterator
-from pathlib import Path
 from typing import Any
 
 from unified_planning.io import PDDLReader
@@ -30,7 +29,7 @@ from unified_planning.model import FNode, InstantaneousAction, Problem
 from unified_planning.model.fluent import get_all_fluent_exp
 
 from ltl2pddl.core.model import LearnedModel
-from ltl2pddl.core.rules import Effect, LiftedAtom, LiftedOperator, Literal, Outcome
+from ltl2pddl.core.rules import Effect, LiftedAtom, Literal, Outcome, Rule
 from ltl2pddl.core.symbols import (
     OBJECT_TYPE,
     Atom,
@@ -41,6 +40,8 @@ from ltl2pddl.core.symbols import (
     State,
     Universe,
 )
+from ltl2pddl.errors import InputError
+from ltl2pddl.io.files import read_text
 
 __all__ = [
     "UnsupportedPDDLFeature",
@@ -56,7 +57,7 @@ __all__ = [
 ]
 
 
-class UnsupportedPDDLFeature(ValueError):
+class UnsupportedPDDLFeature(InputError):
     """The UP problem uses something our operators cannot represent."""
 
 
@@ -84,7 +85,7 @@ def _block_end(text: str, start: int) -> int:
             if depth == 0:
                 return i
         i += 1
-    raise ValueError("unbalanced parentheses in the :predicates block")
+    raise InputError("unbalanced parentheses in the :predicates block")
 
 
 def _dedupe_predicate_variables(domain_text: str) -> str:
@@ -132,8 +133,8 @@ def read_pddl_problem(
     Use this rather than ``PDDLReader().parse_problem`` for IPC files: logistics00
     does not load otherwise (see ``_dedupe_predicate_variables``).
     """
-    domain_text = Path(domain_path).read_text(encoding="utf-8")
-    problem_text = Path(problem_path).read_text(encoding="utf-8")
+    domain_text = read_text(domain_path)
+    problem_text = read_text(problem_path)
     return PDDLReader().parse_problem_string(
         _dedupe_predicate_variables(domain_text), problem_text
     )
@@ -417,7 +418,7 @@ def _action_effects(action: Any) -> Effect:
 
 
 def model_from_up(problem: Problem) -> LearnedModel:
-    """The domain's true rules: one deterministic ``LiftedOperator`` per action.
+    """The domain's true rules: one deterministic ``Rule`` per action.
 
     PDDL keeps an atom that is both added and deleted (add wins); so does
     ``Effect.apply`` (delete then add), so both lists are kept as written.
@@ -427,7 +428,7 @@ def model_from_up(problem: Problem) -> LearnedModel:
     for action in problem.actions:
         params = tuple((p.name, _type_name(p.type)) for p in action.parameters)
         rules.append(
-            LiftedOperator(
+            Rule(
                 name=action.name,
                 operator=action.name,
                 parameters=params,
@@ -439,11 +440,3 @@ def model_from_up(problem: Problem) -> LearnedModel:
     return LearnedModel(
         signature, tuple(rules), {"source": "unified_planning", "problem": problem.name}
     )
-
-
-# ------------------------------------------------------------------------ world
-
-
-# -------------------------------------------------------------------- datasets
-
-

@@ -46,8 +46,9 @@ from unified_planning.shortcuts import (
 )
 
 from ltl2pddl.core.model import LearnedModel
-from ltl2pddl.core.rules import LiftedAtom, LiftedOperator, Outcome
+from ltl2pddl.core.rules import LiftedAtom, Outcome, Rule
 from ltl2pddl.core.symbols import OBJECT_TYPE, Atom, Signature, State, Universe
+from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
 
 __all__ = [
@@ -84,7 +85,7 @@ class ExportedProblem:
     pddl_actions: Mapping[str, str]
     pddl_objects: Mapping[str, str]
     up_objects: Mapping[str, str]
-    rules: Mapping[str, LiftedOperator] = field(repr=False)
+    rules: Mapping[str, Rule] = field(repr=False)
     universe: Universe = field(repr=False)
     bookkeeping: frozenset[str] = frozenset()
     """UP names of actions that are not domain actions (automaton updates); plans
@@ -132,7 +133,7 @@ class _Names:
 def _types_in_use(model: LearnedModel, universe: Universe) -> set[str]:
     used = {t for p in model.signature.predicates for t in p.types}
     used |= {o.type for o in universe.objects}
-    for rule in model.operators:
+    for rule in model.rules:
         used |= {t for _, t in rule.parameters}
         used |= {t for lit in rule.precondition for _, t in lit.exists}
     return used
@@ -146,7 +147,7 @@ def _up_types(
     custom = [t for t in signature.types if t != OBJECT_TYPE]
     for t in used:
         if t != OBJECT_TYPE and t not in parents:
-            raise ValueError(f"type {t!r} is used but not declared in signature {signature.name!r}")
+            raise InputError(f"type {t!r} is used but not declared in signature {signature.name!r}")
     types: dict[str, Any] = {}
     if not custom:
         types[OBJECT_TYPE] = UserType(names.take(OBJECT_TYPE))
@@ -172,11 +173,11 @@ def _up_types(
             pending.remove(t)
             progressed = True
         if not progressed:
-            raise ValueError(f"type hierarchy of {signature.name!r} is cyclic or broken: {pending}")
+            raise InputError(f"type hierarchy of {signature.name!r} is cyclic or broken: {pending}")
     return types, False
 
 
-def chosen_outcome(rule: LiftedOperator) -> Outcome | None:
+def chosen_outcome(rule: Rule) -> Outcome | None:
     effectful = [o for o in rule.outcomes if not o.effect.is_empty()]
     if not effectful:
         return None
@@ -213,7 +214,7 @@ class ExportBuilder:
     fluents: dict[str, Any]
     objects: dict[str, Any]
     actions: dict[str, ExportedAction]
-    rules: dict[str, LiftedOperator]
+    rules: dict[str, Rule]
     pending_notes: list[tuple[str, str]]
     universe: Universe
     bookkeeping: set[str] = field(default_factory=set)
@@ -256,12 +257,12 @@ def build_export(
         objects[obj.name] = up_obj
 
     known_operators = {op.name for op in signature.operators}
-    strays = sorted({r.operator for r in model.operators} - known_operators)
+    strays = sorted({r.operator for r in model.rules} - known_operators)
     if strays:
-        raise ValueError(f"rules for operators not in the signature: {strays}")
+        raise InputError(f"rules for operators not in the signature: {strays}")
 
     actions: dict[str, ExportedAction] = {}
-    rules: dict[str, LiftedOperator] = {}
+    rules: dict[str, Rule] = {}
     pending_notes: list[tuple[str, str]] = []  # (UP action name or "", text)
     for op in signature.operators:
         if not model.rules_for(op.name):
@@ -339,23 +340,23 @@ def declared_type(type_name: str, types: Mapping[str, Any]) -> str:
         return type_name
     if list(types) == [OBJECT_TYPE]:
         return OBJECT_TYPE
-    raise ValueError(f"type {type_name!r} has no UP counterpart")
+    raise InputError(f"type {type_name!r} has no UP counterpart")
 
 
 def _ground(atom: Atom, fluents: Mapping[str, Any], objects: Mapping[str, Any], where: str) -> Any:
     if atom.predicate not in fluents:
-        raise ValueError(f"{where}: {atom} uses unknown predicate {atom.predicate!r}")
+        raise InputError(f"{where}: {atom} uses unknown predicate {atom.predicate!r}")
     missing = [a for a in atom.args if a not in objects]
     if missing:
-        raise ValueError(f"{where}: {atom} names unknown objects {missing}")
+        raise InputError(f"{where}: {atom} names unknown objects {missing}")
     try:
         return fluents[atom.predicate](*(objects[a] for a in atom.args))
     except UPTypeError as exc:
-        raise ValueError(f"{where}: {atom} is ill-typed: {exc}") from None
+        raise InputError(f"{where}: {atom} is ill-typed: {exc}") from None
 
 
 def _action(
-    rule: LiftedOperator,
+    rule: Rule,
     outcome: Outcome,
     names: _Names,
     types: Mapping[str, Any],
@@ -363,25 +364,25 @@ def _action(
 ) -> Any:
     var_names = [v for v, _ in rule.parameters]
     if len(set(var_names)) != len(var_names):
-        raise ValueError(f"rule {rule.name!r} repeats a parameter name: {var_names}")
+        raise InputError(f"rule {rule.name!r} repeats a parameter name: {var_names}")
     params = OrderedDict((v, types[declared_type(t, types)]) for v, t in rule.parameters)
     action = InstantaneousAction(names.take(_pddl_safe(rule.name), fold_case=True), params)
     scope = {v: action.parameter(v) for v in var_names}
 
     def atom_exp(atom: LiftedAtom, local: Mapping[str, Any]) -> Any:
         if atom.predicate not in fluents:
-            raise ValueError(f"rule {rule.name!r}: unknown predicate {atom.predicate!r}")
+            raise InputError(f"rule {rule.name!r}: unknown predicate {atom.predicate!r}")
         try:
             args = [local[v] if v in local else scope[v] for v in atom.args]
         except KeyError as exc:
-            raise ValueError(
+            raise InputError(
                 f"rule {rule.name!r}: variable {exc.args[0]!r} in {atom} is neither a parameter "
                 f"nor quantified"
             ) from None
         try:
             return fluents[atom.predicate](*args)
         except UPTypeError as exc:
-            raise ValueError(f"rule {rule.name!r}: {atom} is ill-typed for UP: {exc}") from None
+            raise InputError(f"rule {rule.name!r}: {atom} is ill-typed for UP: {exc}") from None
 
     taken = set(var_names)
     for literal in rule.precondition:
@@ -439,7 +440,7 @@ def write_pddl(
     """
     domain, problem = Path(domain_path), Path(problem_path)
     if domain.resolve() == problem.resolve():
-        raise ValueError(f"domain and problem must be different files, got {domain} twice")
+        raise InputError(f"domain and problem must be different files, got {domain} twice")
     if not overwrite:
         for target in (domain, problem):
             if target.exists():

@@ -14,6 +14,7 @@ from ltl2pddl.core.symbols import (
     GroundAction,
     State,
 )
+from ltl2pddl.errors import InputError, UnknownName
 from ltl2pddl.io.pddl_writer import ExportedProblem, chosen_outcome
 
 
@@ -39,13 +40,13 @@ def _ground_action(
     up_actions = {a: a for a in exported.actions}
     key = _lookup(up_actions, exported.pddl_actions, action, pddl_only)
     if key is None:
-        raise KeyError(f"plan action {action!r} is not an exported action")
+        raise UnknownName(f"plan action {action!r} is not an exported action")
     info = exported.actions[key]
     ours = []
     for arg in args:
         obj = _lookup(exported.up_objects, exported.pddl_objects, arg, pddl_only)
         if obj is None:
-            raise KeyError(f"plan object {arg!r} is not an exported object")
+            raise UnknownName(f"plan object {arg!r} is not an exported object")
         ours.append(obj)
     return GroundAction(info.operator, tuple(ours[: info.arity]))
 
@@ -78,7 +79,7 @@ def plan_from_pddl_text(exported: ExportedProblem, text: str) -> list[GroundActi
             continue
         match = _PLAN_STEP.match(body)
         if match is None:
-            raise ValueError(f"plan line {number} is not an action: {line!r}")
+            raise InputError(f"plan line {number} is not an action: {line!r}")
         action, args = match.group(1), match.group(2).split()
         if exported.pddl_actions.get(action.lower()) in exported.bookkeeping:
             continue
@@ -116,7 +117,7 @@ def ground_actions_to_up_plan(
             state = outcome.effect.apply(state, binding)
             break
         else:
-            raise ValueError(f"step {step}: {ground} is not applicable in the exported model")
+            raise InputError(f"step {step}: {ground} is not applicable in the exported model")
     return SequentialPlan(instances)
 
 
@@ -127,7 +128,9 @@ def up_plan_from_ground_actions(
     instances = []
     for ground in actions:
         if not problem.has_action(ground.operator):
-            raise KeyError(f"{ground}: problem {problem.name!r} has no action {ground.operator!r}")
+            raise UnknownName(
+                f"{ground}: problem {problem.name!r} has no action {ground.operator!r}"
+            )
         action = problem.action(ground.operator)
         objects = [problem.object(name) for name in ground.args]
         instances.append(ActionInstance(action, objects))

@@ -35,6 +35,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from ltl2pddl.core.symbols import Atom, Universe
+from ltl2pddl.errors import EngineError, InputError
 from ltl2pddl.ltl.formula import (
     Formula,
     NotCoSafeError,
@@ -76,7 +77,7 @@ def letters(atoms: Iterable[Atom]) -> list[Label]:
     """Every label over ``atoms`` (all subsets): the alphabet of an exact product search."""
     pool = sorted(set(atoms))
     if len(pool) > MAX_LETTER_ATOMS:
-        raise ValueError(
+        raise InputError(
             f"{len(pool)} atoms give 2^{len(pool)} letters; exact product search is limited "
             f"to {MAX_LETTER_ATOMS} atoms"
         )
@@ -104,29 +105,26 @@ class Automaton:
     def __post_init__(self) -> None:
         known = set(self.states)
         if self.initial not in known:
-            raise ValueError(f"initial state {self.initial} is not among the states")
+            raise InputError(f"initial state {self.initial} is not among the states")
         if not self.accepting <= known:
-            raise ValueError(f"accepting states {sorted(self.accepting - known)} are unknown")
+            raise InputError(f"accepting states {sorted(self.accepting - known)} are unknown")
         out: dict[int, list[tuple[Guard, int]]] = {q: [] for q in self.states}
         for src, guard, dst in self.edges:
             if src not in known or dst not in known:
-                raise ValueError(f"edge {src} -> {dst} mentions an unknown state")
+                raise InputError(f"edge {src} -> {dst} mentions an unknown state")
             out[src].append((guard, dst))
         if self.semantics == "cosafe":
             leaks = [
                 (s, d) for s, _, d in self.edges if s in self.accepting and d not in self.accepting
             ]
             if leaks:
-                raise ValueError(f"co-safe accepting states must be absorbing; edges {leaks}")
+                raise InputError(f"co-safe accepting states must be absorbing; edges {leaks}")
         object.__setattr__(self, "_out", {q: tuple(es) for q, es in out.items()})
 
     @property
     def atoms(self) -> frozenset[Atom]:
         """The atoms the guards mention (the formula may mention more, e.g. in ``a | !a``)."""
         return frozenset(a for _, g, _ in self.edges for c in g for a, _ in c)
-
-    def outgoing(self, state: int) -> tuple[tuple[Guard, int], ...]:
-        return self._out[state]
 
     def step(self, state: int, label: Label) -> int:
         """The successor on ``label``; exactly one edge matches, or the automaton is broken."""
@@ -151,42 +149,10 @@ class Automaton:
     def accepts(self, labels: Sequence[Label]) -> bool:
         """Does the trace whose states have these labels, in order, satisfy the formula?"""
         if not labels:
-            raise ValueError(
+            raise InputError(
                 "a trace has at least one state: pass the label of the initial state first"
             )
         return self.run(labels)[-1] in self.accepting
-
-    @property
-    def dead_states(self) -> frozenset[int]:
-        """States from which no accepting state can be reached: the task has failed there."""
-        reverse: dict[int, set[int]] = {q: set() for q in self.states}
-        for src, _, dst in self.edges:
-            reverse[dst].add(src)
-        alive, queue = set(self.accepting), deque(self.accepting)
-        while queue:
-            for src in reverse[queue.popleft()]:
-                if src not in alive:
-                    alive.add(src)
-                    queue.append(src)
-        return frozenset(set(self.states) - alive)
-
-    def to_dot(self) -> str:
-        """Graphviz text; accepting states are double circles."""
-        lines = [
-            "digraph automaton {",
-            "  rankdir=LR;",
-            '  start [shape=point, label=""];',
-        ]
-        if self.formula:
-            lines.append(f'  label="{_dot_escape(self.formula)} ({self.semantics})";')
-        for q in self.states:
-            shape = "doublecircle" if q in self.accepting else "circle"
-            lines.append(f"  {q} [shape={shape}];")
-        lines.append(f"  start -> {self.initial};")
-        for src, guard, dst in self.edges:
-            lines.append(f'  {src} -> {dst} [label="{_dot_escape(format_guard(guard))}"];')
-        lines.append("}")
-        return "\n".join(lines) + "\n"
 
     def __str__(self) -> str:
         head = f"automaton ({self.semantics})"
@@ -199,10 +165,6 @@ class Automaton:
         for src, guard, dst in self.edges:
             lines.append(f"  {src} -[{format_guard(guard)}]-> {dst}")
         return "\n".join(lines)
-
-
-def _dot_escape(text: str) -> str:
-    return text.replace("\\", "\\\\").replace('"', '\\"')
 
 
 def counterexample(
@@ -266,9 +228,9 @@ def ltl_to_automaton(
     else:
         aut = spot.to_finite(spot.translate(spot.from_ltlf(text), "BA", "deterministic", "sbacc"))
     if not spot.is_deterministic(aut):
-        raise RuntimeError(f"Spot gave a nondeterministic automaton for {text!r}")
+        raise EngineError(f"Spot gave a nondeterministic automaton for {text!r}")
     if not (aut.acc().is_buchi() and aut.prop_state_acc().is_true()):
-        raise RuntimeError(f"Spot gave acceptance {aut.acc()} for {text!r}; expected Büchi")
+        raise EngineError(f"Spot gave acceptance {aut.acc()} for {text!r}; expected Büchi")
     graph = _SpotGraph(aut, names)
     if semantics == "cosafe":
         accepting = _universal_states(graph.out, graph.marked)
@@ -313,7 +275,7 @@ class _SpotGraph:
             covered = buddy.bddfalse
             for guard in self.out[q].values():
                 if (covered & guard) != buddy.bddfalse:
-                    raise RuntimeError(f"state {q} of Spot's automaton is not deterministic")
+                    raise EngineError(f"state {q} of Spot's automaton is not deterministic")
                 covered = covered | guard
             if covered != buddy.bddtrue:
                 if sink is None:
@@ -405,7 +367,7 @@ class _SpotGraph:
             cube = isop.next()
         guard = tuple(sorted(cubes))
         if self._bdd(guard) != bdd:
-            raise RuntimeError("DNF conversion of a Spot edge label is not exact")
+            raise EngineError("DNF conversion of a Spot edge label is not exact")
         return guard
 
     def _bdd(self, guard: Guard) -> Any:

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
 from ltl2pddl.core.symbols import Atom, Universe
+from ltl2pddl.errors import InputError, UnknownName
 from ltl2pddl.io.atoms import AtomError, nearest, parse_atom
 
 Semantics = Literal["cosafe", "ltlf"]
@@ -43,7 +44,7 @@ def check_semantics(semantics: str) -> Semantics:
         return "cosafe"
     if semantics == "ltlf":
         return "ltlf"
-    raise ValueError(
+    raise UnknownName(
         f"unknown semantics {semantics!r}{nearest(semantics, SEMANTICS)}; "
         f"use one of: {', '.join(SEMANTICS)}"
     )
@@ -53,7 +54,7 @@ def check_semantics(semantics: str) -> Semantics:
 # Errors
 
 
-class FormulaError(ValueError):
+class FormulaError(InputError):
     """Anything wrong with a user's formula; catch this one to report all of them alike."""
 
 
@@ -231,7 +232,7 @@ class _NAry(Formula):
 
     def __post_init__(self) -> None:
         if len(self.operands) < 2:
-            raise ValueError(f"{type(self).__name__} needs at least two operands; use conj/disj")
+            raise InputError(f"{type(self).__name__} needs at least two operands; use conj/disj")
 
     @property
     def children(self) -> tuple[Formula, ...]:

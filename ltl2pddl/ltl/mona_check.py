@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Any
 
 from ltl2pddl.core.symbols import Atom
+from ltl2pddl.errors import EngineError
 from ltl2pddl.ltl.automaton import Automaton, Conjunction, Label, counterexample, ltl_to_automaton
 from ltl2pddl.ltl.formula import (
     Always,
@@ -62,7 +63,7 @@ INSTALL_MONA = "apt-get install -y mona"
 INSTALL_LTLF2DFA = "pip install ltlf2dfa"
 
 
-class MonaUnavailable(RuntimeError):
+class MonaUnavailable(EngineError):
     """MONA or ltlf2dfa is missing; the message says how to install it."""
 
 
@@ -109,7 +110,7 @@ def parse_mona_output(text: str) -> MonaDfa:
     def field(name: str) -> str:
         match = re.search(rf"^{name}:[ \t]*(.*)$", text, re.MULTILINE)
         if match is None:
-            raise ValueError(f"MONA output has no {name!r} line:\n{text}")
+            raise EngineError(f"MONA output has no {name!r} line:\n{text}")
         return match.group(1)
 
     variables = tuple(field("DFA for formula with free variables").split())
@@ -121,10 +122,10 @@ def parse_mona_output(text: str) -> MonaDfa:
         if match:
             bits = match.group(2)
             if len(bits) != len(variables):
-                raise ValueError(f"guard {bits!r} does not fit variables {variables}")
+                raise EngineError(f"guard {bits!r} does not fit variables {variables}")
             transitions.append((int(match.group(1)), bits, int(match.group(3))))
     if not transitions:
-        raise ValueError(f"MONA output has no transitions:\n{text}")
+        raise EngineError(f"MONA output has no transitions:\n{text}")
     return MonaDfa(variables, initial, accepting, tuple(transitions))
 
 
@@ -193,7 +194,7 @@ def run_mona(program: str, timeout: float = 60.0) -> str:
             check=False,
         )
     if done.returncode != 0 or "Transitions:" not in done.stdout:
-        raise RuntimeError(f"MONA failed ({done.returncode}):\n{done.stdout}\n{done.stderr}")
+        raise EngineError(f"MONA failed ({done.returncode}):\n{done.stdout}\n{done.stderr}")
     return done.stdout
 
 
@@ -211,10 +212,10 @@ def mona_automaton(formula: Formula) -> Automaton:
     atom_of = {name.upper(): atom for name, atom in formula.propositions().items()}
     unknown = [v for v in dfa.variables if v not in atom_of]
     if unknown:
-        raise ValueError(f"MONA reports variables {unknown} that the formula does not have")
+        raise EngineError(f"MONA reports variables {unknown} that the formula does not have")
     starts = {dst for bits, dst in dfa.successors(dfa.initial)}
     if len(starts) != 1:
-        raise ValueError(f"MONA's state {dfa.initial} does not ignore its letter: {starts}")
+        raise EngineError(f"MONA's state {dfa.initial} does not ignore its letter: {starts}")
     start = starts.pop()
     number = {start: 0}
     order = [start]

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 from ltl2pddl.core.symbols import Atom
+from ltl2pddl.errors import EngineError, InputError, UnknownName
 from ltl2pddl.ltl.formula import (
     FALSE,
     TRUE,
@@ -67,11 +68,11 @@ def _pick(rng: random.Random, atoms: Sequence[Atom], k: int) -> list[Atom]:
     """``k`` subgoals: distinct when there are enough atoms, else never the same twice in a
     row (``F(a & F a)`` is just ``F a``)."""
     if not atoms:
-        raise ValueError("need at least one subgoal atom")
+        raise InputError("need at least one subgoal atom")
     if k <= len(atoms):
         return rng.sample(list(atoms), k)
     if len(atoms) == 1:
-        raise ValueError(f"cannot sample {k} successive distinct subgoals from one atom")
+        raise InputError(f"cannot sample {k} successive distinct subgoals from one atom")
     out = [rng.choice(atoms)]
     while len(out) < k:
         out.append(rng.choice([a for a in atoms if a != out[-1]]))
@@ -81,7 +82,7 @@ def _pick(rng: random.Random, atoms: Sequence[Atom], k: int) -> list[Atom]:
 def sequence(atoms: Sequence[Atom]) -> Formula:
     """``F(a & F(b & F c))``: the subgoals in this order."""
     if not atoms:
-        raise ValueError("a sequence needs at least one subgoal")
+        raise InputError("a sequence needs at least one subgoal")
     formula: Formula = Eventually(Prop(atoms[-1]))
     for atom in reversed(atoms[:-1]):
         formula = Eventually(And((Prop(atom), formula)))
@@ -131,7 +132,7 @@ def sample_recursive(
         return phi(depth)
 
     if not atoms:
-        raise ValueError("need at least one subgoal atom")
+        raise InputError("need at least one subgoal atom")
     formula = rec(depth)
     return Task("recursive", formula, str(formula))
 
@@ -146,7 +147,7 @@ def sample_tasks(
         "recursive": sample_recursive,
     }
     if family not in samplers:
-        raise ValueError(f"unknown task family {family!r}; use one of: {', '.join(FAMILIES)}")
+        raise UnknownName(f"unknown task family {family!r}; use one of: {', '.join(FAMILIES)}")
     rng = random.Random(seed)
     return [samplers[family](atoms, rng) for _ in range(n)]
 
@@ -201,7 +202,7 @@ def random_formulas(
     while len(found) < n:
         tries += 1
         if tries > max_tries * n:
-            raise RuntimeError(f"only {len(found)} distinct formulas after {tries} tries")
+            raise EngineError(f"only {len(found)} distinct formulas after {tries} tries")
         formula = random_formula(rng, atoms, rng.randint(*sizes))
         if formula in found or (semantics == "cosafe" and not is_cosafe(formula)):
             continue

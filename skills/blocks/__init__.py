@@ -1,4 +1,9 @@
-"""Block stacking: the symbolic world now; the PyBullet world and its skills later."""
+"""Block stacking: the symbolic ``BlocksWorld`` and the PyBullet ``BulletBlocksWorld``.
+
+The PyBullet side (``pybullet_world``, with the Panda in ``arm``, its learned reaching
+skill in ``reach``, the controllers and critic costs) is loaded only when
+``BulletBlocksWorld`` is first asked for.
+"""
 
 from typing import TYPE_CHECKING, Any
 

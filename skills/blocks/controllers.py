@@ -19,6 +19,10 @@ from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
+from ltl2pddl.errors import UnknownName
+from skills.blocks.arm import Arm
+from skills.blocks.reach import THRESHOLD, load_reach_policy, reach
+
 if TYPE_CHECKING:
     from stable_baselines3 import SAC
 
@@ -26,19 +30,9 @@ CONTROLLERS = ("learned", "ik")
 """Names accepted by ``make_controller`` (and the command line's ``--controller``)."""
 
 
-class Arm(Protocol):
-    """What a controller may do with the world's Panda."""
-
-    def ee_position(self) -> np.ndarray: ...
-
-    def ik(self, target: tuple[float, float, float] | np.ndarray) -> list[float]: ...
-
-    def command_arm(self, q: list[float]) -> None: ...
-
-    def simulate(self, steps: int) -> None: ...
-
-
 class Controller(Protocol):
+    """How the hand gets from one skill target to the next (``make_controller`` names them)."""
+
     name: str
 
     def move_to(self, arm: Arm, target: tuple[float, float, float], fine: bool = False) -> bool:
@@ -89,8 +83,6 @@ class PolicyController:
 
     def __init__(self, policy: SAC, leg: float = 0.05, via_tolerance: float = 0.02,
                  max_actions: int = 40) -> None:
-        from skills.blocks.reach import THRESHOLD
-
         self.policy = policy
         self.leg = leg
         self.via_tolerance = via_tolerance
@@ -103,14 +95,10 @@ class PolicyController:
         gains nothing from more, and parallel collection runs one world per core."""
         import torch
 
-        from skills.blocks.reach import load_reach_policy
-
         torch.set_num_threads(1)
         return cls(load_reach_policy(path))
 
     def move_to(self, arm: Arm, target: tuple[float, float, float], fine: bool = False) -> bool:
-        from skills.blocks.reach import reach
-
         start = arm.ee_position()
         goal = np.asarray(target, dtype=np.float32)
         legs = max(1, math.ceil(float(np.linalg.norm(goal - start)) / self.leg))
@@ -152,4 +140,4 @@ def make_controller(name: str, policy_path: Path | str | None = None) -> Control
         return IKController()
     if name == "learned":
         return PolicyController.load(policy_path)
-    raise ValueError(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")
+    raise UnknownName(f"unknown controller {name!r}; choose one of {', '.join(CONTROLLERS)}")

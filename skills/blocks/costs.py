@@ -18,6 +18,7 @@ from collections.abc import Callable
 import numpy as np
 
 from ltl2pddl.core.symbols import GroundAction
+from ltl2pddl.errors import UnknownName
 from skills.blocks.controllers import PolicyController
 from skills.blocks.pybullet_world import BLOCK, BulletBlocksWorld
 from skills.blocks.reach import SUBSTEPS
@@ -78,6 +79,6 @@ def critic_costs(world: BulletBlocksWorld, controller: PolicyController
         try:
             return priced[action]
         except KeyError:
-            raise KeyError(f"no cost for {action}: not a grounding of this world") from None
+            raise UnknownName(f"no cost for {action}: not a grounding of this world") from None
 
     return cost

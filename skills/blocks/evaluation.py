@@ -16,6 +16,7 @@ from dataclasses import dataclass
 from tqdm.auto import tqdm
 
 from ltl2pddl.core.symbols import GroundAction
+from ltl2pddl.errors import EngineError, UnknownName
 from skills.blocks.pybullet_world import BulletBlocksWorld
 
 OPERATORS = ("Pick", "Place", "PutOnTable")
@@ -53,7 +54,7 @@ def skill_trials(world: BulletBlocksWorld, operator: str, trials: int = 100, see
                  progress: bool = False) -> SkillReport:
     """Run ``trials`` executions of ``operator`` from random applicable states."""
     if operator not in OPERATORS:
-        raise ValueError(f"unknown blocks operator {operator!r}; one of {', '.join(OPERATORS)}")
+        raise UnknownName(f"unknown blocks operator {operator!r}; one of {', '.join(OPERATORS)}")
     rng = random.Random(seed)
     successes = 0
     steps = 0
@@ -64,9 +65,9 @@ def skill_trials(world: BulletBlocksWorld, operator: str, trials: int = 100, see
     while done < trials:
         attempts += 1
         if attempts > 5 * trials + 10:
-            raise RuntimeError(f"{operator} trials: the {world.controller.name} controller "
-                               f"could not even pick a block to set up {attempts - 1} starts; "
-                               "is the policy trained?")
+            raise EngineError(f"{operator} trials: the {world.controller.name} controller "
+                              f"could not even pick a block to set up {attempts - 1} starts; "
+                              "is the policy trained?")
         if not _prepare(world, operator, rng):
             continue
         action = _draw(world, operator, rng)

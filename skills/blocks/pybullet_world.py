@@ -27,7 +27,18 @@ import pybullet as p
 import pybullet_data
 
 from ltl2pddl.core.symbols import Atom, GroundAction, Object, State, Universe
-from ltl2pddl.core.world import ExecutionResult
+from ltl2pddl.core.world import ExecutionResult, WorldBase
+from ltl2pddl.errors import InputError, UnknownName
+from skills.blocks.arm import (
+    ARM_JOINTS,
+    EE_LINK,
+    FINGERS,
+    HOME,
+    arm_ik,
+    command_arm,
+    ee_position,
+    load_panda,
+)
 from skills.blocks.controllers import Controller, make_controller
 from skills.blocks.symbolic_world import block_names, blocks_signature, blocks_successor
 
@@ -44,16 +55,6 @@ RGBA = {
     "cyan": (0.0, 0.85, 0.9, 1.0),
     "pink": (1.0, 0.5, 0.75, 1.0),
 }
-
-EE_LINK = 11
-ARM_JOINTS = tuple(range(7))
-FINGERS = (9, 10)
-HOME = (0.0, -0.3, 0.0, -2.2, 0.0, 2.0, -math.pi / 4)
-DOWN = p.getQuaternionFromEuler((math.pi, 0.0, math.pi / 2))
-"""Gripper pointing down, yawed so the 21 cm long hand lies along x (radially) and
-only its 7 cm width faces the neighbouring towers at the closer y spacing."""
-LOWER = (-2.9671, -1.8326, -2.9671, -3.1416, -2.9671, -0.0873, -2.9671)
-UPPER = (2.9671, 1.8326, 2.9671, 0.0, 2.9671, 3.8223, 2.9671)
 
 XY_TOL = 0.4 * BLOCK
 """How far a block may sit off-centre on another and still count as On (labelling)."""
@@ -72,25 +73,6 @@ TABLE_SPOTS: tuple[tuple[float, float], ...] = tuple(
 the hand's length and the y spacing its width, so a grasp never brushes a tower."""
 
 
-def arm_ik(client: int, robot: int, target: tuple[float, float, float] | np.ndarray
-           ) -> list[float]:
-    """Arm joints putting the hand at ``target`` pointing down (``DOWN``), near ``HOME``."""
-    q = p.calculateInverseKinematics(
-        robot, EE_LINK, [float(v) for v in target], DOWN, lowerLimits=list(LOWER),
-        upperLimits=list(UPPER), jointRanges=[u - lo for lo, u in zip(LOWER, UPPER,
-                                                                      strict=True)],
-        restPoses=list(HOME), maxNumIterations=60, residualThreshold=1e-4,
-        physicsClientId=client)
-    return list(q[:7])
-
-
-def ee_position(client: int, robot: int) -> np.ndarray:
-    """The hand's grasp point (between the fingertips), from forward kinematics."""
-    state = p.getLinkState(robot, EE_LINK, computeForwardKinematics=True,
-                           physicsClientId=client)
-    return np.asarray(state[4], dtype=np.float32)
-
-
 @dataclass(frozen=True)
 class _Grasp:
     """A scripted grasp: the fixed constraint holding ``block`` to the hand."""
@@ -101,7 +83,7 @@ class _Grasp:
     parent_orn: tuple[float, float, float, float]
 
 
-class BulletBlocksWorld:
+class BulletBlocksWorld(WorldBase):
     """A ``SymbolicWorld`` of ``n`` physical cubes on a table in front of a Panda.
 
     ``reset(seed)`` draws towers with the same random procedure as
@@ -115,11 +97,11 @@ class BulletBlocksWorld:
                  controller: str | Controller = "ik",
                  policy_path: Path | str | None = None, disturbance: float = 0.0) -> None:
         if not 2 <= n <= len(RGBA):
-            raise ValueError(f"the PyBullet blocks world has 2..{len(RGBA)} cubes, got {n}")
+            raise InputError(f"the PyBullet blocks world has 2..{len(RGBA)} cubes, got {n}")
         if n > len(TABLE_SPOTS):
-            raise ValueError("more blocks than table spots")
+            raise InputError("more blocks than table spots")
         if not 0.0 <= disturbance <= 1.0:
-            raise ValueError(f"disturbance is a probability in [0, 1], got {disturbance}")
+            raise InputError(f"disturbance is a probability in [0, 1], got {disturbance}")
         self.n = n
         self.controller: Controller = (make_controller(controller, policy_path)
                                        if isinstance(controller, str) else controller)
@@ -129,12 +111,12 @@ class BulletBlocksWorld:
         self._universe = Universe(blocks_signature(), tuple(Object(b, "block")
                                                               for b in self.names))
         self.client = p.connect(p.GUI if gui else p.DIRECT)
+        self._closed = False
         self._p = {"physicsClientId": self.client}
         p.setAdditionalSearchPath(pybullet_data.getDataPath(), **self._p)
         p.setGravity(0, 0, -9.81, **self._p)
         self.plane = p.loadURDF("plane.urdf", **self._p)
-        self.robot = p.loadURDF("franka_panda/panda.urdf", (0, 0, 0), useFixedBase=True,
-                                **self._p)
+        self.robot = load_panda(self.client)
         for finger in FINGERS:
             p.changeDynamics(self.robot, finger, lateralFriction=1.5, **self._p)
         half = BLOCK / 2
@@ -166,8 +148,13 @@ class BulletBlocksWorld:
         return self._universe
 
     def close(self) -> None:
-        """Disconnect this world's physics client (others are untouched)."""
-        if p.isConnected(self.client):
+        """Disconnect this world's physics client (others are untouched); idempotent.
+
+        The world is unusable afterwards. A flag, not ``p.isConnected``, decides: PyBullet
+        reuses client ids, so a second ``close`` could otherwise disconnect a newer world.
+        """
+        if not self._closed:
+            self._closed = True
             p.disconnect(self.client)
 
     def reset(self, seed: int | None = None) -> State:
@@ -251,7 +238,7 @@ class BulletBlocksWorld:
         precondition that fails in the labels costs nothing since the arm never moves.
         """
         if action.operator not in ("Pick", "Place", "PutOnTable"):
-            raise KeyError(f"unknown blocks operator {action.operator!r}")
+            raise UnknownName(f"unknown blocks operator {action.operator!r}")
         self.stats["executed"] += 1
         before = self.labels()
         expected = self._expected(before, action)
@@ -403,9 +390,7 @@ class BulletBlocksWorld:
         return arm_ik(self.client, self.robot, target)
 
     def command_arm(self, q: tuple[float, ...] | list[float]) -> None:
-        p.setJointMotorControlArray(self.robot, list(ARM_JOINTS), p.POSITION_CONTROL,
-                                    targetPositions=list(q)[:7], forces=[240.0] * 7,
-                                    **self._p)
+        command_arm(self.client, self.robot, q)
 
     def simulate(self, steps: int) -> None:
         """Advance physics; every ``FRAME_EVERY`` steps hand a frame to ``recorder``."""

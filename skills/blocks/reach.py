@@ -6,9 +6,10 @@ goal-conditioned ``Dict`` observation so SB3's ``HerReplayBuffer`` can relabel g
 which is what makes a sparse 5 mm reward learnable in a few thousand episodes.
 
 Actions are Cartesian end-effector displacements executed through the same IK (gripper
-pointing down) and position control as the scripted world, so a policy trained here
-drives a ``BulletBlocksWorld`` arm unchanged (see ``reach``). Observations contain only
-the end-effector position for the same reason: it is all both simulators share.
+pointing down) and position control as the scripted world (both from ``skills.blocks.arm``),
+so a policy trained here drives a ``BulletBlocksWorld`` arm unchanged (see ``reach``).
+Observations contain only the end-effector position for the same reason: it is all both
+simulators share.
 
 Imports of torch and stable-baselines3 are deferred to the functions that need them, so
 loading the env (e.g. for tests or ``check_env``) stays cheap.
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import os
 import time
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -28,9 +30,18 @@ import pybullet as p
 import pybullet_data
 from gymnasium import spaces
 
-from ltl2pddl.io.files import RefusingToOverwrite
-from skills.blocks.controllers import Arm
-from skills.blocks.pybullet_world import ARM_JOINTS, FINGERS, HOME, arm_ik, ee_position
+from ltl2pddl.errors import InputError
+from ltl2pddl.io.files import FileFormatError, NoSuchFile, RefusingToOverwrite
+from skills.blocks.arm import (
+    ARM_JOINTS,
+    FINGERS,
+    HOME,
+    Arm,
+    arm_ik,
+    command_arm,
+    ee_position,
+    load_panda,
+)
 
 if TYPE_CHECKING:
     from stable_baselines3 import SAC
@@ -105,11 +116,11 @@ class PandaReachEnv(gym.Env[dict[str, Any], np.ndarray]):
         self.max_steps = max_steps
         self.threshold = threshold
         self.client = p.connect(p.DIRECT)
+        self._closed = False
         p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=self.client)
         p.setGravity(0, 0, -9.81, physicsClientId=self.client)
         p.loadURDF("plane.urdf", physicsClientId=self.client)
-        self.robot = p.loadURDF("franka_panda/panda.urdf", (0, 0, 0), useFixedBase=True,
-                                physicsClientId=self.client)
+        self.robot = load_panda(self.client)
         box = spaces.Box(-2.0, 2.0, shape=(3,), dtype=np.float32)
         self.observation_space = spaces.Dict(
             {"observation": box, "achieved_goal": box, "desired_goal": box})
@@ -160,9 +171,7 @@ class PandaReachEnv(gym.Env[dict[str, Any], np.ndarray]):
         return arm_ik(self.client, self.robot, target)
 
     def command_arm(self, q: list[float]) -> None:
-        p.setJointMotorControlArray(self.robot, list(ARM_JOINTS), p.POSITION_CONTROL,
-                                    targetPositions=q, forces=[240.0] * 7,
-                                    physicsClientId=self.client)
+        command_arm(self.client, self.robot, q)
 
     def simulate(self, steps: int) -> None:
         for _ in range(steps):
@@ -181,8 +190,13 @@ class PandaReachEnv(gym.Env[dict[str, Any], np.ndarray]):
         return -(d >= self.threshold).astype(np.float32)
 
     def close(self) -> None:
-        """Disconnect this env's own physics client (other clients are untouched)."""
-        if p.isConnected(self.client):
+        """Disconnect this env's own physics client (other clients are untouched); idempotent.
+
+        A flag, not ``p.isConnected``, decides: PyBullet reuses client ids, so a second
+        ``close`` could otherwise disconnect a newer simulator.
+        """
+        if not self._closed:
+            self._closed = True
             p.disconnect(self.client)
 
 
@@ -223,7 +237,7 @@ def train_reach_policy(steps: int = 40_000, seed: int = 0, path: Path | str = DE
 
     target = Path(path)
     if target.suffix != ".zip":
-        raise ValueError(f"SB3 policies are .zip files, got {target}")
+        raise InputError(f"SB3 policies are .zip files, got {target}")
     if target.exists() and not overwrite:
         raise RefusingToOverwrite(f"{target} already exists; pass --force to replace it")
     torch.set_num_threads(threads)
@@ -277,9 +291,16 @@ def load_reach_policy(path: Path | str | None = None) -> SAC:
     buffer, so SB3's ``custom_objects`` swaps in a one-slot plain buffer; opening a
     second simulator just to satisfy the loader would be wasteful.
     """
+    source = Path(DEFAULT_POLICY if path is None else path)
+    if not source.is_file() and Path(f"{source}.zip").is_file():
+        source = Path(f"{source}.zip")  # as SB3 itself would
+    if not source.is_file():
+        raise NoSuchFile(f"{source}: no such policy file; train one with `ltl2pddl train-skill`")
+    if not zipfile.is_zipfile(source):
+        raise FileFormatError(f"{source} is not an SB3 policy (.zip) file")
     from stable_baselines3 import SAC
 
-    return SAC.load(DEFAULT_POLICY if path is None else path, device="cpu",
+    return SAC.load(source, device="cpu",
                     custom_objects={"replay_buffer_class": None, "replay_buffer_kwargs": {},
                                     "buffer_size": 1})
 

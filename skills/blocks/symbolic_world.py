@@ -23,7 +23,8 @@ from ltl2pddl.core.symbols import (
     State,
     Universe,
 )
-from ltl2pddl.core.world import ExecutionResult
+from ltl2pddl.core.world import ExecutionResult, WorldBase
+from ltl2pddl.errors import InputError, UnknownName
 
 if TYPE_CHECKING:
     from ltl2pddl.core.model import LearnedModel
@@ -83,7 +84,7 @@ def blocks_successor(state: State, action: GroundAction) -> State | None:
         out = set(state) - {Atom("Holding", (x,))}
         out |= {Atom("OnTable", (x,)), Atom("TopEmpty", (x,)), Atom("GripperEmpty")}
         return frozenset(out)
-    raise KeyError(f"unknown blocks operator {name!r}")
+    raise UnknownName(f"unknown blocks operator {name!r}")
 
 
 def reachable_states(n: int) -> list[State]:
@@ -119,14 +120,17 @@ def block_names(n: int) -> tuple[str, ...]:
 
 
 @dataclass
-class BlocksWorld:
-    """A SymbolicWorld of ``n`` blocks; ``reset(seed)`` draws random towers."""
+class BlocksWorld(WorldBase):
+    """A SymbolicWorld of ``n`` blocks; ``reset(seed)`` draws random towers.
+
+    Pure Python state, so ``close`` (from ``WorldBase``) has nothing to release.
+    """
 
     n: int = 4
 
     def __post_init__(self) -> None:
         if not 2 <= self.n <= 50:
-            raise ValueError(f"blocks world needs 2..50 blocks, got {self.n}")
+            raise InputError(f"blocks world needs 2..50 blocks, got {self.n}")
         self.names = block_names(self.n)
         self._universe = Universe(blocks_signature(), tuple(Object(b, "block")
                                                               for b in self.names))
@@ -199,7 +203,7 @@ class BlocksWorld:
             self.towers.append([x])
             self.held = None
             return True
-        raise KeyError(f"unknown blocks operator {name!r}")
+        raise UnknownName(f"unknown blocks operator {name!r}")
 
 
 def disagreements(model: LearnedModel, n: int = 4) -> tuple[int, list[tuple[State, GroundAction]]]:

@@ -18,9 +18,10 @@ from ltl2pddl.core.symbols import (
     State,
     Universe,
 )
-from ltl2pddl.core.world import ExecutionResult
+from ltl2pddl.core.world import ExecutionResult, WorldBase
 from ltl2pddl.data.collect import collect_dataset
 from ltl2pddl.data.dataset import Dataset
+from ltl2pddl.errors import InputError
 from ltl2pddl.io.pddl_reader import (
     action_precondition,
     atom_of,
@@ -39,7 +40,7 @@ class _Grounding:
     effects: tuple[tuple[Atom, FNode], ...]
 
 
-class UPWorld:
+class UPWorld(WorldBase):
     """A ``SymbolicWorld`` whose transitions are decided by UP's ``SequentialSimulator``.
 
     The world is deterministic and always starts from the problem's initial state.
@@ -67,6 +68,7 @@ class UPWorld:
         self._signature = signature_from_up(problem)
         self._universe = universe_from_up(problem, self._signature)
         self._simulator = SequentialSimulator(problem=problem)
+        self._closed = False
         self._em = problem.environment.expression_manager
         self._up_objects = {o.name: o for o in problem.all_objects}
         self._preconditions = {a.name: action_precondition(a) for a in problem.actions}
@@ -124,6 +126,12 @@ class UPWorld:
 
     def labels(self) -> State:
         return self._state
+
+    def close(self) -> None:
+        """Release UP's simulator (``Engine.destroy``) once; closing again does nothing."""
+        if not self._closed:
+            self._closed = True
+            self._simulator.destroy()
 
     def local_actions(self) -> list[GroundAction]:
         """The ground actions applicable now, in a fixed order (reproducible sampling)."""
@@ -229,14 +237,14 @@ class UPWorld:
         try:
             signature = self._signature.operator(ground.operator)
         except KeyError:
-            raise ValueError(f"{ground}: unknown operator {ground.operator!r}") from None
+            raise InputError(f"{ground}: unknown operator {ground.operator!r}") from None
         if len(ground.args) != signature.arity:
-            raise ValueError(f"{ground}: {ground.operator} takes {signature.arity} arguments")
+            raise InputError(f"{ground}: {ground.operator} takes {signature.arity} arguments")
         for (var, type_name), obj in zip(signature.parameters, ground.args, strict=True):
             if not self._universe.has(obj) or not self._signature.is_subtype(
                 self._universe.get(obj).type, type_name
             ):
-                raise ValueError(f"{ground}: {obj!r} is not an object of type {type_name} ({var})")
+                raise InputError(f"{ground}: {obj!r} is not an object of type {type_name} ({var})")
         em = self._em
         action = self.problem.action(ground.operator)
         objects = [self._up_objects[name] for name in ground.args]
@@ -320,12 +328,17 @@ def random_walk_dataset(
     With probability ``local_probability`` a step picks uniformly among the
     applicable actions, otherwise uniformly among all type-consistent groundings
     (which mostly fail, so a learner sees what *not* to predict). A trajectory ends
-    early at a dead end (no applicable action). Same seed, same dataset.
+    early at a dead end (no applicable action). Same seed, same dataset. A world built
+    here from a ``Problem`` is closed here; a given ``UPWorld`` is left to its owner.
     """
     world = problem if isinstance(problem, UPWorld) else UPWorld(problem)
-    data = collect_dataset(
-        world, trajectories, max_steps, seed=seed, local_probability=local_probability,
-        progress=progress, reset_seed=lambda _: 0, description="random walk",
-    )
+    try:
+        data = collect_dataset(
+            world, trajectories, max_steps, seed=seed, local_probability=local_probability,
+            progress=progress, reset_seed=lambda _: 0, description="random walk",
+        )
+    finally:
+        if world is not problem:
+            world.close()
     data.metadata.update({"source": "random_walk", "problem": world.problem.name})
     return data

@@ -5,9 +5,10 @@ with one controller per direction executing ``FromTo(X,Y)``. Nothing here import
 torch or pybullet, so planning over Room stays light.
 """
 
-from skills.room.env import RoomEnv, RoomSnapshot
+from skills.room.env import RoomEnv
 from skills.room.layout import RoomLayout
 from skills.room.render import render_ascii, render_image, render_png
+from skills.room.snapshot import RoomSnapshot
 from skills.room.world import RoomWorld, room_signature
 
 __all__ = [

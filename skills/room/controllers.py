@@ -16,6 +16,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from enum import Enum
 
+from ltl2pddl.errors import UnknownName
 from skills.room.env import DELTAS, DOWN, LEFT, RIGHT, UP, RoomEnv
 from skills.room.layout import Cell, RoomLayout
 
@@ -189,7 +190,7 @@ def run_from_to(env: RoomEnv, source: str, target: str) -> SkillResult:
     lay = env.layout
     for room in (source, target):
         if room not in lay.room_names:
-            raise KeyError(f"unknown room {room!r} in layout {lay.name!r}")
+            raise UnknownName(f"unknown room {room!r} in layout {lay.name!r}")
     direction = direction_between(lay, source, target)
     if direction is None:
         return SkillResult(False, 0, (env.pos,), f"{source} and {target} are not grid neighbours")

@@ -8,7 +8,6 @@ undone exactly (the paper's convention for failed operators).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Any, SupportsFloat
 
 import gymnasium
@@ -16,27 +15,14 @@ import numpy as np
 from gymnasium import spaces
 
 from ltl2pddl.core.symbols import Atom, State
+from ltl2pddl.errors import InputError
 from skills.room.layout import Cell, Pair, RoomLayout
+from skills.room.render import render_ascii, render_image
+from skills.room.snapshot import RoomSnapshot
 
 UP, DOWN, LEFT, RIGHT = 0, 1, 2, 3
 ACTION_NAMES: tuple[str, ...] = ("up", "down", "left", "right")
 DELTAS: tuple[Cell, ...] = ((-1, 0), (1, 0), (0, -1), (0, 1))
-
-
-@dataclass(frozen=True)
-class RoomSnapshot:
-    """The whole low-level state: enough to restore the env and to draw it.
-
-    ``room`` is stored (not derived from ``pos``) because on a door cell the agent
-    still counts as being in the room it came from. Keys lying in rooms are the
-    layout's keys minus ``held``: keys are never consumed.
-    """
-
-    pos: Cell
-    room: str
-    held: frozenset[str]
-    opened: frozenset[Pair]
-    visited: frozenset[str]
 
 
 class RoomEnv(gymnasium.Env[np.ndarray, np.int64]):
@@ -51,7 +37,7 @@ class RoomEnv(gymnasium.Env[np.ndarray, np.int64]):
 
     def __init__(self, layout: RoomLayout | None = None, render_mode: str | None = None) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
+            raise InputError(
                 f"render_mode {render_mode!r} not supported; use one of "
                 f"{self.metadata['render_modes']} or None"
             )
@@ -91,7 +77,7 @@ class RoomEnv(gymnasium.Env[np.ndarray, np.int64]):
         if start is None:
             start = lay.room_names[int(self.np_random.integers(lay.n_rooms))]
         elif start not in lay.room_names:
-            raise ValueError(f"start room {start!r} is not a room of layout {lay.name!r}")
+            raise InputError(f"start room {start!r} is not a room of layout {lay.name!r}")
         self._state = RoomSnapshot(
             lay.centre_cell(start), start, frozenset(), frozenset(), frozenset((start,))
         )
@@ -102,18 +88,15 @@ class RoomEnv(gymnasium.Env[np.ndarray, np.int64]):
     ) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         a = int(action)
         if not 0 <= a < 4:
-            raise ValueError(f"action must be 0..3 (up, down, left, right), got {action!r}")
+            raise InputError(f"action must be 0..3 (up, down, left, right), got {action!r}")
         self._state = self._transition(self._state, a)
         return self._obs(), 0.0, False, False, self._info()
 
     def render(self) -> Any:
-        # Imported here: the renderer needs RoomSnapshot from this module.
-        from skills.room import render as room_render
-
         if self.render_mode == "ansi":
-            return room_render.render_ascii(self.layout, self)
+            return render_ascii(self.layout, self)
         if self.render_mode == "rgb_array":
-            return np.asarray(room_render.render_image(self).convert("RGB"))
+            return np.asarray(render_image(self).convert("RGB"))
         return None
 
     # ------------------------------------------------------------------ dynamics
@@ -163,10 +146,6 @@ class RoomEnv(gymnasium.Env[np.ndarray, np.int64]):
     def held(self) -> frozenset[str]:
         return self._state.held
 
-    def is_locked(self, a: str, b: str) -> bool:
-        pair = frozenset((a, b))
-        return pair in self._lock_colors and pair not in self._state.opened
-
     def keys_lying(self) -> tuple[tuple[str, str, Cell], ...]:
         """(colour, room, cell) of every key not yet collected."""
         lay = self.layout
@@ -199,7 +178,7 @@ class RoomEnv(gymnasium.Env[np.ndarray, np.int64]):
     def set_snapshot(self, snap: RoomSnapshot) -> None:
         lay = self.layout
         if snap.room not in lay.room_names:
-            raise ValueError(f"snapshot room {snap.room!r} is not in layout {lay.name!r}")
+            raise InputError(f"snapshot room {snap.room!r} is not in layout {lay.name!r}")
         if lay.room_of_cell(snap.pos) is None and snap.pos not in self._doors:
-            raise ValueError(f"snapshot position {snap.pos} is not a free cell of {lay.name!r}")
+            raise InputError(f"snapshot position {snap.pos} is not a free cell of {lay.name!r}")
         self._state = snap

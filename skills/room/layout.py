@@ -19,6 +19,8 @@ from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from ltl2pddl.errors import EngineError, InputError, UnknownName
+
 Cell = tuple[int, int]
 """A (row, col) position in the global cell grid."""
 
@@ -66,9 +68,9 @@ class RoomLayout:
         if not (isinstance(self.rows, int) and isinstance(self.cols, int)):
             raise TypeError("rows and cols must be integers")
         if self.rows < 1 or self.cols < 1:
-            raise ValueError(f"a layout needs at least one room, got {self.rows}x{self.cols}")
+            raise InputError(f"a layout needs at least one room, got {self.rows}x{self.cols}")
         if not isinstance(self.room_size, int) or self.room_size < 3:
-            raise ValueError(
+            raise InputError(
                 f"room_size must be an integer >= 3 (a centre cell plus room around it), "
                 f"got {self.room_size!r}"
             )
@@ -77,7 +79,7 @@ class RoomLayout:
         object.__setattr__(self, "locks", self._normalise_locks(self.locks, walls))
         object.__setattr__(self, "keys", self._normalise_keys(self.keys))
         if self.start is not None and self.start not in self.room_names:
-            raise ValueError(f"start room {self.start!r} is not a room of {self._size_text}")
+            raise InputError(f"start room {self.start!r} is not a room of {self._size_text}")
 
     @property
     def _size_text(self) -> str:
@@ -87,14 +89,14 @@ class RoomLayout:
         rooms = tuple(pair)
         unknown = [r for r in rooms if r not in self.room_names]
         if unknown:
-            raise ValueError(
+            raise InputError(
                 f"{what} {rooms!r} names unknown room(s) {unknown} of {self._size_text}"
             )
         if len(set(rooms)) != 2:
-            raise ValueError(f"{what} {rooms!r} must name exactly two different rooms")
+            raise InputError(f"{what} {rooms!r} must name exactly two different rooms")
         a, b = rooms
         if b not in self.grid_neighbours(a):
-            raise ValueError(f"{what} {a}-{b} joins rooms that are not grid neighbours")
+            raise InputError(f"{what} {a}-{b} joins rooms that are not grid neighbours")
         return frozenset(rooms)
 
     def _normalise_locks(
@@ -108,19 +110,19 @@ class RoomLayout:
             for entry in locks:
                 entry = tuple(entry)
                 if len(entry) != 3:
-                    raise ValueError(f"lock {entry!r} must be a (room, room, colour) triple")
+                    raise InputError(f"lock {entry!r} must be a (room, room, colour) triple")
                 items.append(((entry[0], entry[1]), entry[2]))
         seen: dict[Pair, str] = {}
         for pair, color in items:
             p = self._check_pair(pair, "lock")
             if not isinstance(color, str) or not color:
-                raise ValueError(f"lock {sorted(p)} needs a colour name, got {color!r}")
+                raise InputError(f"lock {sorted(p)} needs a colour name, got {color!r}")
             if p in walls:
-                raise ValueError(
+                raise InputError(
                     f"{'-'.join(self._ordered(p))} is a wall and cannot also be locked"
                 )
             if p in seen:
-                raise ValueError(f"door {'-'.join(self._ordered(p))} is locked twice")
+                raise InputError(f"door {'-'.join(self._ordered(p))} is locked twice")
             seen[p] = color
         triples = [(*self._ordered(p), c) for p, c in seen.items()]
         return tuple(sorted(triples, key=lambda t: (self.room_index(t[0]), self.room_index(t[1]))))
@@ -134,46 +136,46 @@ class RoomLayout:
         for entry in keys:
             entry = tuple(entry)
             if len(entry) != 3:
-                raise ValueError(f"key {entry!r} must be a (colour, room, (dr, dc)) triple")
+                raise InputError(f"key {entry!r} must be a (colour, room, (dr, dc)) triple")
             color, room, offset = entry
             offset = tuple(offset)
             if color not in lock_colors:
-                raise ValueError(
+                raise InputError(
                     f"key {color!r} has no lock of that colour (locks: {sorted(lock_colors)})"
                 )
             if color in colors:
-                raise ValueError(f"there are two {color} keys; each colour has exactly one key")
+                raise InputError(f"there are two {color} keys; each colour has exactly one key")
             if room not in self.room_names:
-                raise ValueError(f"{color} key lies in unknown room {room!r} of {self._size_text}")
+                raise InputError(f"{color} key lies in unknown room {room!r} of {self._size_text}")
             if len(offset) != 2 or not all(
                 isinstance(v, int) and 0 <= v < self.room_size for v in offset
             ):
-                raise ValueError(
+                raise InputError(
                     f"{color} key offset {offset!r} must be (dr, dc) with 0 <= dr, dc < "
                     f"{self.room_size}"
                 )
             if offset == (centre, centre):
                 # The agent starts on the centre cell; a key there would be "collected"
                 # before the first action, which no symbolic rule could explain.
-                raise ValueError(
+                raise InputError(
                     f"{color} key may not lie on the centre cell of {room} (start cell)"
                 )
             if offset in self.doorstep_offsets():
                 # FromTo(X,Y) ends one step inside Y, on a doorstep; a key there would be
                 # collected on *entering* Y, an effect the paper's rules do not have.
-                raise ValueError(
+                raise InputError(
                     f"{color} key may not lie on a doorstep cell of {room} "
                     f"(the middle cell of a room edge), got {offset}"
                 )
             cell = self.room_cell(room, (offset[0], offset[1]))
             if cell in cells:
-                raise ValueError(f"{color} key shares its cell with another key")
+                raise InputError(f"{color} key shares its cell with another key")
             colors.add(color)
             cells.add(cell)
             out.append((color, room, (offset[0], offset[1])))
         missing = lock_colors - colors
         if missing:
-            raise ValueError(f"lock colour(s) {sorted(missing, key=_color_rank)} have no key")
+            raise InputError(f"lock colour(s) {sorted(missing, key=_color_rank)} have no key")
         return tuple(out)
 
     # ------------------------------------------------------------------ rooms
@@ -190,7 +192,7 @@ class RoomLayout:
         try:
             return self.room_names.index(room)
         except ValueError:
-            raise KeyError(f"unknown room {room!r}; {self._size_text}") from None
+            raise UnknownName(f"unknown room {room!r}; {self._size_text}") from None
 
     def room_position(self, room: str) -> tuple[int, int]:
         """(row, col) of a room in the room grid."""
@@ -242,17 +244,11 @@ class RoomLayout:
         """The colours used by this layout's locks, in ``COLORS`` order."""
         return tuple(sorted({c for _, _, c in self.locks}, key=_color_rank))
 
-    def key_room(self, color: str) -> str:
-        for c, room, _ in self.keys:
-            if c == color:
-                return room
-        raise KeyError(f"no {color} key in layout {self.name!r}")
-
     def key_cell(self, color: str) -> Cell:
         for c, room, offset in self.keys:
             if c == color:
                 return self.room_cell(room, offset)
-        raise KeyError(f"no {color} key in layout {self.name!r}")
+        raise UnknownName(f"no {color} key in layout {self.name!r}")
 
     # ------------------------------------------------------------------ cell geometry
 
@@ -302,7 +298,7 @@ class RoomLayout:
     def door_cell(self, a: str, b: str) -> Cell:
         """The wall cell in the middle of the wall shared by neighbours ``a`` and ``b``."""
         if b not in self.grid_neighbours(a):
-            raise ValueError(f"{a} and {b} are not grid neighbours")
+            raise InputError(f"{a} and {b} are not grid neighbours")
         (ia, ja), (ib, jb) = self.room_position(a), self.room_position(b)
         step, m = self.room_size + 1, self.room_size // 2
         if ia == ib:
@@ -377,12 +373,6 @@ class RoomLayout:
                 )
         return problems
 
-    def check_guarantees(self) -> None:
-        """Raise ValueError listing every broken guarantee."""
-        problems = self.guarantee_problems()
-        if problems:
-            raise ValueError(f"layout {self.name!r} breaks the guarantees: " + "; ".join(problems))
-
     # ------------------------------------------------------------------ constructors
 
     @classmethod
@@ -456,7 +446,7 @@ class RoomLayout:
         try:
             return factories[name]()
         except KeyError:
-            raise KeyError(
+            raise UnknownName(
                 f"unknown room layout {name!r}; known layouts: {sorted(factories)}"
             ) from None
 
@@ -479,18 +469,18 @@ class RoomLayout:
         ``n_walls`` defaults to about a sixth of the neighbouring pairs (4 on 4x4).
         """
         if n_locks < 0 or n_locks > len(COLORS):
-            raise ValueError(f"n_locks must lie in [0, {len(COLORS)}], got {n_locks}")
+            raise InputError(f"n_locks must lie in [0, {len(COLORS)}], got {n_locks}")
         probe = cls(rows=rows, cols=cols, room_size=room_size)
         pairs = list(probe.adjacent_pairs())
         spare = len(pairs) - (probe.n_rooms - 1)  # walls beyond these disconnect the grid
         if n_walls is None:
             n_walls = min(spare, round(len(pairs) / 6))
         if n_walls < 0 or n_walls > spare:
-            raise ValueError(
+            raise InputError(
                 f"n_walls must lie in [0, {spare}] for a {rows}x{cols} grid, got {n_walls}"
             )
         if 2 * n_locks > probe.n_rooms - 1 and n_locks > 0:
-            raise ValueError(f"{n_locks} locks do not fit a {rows}x{cols} grid with keys")
+            raise InputError(f"{n_locks} locks do not fit a {rows}x{cols} grid with keys")
         rng = random.Random(seed)
         centre = room_size // 2
         offsets = [
@@ -524,8 +514,8 @@ class RoomLayout:
                     start=None,
                     name=label,
                 )
-            except ValueError:  # e.g. two keys drawn onto one cell
+            except InputError:  # e.g. two keys drawn onto one cell
                 continue
             if not layout.guarantee_problems():
                 return layout
-        raise RuntimeError(f"no valid {label} layout found in {max_tries} tries")
+        raise EngineError(f"no valid {label} layout found in {max_tries} tries")

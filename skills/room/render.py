@@ -2,7 +2,9 @@
 
 Both draw the same things from a ``RoomSnapshot`` (walls, doors, locks in their
 colour, lying keys, room names, the agent, and optionally a route), so a route
-printed in a log and one in a figure can be compared cell by cell.
+printed in a log and one in a figure can be compared cell by cell. Only the layout
+and the snapshot are imported: the env and the world call this module, so it must
+not import them.
 """
 
 from __future__ import annotations
@@ -11,17 +13,14 @@ import math
 from collections.abc import Sequence
 from functools import lru_cache
 from pathlib import Path
-from typing import TYPE_CHECKING, Union
 
 from PIL import Image, ImageDraw, ImageFont
 
-from skills.room.env import RoomEnv, RoomSnapshot
 from skills.room.layout import Cell, RoomLayout
+from skills.room.snapshot import RoomSnapshot, RoomView, RoutedRoomView
 
-if TYPE_CHECKING:
-    from skills.room.world import RoomWorld
-
-StateLike = Union[RoomSnapshot, RoomEnv, "RoomWorld"]
+StateLike = RoomSnapshot | RoomView
+"""What a picture is drawn from: a snapshot, or an env or world showing one."""
 
 COLOR_RGB: dict[str, tuple[int, int, int]] = {
     "red": (214, 48, 49),
@@ -54,13 +53,7 @@ def _darker(rgb: tuple[int, int, int], f: float = 0.65) -> tuple[int, int, int]:
 def _snapshot(state: StateLike | None) -> RoomSnapshot | None:
     if state is None or isinstance(state, RoomSnapshot):
         return state
-    if isinstance(state, RoomEnv):
-        return state.get_snapshot()
-    return state.env.get_snapshot()
-
-
-def _layout_of(obj: RoomEnv | RoomWorld) -> RoomLayout:
-    return obj.layout
+    return state.get_snapshot()
 
 
 def _label_cell(layout: RoomLayout, room: str) -> Cell:
@@ -155,7 +148,7 @@ def _font(size: int, bold: bool = True) -> ImageFont.FreeTypeFont | ImageFont.Im
 
 
 def render_image(
-    obj: RoomEnv | RoomWorld,
+    obj: RoomView,
     route: Sequence[Cell] | None = None,
     title: str | None = None,
     cell: int = 28,
@@ -164,12 +157,9 @@ def render_image(
 
     Drawn at twice the size and scaled down, which is PIL's simplest anti-aliasing.
     """
-    from skills.room.world import RoomWorld  # here: world imports this module's users
-
-    layout = _layout_of(obj)
-    snap = _snapshot(obj)
-    assert snap is not None
-    if route is None and isinstance(obj, RoomWorld):
+    layout = obj.layout
+    snap = obj.get_snapshot()
+    if route is None and isinstance(obj, RoutedRoomView):
         route = obj.route
     ss = 2
     cs = cell * ss
@@ -327,7 +317,7 @@ def _draw_route(img: Image.Image, points: list[tuple[float, float]], cs: float, 
 
 
 def render_png(
-    world_or_env: RoomEnv | RoomWorld,
+    world_or_env: RoomView,
     path: str | Path,
     route: Sequence[Cell] | None = None,
     title: str | None = None,

@@ -16,10 +16,12 @@ from ltl2pddl.core.symbols import (
     State,
     Universe,
 )
-from ltl2pddl.core.world import ExecutionResult
+from ltl2pddl.core.world import ExecutionResult, WorldBase
+from ltl2pddl.errors import InputError
 from skills.room.controllers import SkillResult, run_from_to
 from skills.room.env import RoomEnv
 from skills.room.layout import Cell, RoomLayout
+from skills.room.snapshot import RoomSnapshot
 
 ROOM_TYPE = "room"
 COLOR_TYPE = "color"
@@ -43,7 +45,7 @@ def room_signature() -> Signature:
     )
 
 
-class RoomWorld:
+class RoomWorld(WorldBase):
     """A ``SymbolicWorld`` over a ``RoomEnv``: L(s) for states, controllers for actions.
 
     ``route`` accumulates the cells walked since ``reset`` (successful skills only,
@@ -82,6 +84,14 @@ class RoomWorld:
     def labels(self) -> State:
         return self.env.labels()
 
+    def get_snapshot(self) -> RoomSnapshot:
+        """The env's low-level state, so a world can be drawn like its env."""
+        return self.env.get_snapshot()
+
+    def close(self) -> None:
+        """Close the gymnasium env (by gymnasium's contract, closing twice is harmless)."""
+        self.env.close()
+
     def local_actions(self) -> list[GroundAction]:
         """``FromTo(X, Y)`` towards every grid neighbour of the current room, walls too.
 
@@ -100,7 +110,7 @@ class RoomWorld:
         for) simply fail, like any other impossible attempt.
         """
         if action.operator != FROM_TO or len(action.args) != 2:
-            raise ValueError(f"the Room world only executes FromTo(X,Y), got {action}")
+            raise InputError(f"the Room world only executes FromTo(X,Y), got {action}")
         source, target = action.args
         result = run_from_to(self.env, source, target)
         self.last_result = result

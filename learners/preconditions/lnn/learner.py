@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from learners.config import LNNConfig
 from learners.features import FeatureSpace
 from learners.labels import ExampleSet, dnf_errors
 from learners.preconditions.base import DNF, simplify
@@ -20,22 +21,11 @@ class LogicNetworkLearner:
     literals the network did not bother to switch off do not reach the PDDL.
     """
 
-    conjunctions: int = 4
-    epochs: int = 150
-    batch_size: int = 32
-    learning_rate: float = 0.05
-    l2: float = 1e-3
-    restarts: int = 3
+    config: LNNConfig = field(default_factory=LNNConfig)
     seed: int = 0
-    name: str = "lnn"
 
     def fit(self, examples: ExampleSet, space: FeatureSpace) -> DNF:
-        from learners.preconditions.lnn.network import (
-            LogicNetwork,
-            TrainConfig,
-            crisp_dnf,
-            train_network,
-        )
+        from learners.preconditions.lnn.network import LogicNetwork, crisp_dnf, train_network
 
         if examples.positives == 0:
             return []
@@ -49,19 +39,12 @@ class LogicNetworkLearner:
             positive, weights / weights[positive].sum(), weights / weights[~positive].sum()
         )
         best: tuple[tuple[int, int], DNF] | None = None
-        for attempt in range(self.restarts):
-            config = TrainConfig(
-                conjunctions=self.conjunctions,
-                epochs=self.epochs,
-                batch_size=self.batch_size,
-                learning_rate=self.learning_rate,
-                l2=self.l2,
-                seed=self.seed * 1009 + attempt,
-            )
+        for attempt in range(self.config.restarts):
             def exact(net: LogicNetwork) -> bool:
                 return dnf_errors(examples, crisp_dnf(net)) == (0, 0)
 
-            net = train_network(examples.features, examples.labels, weights, config, exact)
+            net = train_network(examples.features, examples.labels, weights, self.config,
+                                seed=self.seed * 1009 + attempt, done=exact)
             dnf = simplify(examples, crisp_dnf(net), space)
             score = dnf_errors(examples, dnf)
             key = (score[0] + score[1], sum(len(c) for c in dnf))

@@ -12,11 +12,12 @@ After training, memberships above one half are read out as a crisp DNF.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
 
 import numpy as np
 import torch
 from torch import nn
+
+from learners.config import LNNConfig
 
 _EPS = 1e-6
 
@@ -51,36 +52,26 @@ class LogicNetwork(nn.Module):
         return 1.0 - logic_activation(torch.log(factors.clamp_min(_EPS)).sum(-1))
 
 
-@dataclass(frozen=True)
-class TrainConfig:
-    """Hyper-parameters of one network; the defaults learn Room and the IPC domains."""
-
-    conjunctions: int = 4
-    epochs: int = 150
-    batch_size: int = 32
-    learning_rate: float = 0.05
-    l2: float = 1e-3
-    seed: int = 0
-    min_epochs: int = 20
-
-
 def train_network(
     features: np.ndarray,
     labels: np.ndarray,
     weights: np.ndarray,
-    config: TrainConfig,
+    config: LNNConfig,
+    *,
+    seed: int = 0,
     done: Callable[[LogicNetwork], bool] | None = None,
 ) -> LogicNetwork:
     """Adam on weighted cross-entropy plus an L2 penalty on the memberships.
 
     The penalty pulls memberships to 0, so a literal stays in a rule only while the
     data needs it there: rules come out short. ``done`` is asked every few epochs
-    whether the crisp readout is already good enough to stop.
+    whether the crisp readout is already good enough to stop. ``config.restarts`` is
+    the caller's business: this trains one network, from ``seed``.
     """
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # these networks are tiny: threads only add overhead
     try:
-        return _train(features, labels, weights, config, done)
+        return _train(features, labels, weights, config, seed, done)
     finally:
         torch.set_num_threads(threads)
 
@@ -89,11 +80,12 @@ def _train(
     features: np.ndarray,
     labels: np.ndarray,
     weights: np.ndarray,
-    config: TrainConfig,
+    config: LNNConfig,
+    seed: int,
     done: Callable[[LogicNetwork], bool] | None,
 ) -> LogicNetwork:
-    gen = torch.Generator().manual_seed(config.seed)
-    torch.manual_seed(config.seed)
+    gen = torch.Generator().manual_seed(seed)
+    torch.manual_seed(seed)
     x = torch.as_tensor(features, dtype=torch.float32)
     y = torch.as_tensor(labels, dtype=torch.float32)
     w = torch.as_tensor(weights, dtype=torch.float32)

@@ -1,1 +1,1 @@
-"""app/bench"""
+"""The benchmarks behind ``ltl2pddl bench``: each prints its figures and writes its tables."""

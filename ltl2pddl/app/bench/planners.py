@@ -27,6 +27,7 @@ from typing import Any
 
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom, State, Universe
+from ltl2pddl.errors import EngineError
 
 ROOM_SIZES = (3, 4, 5, 6, 7, 8, 10)
 BLOCK_COUNTS = (3, 4, 5, 6, 8, 10, 12, 15, 20)
@@ -66,24 +67,6 @@ def _sequence(atoms: Sequence[Atom]) -> str:
     return text
 
 
-def learned_room_model(seed: int = 0) -> LearnedModel:
-    from learners import learn_model
-    from ltl2pddl.data.collect import collect_dataset
-    from skills.room import RoomWorld
-
-    return learn_model(collect_dataset(RoomWorld(), 50, 100, seed=seed), seed=seed,
-                       progress=False)
-
-
-def learned_blocks_model(seed: int = 0) -> LearnedModel:
-    from learners import learn_model
-    from ltl2pddl.data.collect import collect_dataset
-    from skills.blocks import BlocksWorld
-
-    return learn_model(collect_dataset(BlocksWorld(4), 100, 100, seed=seed), seed=seed,
-                       progress=False)
-
-
 def room_instances(model: LearnedModel, sizes: Iterable[int] = ROOM_SIZES,
                    seed: int = 0) -> list[Instance]:
     from skills.room import RoomWorld
@@ -117,7 +100,7 @@ def _plain_layout(n: int, locks: int, seed: int) -> Any:
         lock_rooms = {room for a, b, _ in layout.locks for room in (a, b)}
         if len(set(key_rooms)) == len(key_rooms) and not lock_rooms & set(key_rooms):
             return layout
-    raise RuntimeError(f"no {n}x{n} layout with {locks} separate keys found")
+    raise EngineError(f"no {n}x{n} layout with {locks} separate keys found")
 
 
 def blocks_instances(model: LearnedModel, counts: Iterable[int] = BLOCK_COUNTS,
@@ -136,7 +119,9 @@ def blocks_instances(model: LearnedModel, counts: Iterable[int] = BLOCK_COUNTS,
 
 
 def formula_instances(model: LearnedModel, lengths: Iterable[int] = FORMULA_LENGTHS,
-                      seed: int = 0) -> list[Instance]:
+                      seed: int = 0, per_family: int = 3) -> list[Instance]:
+    """The 4x4 Room with a sequential instruction of each length, and ``per_family``
+    sampled instructions of the OR-of-sequences and recursive families."""
     from ltl2pddl.ltl.samplers import sample_tasks
     from skills.room import RoomWorld
 
@@ -149,7 +134,7 @@ def formula_instances(model: LearnedModel, lengths: Iterable[int] = FORMULA_LENG
         out.append(Instance("sequential", k, f"sequential {k}", model, world.universe, init,
                             _sequence(rng.sample(rooms, k))))
     for family in ("or_sequential", "recursive"):
-        for i, task in enumerate(sample_tasks(family, rooms, 3, seed=seed)):
+        for i, task in enumerate(sample_tasks(family, rooms, per_family, seed=seed)):
             out.append(Instance(family, len(task.formula.atoms()), f"{family} #{i + 1}",
                                 model, world.universe, init, task.text))
     return out
@@ -259,33 +244,20 @@ def plot(records: Sequence[Record], path: str | Path) -> Path:
     return target
 
 
-def read_csv(path: str | Path) -> list[Record]:
-    """Records written by ``write_csv``, for re-reading a finished comparison."""
-    out = []
-    with Path(path).open(newline="") as handle:
-        for row in csv.DictReader(handle):
-            out.append(Record(
-                family=row["family"], size=int(row["size"]), instance=row["instance"],
-                engine=row["engine"], status=row["status"], seconds=float(row["seconds"]),
-                peak_mb=float(row["peak_mb"]) if row["peak_mb"] else None,
-                length=int(row["length"]) if row["length"] else None,
-                cost=float(row["cost"]) if row["cost"] else None,
-                valid=row["valid"] == "True" if row["valid"] else None,
-                message=row["message"],
-            ))
-    return out
-
-
 def reading(records: Sequence[Record], limit: float = 60.0,
             fast: str = "fast-downward", slow: str = "ltl2pddl-vi") -> str:
     """The short reading the README quotes: the largest instance each planner solves
     within ``limit`` per family, where optimal planners agree, and the ratio of
-    ``fast``'s time to ``slow``'s at the largest size both solve."""
+    ``fast``'s time to ``slow``'s at the largest size both solve. Optimal planners are the
+    ones whose UP class guarantees optimal plans (``registry.optimal``)."""
+    from ltl2pddl.engines import registry
+    from ltl2pddl.engines.status import PlanStatus
+
     lines = []
     families = list(dict.fromkeys(r.family for r in records if r.family in ("room", "blocks",
                                                                          "sequential")))
     engines = list(dict.fromkeys(r.engine for r in records))
-    ok = [r for r in records if r.status == "solved" and r.valid and r.seconds <= limit]
+    ok = [r for r in records if r.status == PlanStatus.SOLVED and r.valid and r.seconds <= limit]
     for family in families:
         best = {e: max((r.size for r in ok if r.family == family and r.engine == e),
                        default=None) for e in engines}
@@ -303,15 +275,17 @@ def reading(records: Sequence[Record], limit: float = 60.0,
             lines.append(f"  at {size} {unit}, the largest both solve, {fast} takes "
                          f"{t_fast:.1f} s and {slow} {t_slow:.1f} s: ratio "
                          f"{t_fast / t_slow:.2f}")
-    optimal = [r for r in records if r.status == "solved" and r.engine in
-               ("fast-downward-opt", "symk-opt", "ltl2pddl-vi")]
+    optimal_engines = [e for e in engines if e in registry.optimal_engines()]
+    optimal = [r for r in records
+               if r.status == PlanStatus.SOLVED and r.engine in optimal_engines]
     by_instance: dict[tuple[str, str], list[int | None]] = {}
     for r in optimal:
         by_instance.setdefault((r.family, r.instance), []).append(r.length)
     compared = {k: v for k, v in by_instance.items() if len(v) >= 2}
     disagree = [k for k, v in compared.items() if len(set(v)) > 1]
-    invalid = [r for r in records if r.status == "solved" and not r.valid]
-    lines.append(f"- optimal planners (fast-downward-opt, symk-opt, ltl2pddl-vi) agree on the "
+    invalid = [r for r in records if r.status == PlanStatus.INVALID
+               or (r.status == PlanStatus.SOLVED and not r.valid)]
+    lines.append(f"- optimal planners ({', '.join(optimal_engines)}) agree on the "
                  f"plan length on {len(compared) - len(disagree)} of {len(compared)} instances "
                  f"that at least two of them solved; invalid plans: {len(invalid)}")
     return "\n".join(lines)
@@ -363,7 +337,8 @@ def compare_routes(
         actions, fluents = route3.size
         rows.append(RouteRecord(inst.label, "pddl3", route3.compile_seconds, actions, fluents,
                                 engine, result3.status, result3.seconds,
-                                len(result3.plan.actions) if result3.solved else None))
+                                len(result3.plan.actions) if result3.plan is not None
+                                else None))
         for row in rows:
             records.append(row)
             if progress is not None:

@@ -1,4 +1,4 @@
-"""``ltl2pddl-vi``: the value-iteration planner of ``ltl2pddl.engines.vi.mdp`` as a unified-planning engine.
+"""``ltl2pddl-vi``: the value-iteration planner of ``ltl2pddl.engines.vi.mdp`` as a UP engine.
 
 It exists so that the paper's planner can be run on exactly what every other engine gets:
 plain UP problems, read from PDDL or built by ``product.compile_product``. The problem is
@@ -7,7 +7,9 @@ tools fold them), every ground condition is compiled once into bit masks over th
 fluents, the reachable state space is enumerated breadth first into the same flat table that
 ``vi.solve_mdp`` solves for the product MDP, and the greedy policy is read off as the plan.
 Deterministic tables are solved by Bellman-Ford-style sweeps from infinity, so the plan is
-optimal for the problem's action costs (or its length) and zero-cost actions are fine.
+optimal for the problem's action costs (or its length) and zero-cost actions are fine. Costs
+may be numbers or static numeric functions (``compile_product``'s ``cost-Op(?x)``), which
+UP's simplifier folds into numbers when grounding.
 
 Limits are explicit rather than hoped for: ``state_limit`` (an engine parameter) caps the
 explored states and yields MEMOUT with a message naming the limit, and the UP ``timeout`` is
@@ -50,6 +52,7 @@ from unified_planning.model.types import domain_item, domain_size
 from unified_planning.plans import ActionInstance, SequentialPlan
 
 from ltl2pddl.engines.vi.mdp import DeadlineReached, MDPBuilder, StateLimitReached, solve_mdp
+from ltl2pddl.errors import InputError
 
 ENGINE_NAME = "ltl2pddl-vi"
 _CHECK_EVERY = 256
@@ -264,6 +267,10 @@ def _ground(problem: Problem, deadline: float | None) -> _GroundTask:
     compiler = _ConditionCompiler(problem, helper)
     initial = 0
     for fluent, value in problem.initial_values.items():
+        if not fluent.fluent().type.is_bool_type():
+            # Numbers may only price actions (compile_product's static ``cost-Op`` functions):
+            # the simplifier folds them into constants, anything else is refused where used.
+            continue
         bit = compiler.index(fluent)
         if value.is_true():
             initial |= 1 << bit
@@ -323,7 +330,8 @@ def _compile_action(
 def _cost_function(
     problem: Problem, helper: GrounderHelper
 ) -> Callable[[InstantaneousAction, tuple[FNode, ...]], float]:
-    """Unit costs for plan length (or no metric); ground constants for action costs."""
+    """Unit costs for plan length (or no metric); for action costs, their ground values, with
+    static functions folded in by the grounder's simplifier (which knows the initial state)."""
     metrics = problem.quality_metrics
     action_costs = [m for m in metrics if isinstance(m, MinimizeActionCosts)]
     other = [m for m in metrics
@@ -491,7 +499,7 @@ class ValueIterationPlanner(Engine, OneshotPlannerMixin):
         Engine.__init__(self)
         OneshotPlannerMixin.__init__(self)
         if state_limit < 1:
-            raise ValueError(f"state_limit must be at least 1, got {state_limit}")
+            raise InputError(f"state_limit must be at least 1, got {state_limit}")
         self.state_limit = int(state_limit)
         self.epsilon = float(epsilon)
         self.max_iterations = int(max_iterations)
@@ -516,6 +524,8 @@ class ValueIterationPlanner(Engine, OneshotPlannerMixin):
         kind.set_quality_metrics("PLAN_LENGTH")
         kind.set_actions_cost_kind("INT_NUMBERS_IN_ACTIONS_COST")
         kind.set_actions_cost_kind("REAL_NUMBERS_IN_ACTIONS_COST")
+        kind.set_actions_cost_kind("STATIC_FLUENTS_IN_ACTIONS_COST")
+        kind.set_numbers("BOUNDED_TYPES")  # compile_product's cost functions are IntType(0, None)
         return kind
 
     @staticmethod

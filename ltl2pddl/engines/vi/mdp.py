@@ -37,6 +37,8 @@ import numpy.typing as npt
 
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import GroundAction, State, Universe
+from ltl2pddl.engines.status import PlanStatus
+from ltl2pddl.errors import InputError, Ltl2pddlError
 from ltl2pddl.ltl.liveness import AutomatonLike, live_states
 
 ProductState = tuple[int, State]
@@ -47,22 +49,21 @@ BoolArray = npt.NDArray[np.bool_]
 
 A = TypeVar("A")
 
-STATUSES = ("solved", "unsolvable", "too-large", "timeout")
 _TOLERANCE = 1e-9
 _DEADLINE_CHECK_EVERY = 256
 
 
-class StateLimitReached(Exception):
+class StateLimitReached(Ltl2pddlError):
     """Raised inside builders when the reachable space outgrows its budget; callers turn it
-    into a ``too-large`` status, never let it escape."""
+    into the TOO_LARGE status, never let it escape."""
 
     def __init__(self, message: str, expanded: int) -> None:
         super().__init__(message)
         self.expanded = expanded
 
 
-class DeadlineReached(Exception):
-    """Raised inside builders at the deadline; callers turn it into a ``timeout`` status."""
+class DeadlineReached(Ltl2pddlError):
+    """Raised inside builders at the deadline; callers turn it into the TIMEOUT status."""
 
     def __init__(self, message: str, expanded: int) -> None:
         super().__init__(message)
@@ -145,9 +146,9 @@ class MDPBuilder(Generic[A]):
         self, state: int, cost: float, label: A, successors: Sequence[tuple[int, float]]
     ) -> None:
         if self._owner and state < self._owner[-1]:
-            raise ValueError("choices must be added state by state, in state order")
+            raise InputError("choices must be added state by state, in state order")
         if not math.isfinite(cost) or cost < 0:
-            raise ValueError(f"action costs must be finite and non-negative, got {cost} "
+            raise InputError(f"action costs must be finite and non-negative, got {cost} "
                              f"for {label}")
         self._owner.append(state)
         self._cost.append(float(cost))
@@ -235,7 +236,7 @@ def solve_mdp(
         absorbing = goal | ~can_reach
         proper = _almost_sure(mdp, absorbing | sure, allowed) & can_reach
         if np.any((mdp.choice_cost <= 0) & allowed):
-            raise ValueError("a stochastic model needs positive action costs: value iteration "
+            raise InputError("a stochastic model needs positive action costs: value iteration "
                              "from zero cannot rule out zero-cost loops")
 
     value, k, ok, late = _min_cost(mdp, allowed, absorbing, proper, deterministic, epsilon,
@@ -421,7 +422,8 @@ class VIResult:
     the most likely successor from the start; it is None if that path does not accept.
     """
 
-    status: str
+    status: PlanStatus
+    """SOLVED, UNSOLVABLE, TOO_LARGE (``state_limit``) or TIMEOUT."""
     message: str
     start: ProductState | None = field(repr=False)
     value: float
@@ -439,19 +441,7 @@ class VIResult:
 
     @property
     def solved(self) -> bool:
-        return self.status == "solved"
-
-    def value_of(self, state: ProductState) -> float:
-        """V of a reachable product state (infinite when it can no longer accept, NaN when it
-        was never reached from the start)."""
-        if self._solution is None or state not in self._index:
-            return math.nan
-        return float(self._solution.value[self._index[state]])
-
-    def success_probability_of(self, state: ProductState) -> float:
-        if self._solution is None or state not in self._index:
-            return math.nan
-        return float(self._solution.success[self._index[state]])
+        return self.status is PlanStatus.SOLVED
 
     def success_within(self, horizon: int) -> float:
         """Probability that the policy accepts within ``horizon`` actions, under the model:
@@ -489,7 +479,7 @@ def value_iteration(
 
     ``costs`` gives the cost of each ground action (e.g. the skills' step counts), unit when
     omitted; a stochastic model needs them positive. Exploration stops with status
-    ``too-large`` once more than ``state_limit`` product states are reachable, and with
+    TOO_LARGE once more than ``state_limit`` product states are reachable, and with
     ``timeout`` after ``timeout`` seconds, instead of exhausting memory or time.
     """
     started = time.monotonic()
@@ -498,25 +488,27 @@ def value_iteration(
     q0 = automaton.step(automaton.initial, frozenset(init))
     start: ProductState = (q0, init)
 
-    blank = VIResult(status="unsolvable", message="", start=start, value=math.inf,
+    blank = VIResult(status=PlanStatus.UNSOLVABLE, message="", start=start, value=math.inf,
                      success_probability=0.0, expanded=0, iterations=0, converged=True,
                      seconds=0.0, policy={}, plan=None, state_limit=state_limit)
 
-    def finish(status: str, message: str, **changes: Any) -> VIResult:
+    def finish(status: PlanStatus, message: str, **changes: Any) -> VIResult:
         return dataclasses.replace(blank, status=status, message=message,
                                    seconds=time.monotonic() - started, **changes)
 
     if q0 not in live:
-        return finish("unsolvable", f"the initial label already leads the automaton to q{q0}, "
-                                    "from which no accepting state is reachable")
+        return finish(PlanStatus.UNSOLVABLE,
+                      f"the initial label already leads the automaton to q{q0}, "
+                      "from which no accepting state is reachable")
     if q0 in automaton.accepting:
-        return finish("solved", "the initial state already satisfies the instruction",
+        return finish(PlanStatus.SOLVED, "the initial state already satisfies the instruction",
                       value=0.0, success_probability=1.0, plan=())
     try:
         mdp, states, expanded = _explore_product(model, universe, start, automaton, live, costs,
                                                  state_limit, deadline)
     except (StateLimitReached, DeadlineReached) as exc:
-        status = "too-large" if isinstance(exc, StateLimitReached) else "timeout"
+        status = (PlanStatus.TOO_LARGE if isinstance(exc, StateLimitReached)
+                  else PlanStatus.TIMEOUT)
         return finish(status, str(exc), expanded=exc.expanded)
     index = {x: i for i, x in enumerate(states) if x is not None}
     solution = solve_mdp(mdp, epsilon=epsilon, max_iterations=max_iterations, deadline=deadline)
@@ -529,12 +521,13 @@ def value_iteration(
         "_index": index, "_mdp": mdp, "_solution": solution,
     }
     if solution.timed_out:
-        return finish("timeout", f"value iteration stopped at the {timeout:g} s timeout after "
-                                 f"{solution.sweeps} sweeps", **common)
+        return finish(PlanStatus.TIMEOUT,
+                      f"value iteration stopped at the {timeout:g} s timeout after "
+                      f"{solution.sweeps} sweeps", **common)
     if success <= 0.0:
-        return finish("unsolvable", f"none of the {len(index)} reachable product states "
-                                    "accepts: the instruction cannot be satisfied in the model",
-                      **common)
+        return finish(PlanStatus.UNSOLVABLE,
+                      f"none of the {len(index)} reachable product states "
+                      "accepts: the instruction cannot be satisfied in the model", **common)
     plan, why = _most_likely_plan(mdp, solution.policy)
     if success >= 1.0:
         message = f"acceptance is certain; expected cost {value:g}"
@@ -545,7 +538,7 @@ def value_iteration(
         message += f"; {why}"
     if not solution.converged:
         message += f"; value iteration had not converged after {max_iterations} sweeps"
-    return finish("solved", message, plan=plan, **common)
+    return finish(PlanStatus.SOLVED, message, plan=plan, **common)
 
 def _explore_product(
     model: LearnedModel,

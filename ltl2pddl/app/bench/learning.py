@@ -1,0 +1,169 @@
+"""Learning benchmark: time and accuracy on Room (K=50) and on traces of IPC domains.
+
+Room: K random trajectories of 100 operators per seed, held-out accuracy on 1000
+transitions of the held-out seed (failed operators included), and the rules' size.
+IPC (only with a folder of domains, ``ipc``): 20 random walks of 100 steps on each of
+the first three problems of a domain folder; accuracy on 5 held-out walks per problem;
+then every problem is solved with Fast Downward on the exported domain and the plan is
+checked by UP's PlanValidator on the *original* domain. The IPC set is an input of the
+benchmark, never part of the project: without it only the Room rows are produced.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ltl2pddl.errors import InputError, UnknownName
+from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
+
+IPC_ORDER = ("blocks", "gripper", "miconic", "visitall-opt11-strips", "logistics00", "depot")
+"""The order of the README's table; other domains of an ``ipc`` folder follow by name."""
+
+HEADER = ("| data | learner | transitions | learn (s) | held-out accuracy | model | "
+          "plans valid on the original domain |\n|---|---|---|---|---|---|---|")
+IPC_HINT = ("no --ipc DIR given: Room only. To add IPC domains, pass --ipc DIR, a folder of "
+            "domain folders, each with a domain.pddl and problem files (*.pddl)")
+OUTPUT = "learning.md"
+TRAINING_PROBLEMS = 3
+
+
+@dataclass(frozen=True)
+class LearningOptions:
+    ipc: Path | None = None
+    """Folder of IPC domain folders; ``None``: the Room rows only."""
+    domains: tuple[str, ...] | None = None
+    """``room`` and/or domain folders of ``ipc``; ``None``: Room and every folder."""
+    methods: tuple[str, ...] = ("lnn", "intersect")
+    room_seeds: int = 3
+    trajectories: int = 50
+    """Room's K."""
+    problems: int | None = None
+    """Plan on at most this many problems per IPC domain (``None``: all of them)."""
+    seed: int = 0
+    """The first Room seed; the others follow."""
+    out: Path = Path("out/bench")
+    force: bool = False
+
+
+QUICK = LearningOptions(room_seeds=1, problems=TRAINING_PROBLEMS)
+"""One Room seed, and plans only for the problems the IPC rules were learned on."""
+
+
+def ipc_domains(ipc: Path) -> list[str]:
+    """The domain folders of ``ipc`` (those holding a domain.pddl), in the README's order."""
+    found = sorted(p.name for p in ipc.iterdir() if (p / "domain.pddl").is_file())
+    return [d for d in IPC_ORDER if d in found] + [d for d in found if d not in IPC_ORDER]
+
+
+def _plan(options: LearningOptions) -> tuple[bool, list[str]]:
+    """Whether the Room rows are wanted and which IPC folders, checked before any work."""
+    if options.ipc is not None and not options.ipc.is_dir():
+        raise InputError(f"--ipc {options.ipc}: no such directory")
+    wanted = list(options.domains) if options.domains is not None else None
+    room = wanted is None or "room" in wanted
+    if options.ipc is None:
+        ipc = [d for d in wanted or () if d != "room"]
+        if ipc:
+            raise InputError(f"{', '.join(ipc)}: IPC domains need --ipc DIR (a folder of "
+                             "domain folders, each with domain.pddl and problem files)")
+        return room, []
+    available = ipc_domains(options.ipc)
+    if wanted is None:
+        return room, available
+    missing = [d for d in wanted if d != "room" and d not in available]
+    if missing:
+        raise UnknownName(f"{', '.join(missing)}: not a domain folder of {options.ipc} "
+                         f"(it has {', '.join(available) or 'none'})")
+    return room, [d for d in wanted if d != "room"]
+
+
+def room_rows(method: str, seeds: Sequence[int], trajectories: int = 50) -> list[str]:
+    from learners import learn_model
+    from ltl2pddl.app.domains import held_out_seed, room_dataset
+
+    rows = []
+    for seed in seeds:
+        data = room_dataset(seed, trajectories)
+        started = time.perf_counter()
+        model = learn_model(data, method=method, seed=seed, progress=False)
+        seconds = time.perf_counter() - started
+        held = room_dataset(held_out_seed(seed), 10)
+        acc = model.accuracy(held.transitions, held.universe)
+        literals = sum(len(r.precondition) for r in model.rules)
+        rows.append(f"| room (seed {seed}) | {method} | {len(data)} | {seconds:.1f} | "
+                    f"{100 * acc:.1f}% | {len(model.rules)} rules, {literals} literals | - |")
+    return rows
+
+
+def ipc_row(folder: Path, method: str, problems: int | None = None) -> str:
+    """Learn from walks on the first three problems of ``folder``, plan on its problems."""
+    from learners import learn_model
+    from ltl2pddl.engines.solve import solve, validate_plan
+    from ltl2pddl.io.pddl_reader import (
+        goal_atoms_from_up,
+        initial_state_from_up,
+        read_pddl_problem,
+        universe_from_up,
+    )
+    from ltl2pddl.io.pddl_writer import model_to_up_problem
+    from ltl2pddl.io.plans import plan_to_ground_actions, up_plan_from_ground_actions
+    from skills.pddl.world import random_walk_dataset
+
+    files = sorted(p for p in folder.glob("*.pddl") if p.name != "domain.pddl")
+    if not files:
+        raise InputError(f"{folder} has a domain.pddl but no problem files")
+    files = files[:problems] if problems is not None else files
+    tasks = [read_pddl_problem(folder / "domain.pddl", p) for p in files]
+    train = [random_walk_dataset(p, 20, 100, seed=i)
+             for i, p in enumerate(tasks[:TRAINING_PROBLEMS])]
+    started = time.perf_counter()
+    model = learn_model(train, method=method, progress=False)
+    seconds = time.perf_counter() - started
+    hits = total = valid = solved = 0
+    for problem in tasks:
+        held = random_walk_dataset(problem, 5, 100, seed=99)
+        hits += round(model.accuracy(held.transitions, held.universe) * len(held))
+        total += len(held)
+        exported = model_to_up_problem(model, universe_from_up(problem),
+                                       initial_state_from_up(problem), goal_atoms_from_up(problem))
+        result = solve(exported.problem, "fast-downward", timeout=60)
+        if result.solved:
+            solved += 1
+            plan = plan_to_ground_actions(exported, result.plan)
+            valid += validate_plan(problem, up_plan_from_ground_actions(problem, plan))[0]
+    literals = sum(len(r.precondition) for r in model.rules)
+    return (f"| {folder.name} | {method} | {sum(len(d) for d in train)} | {seconds:.1f} | "
+            f"{100 * hits / total:.1f}% | {len(model.rules)} rules, {literals} literals | "
+            f"{valid} of {solved} solved ({len(tasks)} problems) |")
+
+
+def run(options: LearningOptions = LearningOptions()) -> int:
+    """Print the table row by row as each finishes, then write it to ``out/learning.md``."""
+    from ltl2pddl.engines.solve import quiet_up
+
+    room, ipc = _plan(options)
+    target = options.out / OUTPUT
+    if target.exists() and not options.force:
+        raise RefusingToOverwrite(f"{target} already exists; pass --force to replace it")
+    if options.ipc is None:
+        print(IPC_HINT)
+    quiet_up()
+    print(HEADER)
+    rows: list[str] = []
+    seeds = range(options.seed, options.seed + options.room_seeds)
+    for domain in (["room"] if room else []) + ipc:
+        for method in options.methods:
+            if domain == "room":
+                new = room_rows(method, seeds, options.trajectories)
+            else:
+                assert options.ipc is not None
+                new = [ipc_row(options.ipc / domain, method, options.problems)]
+            for row in new:
+                print(row, flush=True)
+            rows += new
+    atomic_write_text(target, "\n".join([HEADER, *rows]) + "\n", overwrite=options.force)
+    print(f"\nwrote {target}")
+    return 0

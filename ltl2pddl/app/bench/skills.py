@@ -1,0 +1,88 @@
+"""Skill benchmark: how often each blocks skill achieves its operator, learned policy vs IK.
+
+Each trial starts from a fresh random configuration (towers included) in which the
+operator's precondition holds (see ``skills.blocks.evaluation``) and counts as a success
+only when the labels read from the simulator afterwards are exactly the operator's
+effect. Both controllers run the same trials (same seeds).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from ltl2pddl.errors import InputError
+from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
+
+if TYPE_CHECKING:
+    from skills.blocks.evaluation import SkillReport
+
+OUTPUT = "skills.md"
+CONTROLLERS = ("learned", "ik")
+WORST_RATE = 0.95
+"""The learned skills must succeed this often for the benchmark to pass (exit 0)."""
+
+
+@dataclass(frozen=True)
+class SkillsOptions:
+    trials: int = 100
+    """Trials per operator and controller."""
+    blocks: int = 4
+    seed: int = 0
+    policy: str | None = None
+    """Reaching policy .zip of the learned controller (``None``: the shipped one)."""
+    out: Path = Path("out/bench")
+    force: bool = False
+    progress: bool = True
+
+
+QUICK = SkillsOptions(trials=5)
+
+
+def table(reports: Mapping[str, Mapping[str, SkillReport]]) -> str:
+    """The README's table: one row per operator, both controllers side by side."""
+    from skills.blocks.evaluation import OPERATORS
+
+    lines = ["| operator | learned (SAC+HER) | IK fallback | learned: sim steps, s | "
+             "IK: sim steps, s |", "|---|---|---|---|---|"]
+    for op in OPERATORS:
+        learned, ik = reports["learned"][op], reports["ik"][op]
+        lines.append(
+            f"| {op} | {learned.successes}/{learned.trials} ({100 * learned.rate:.0f}%) | "
+            f"{ik.successes}/{ik.trials} ({100 * ik.rate:.0f}%) | "
+            f"{learned.mean_sim_steps:.0f}, {learned.mean_seconds:.2f} | "
+            f"{ik.mean_sim_steps:.0f}, {ik.mean_seconds:.2f} |")
+    return "\n".join(lines)
+
+
+def run(options: SkillsOptions = SkillsOptions()) -> int:
+    """Run the trials, print and write ``out/skills.md``; exit 1 if a learned skill
+    succeeds less than 95% of the time."""
+    from skills.blocks.evaluation import OPERATORS, skill_trials
+    from skills.blocks.pybullet_world import BulletBlocksWorld
+
+    if options.trials < 1:
+        raise InputError(f"--trials must be at least 1, got {options.trials}")
+    target = options.out / OUTPUT
+    if target.exists() and not options.force:
+        raise RefusingToOverwrite(f"{target} already exists; pass --force to replace it")
+    reports: dict[str, dict[str, SkillReport]] = {}
+    for controller in CONTROLLERS:
+        world = BulletBlocksWorld(options.blocks, controller=controller,
+                                  policy_path=options.policy)
+        reports[controller] = {}
+        for op in OPERATORS:
+            report = skill_trials(world, op, options.trials, seed=options.seed,
+                                  progress=options.progress)
+            reports[controller][op] = report
+            print(f"{controller:>8} {op:<11} {report.successes}/{report.trials} "
+                  f"({report.mean_seconds:.2f} s each)", flush=True)
+        world.close()
+    text = table(reports)
+    print("\n" + text)
+    atomic_write_text(target, text + "\n", overwrite=options.force)
+    print(f"\nwrote {target}")
+    worst = min(r.rate for r in reports["learned"].values())
+    return 0 if worst >= WORST_RATE else 1

@@ -1,0 +1,126 @@
+"""`ltl2pddl bench ...`: the benchmarks run from the installed package, with their options.
+
+The cheap variants run in-process with tiny settings; the IPC input is a small domain
+written here, since the IPC set is a benchmark input outside the project.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from ltl2pddl.app.cli import build_parser, main
+
+SWITCHES = """(define (domain switches)
+  (:requirements :strips :typing)
+  (:types switch)
+  (:predicates (on ?s - switch) (off ?s - switch))
+  (:action turn-on :parameters (?s - switch)
+    :precondition (off ?s) :effect (and (on ?s) (not (off ?s))))
+  (:action turn-off :parameters (?s - switch)
+    :precondition (on ?s) :effect (and (off ?s) (not (on ?s)))))
+"""
+
+PROBLEM = """(define (problem {name}) (:domain switches)
+  (:objects {objects} - switch)
+  (:init {init})
+  (:goal (and {goal})))
+"""
+
+HEADER = ("| data | learner | transitions | learn (s) | held-out accuracy | model | "
+          "plans valid on the original domain |")
+
+
+def _ipc(root: Path) -> Path:
+    """A folder of domain folders, as ``--ipc`` takes: one domain, two problems."""
+    folder = root / "ipc" / "switches"
+    folder.mkdir(parents=True)
+    (folder / "domain.pddl").write_text(SWITCHES)
+    for i, n in enumerate((2, 3), 1):
+        names = [f"s{k}" for k in range(1, n + 1)]
+        (folder / f"prob{i:02d}.pddl").write_text(PROBLEM.format(
+            name=f"switches-{n}", objects=" ".join(names),
+            init=" ".join(f"(off {s})" for s in names[:-1]) + f" (on {names[-1]})",
+            goal=" ".join(f"(on {s})" for s in names[:-1]) + f" (off {names[-1]})"))
+    (folder / "notes.txt").write_text("not a problem")
+    (root / "ipc" / "README.md").write_text("folders without domain.pddl are not domains")
+    return root / "ipc"
+
+
+def _one_line_error(capsys: pytest.CaptureFixture[str], *words: str) -> None:
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert err.startswith("ltl2pddl") and "error:" in err
+    for word in words:
+        assert word in err
+
+
+def test_every_benchmark_takes_quick_out_seed_and_force() -> None:
+    parser = build_parser()
+    for what in ("planners", "routes", "learning", "skills", "blocks-learning",
+                 "blocks-tasks", "engines"):
+        args = parser.parse_args(["bench", what, "--quick", "--out", "x", "--seed", "3",
+                                  "--force"])
+        assert (args.quick, args.out, args.seed, args.force) == (True, "x", 3, True)
+
+
+@pytest.mark.engines
+@pytest.mark.engines  # Fast Downward plans for the IPC problems
+def test_learning_with_an_ipc_folder_writes_the_table(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    ipc, out = _ipc(tmp_path), tmp_path / "out"
+    code = main(["bench", "learning", "--quick", "--methods", "intersect",
+                 "--trajectories", "3", "--ipc", str(ipc), "--out", str(out)])
+    assert code == 0
+    lines = (out / "learning.md").read_text().splitlines()
+    assert lines[0] == HEADER
+    assert lines[2].startswith("| room (seed 0) | intersect | 300 | ")
+    assert lines[2].endswith("| 100.0% | 3 rules, 14 literals | - |")
+    assert lines[3].startswith("| switches | intersect | ")
+    assert lines[3].endswith("| 100.0% | 2 rules, 2 literals | 2 of 2 solved (2 problems) |")
+    assert len(lines) == 4
+    printed = capsys.readouterr().out
+    assert "\n".join(lines) in printed and "no --ipc" not in printed
+
+
+def test_learning_without_ipc_is_room_only_and_says_how_to_add_domains(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "out"
+    argv = ["bench", "learning", "--methods", "intersect", "--room-seeds", "2",
+            "--trajectories", "2", "--seed", "5", "--out", str(out)]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    assert "--ipc DIR" in printed.splitlines()[0]
+    rows = (out / "learning.md").read_text().splitlines()[2:]
+    assert [r.split(" | ")[0] for r in rows] == ["| room (seed 5)", "| room (seed 6)"]
+    before = (out / "learning.md").read_text()
+    assert main(argv) == 2  # refuses to replace the table, before any work
+    _one_line_error(capsys, "--force")
+    assert (out / "learning.md").read_text() == before
+
+
+def test_learning_refuses_a_missing_ipc_folder_in_one_line(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "out"
+    assert main(["bench", "learning", "--ipc", str(tmp_path / "nowhere"),
+                 "--out", str(out)]) == 2
+    _one_line_error(capsys, "nowhere", "no such directory")
+    assert main(["bench", "learning", "--domains", "room", "gripper", "--out", str(out)]) == 2
+    _one_line_error(capsys, "gripper", "--ipc DIR")
+    assert main(["bench", "learning", "--ipc", str(_ipc(tmp_path)), "--domains", "depot",
+                 "--out", str(out)]) == 2
+    _one_line_error(capsys, "depot", "switches")
+    assert not out.exists()
+
+
+def test_blocks_tasks_without_a_model_says_how_to_make_one(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    model = tmp_path / "missing" / "model.json"
+    assert main(["bench", "blocks-tasks", "--model", str(model), "--out",
+                 str(tmp_path / "out")]) == 2
+    _one_line_error(capsys, str(model), "blocks-learning", "--quick")
+    assert main(["bench", "blocks-tasks", "--quick", "--planner", "pyperplan", "--model",
+                 str(model), "--out", str(tmp_path / "out")]) == 2  # before learning one
+    _one_line_error(capsys, "pyperplan", "--costs unit")
+    assert not model.exists() and not (tmp_path / "out").exists()
