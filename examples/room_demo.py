@@ -18,14 +18,16 @@ from __future__ import annotations
 
 import argparse
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 from learners import learn_model
 from ltl2pddl.app.domains import rooms_behind_locks
 from ltl2pddl.compile.product import compile_product
 from ltl2pddl.core.model import LearnedModel
-from ltl2pddl.core.symbols import Atom, format_state
+from ltl2pddl.core.symbols import Atom, GroundAction, State, format_state
 from ltl2pddl.data.collect import collect_dataset
+from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.engines.solve import solve
 from ltl2pddl.execution.plan import plan_task
 from ltl2pddl.execution.replay import execute
@@ -36,28 +38,62 @@ from skills.room import RoomLayout, RoomWorld, render_ascii, render_png
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The five parts in order, each printing its section; 1 as soon as one fails."""
+    args = _parse_args(argv)
+    out = Path(args.out)
+    world = RoomWorld()
+    data = _explore(world, args.trajectories, args.seed)
+    model = _learn(data, args.seed)
+    route = _plan_past_a_lock(world, model, args.seed, out)
+    if route is None or not _walk(world, model, route, args.seed, out):
+        return 1
+    return ltl_instruction(model, out)
+
+
+def _parse_args(argv: list[str] | None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--trajectories", type=int, default=50)
     parser.add_argument("--out", default="out/room_demo")
-    args = parser.parse_args(argv)
-    out = Path(args.out)
+    return parser.parse_args(argv)
 
-    world = RoomWorld()
+
+def _explore(world: RoomWorld, trajectories: int, seed: int) -> Dataset:
+    """Part 1: the random high-level policy's transitions, failed operators included."""
     print("== 1. exploring the Room world with a random policy")
-    data = collect_dataset(world, args.trajectories, 100, seed=args.seed, progress=True)
+    data = collect_dataset(world, trajectories, 100, seed=seed, progress=True)
     print(f"   {len(data)} transitions, {sum(not t.changed for t in data)} failed operators")
+    return data
 
+
+def _learn(data: Dataset, seed: int) -> LearnedModel:
+    """Part 2: the rules, printed in the paper's notation."""
     print("\n== 2. learning the rules (logic network)")
-    model = learn_model(data, seed=args.seed)
+    model = learn_model(data, seed=seed)
     for line in model.format_rules().splitlines():
         print("   " + line)
+    return model
 
+
+@dataclass(frozen=True)
+class _Route:
+    """A checked plan from the start room to a room behind a lock."""
+
+    start: str
+    target: str
+    goal: tuple[Atom, ...]
+    plan: tuple[GroundAction, ...]
+
+
+def _plan_past_a_lock(world: RoomWorld, model: LearnedModel, seed: int, out: Path
+                      ) -> _Route | None:
+    """Part 3: export the rules as PDDL with the goal "visit a room behind a lock" and let
+    Fast Downward solve it (``None``: no plan)."""
     print("\n== 3. planning with Fast Downward on the exported PDDL")
-    init = world.reset(seed=args.seed)
+    init = world.reset(seed=seed)
     start = next(a.args[0] for a in init if a.predicate == "At")
     target = rooms_behind_locks(init)[0]
-    goal = [Atom("Visited", (target,))]
+    goal = (Atom("Visited", (target,)),)
     lock = min(a for a in init if a.predicate == "Lock")  # sets have no stable order
     print(f"   start in {start}; goal Visited({target}), behind a locked door "
           f"(e.g. {lock}); the goal never mentions a key")
@@ -66,39 +102,54 @@ def main(argv: list[str] | None = None) -> int:
     result = solve(exported.problem, "fast-downward", timeout=60)
     if not result.solved:
         print(f"   no plan: {result.status} {result.message}")
-        return 1
-    plan = plan_to_ground_actions(exported, result.plan)
+        return None
+    plan = tuple(plan_to_ground_actions(exported, result.plan))
     print(f"   plan ({len(plan)} operators, validated by UP's PlanValidator, "
           f"{result.seconds:.2f} s):")
     for step, action in enumerate(plan, 1):
         print(f"   {step:2d}. {action}")
+    return _Route(start, target, goal, plan)
 
+
+def _walk(world: RoomWorld, model: LearnedModel, route: _Route, seed: int, out: Path) -> bool:
+    """Part 4: the plan executed by the room controllers and drawn; whether the goal was
+    reached."""
     print("\n== 4. executing the plan with the room controllers")
-    state = world.reset(seed=args.seed)
+    walked = _execute_checked(world, model, route, seed)
+    if walked is None:
+        return False
+    state, steps = walked
+    reached = all(g in state for g in route.goal)
+    print(f"   goal {'reached' if reached else 'NOT reached'} in {steps} low-level steps\n")
+    print(render_ascii(world.layout, world, route=world.route))
+    png = render_png(world, out / "route.png", route=world.route,
+                     title=f"Plan to Visited({route.target}) from {route.start}")
+    print(f"\nroute drawn in {png}; PDDL in {out}/domain.pddl and {out}/problem.pddl")
+    return reached
+
+
+def _execute_checked(world: RoomWorld, model: LearnedModel, route: _Route, seed: int
+                     ) -> tuple[State, int] | None:
+    """Each operator executed and compared with the model's prediction, a line each with
+    the keys and doors it gained; the final state and the low-level steps taken
+    (``None``: an outcome the model did not expect)."""
+    state = world.reset(seed=seed)
     steps = 0
-    for action in plan:
+    for action in route.plan:
         expected = model.predict(state, action, world.universe)
         outcome = world.execute(action)
         steps += int(outcome.cost)
         gained = sorted(str(a) for a in outcome.state - state
-                        if a.predicate in ("HasKey", "Connect") and a.args[-1] != start)
+                        if a.predicate in ("HasKey", "Connect") and a.args[-1] != route.start)
         note = f"  (+ {', '.join(gained)})" if gained else ""
         mark = "ok" if outcome.success and outcome.state == expected else "UNEXPECTED"
         print(f"   {action}: {mark}, {int(outcome.cost)} steps{note}")
         if mark != "ok":
             print(f"   expected {format_state(expected - state)}, got "
                   f"{format_state(outcome.state - state)}")
-            return 1
+            return None
         state = outcome.state
-    reached = all(g in state for g in goal)
-    print(f"   goal {'reached' if reached else 'NOT reached'} in {steps} low-level steps\n")
-    print(render_ascii(world.layout, world, route=world.route))
-    png = render_png(world, out / "route.png", route=world.route,
-                     title=f"Plan to Visited({target}) from {start}")
-    print(f"\nroute drawn in {png}; PDDL in {out}/domain.pddl and {out}/problem.pddl")
-    if not reached:
-        return 1
-    return ltl_instruction(model, out)
+    return state, steps
 
 
 COUNTER_FORMULA = "F(Visited(r3) & F(Visited(r2) & F(Visited(r1) & F Visited(r4))))"

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from collections import defaultdict
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -27,7 +27,7 @@ from learners.effects import (
 from learners.effects import cluster_effects as _cluster_effects
 from learners.features import FeatureSpace, build_feature_space
 from learners.labels import build_examples, dnf_errors
-from learners.preconditions.base import PreconditionLearner
+from learners.preconditions.base import DNF, PreconditionLearner
 from learners.preconditions.intersect import IntersectLearner
 from learners.preconditions.lnn.learner import LogicNetworkLearner
 from ltl2pddl.core.model import LearnedModel
@@ -93,43 +93,84 @@ def learn_model(
     lnn = (config or LNNConfig()).updated(**overrides)
     learner = make_learner(method, lnn, seed)
     hyper = {**asdict(lnn), "seed": seed} if method == "lnn" else {}
+    completes = completion and method == "lnn"  # completion only repairs the network's rules
     started = time.perf_counter()
     clusters = _cluster_effects(samples, signature)
     indexes = state_indexes(samples)
-    observed = list(indexes.values())
-    work = [c for op in signature.operators for c in clusters.get(op.name, []) if not c.is_empty]
-    rules: list[Rule] = []
-    reports: list[ClusterReport] = []
-    bar = tqdm(work, desc=f"learning ({method})", disable=not progress, unit="cluster")
-    counters: dict[str, int] = defaultdict(int)
-    for cluster in bar:
-        bar.set_postfix_str(f"{cluster.operator.name}: {cluster.effect}"[:60])
-        space = build_feature_space(signature, cluster.parameters)
-        examples = build_examples(cluster, samples, space, indexes)
-        dnf = learner.fit(examples, space)
-        if completion and method == "lnn":
-            dnf = [complete(conj, examples, space, observed) for conj in dnf]
-        fn, fp = dnf_errors(examples, dnf)
-        reports.append(
-            ClusterReport(cluster.operator.name, str(cluster.effect), len(cluster), len(examples),
-                          fn, fp)
-        )
-        for conj in dnf:
-            counters[cluster.operator.name] += 1
-            name = f"{cluster.operator.name}_{counters[cluster.operator.name]}"
-            rules.append(_make_rule(name, cluster, conj, space, signature))
+    bar = tqdm(_clusters_to_learn(clusters, signature), desc=f"learning ({method})",
+               disable=not progress, unit="cluster")
+    rules, reports = _learn_rules(bar, _Evidence(samples, indexes, signature), learner, completes)
     rules = _estimate_outcomes(rules, samples, indexes, signature)
     elapsed = time.perf_counter() - started
     metadata = {
         "method": method,
         "hyper_parameters": hyper,
-        "completion": completion and method == "lnn",
+        "completion": completes,
         "transitions": sum(s.count for s in samples),
         "distinct_transitions": len(samples),
         "learning_seconds": round(elapsed, 3),
         "clusters": [r.__dict__ for r in reports],
     }
     return LearnedModel(signature, tuple(rules), metadata)
+
+
+@dataclass(frozen=True)
+class _Evidence:
+    """The distinct samples with their shared state indexes, which every step reads."""
+
+    samples: Sequence[Sample]
+    indexes: dict[tuple[int, State], StateIndex]
+    signature: Signature
+
+
+def _clusters_to_learn(
+    clusters: Mapping[str, Sequence[EffectCluster]], signature: Signature
+) -> list[EffectCluster]:
+    """The non-empty clusters in the signature's operator order, so rule names are stable."""
+    return [c for op in signature.operators for c in clusters.get(op.name, []) if not c.is_empty]
+
+
+def _learn_rules(
+    bar: tqdm[EffectCluster],
+    evidence: _Evidence,
+    learner: PreconditionLearner,
+    completes: bool,
+) -> tuple[list[Rule], list[ClusterReport]]:
+    """Crisp rules, one per conjunction of each cluster's precondition, named
+    ``<operator>_<k>`` by their order within the operator."""
+    observed = list(evidence.indexes.values())
+    rules: list[Rule] = []
+    reports: list[ClusterReport] = []
+    counters: dict[str, int] = defaultdict(int)
+    for cluster in bar:
+        bar.set_postfix_str(f"{cluster.operator.name}: {cluster.effect}"[:60])
+        space = build_feature_space(evidence.signature, cluster.parameters)
+        dnf, report = _fit_precondition(cluster, space, evidence, learner, observed, completes)
+        reports.append(report)
+        for conj in dnf:
+            counters[cluster.operator.name] += 1
+            name = f"{cluster.operator.name}_{counters[cluster.operator.name]}"
+            rules.append(_make_rule(name, cluster, conj, space, evidence.signature))
+    return rules, reports
+
+
+def _fit_precondition(
+    cluster: EffectCluster,
+    space: FeatureSpace,
+    evidence: _Evidence,
+    learner: PreconditionLearner,
+    observed: Sequence[StateIndex],
+    completes: bool,
+) -> tuple[DNF, ClusterReport]:
+    """The cluster's precondition as a DNF, with its errors on all the operator's data."""
+    examples = build_examples(cluster, evidence.samples, space, evidence.indexes)
+    dnf = learner.fit(examples, space)
+    if completes:
+        dnf = [complete(conj, examples, space, observed) for conj in dnf]
+    fn, fp = dnf_errors(examples, dnf)
+    report = ClusterReport(cluster.operator.name, str(cluster.effect), len(cluster),
+                           len(examples), fn, fp)
+    return dnf, report
 
 
 def _samples(
@@ -206,6 +247,14 @@ def _estimate_outcomes(
     (first match, as the model predicts) that its effect explains; the rest is the
     chance that the operator does nothing.
     """
+    model = LearnedModel(signature, tuple(_merge_equal_conditions(rules)))
+    fired, explained = _count_outcomes(model, samples, indexes)
+    return [_reweighted(rule, fired[rule.name], explained) for rule in model.rules]
+
+
+def _merge_equal_conditions(rules: Sequence[Rule]) -> list[Rule]:
+    """One rule per (operator, parameters, precondition), holding all their outcomes, so
+    that effects seen under the same condition become one stochastic rule."""
     merged: dict[tuple[str, tuple[tuple[str, str], ...], frozenset[Literal]], Rule] = {}
     for rule in rules:
         key = (rule.operator, rule.parameters, frozenset(rule.precondition))
@@ -217,7 +266,16 @@ def _estimate_outcomes(
             )
         else:
             merged[key] = rule
-    model = LearnedModel(signature, tuple(merged.values()))
+    return list(merged.values())
+
+
+def _count_outcomes(
+    model: LearnedModel,
+    samples: Sequence[Sample],
+    indexes: dict[tuple[int, State], StateIndex],
+) -> tuple[dict[str, int], dict[tuple[str, int], int]]:
+    """Per rule, the transitions it fires on (first match, as the model predicts), and per
+    (rule, outcome index) how many of those the outcome's effect explains."""
     fired: dict[str, int] = defaultdict(int)
     explained: dict[tuple[str, int], int] = defaultdict(int)
     for sample in samples:
@@ -232,20 +290,21 @@ def _estimate_outcomes(
                 ok = any(outcome.effect.apply(t.state, b) == t.next_state for b in bindings)
                 explained[(rule.name, k)] += sample.count * ok
             break
-    out = []
-    for rule in model.rules:
-        total = fired[rule.name]
-        if total == 0:
-            out.append(rule)
-            continue
-        raw = [explained[(rule.name, k)] / total for k in range(len(rule.outcomes))]
-        scale = max(1.0, sum(raw))
-        outcomes = tuple(
-            Outcome(o.effect, round(p / scale, 6)) for o, p in zip(rule.outcomes, raw, strict=True)
-        )
-        out.append(Rule(rule.name, rule.operator, rule.parameters, rule.arity,
-                                  rule.precondition, outcomes, rule.support))
-    return out
+    return fired, explained
+
+
+def _reweighted(rule: Rule, total: int, explained: Mapping[tuple[str, int], int]) -> Rule:
+    """``rule`` with each outcome's share of the ``total`` firings, scaled down only when
+    the shares overlap past 1; a rule that never fired keeps its probabilities."""
+    if total == 0:
+        return rule
+    raw = [explained[(rule.name, k)] / total for k in range(len(rule.outcomes))]
+    scale = max(1.0, sum(raw))
+    outcomes = tuple(
+        Outcome(o.effect, round(p / scale, 6)) for o, p in zip(rule.outcomes, raw, strict=True)
+    )
+    return Rule(rule.name, rule.operator, rule.parameters, rule.arity,
+                rule.precondition, outcomes, rule.support)
 
 
 __all__ = ["METHODS", "ClusterReport", "learn_model", "make_learner"]

@@ -20,9 +20,9 @@ from typing import Any
 import pytest
 
 from learners import learn_model
+from ltl2pddl.app import domains
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.data.collect import collect_dataset
-from skills.room import RoomWorld
 from tests.pddl_problems import ProblemFiles
 
 #: What an engine or MONA process's command line contains: our planning worker, the UP
@@ -80,9 +80,9 @@ def pddl_files(tmp_path_factory: pytest.TempPathFactory) -> ProblemFiles:
 
 @pytest.fixture(scope="session")
 def room_model() -> LearnedModel:
-    """Room rules learned from K=50 random trajectories of the default layout (seed 0)."""
-    world = RoomWorld()
-    return learn_model(collect_dataset(world, 50, 100, seed=0), seed=0, progress=False)
+    """Room rules learned from K=50 random trajectories of the default layout (seed 0), as
+    the benchmarks learn them."""
+    return domains.room_model(seed=0)
 
 
 @pytest.fixture(scope="session")

@@ -10,9 +10,10 @@ import pytest
 
 from learners import LNNConfig, learn_model
 from ltl2pddl.app.cli import build_parser
+from ltl2pddl.app.domains import room_model
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom, GroundAction
-from ltl2pddl.data.collect import collect_dataset
+from ltl2pddl.data.collect import collect_dataset, held_out_seed
 from ltl2pddl.engines.solve import solve, validate_plan
 from ltl2pddl.io.pddl_reader import (
     goal_atoms_from_up,
@@ -48,13 +49,10 @@ def test_room_rules_match_the_paper_and_predict_held_out_data(
     seed: int, request: pytest.FixtureRequest
 ) -> None:
     world = RoomWorld()
-    if seed == 0:  # the session's ``room_model`` is exactly this run: learn it once
-        model = request.getfixturevalue("room_model")
-    else:
-        data = collect_dataset(world, trajectories=50, max_steps=100, seed=seed)
-        model = learn_model(data, seed=seed, progress=False)
+    # the session's ``room_model`` is exactly the seed-0 run: learn it once
+    model = request.getfixturevalue("room_model") if seed == 0 else room_model(seed)
     assert {rule.format() for rule in model.rules} == PAPER_RULES
-    held_out = collect_dataset(world, trajectories=10, max_steps=100, seed=10_000 + seed)
+    held_out = collect_dataset(world, trajectories=10, max_steps=100, seed=held_out_seed(seed))
     assert len(held_out) == 1000
     assert sum(not t.changed for t in held_out) > 100  # failed operators are part of it
     assert model.accuracy(held_out.transitions, held_out.universe) == 1.0

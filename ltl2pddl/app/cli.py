@@ -21,6 +21,8 @@ from ltl2pddl.errors import InputError, Ltl2pddlError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
 
 if TYPE_CHECKING:
+    from ltl2pddl.app.bench.planners import Instance as PlannerInstance
+    from ltl2pddl.app.bench.planners import Record as PlannerRecord
     from ltl2pddl.app.domains import DomainSpec
     from ltl2pddl.compile.product import ProductProblem
     from ltl2pddl.core.model import LearnedModel
@@ -460,7 +462,6 @@ def _bench_timeout(args: argparse.Namespace) -> float:
 
 def _bench_planners(args: argparse.Namespace) -> int:
     from ltl2pddl.app.bench import planners as bench
-    from ltl2pddl.app.domains import room_model, symbolic_blocks_model
     from ltl2pddl.engines.status import PlanStatus
 
     args.timeout = _bench_timeout(args)
@@ -468,25 +469,12 @@ def _bench_planners(args: argparse.Namespace) -> int:
     names = ("planners.csv", "planners.md", "planners.png")
     _refuse_existing(out, names, args.force)
     targets = [out / n for n in names]
-    print("learning the Room and blocks rules once (lifted: they hold at every size)")
-    room, blocks = room_model(args.seed), symbolic_blocks_model(args.seed)
-    quick = args.quick
-    instances = (
-        bench.room_instances(room, (3, 4, 5) if quick else bench.ROOM_SIZES, args.seed)
-        + bench.blocks_instances(blocks, (3, 5, 8) if quick else bench.BLOCK_COUNTS, args.seed)
-        + bench.formula_instances(room, (2, 4) if quick else bench.FORMULA_LENGTHS, args.seed,
-                                  per_family=1 if quick else 3)
-    )
+    instances = _planner_instances(args.seed, args.quick)
     engines = args.engines or list(registry.names())
     print(f"{len(instances)} instances x {len(engines)} engines, {args.timeout:g} s and "
           f"{args.memory_mb} MB each")
-
-    def show(r: bench.Record) -> None:
-        detail = f"len {r.length}" if r.status == PlanStatus.SOLVED else r.message[:60]
-        print(f"  {r.instance:<28} {r.engine:<18} {r.status:<10} {r.seconds:6.1f} s  {detail}",
-              flush=True)
-
-    records = bench.run_comparison(instances, engines, args.timeout, args.memory_mb, show)
+    records = bench.run_comparison(instances, engines, args.timeout, args.memory_mb,
+                                   _show_planner_record)
     bench.write_csv(records, targets[0])
     atomic_write_text(targets[1], bench.markdown_table(records) + "\n", overwrite=True)
     bench.plot(records, targets[2])
@@ -496,6 +484,30 @@ def _bench_planners(args: argparse.Namespace) -> int:
     invalid = [r for r in records if r.status == PlanStatus.INVALID
                or (r.status == PlanStatus.SOLVED and not r.valid)]
     return 1 if invalid else 0
+
+
+def _planner_instances(seed: int, quick: bool) -> list[PlannerInstance]:
+    """Growing Room and blocks tasks and formula tasks, on rules learned once: lifted
+    rules hold at every size."""
+    from ltl2pddl.app.bench import planners as bench
+    from ltl2pddl.app.domains import room_model, symbolic_blocks_model
+
+    print("learning the Room and blocks rules once (lifted: they hold at every size)")
+    room, blocks = room_model(seed), symbolic_blocks_model(seed)
+    return (
+        bench.room_instances(room, (3, 4, 5) if quick else bench.ROOM_SIZES, seed)
+        + bench.blocks_instances(blocks, (3, 5, 8) if quick else bench.BLOCK_COUNTS, seed)
+        + bench.formula_instances(room, (2, 4) if quick else bench.FORMULA_LENGTHS, seed,
+                                  per_family=1 if quick else 3)
+    )
+
+
+def _show_planner_record(r: PlannerRecord) -> None:
+    from ltl2pddl.engines.status import PlanStatus
+
+    detail = f"len {r.length}" if r.status == PlanStatus.SOLVED else r.message[:60]
+    print(f"  {r.instance:<28} {r.engine:<18} {r.status:<10} {r.seconds:6.1f} s  {detail}",
+          flush=True)
 
 
 def _bench_routes(args: argparse.Namespace) -> int:
@@ -536,38 +548,62 @@ def _bench_parser(sub: Any) -> None:
                            description="Benchmarks; each prints its figures and writes its "
                            "table(s) into --out. --quick runs a small variant.")
     what = bench.add_subparsers(dest="what", required=True, metavar="what")
+    _add_bench_planners(what)
+    _add_bench_routes(what)
+    _add_bench_learning(what)
+    _add_bench_skills(what)
+    _add_bench_blocks_learning(what)
+    _add_bench_blocks_tasks(what)
+    _add_bench_engines(what)
 
-    def command(name: str, help: str, func: Callable[[argparse.Namespace], int],
-                out: str = BENCH_OUT) -> argparse.ArgumentParser:
-        p = what.add_parser(name, help=help, description=help)
-        p.add_argument("--quick", action="store_true",
-                       help="a small, fast variant (a couple of minutes)")
-        p.add_argument("--out", default=None, help=f"directory for the outputs (default: {out})")
-        p.add_argument("--seed", type=int, default=0)
-        p.add_argument("--force", action="store_true", help="replace existing outputs")
-        p.set_defaults(func=func)
-        return p
 
-    def limits(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--timeout", type=float, default=None,
-                       help=f"seconds per planner call (default {BENCH_TIMEOUT:g}, "
-                       f"quick {QUICK_TIMEOUT:g})")
-        p.add_argument("--memory-mb", type=int, default=4096, help="memory per planner call")
+def _bench_command(what: Any, name: str, help: str, func: Callable[[argparse.Namespace], int],
+                   out: str = BENCH_OUT) -> argparse.ArgumentParser:
+    """One benchmark's parser, with the options every benchmark takes."""
+    p: argparse.ArgumentParser = what.add_parser(name, help=help, description=help)
+    p.add_argument("--quick", action="store_true",
+                   help="a small, fast variant (a couple of minutes)")
+    p.add_argument("--out", default=None, help=f"directory for the outputs (default: {out})")
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--force", action="store_true", help="replace existing outputs")
+    p.set_defaults(func=func)
+    return p
 
-    planners = command("planners", "every engine on growing Room, blocks and formula "
-                       "instances: planners.{csv,md,png}", _bench_planners)
-    planners.add_argument("--engines", nargs="*", default=None,
-                          help="default: all of " + ", ".join(registry.names()))
-    limits(planners)
-    routes = command("routes", "our product against UP's PDDL3 trajectory constraints: "
-                     "routes.md", _bench_routes)
-    routes.add_argument("--engines", nargs="*", default=None,
-                        help="the first is used (default: fast-downward-opt)")
-    limits(routes)
 
-    learning = command("learning", "learning time and held-out accuracy on Room (K=50) and, "
-                       "with --ipc, on random walks of IPC domains: learning.md",
-                       _bench_learning)
+def _quiet_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--quiet", action="store_true", help="no progress bars")
+
+
+def _engines_argument(parser: argparse.ArgumentParser, help: str | None = None) -> None:
+    parser.add_argument("--engines", nargs="*", default=None, help=help)
+
+
+def _planner_limits(parser: argparse.ArgumentParser) -> None:
+    """The planner comparisons' limits per call (``None``: the full or quick default)."""
+    parser.add_argument("--timeout", type=float, default=None,
+                        help=f"seconds per planner call (default {BENCH_TIMEOUT:g}, "
+                        f"quick {QUICK_TIMEOUT:g})")
+    parser.add_argument("--memory-mb", type=int, default=4096, help="memory per planner call")
+
+
+def _add_bench_planners(what: Any) -> None:
+    planners = _bench_command(what, "planners", "every engine on growing Room, blocks and "
+                              "formula instances: planners.{csv,md,png}", _bench_planners)
+    _engines_argument(planners, "default: all of " + ", ".join(registry.names()))
+    _planner_limits(planners)
+
+
+def _add_bench_routes(what: Any) -> None:
+    routes = _bench_command(what, "routes", "our product against UP's PDDL3 trajectory "
+                            "constraints: routes.md", _bench_routes)
+    _engines_argument(routes, "the first is used (default: fast-downward-opt)")
+    _planner_limits(routes)
+
+
+def _add_bench_learning(what: Any) -> None:
+    learning = _bench_command(what, "learning", "learning time and held-out accuracy on Room "
+                              "(K=50) and, with --ipc, on random walks of IPC domains: "
+                              "learning.md", _bench_learning)
     learning.add_argument("--ipc", default=None, metavar="DIR",
                           help="a folder of domain folders, each with domain.pddl and "
                           "problem files (without it: Room only)")
@@ -580,25 +616,31 @@ def _bench_parser(sub: Any) -> None:
     learning.add_argument("--trajectories", type=int, default=None,
                           help="Room's K (default 50)")
 
-    skills = command("skills", "blocks skill success in PyBullet, learned policy vs IK: "
-                     "skills.md", _bench_skills)
+
+def _add_bench_skills(what: Any) -> None:
+    skills = _bench_command(what, "skills", "blocks skill success in PyBullet, learned policy "
+                            "vs IK: skills.md", _bench_skills)
     skills.add_argument("--trials", type=int, default=None,
                         help="per operator and controller (default 100, quick 5)")
     skills.add_argument("--blocks", type=int, default=None, help="cubes (default 4)")
     skills.add_argument("--policy", default=None, help="reaching policy (default: shipped)")
-    skills.add_argument("--quiet", action="store_true", help="no progress bars")
+    _quiet_argument(skills)
 
-    blearn = command("blocks-learning", "the paper's blocks learning in PyBullet (K=100, "
-                     "quick 6): model.json, dataset.json", _bench_blocks_learning,
-                     out="out/blocks-pybullet")
+
+def _add_bench_blocks_learning(what: Any) -> None:
+    blearn = _bench_command(what, "blocks-learning", "the paper's blocks learning in PyBullet "
+                            "(K=100, quick 6): model.json, dataset.json", _bench_blocks_learning,
+                            out="out/blocks-pybullet")
     blearn.add_argument("--trajectories", type=int, default=None)
     blearn.add_argument("--max-steps", type=int, default=None)
     blearn.add_argument("--workers", type=int, default=None, help="processes (default 2)")
     blearn.add_argument("--controller", choices=("learned", "ik"), default=None)
-    blearn.add_argument("--quiet", action="store_true", help="no progress bars")
+    _quiet_argument(blearn)
 
-    tasks = command("blocks-tasks", "random LTL tasks per family executed in PyBullet "
-                    "(50, quick 2): blocks_tasks.{md,csv}", _bench_blocks_tasks)
+
+def _add_bench_blocks_tasks(what: Any) -> None:
+    tasks = _bench_command(what, "blocks-tasks", "random LTL tasks per family executed in "
+                           "PyBullet (50, quick 2): blocks_tasks.{md,csv}", _bench_blocks_tasks)
     tasks.add_argument("--tasks", type=int, default=None, help="per family")
     tasks.add_argument("--model", default=None,
                        help="learned blocks model (default: out/blocks-pybullet/model.json; "
@@ -611,15 +653,28 @@ def _bench_parser(sub: Any) -> None:
                        help="after each successful skill, someone else moves a cube with "
                        "probability P (replanning under surprises)")
 
-    engines = command("engines", "every engine on sampled Room tasks, checked against BFS "
-                      "(100 per family, quick 1): engines.{md,csv}", _bench_engines)
+
+def _add_bench_engines(what: Any) -> None:
+    engines = _bench_command(what, "engines", "every engine on sampled Room tasks, checked "
+                             "against BFS (100 per family, quick 1): engines.{md,csv}",
+                             _bench_engines)
     engines.add_argument("--tasks", type=int, default=None, help="per family")
-    engines.add_argument("--engines", nargs="*", default=None)
+    _engines_argument(engines)
     engines.add_argument("--timeout", type=float, default=None, help="seconds per planner call")
-    engines.add_argument("--quiet", action="store_true", help="no progress bars")
+    _quiet_argument(engines)
 
 
-def _skill_arguments(parser: argparse.ArgumentParser) -> None:
+def _exploration_arguments(parser: argparse.ArgumentParser, trajectories: str, max_steps: str,
+                           local_probability: str | None = None) -> None:
+    """How the random policy explores, for ``learn`` and for ``run``'s learning."""
+    parser.add_argument("--trajectories", type=int, default=None, help=trajectories)
+    parser.add_argument("--max-steps", type=int, default=100, help=max_steps)
+    parser.add_argument("--local-probability", type=float, default=0.5, help=local_probability)
+
+
+def _collection_arguments(parser: argparse.ArgumentParser, workers: str) -> None:
+    """The collection's processes and the skills driving a simulated world."""
+    parser.add_argument("--workers", type=int, default=None, help=workers)
     parser.add_argument("--controller", choices=("learned", "ik"), default="learned",
                         help="simulated worlds: skills driven by the SAC+HER reaching policy "
                         "(default) or by the scripted IK fallback")
@@ -629,24 +684,31 @@ def _skill_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from learners.config import METHODS, LNNConfig  # light: no numpy, no torch
-
     parser = argparse.ArgumentParser(
         prog="ltl2pddl",
         description="Learn a world's operators from random exploration, export them as PDDL, "
         "and plan for temporal-logic instructions.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
+    _add_learn_parser(sub)
+    _add_solve_parser(sub)
+    _add_run_parser(sub)
+    _add_train_skill_parser(sub)
+    _bench_parser(sub)
+    return parser
+
+
+def _add_learn_parser(sub: Any) -> None:
+    from learners.config import METHODS, LNNConfig  # light: no numpy, no torch
 
     learn = sub.add_parser("learn", help="collect data, learn rules, write model and PDDL")
     learn.add_argument("--domain", default="room", help="world to explore (default: room)")
     learn.add_argument("--layout", default=None, help="named layout of the domain")
-    learn.add_argument("--trajectories", type=int, default=None,
-                       help="random trajectories K (default: the domain's, 50 for room)")
-    learn.add_argument("--max-steps", type=int, default=100, help="operators per trajectory")
-    learn.add_argument("--local-probability", type=float, default=0.5,
-                       help="chance the random policy picks among the skills available where "
-                       "the agent is, rather than among all groundings (default 0.5)")
+    _exploration_arguments(
+        learn, trajectories="random trajectories K (default: the domain's, 50 for room)",
+        max_steps="operators per trajectory",
+        local_probability="chance the random policy picks among the skills available where "
+        "the agent is, rather than among all groundings (default 0.5)")
     learn.add_argument("--method", choices=METHODS, default="lnn",
                        help="precondition learner: logic network (default) or the "
                        "cluster-and-intersect baseline")
@@ -660,12 +722,13 @@ def build_parser() -> argparse.ArgumentParser:
                        "(default: a room behind a lock)")
     learn.add_argument("--out", required=True, help="directory for the outputs")
     learn.add_argument("--force", action="store_true", help="replace existing outputs")
-    learn.add_argument("--quiet", action="store_true", help="no progress bars")
-    learn.add_argument("--workers", type=int, default=None,
-                       help="collection processes (default: 2 for simulated worlds, else 1)")
-    _skill_arguments(learn)
+    _quiet_argument(learn)
+    _collection_arguments(
+        learn, workers="collection processes (default: 2 for simulated worlds, else 1)")
     learn.set_defaults(func=_learn)
 
+
+def _add_solve_parser(sub: Any) -> None:
     solve = sub.add_parser("solve", help="plan for an LTL instruction on a learned model")
     solve.add_argument("--model", required=True, help="model.json written by `learn`")
     solve.add_argument("--formula", required=True,
@@ -685,6 +748,8 @@ def build_parser() -> argparse.ArgumentParser:
                        help="run the plan in the world and check the formula on its labels")
     solve.set_defaults(func=_solve)
 
+
+def _add_run_parser(sub: Any) -> None:
     run = sub.add_parser("run", help="follow an LTL instruction in the (simulated) world: "
                          "learn or load the model, plan, execute with the skills, replan")
     run.add_argument("--domain", default="blocks",
@@ -709,15 +774,14 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--gif", default=None, help="write an animated GIF of the run here")
     run.add_argument("--frames", default=None, help="write the PNG frames into this folder")
     run.add_argument("--force", action="store_true", help="replace an existing GIF or frames")
-    run.add_argument("--quiet", action="store_true", help="no progress bars")
-    run.add_argument("--trajectories", type=int, default=None,
-                     help="learning: random trajectories K (default 100)")
-    run.add_argument("--max-steps", type=int, default=100, help="learning: steps per trajectory")
-    run.add_argument("--local-probability", type=float, default=0.5)
-    run.add_argument("--workers", type=int, default=None, help="learning: processes")
-    _skill_arguments(run)
+    _quiet_argument(run)
+    _exploration_arguments(run, trajectories="learning: random trajectories K (default 100)",
+                           max_steps="learning: steps per trajectory")
+    _collection_arguments(run, workers="learning: processes")
     run.set_defaults(func=_run)
 
+
+def _add_train_skill_parser(sub: Any) -> None:
     train = sub.add_parser("train-skill", help="retrain the Panda's reaching policy (SAC + HER) "
                            "that the blocks skills are composed from")
     train.add_argument("--steps", type=int, default=40_000,
@@ -729,11 +793,8 @@ def build_parser() -> argparse.ArgumentParser:
     train.add_argument("--skill-trials", type=int, default=20,
                        help="then run each skill this many times with it (0: skip)")
     train.add_argument("--force", action="store_true", help="replace an existing file")
-    train.add_argument("--quiet", action="store_true", help="no progress bars")
+    _quiet_argument(train)
     train.set_defaults(func=_train_skill)
-
-    _bench_parser(sub)
-    return parser
 
 
 def main(argv: list[str] | None = None) -> int:

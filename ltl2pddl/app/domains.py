@@ -159,20 +159,6 @@ def domain(name: str) -> DomainSpec:
         raise UnknownName(f"unknown domain {name!r}; known: {', '.join(DOMAINS)}") from None
 
 
-HELD_OUT_OFFSET = 10_000
-"""Held-out data of a run seeded ``s`` use seed ``s + HELD_OUT_OFFSET``."""
-
-
-def held_out_seed(seed: int) -> int:
-    """The seed of the held-out data for a run whose training data used ``seed``.
-
-    Far above every training seed the benchmarks use (0, 1, 2, ...), so held-out
-    trajectories never repeat training ones, and the same for every benchmark, so
-    their accuracies are measured on the same kind of data.
-    """
-    return seed + HELD_OUT_OFFSET
-
-
 ROOM_TRAJECTORIES = 50
 """The paper's Room data: K = 50 random trajectories of at most 100 operators."""
 

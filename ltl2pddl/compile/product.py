@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,7 +41,7 @@ from unified_planning.shortcuts import (
 )
 
 from ltl2pddl.core.model import LearnedModel
-from ltl2pddl.core.symbols import GroundAction, State, Universe
+from ltl2pddl.core.symbols import Atom, GroundAction, State, Universe
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.pddl_writer import (
     ExportBuilder,
@@ -87,57 +87,91 @@ def compile_product(
     (``cost-Pick(?x)``) as PDDL's action costs require; sync actions cost nothing.
     """
     built = build_export(model, universe, init, goal=None, name=name)
-    problem = built.problem
-    domain_actions = list(problem.actions)
-
-    pending = Fluent(built.fresh_name("sync-pending"), BoolType())
-    accepting = Fluent(built.fresh_name("accepting"), BoolType())
-    problem.add_fluent(pending, default_initial_value=False)
-    problem.add_fluent(accepting, default_initial_value=False)
+    domain_actions = list(built.problem.actions)
     live = live_states(automaton)
-    state_fluents = {}
-    for q in sorted(live):
-        state_fluents[q] = Fluent(built.fresh_name(f"aut-q{q}"), BoolType())
-        problem.add_fluent(state_fluents[q], default_initial_value=False)
-
+    fluents = _add_automaton_fluents(built, live)
     for action in domain_actions:
-        action.add_precondition(Not(pending()))
-        action.add_effect(pending(), True)
-
+        action.add_precondition(Not(fluents.pending()))
+        action.add_effect(fluents.pending(), True)
     q_init = automaton.step(automaton.initial, frozenset(init)) if start is None else start
     if q_init in live:
-        problem.set_initial_value(state_fluents[q_init](), True)
-        problem.set_initial_value(accepting(), q_init in automaton.accepting)
-
-    syncs = 0
-    for src, guard, dst in automaton.edges:
-        if src not in live or dst not in live:
-            continue
-        for k, conjunction in enumerate(guard):
-            act = InstantaneousAction(built.fresh_name(f"sync-q{src}-q{dst}-{k}"))
-            act.add_precondition(pending())
-            act.add_precondition(state_fluents[src]())
-            for atom, positive in conjunction:
-                expr = built.ground(atom, f"automaton edge q{src}->q{dst}")
-                act.add_precondition(expr if positive else Not(expr))
-            act.add_effect(pending(), False)
-            if src != dst:
-                act.add_effect(state_fluents[src](), False)
-                act.add_effect(state_fluents[dst](), True)
-            if (src in automaton.accepting) != (dst in automaton.accepting):
-                act.add_effect(accepting(), dst in automaton.accepting)
-            problem.add_action(act)
-            built.bookkeeping.add(act.name)
-            syncs += 1
-
+        built.problem.set_initial_value(fluents.states[q_init](), True)
+        built.problem.set_initial_value(fluents.accepting(), q_init in automaton.accepting)
+    syncs = _add_sync_actions(built, automaton, live, fluents)
     if costs is not None:
         _add_action_costs(built, model, universe, costs)
-    problem.add_goal(And(accepting(), Not(pending())))
+    built.problem.add_goal(And(fluents.accepting(), Not(fluents.pending())))
     built.pending_notes.append(
         ("", f"product with an automaton of {len(live)} live states: "
              f"sync-* actions track it after every domain action")
     )
     return ProductProblem(finish_export(built), automaton, init, q_init, live, syncs)
+
+
+@dataclass(frozen=True)
+class _AutomatonFluents:
+    """The 0-ary fluents that track the automaton inside the domain."""
+
+    pending: Any
+    accepting: Any
+    states: dict[int, Any]
+
+
+def _add_automaton_fluents(built: ExportBuilder, live: frozenset[int]) -> _AutomatonFluents:
+    """Declare ``sync-pending``, ``accepting`` and one ``aut-qN`` per live state, all false."""
+    problem = built.problem
+    pending = Fluent(built.fresh_name("sync-pending"), BoolType())
+    accepting = Fluent(built.fresh_name("accepting"), BoolType())
+    problem.add_fluent(pending, default_initial_value=False)
+    problem.add_fluent(accepting, default_initial_value=False)
+    states = {}
+    for q in sorted(live):
+        states[q] = Fluent(built.fresh_name(f"aut-q{q}"), BoolType())
+        problem.add_fluent(states[q], default_initial_value=False)
+    return _AutomatonFluents(pending, accepting, states)
+
+
+def _add_sync_actions(
+    built: ExportBuilder, automaton: AutomatonLike, live: frozenset[int],
+    fluents: _AutomatonFluents,
+) -> int:
+    """One sync action per edge between live states and guard conjunction; returns how many."""
+    syncs = 0
+    for src, guard, dst in automaton.edges:
+        if src not in live or dst not in live:
+            continue
+        for k, conjunction in enumerate(guard):
+            act = _sync_action(built, automaton, fluents, src, dst, k, conjunction)
+            built.problem.add_action(act)
+            built.bookkeeping.add(act.name)
+            syncs += 1
+    return syncs
+
+
+def _sync_action(
+    built: ExportBuilder,
+    automaton: AutomatonLike,
+    fluents: _AutomatonFluents,
+    src: int,
+    dst: int,
+    k: int,
+    conjunction: Iterable[tuple[Atom, bool]],
+) -> InstantaneousAction:
+    """Move the automaton from ``src`` to ``dst`` when the state just produced satisfies the
+    guard's ``k``-th conjunction, and clear ``sync-pending``."""
+    act = InstantaneousAction(built.fresh_name(f"sync-q{src}-q{dst}-{k}"))
+    act.add_precondition(fluents.pending())
+    act.add_precondition(fluents.states[src]())
+    for atom, positive in conjunction:
+        expr = built.ground(atom, f"automaton edge q{src}->q{dst}")
+        act.add_precondition(expr if positive else Not(expr))
+    act.add_effect(fluents.pending(), False)
+    if src != dst:
+        act.add_effect(fluents.states[src](), False)
+        act.add_effect(fluents.states[dst](), True)
+    if (src in automaton.accepting) != (dst in automaton.accepting):
+        act.add_effect(fluents.accepting(), dst in automaton.accepting)
+    return act
 
 
 def _add_action_costs(built: ExportBuilder, model: LearnedModel, universe: Universe,

@@ -20,6 +20,19 @@ from ltl2pddl.core.world import SymbolicWorld
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError
 
+HELD_OUT_OFFSET = 10_000
+"""Held-out data of a run seeded ``s`` use seed ``s + HELD_OUT_OFFSET``."""
+
+
+def held_out_seed(seed: int) -> int:
+    """The seed of the held-out data for a run whose training data used ``seed``.
+
+    Far above every training seed the benchmarks use (0, 1, 2, ...), so held-out
+    trajectories never repeat training ones, and the same for every benchmark, so
+    their accuracies are measured on the same kind of data.
+    """
+    return seed + HELD_OUT_OFFSET
+
 
 def collect_dataset(
     world: SymbolicWorld,

@@ -55,7 +55,8 @@ class Dataset:
         def state_id(s: State) -> int:
             if s not in state_ids:
                 state_ids[s] = len(states)
-                states.append(sorted(atom_id(a) for a in s))
+                # atoms numbered in sorted order, not set order: the same data, the same file
+                states.append(sorted(atom_id(a) for a in sorted(s)))
             return state_ids[s]
 
         trajs = []

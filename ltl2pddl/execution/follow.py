@@ -19,9 +19,9 @@ from dataclasses import dataclass
 
 from ltl2pddl.compile.product import compile_product
 from ltl2pddl.core.model import LearnedModel
-from ltl2pddl.core.symbols import GroundAction, State
+from ltl2pddl.core.symbols import GroundAction, State, Universe
 from ltl2pddl.core.world import SymbolicWorld
-from ltl2pddl.execution.plan import plan_task
+from ltl2pddl.execution.plan import PlannedTask, plan_task
 from ltl2pddl.ltl.liveness import AutomatonLike, live_states
 from ltl2pddl.ltl.samplers import Task
 
@@ -89,10 +89,9 @@ def follow(
     what an operator costs depends on where things are now (see
     ``skills.blocks.costs``); the planner then minimises the total cost.
     """
-    watch = observer or Observer()
     started = time.perf_counter()
-    universe = world.universe
-    live = live_states(automaton)
+    run = _Run(world, model, automaton, world.universe, live_states(automaton),
+               observer or Observer())
     state = world.reset(seed=seed)
     q0 = automaton.step(automaton.initial, frozenset(state))
     q = q0
@@ -105,39 +104,91 @@ def follow(
                             time.perf_counter() - started, failure)
 
     while True:
-        if q in automaton.accepting:
-            return result(True)
-        if q not in live:
-            return result(False, f"the automaton reached q{q}, from which the instruction "
-                                 "can no longer be satisfied")
-        if len(plans) > max_replans:
-            return result(False, f"gave up after {max_replans} replans")
-        product = compile_product(model, universe, state, automaton, start=q,
-                                  costs=costs() if costs is not None else None)
-        answer = plan_task(model, product, planner, timeout=timeout)
+        verdict = _verdict(run, q, len(plans), max_replans)
+        if verdict is not None:
+            return result(*verdict)
+        answer = _plan_from(run, state, q, planner, timeout, costs)
         planning += answer.seconds
         if not answer.solved:  # never executed: a plan is handed on only once checked
             return result(False, answer.failure)
         plan = answer.actions
         plans.append(plan)
-        if watch.planned is not None:
-            watch.planned(plan, answer.seconds, len(plans) - 1)
-        for action in plan:
-            expected = model.predict(state, action, universe)
-            if watch.starting is not None:
-                watch.starting(action, q)
-            t = time.perf_counter()
-            outcome = world.execute(action)
-            if outcome.success:  # a failed operator restored the world: not a step
-                q = automaton.step(q, frozenset(outcome.state))
-            step = Step(action, expected, outcome.state, outcome.success, q,
-                        time.perf_counter() - t)
-            steps.append(step)
-            state = outcome.state
-            if watch.executed is not None:
-                watch.executed(step)
-            if q in automaton.accepting or q not in live or step.surprise:
-                break
+        if run.watch.planned is not None:
+            run.watch.planned(plan, answer.seconds, len(plans) - 1)
+        executed, q, state = _execute_plan(run, plan, q, state)
+        steps.extend(executed)
+
+
+@dataclass(frozen=True)
+class _Run:
+    """What stays fixed while one instruction is followed, for the steps of ``follow``."""
+
+    world: SymbolicWorld
+    model: LearnedModel
+    automaton: AutomatonLike
+    universe: Universe
+    live: frozenset[int]
+    watch: Observer
+
+
+def _verdict(run: _Run, q: int, plans_made: int, max_replans: int) -> tuple[bool, str] | None:
+    """``(accepted, failure)`` when the run ends in automaton state ``q`` before planning
+    again, None when it should (re)plan."""
+    if q in run.automaton.accepting:
+        return True, ""
+    if q not in run.live:
+        return False, (f"the automaton reached q{q}, from which the instruction "
+                       "can no longer be satisfied")
+    if plans_made > max_replans:
+        return False, f"gave up after {max_replans} replans"
+    return None
+
+
+def _plan_from(
+    run: _Run,
+    state: State,
+    q: int,
+    planner: str,
+    timeout: float,
+    costs: Callable[[], Callable[[GroundAction], float]] | None,
+) -> PlannedTask:
+    """Plan from the world state and automaton state actually reached, with costs asked for
+    afresh since they depend on where things are now."""
+    product = compile_product(run.model, run.universe, state, run.automaton, start=q,
+                              costs=costs() if costs is not None else None)
+    return plan_task(run.model, product, planner, timeout=timeout)
+
+
+def _execute_plan(
+    run: _Run, plan: Sequence[GroundAction], q: int, state: State
+) -> tuple[list[Step], int, State]:
+    """Execute ``plan`` until the automaton accepts, becomes hopeless or the world surprises
+    the model (the rest of the plan was made for a state not reached); the steps taken and
+    the automaton and world state they reached."""
+    steps: list[Step] = []
+    for action in plan:
+        step = _execute_step(run, action, q, state)
+        steps.append(step)
+        q, state = step.automaton_state, step.observed
+        if q in run.automaton.accepting or q not in run.live or step.surprise:
+            break
+    return steps, q, state
+
+
+def _execute_step(run: _Run, action: GroundAction, q: int, state: State) -> Step:
+    """Execute one operator; a failed one restored the world and is no step of the trace,
+    so the automaton reads only a successful one's outcome."""
+    expected = run.model.predict(state, action, run.universe)
+    if run.watch.starting is not None:
+        run.watch.starting(action, q)
+    t = time.perf_counter()
+    outcome = run.world.execute(action)
+    if outcome.success:
+        q = run.automaton.step(q, frozenset(outcome.state))
+    step = Step(action, expected, outcome.state, outcome.success, q, time.perf_counter() - t)
+    if run.watch.executed is not None:
+        run.watch.executed(step)
+    return step
 
 
 @dataclass(frozen=True)

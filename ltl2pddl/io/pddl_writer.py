@@ -240,7 +240,21 @@ def build_export(
     problem_name = _pddl_safe(name if name is not None else signature.name or "ltl2pddl")
     problem = Problem(problem_name)
     types, untyped = _up_types(signature, _types_in_use(model, universe), names)
+    fluents = _add_fluents(problem, signature, names, types)
+    objects = _add_objects(problem, universe, names, types)
+    actions, rules, pending_notes = _add_rule_actions(problem, model, names, types, fluents)
+    for atom in sorted(init):
+        problem.set_initial_value(_ground(atom, fluents, objects, "initial state"), True)
+    for atom in goal if goal is not None else ():
+        problem.add_goal(_ground(atom, fluents, objects, "goal"))
+    return ExportBuilder(problem, names, types, untyped, fluents, objects, actions, rules,
+                         pending_notes, universe)
 
+
+def _add_fluents(
+    problem: Problem, signature: Signature, names: _Names, types: Mapping[str, Any]
+) -> dict[str, Any]:
+    """One Boolean fluent per predicate, false unless the initial state says otherwise."""
     fluents: dict[str, Any] = {}
     for predicate in signature.predicates:
         params = OrderedDict(
@@ -249,22 +263,35 @@ def build_export(
         fluent = Fluent(names.take(predicate.name), BoolType(), params)
         problem.add_fluent(fluent, default_initial_value=False)
         fluents[predicate.name] = fluent
+    return fluents
 
+
+def _add_objects(
+    problem: Problem, universe: Universe, names: _Names, types: Mapping[str, Any]
+) -> dict[str, Any]:
+    """One UP object per object of the universe, keyed by our name."""
     objects: dict[str, Any] = {}
     for obj in universe.objects:
         up_obj = Object(names.take(obj.name), types[declared_type(obj.type, types)])
         problem.add_object(up_obj)
         objects[obj.name] = up_obj
+    return objects
 
-    known_operators = {op.name for op in signature.operators}
+
+def _add_rule_actions(
+    problem: Problem, model: LearnedModel, names: _Names, types: Mapping[str, Any],
+    fluents: Mapping[str, Any],
+) -> tuple[dict[str, ExportedAction], dict[str, Rule], list[tuple[str, str]]]:
+    """One action per rule with an effect, operator by operator, with the notes that say what
+    the export changed: (UP action name or "", text)."""
+    known_operators = {op.name for op in model.signature.operators}
     strays = sorted({r.operator for r in model.rules} - known_operators)
     if strays:
         raise InputError(f"rules for operators not in the signature: {strays}")
-
     actions: dict[str, ExportedAction] = {}
     rules: dict[str, Rule] = {}
-    pending_notes: list[tuple[str, str]] = []  # (UP action name or "", text)
-    for op in signature.operators:
+    pending_notes: list[tuple[str, str]] = []
+    for op in model.signature.operators:
         if not model.rules_for(op.name):
             pending_notes.append(("", f"{op.name}: no rules, not exported"))
         for rule in model.rules_for(op.name):
@@ -278,26 +305,24 @@ def build_export(
             actions[action.name] = ExportedAction(rule.name, rule.operator, rule.arity)
             rules[action.name] = rule
             if len(rule.outcomes) > 1 or outcome.probability < 1.0:
-                text = (
-                    f"{rule.name}: exported most likely outcome (p={outcome.probability:.2f}) "
-                    f"of {len(rule.outcomes)} outcome{'s' if len(rule.outcomes) != 1 else ''}"
-                )
-                if rule.no_change_probability > 0:
-                    text += f", no change p={rule.no_change_probability:.2f}"
-                pending_notes.append((action.name, text))
+                pending_notes.append((action.name, _determinised_note(rule, outcome)))
         if len(model.rules_for(op.name)) > 1:
             pending_notes.append(
                 ("", f"{op.name}: {len(model.rules_for(op.name))} rules exported as separate "
                      f"actions; a planner may pick any applicable one, the model the first")
             )
+    return actions, rules, pending_notes
 
-    for atom in sorted(init):
-        problem.set_initial_value(_ground(atom, fluents, objects, "initial state"), True)
-    for atom in goal if goal is not None else ():
-        problem.add_goal(_ground(atom, fluents, objects, "goal"))
 
-    return ExportBuilder(problem, names, types, untyped, fluents, objects, actions, rules,
-                         pending_notes, universe)
+def _determinised_note(rule: Rule, outcome: Outcome) -> str:
+    """Say which outcome of a stochastic rule the action keeps, and what it drops."""
+    text = (
+        f"{rule.name}: exported most likely outcome (p={outcome.probability:.2f}) "
+        f"of {len(rule.outcomes)} outcome{'s' if len(rule.outcomes) != 1 else ''}"
+    )
+    if rule.no_change_probability > 0:
+        text += f", no change p={rule.no_change_probability:.2f}"
+    return text
 
 
 def finish_export(built: ExportBuilder) -> ExportedProblem:
@@ -368,23 +393,27 @@ def _action(
     params = OrderedDict((v, types[declared_type(t, types)]) for v, t in rule.parameters)
     action = InstantaneousAction(names.take(_pddl_safe(rule.name), fold_case=True), params)
     scope = {v: action.parameter(v) for v in var_names}
+    _add_preconditions(action, rule, scope, types, fluents)
+    effect = outcome.effect
+    # An atom both deleted and added ends up true in PDDL and in Effect.apply;
+    # writing only the add says the same without relying on that convention.
+    for atom in sorted(effect.delete - effect.add):
+        action.add_effect(_atom_expression(rule, atom, scope, fluents), False)
+    for atom in sorted(effect.add):
+        action.add_effect(_atom_expression(rule, atom, scope, fluents), True)
+    return action
 
-    def atom_exp(atom: LiftedAtom, local: Mapping[str, Any]) -> Any:
-        if atom.predicate not in fluents:
-            raise InputError(f"rule {rule.name!r}: unknown predicate {atom.predicate!r}")
-        try:
-            args = [local[v] if v in local else scope[v] for v in atom.args]
-        except KeyError as exc:
-            raise InputError(
-                f"rule {rule.name!r}: variable {exc.args[0]!r} in {atom} is neither a parameter "
-                f"nor quantified"
-            ) from None
-        try:
-            return fluents[atom.predicate](*args)
-        except UPTypeError as exc:
-            raise InputError(f"rule {rule.name!r}: {atom} is ill-typed for UP: {exc}") from None
 
-    taken = set(var_names)
+def _add_preconditions(
+    action: Any,
+    rule: Rule,
+    scope: Mapping[str, Any],
+    types: Mapping[str, Any],
+    fluents: Mapping[str, Any],
+) -> None:
+    """The rule's precondition literals; quantified variables get names no parameter or
+    earlier variable of the action has."""
+    taken = set(scope)
     for literal in rule.precondition:
         local: dict[str, Any] = {}
         for var, type_name in literal.exists:
@@ -393,18 +422,30 @@ def _action(
                 fresh = f"{fresh}_"
             taken.add(fresh)
             local[var] = Variable(fresh, types[declared_type(type_name, types)])
-        expr = atom_exp(literal.atom, local)
+        expr = _atom_expression(rule, literal.atom, {**scope, **local}, fluents)
         if literal.exists:
             expr = Exists(expr, *local.values())
         action.add_precondition(expr if literal.positive else Not(expr))
-    effect = outcome.effect
-    # An atom both deleted and added ends up true in PDDL and in Effect.apply;
-    # writing only the add says the same without relying on that convention.
-    for atom in sorted(effect.delete - effect.add):
-        action.add_effect(atom_exp(atom, {}), False)
-    for atom in sorted(effect.add):
-        action.add_effect(atom_exp(atom, {}), True)
-    return action
+
+
+def _atom_expression(
+    rule: Rule, atom: LiftedAtom, variables: Mapping[str, Any], fluents: Mapping[str, Any]
+) -> Any:
+    """The UP expression of a lifted atom over the action's parameters and quantified
+    variables (``variables``), with errors that name the rule."""
+    if atom.predicate not in fluents:
+        raise InputError(f"rule {rule.name!r}: unknown predicate {atom.predicate!r}")
+    try:
+        args = [variables[v] for v in atom.args]
+    except KeyError as exc:
+        raise InputError(
+            f"rule {rule.name!r}: variable {exc.args[0]!r} in {atom} is neither a parameter "
+            f"nor quantified"
+        ) from None
+    try:
+        return fluents[atom.predicate](*args)
+    except UPTypeError as exc:
+        raise InputError(f"rule {rule.name!r}: {atom} is ill-typed for UP: {exc}") from None
 
 
 _OBJECT_ANNOTATION = re.compile(r"(?<=\S) - object(?![\w-])")

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import itertools
 from collections import deque
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -295,56 +295,60 @@ class _SpotGraph:
     def minimal_automaton(self, accepting: set[int], semantics: Semantics, text: str) -> Automaton:
         """Moore-minimise the part reachable from the initial state, number states breadth-first
         from the initial one, and turn guards into DNFs over atoms."""
-        buddy = self.buddy
-        reachable = [self.initial]
-        seen = {self.initial}
-        for q in reachable:
-            for dst in sorted(self.out[q]):
-                if dst not in seen:
-                    seen.add(dst)
-                    reachable.append(dst)
-        block = {q: int(q not in accepting) for q in reachable}
-        while True:
-            signature: dict[int, tuple[int, tuple[tuple[int, int], ...]]] = {}
-            for q in reachable:
-                merged: dict[int, Any] = {}
-                for dst, guard in self.out[q].items():
-                    merged[block[dst]] = merged.get(block[dst], buddy.bddfalse) | guard
-                signature[q] = (block[q], tuple(sorted((b, g.id()) for b, g in merged.items())))
-            numbering: dict[tuple[int, tuple[tuple[int, int], ...]], int] = {}
-            refined = {q: numbering.setdefault(signature[q], len(numbering)) for q in reachable}
-            stable = len(numbering) == len(set(block.values()))
-            block = refined
-            if stable:
-                break
-        # Breadth-first numbering over blocks, from the initial state's block.
-        representative: dict[int, int] = {}
-        for q in reachable:
-            representative.setdefault(block[q], q)
-        number = {block[self.initial]: 0}
-        order = [block[self.initial]]
-        for b in order:
-            for dst in sorted(self.out[representative[b]]):
-                if block[dst] not in number:
-                    number[block[dst]] = len(number)
-                    order.append(block[dst])
+        reachable = _breadth_first(self.initial, lambda q: sorted(self.out[q]))
+        block = self._moore_blocks(reachable, accepting)
+        order, representative = self._block_order(reachable, block)
+        position = {b: k for k, b in enumerate(order)}
+        number = {q: position[block[q]] for q in reachable}
         edges: list[Edge] = []
         for b in order:
-            merged = {}
-            for dst, guard in self.out[representative[b]].items():
-                target = number[block[dst]]
-                merged[target] = merged.get(target, buddy.bddfalse) | guard
+            merged = self._guards_by(representative[b], number)
             for target in sorted(merged):
-                edges.append((number[b], self._dnf(merged[target]), target))
-        final = frozenset(number[block[q]] for q in reachable if q in accepting)
+                edges.append((position[b], self._dnf(merged[target]), target))
         return Automaton(
             states=tuple(range(len(order))),
             initial=0,
-            accepting=final,
+            accepting=frozenset(number[q] for q in reachable if q in accepting),
             edges=tuple(edges),
             semantics=semantics,
             formula=text,
         )
+
+    def _guards_by(self, q: int, key: Mapping[int, int]) -> dict[int, Any]:
+        """The guards of ``q``'s edges, or-ed together per ``key`` of their targets."""
+        merged: dict[int, Any] = {}
+        for dst, guard in self.out[q].items():
+            merged[key[dst]] = merged.get(key[dst], self.buddy.bddfalse) | guard
+        return merged
+
+    def _moore_blocks(self, reachable: Sequence[int], accepting: set[int]) -> dict[int, int]:
+        """Moore's refinement: states share a block while they agree on acceptance and on the
+        guard into every block; refine until no block splits."""
+        block = {q: int(q not in accepting) for q in reachable}
+        while True:
+            signature: dict[int, tuple[int, tuple[tuple[int, int], ...]]] = {}
+            for q in reachable:
+                guards = self._guards_by(q, block)
+                signature[q] = (block[q], tuple(sorted((b, g.id()) for b, g in guards.items())))
+            numbering: dict[tuple[int, tuple[tuple[int, int], ...]], int] = {}
+            refined = {q: numbering.setdefault(signature[q], len(numbering)) for q in reachable}
+            if len(numbering) == len(set(block.values())):
+                return refined
+            block = refined
+
+    def _block_order(
+        self, reachable: Sequence[int], block: Mapping[int, int]
+    ) -> tuple[list[int], dict[int, int]]:
+        """The blocks breadth-first from the initial state's, each represented by its first
+        reachable state, so that equal automata get equal numberings."""
+        representative: dict[int, int] = {}
+        for q in reachable:
+            representative.setdefault(block[q], q)
+        order = _breadth_first(
+            block[self.initial],
+            lambda b: [block[dst] for dst in sorted(self.out[representative[b]])],
+        )
+        return order, representative
 
     def _dnf(self, bdd: Any) -> Guard:
         """An irredundant sum of products (Minato's ISOP), checked to be the same function."""
@@ -380,6 +384,18 @@ class _SpotGraph:
                 term = term & (buddy.bdd_ithvar(var) if polarity else buddy.bdd_nithvar(var))
             result = result | term
         return result
+
+
+def _breadth_first(start: int, successors: Callable[[int], Iterable[int]]) -> list[int]:
+    """The nodes reachable from ``start``, breadth-first, successors taken in the given order."""
+    order = [start]
+    seen = {start}
+    for node in order:
+        for nxt in successors(node):
+            if nxt not in seen:
+                seen.add(nxt)
+                order.append(nxt)
+    return order
 
 
 def _universal_states(out: Sequence[Mapping[int, Any]], marked: set[int]) -> set[int]:

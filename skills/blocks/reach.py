@@ -30,6 +30,7 @@ import pybullet as p
 import pybullet_data
 from gymnasium import spaces
 
+from ltl2pddl.data.collect import held_out_seed
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import FileFormatError, NoSuchFile, RefusingToOverwrite
 from skills.blocks.arm import (
@@ -249,7 +250,7 @@ def train_reach_policy(steps: int = 40_000, seed: int = 0, path: Path | str = DE
     start = time.perf_counter()
     model.learn(steps, callback=_progress_callback(steps) if progress else None)
     seconds = time.perf_counter() - start
-    rate = evaluate(model, env, 100, seed=10_000 + seed)
+    rate = evaluate(model, env, 100, seed=held_out_seed(seed))
     env.close()
     target.parent.mkdir(parents=True, exist_ok=True)
     partial = target.with_name(f".{target.stem}.partial.zip")

@@ -13,10 +13,10 @@ of a shared wall.
 
 from __future__ import annotations
 
-import random
 from collections import deque
 from collections.abc import Iterable, Iterator, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from random import Random
 from typing import Any
 
 from ltl2pddl.errors import EngineError, InputError, UnknownName
@@ -132,51 +132,61 @@ class RoomLayout:
         out: list[tuple[str, str, Cell]] = []
         colors: set[str] = set()
         cells: set[Cell] = set()
-        centre = self.room_size // 2
         for entry in keys:
-            entry = tuple(entry)
-            if len(entry) != 3:
-                raise InputError(f"key {entry!r} must be a (colour, room, (dr, dc)) triple")
-            color, room, offset = entry
-            offset = tuple(offset)
-            if color not in lock_colors:
-                raise InputError(
-                    f"key {color!r} has no lock of that colour (locks: {sorted(lock_colors)})"
-                )
-            if color in colors:
-                raise InputError(f"there are two {color} keys; each colour has exactly one key")
-            if room not in self.room_names:
-                raise InputError(f"{color} key lies in unknown room {room!r} of {self._size_text}")
-            if len(offset) != 2 or not all(
-                isinstance(v, int) and 0 <= v < self.room_size for v in offset
-            ):
-                raise InputError(
-                    f"{color} key offset {offset!r} must be (dr, dc) with 0 <= dr, dc < "
-                    f"{self.room_size}"
-                )
-            if offset == (centre, centre):
-                # The agent starts on the centre cell; a key there would be "collected"
-                # before the first action, which no symbolic rule could explain.
-                raise InputError(
-                    f"{color} key may not lie on the centre cell of {room} (start cell)"
-                )
-            if offset in self.doorstep_offsets():
-                # FromTo(X,Y) ends one step inside Y, on a doorstep; a key there would be
-                # collected on *entering* Y, an effect the paper's rules do not have.
-                raise InputError(
-                    f"{color} key may not lie on a doorstep cell of {room} "
-                    f"(the middle cell of a room edge), got {offset}"
-                )
-            cell = self.room_cell(room, (offset[0], offset[1]))
+            color, room, offset = self._check_key(entry, lock_colors, colors)
+            cell = self.room_cell(room, offset)
             if cell in cells:
                 raise InputError(f"{color} key shares its cell with another key")
             colors.add(color)
             cells.add(cell)
-            out.append((color, room, (offset[0], offset[1])))
+            out.append((color, room, offset))
         missing = lock_colors - colors
         if missing:
             raise InputError(f"lock colour(s) {sorted(missing, key=_color_rank)} have no key")
         return tuple(out)
+
+    def _check_key(
+        self, entry: Iterable[Any], lock_colors: set[str], taken: set[str]
+    ) -> tuple[str, str, Cell]:
+        """One key entry as ``(colour, room, (dr, dc))``; ``taken`` are colours already keyed."""
+        fields = tuple(entry)
+        if len(fields) != 3:
+            raise InputError(f"key {fields!r} must be a (colour, room, (dr, dc)) triple")
+        color, room, offset = fields[0], fields[1], tuple(fields[2])
+        if color not in lock_colors:
+            raise InputError(
+                f"key {color!r} has no lock of that colour (locks: {sorted(lock_colors)})"
+            )
+        if color in taken:
+            raise InputError(f"there are two {color} keys; each colour has exactly one key")
+        if room not in self.room_names:
+            raise InputError(f"{color} key lies in unknown room {room!r} of {self._size_text}")
+        return (color, room, self._check_key_offset(color, room, offset))
+
+    def _check_key_offset(self, color: str, room: str, offset: tuple[Any, ...]) -> Cell:
+        """A key's place inside its room: on the floor, off the start cell and doorsteps."""
+        if len(offset) != 2 or not all(
+            isinstance(v, int) and 0 <= v < self.room_size for v in offset
+        ):
+            raise InputError(
+                f"{color} key offset {offset!r} must be (dr, dc) with 0 <= dr, dc < "
+                f"{self.room_size}"
+            )
+        centre = self.room_size // 2
+        if offset == (centre, centre):
+            # The agent starts on the centre cell; a key there would be "collected"
+            # before the first action, which no symbolic rule could explain.
+            raise InputError(
+                f"{color} key may not lie on the centre cell of {room} (start cell)"
+            )
+        if offset in self.doorstep_offsets():
+            # FromTo(X,Y) ends one step inside Y, on a doorstep; a key there would be
+            # collected on *entering* Y, an effect the paper's rules do not have.
+            raise InputError(
+                f"{color} key may not lie on a doorstep cell of {room} "
+                f"(the middle cell of a room edge), got {offset}"
+            )
+        return (offset[0], offset[1])
 
     # ------------------------------------------------------------------ rooms
 
@@ -471,51 +481,64 @@ class RoomLayout:
         if n_locks < 0 or n_locks > len(COLORS):
             raise InputError(f"n_locks must lie in [0, {len(COLORS)}], got {n_locks}")
         probe = cls(rows=rows, cols=cols, room_size=room_size)
-        pairs = list(probe.adjacent_pairs())
-        spare = len(pairs) - (probe.n_rooms - 1)  # walls beyond these disconnect the grid
+        n_walls = probe._checked_wall_count(n_walls)
+        if 2 * n_locks > probe.n_rooms - 1 and n_locks > 0:
+            raise InputError(f"{n_locks} locks do not fit a {rows}x{cols} grid with keys")
+        rng = Random(seed)
+        offsets = probe._key_offsets()
+        label = f"random-{rows}x{cols}-l{n_locks}-w{n_walls}-s{seed}"
+        for _ in range(max_tries):
+            layout = probe._random_candidate(rng, n_walls, n_locks, offsets, label)
+            if layout is not None and not layout.guarantee_problems():
+                return layout
+        raise EngineError(f"no valid {label} layout found in {max_tries} tries")
+
+    def _checked_wall_count(self, n_walls: int | None) -> int:
+        """``n_walls`` (or its default) if that many walls can leave this grid connected."""
+        pairs = self.adjacent_pairs()
+        spare = len(pairs) - (self.n_rooms - 1)  # walls beyond these disconnect the grid
         if n_walls is None:
             n_walls = min(spare, round(len(pairs) / 6))
         if n_walls < 0 or n_walls > spare:
             raise InputError(
-                f"n_walls must lie in [0, {spare}] for a {rows}x{cols} grid, got {n_walls}"
+                f"n_walls must lie in [0, {spare}] for a {self.rows}x{self.cols} grid, "
+                f"got {n_walls}"
             )
-        if 2 * n_locks > probe.n_rooms - 1 and n_locks > 0:
-            raise InputError(f"{n_locks} locks do not fit a {rows}x{cols} grid with keys")
-        rng = random.Random(seed)
-        centre = room_size // 2
-        offsets = [
+        return n_walls
+
+    def _key_offsets(self) -> list[Cell]:
+        """Room offsets where a random key may lie: neither the start cell nor a doorstep."""
+        centre = self.room_size // 2
+        return [
             (dr, dc)
-            for dr in range(room_size)
-            for dc in range(room_size)
-            if (dr, dc) != (centre, centre) and (dr, dc) not in probe.doorstep_offsets()
+            for dr in range(self.room_size)
+            for dc in range(self.room_size)
+            if (dr, dc) != (centre, centre) and (dr, dc) not in self.doorstep_offsets()
         ]
-        label = f"random-{rows}x{cols}-l{n_locks}-w{n_walls}-s{seed}"
-        for _ in range(max_tries):
-            shuffled = rng.sample(pairs, len(pairs))
-            walls = frozenset(shuffled[:n_walls])
-            doors = shuffled[n_walls:]
-            if len(doors) < n_locks:
-                continue
-            locked = doors[:n_locks]
-            locks = tuple((*probe.ordered(p), COLORS[k]) for k, p in enumerate(locked))
-            locked_rooms = {r for p in locked for r in p}
-            free = [r for r in probe.room_names if r not in locked_rooms]
-            if len(free) < 1 and n_locks:
-                continue
-            keys = tuple((COLORS[k], rng.choice(free), rng.choice(offsets)) for k in range(n_locks))
-            try:
-                layout = cls(
-                    rows=rows,
-                    cols=cols,
-                    room_size=room_size,
-                    walls=walls,
-                    locks=locks,
-                    keys=keys,
-                    start=None,
-                    name=label,
-                )
-            except InputError:  # e.g. two keys drawn onto one cell
-                continue
-            if not layout.guarantee_problems():
-                return layout
-        raise EngineError(f"no valid {label} layout found in {max_tries} tries")
+
+    def _random_candidate(
+        self,
+        rng: Random,
+        n_walls: int,
+        n_locks: int,
+        offsets: list[Cell],
+        label: str,
+    ) -> RoomLayout | None:
+        """One draw of walls, locks and keys on this grid; None if it is not a layout."""
+        pairs = list(self.adjacent_pairs())
+        shuffled = rng.sample(pairs, len(pairs))
+        walls = frozenset(shuffled[:n_walls])
+        doors = shuffled[n_walls:]
+        if len(doors) < n_locks:
+            return None
+        locked = doors[:n_locks]
+        locks = tuple((*self.ordered(p), COLORS[k]) for k, p in enumerate(locked))
+        locked_rooms = {r for p in locked for r in p}
+        free = [r for r in self.room_names if r not in locked_rooms]
+        if len(free) < 1 and n_locks:
+            return None
+        keys = tuple((COLORS[k], rng.choice(free), rng.choice(offsets)) for k in range(n_locks))
+        try:
+            return replace(self, walls=walls, locks=locks, keys=keys, start=None, name=label)
+        except InputError:  # e.g. two keys drawn onto one cell
+            return None

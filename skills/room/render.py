@@ -11,12 +11,13 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
 from PIL import Image, ImageDraw, ImageFont
 
-from skills.room.layout import Cell, RoomLayout
+from skills.room.layout import Cell, Pair, RoomLayout
 from skills.room.snapshot import RoomSnapshot, RoomView, RoutedRoomView
 
 StateLike = RoomSnapshot | RoomView
@@ -87,8 +88,14 @@ def render_ascii(
     only the layout is drawn (all locks shut, all keys lying, no agent).
     """
     snap = _snapshot(state)
-    held = snap.held if snap else frozenset()
-    opened = snap.opened if snap else frozenset()
+    lines = ["".join(row).rstrip() for row in _ascii_grid(layout, snap, route)]
+    if legend:
+        lines += _ascii_legend(layout, snap, route)
+    return "\n".join(lines)
+
+
+def _ascii_floor(layout: RoomLayout, opened: frozenset[Pair]) -> list[list[str]]:
+    """Walls everywhere, then room floors and doors carved out; shut locks keep a colour."""
     grid = [["##"] * layout.width for _ in range(layout.height)]
     for room in layout.room_names:
         for r, c in layout.room_cells(room):
@@ -97,6 +104,14 @@ def render_ascii(
     for (r, c), pair in layout.door_cells().items():
         color = locks.get(pair)
         grid[r][c] = color[0].upper() * 2 if color and pair not in opened else "  "
+    return grid
+
+
+def _ascii_grid(
+    layout: RoomLayout, snap: RoomSnapshot | None, route: Sequence[Cell] | None
+) -> list[list[str]]:
+    """The map's cells, drawn bottom layer first so later marks win a shared cell."""
+    grid = _ascii_floor(layout, snap.opened if snap else frozenset())
     if route:
         for r, c in route:
             grid[r][c] = ".."
@@ -107,30 +122,43 @@ def render_ascii(
     if route:
         sr, sc = route[0]
         grid[sr][sc] = "SS"
+    held = snap.held if snap else frozenset()
     for color, room, offset in layout.keys:
         if color not in held:
             r, c = layout.room_cell(room, offset)
             grid[r][c] = "k" + color[0].lower()
     if snap is not None:
         grid[snap.pos[0]][snap.pos[1]] = "@@"
-    lines = ["".join(row).rstrip() for row in grid]
-    if legend:
-        parts = ["@@ agent", "## wall"]
-        parts += [f"{c[0].upper() * 2} {c} lock" for c in layout.colors]
-        parts += [f"k{c[0].lower()} {c} key" for c in layout.colors]
-        if route:
-            parts += ["SS/.. route"]
-        width, line = max(2 * layout.width, 40), ""
-        for part in parts:  # wrap between entries, never inside one
-            if line and len(line) + 2 + len(part) > width:
-                lines.append(line)
-                line = ""
-            line = f"{line}  {part}" if line else part
-        lines.append(line)
-        if snap is not None:
-            keys = ", ".join(sorted(held)) or "none"
-            lines.append(f"agent in {snap.room}; keys held: {keys}")
-    return "\n".join(lines)
+    return grid
+
+
+def _ascii_legend(
+    layout: RoomLayout, snap: RoomSnapshot | None, route: Sequence[Cell] | None
+) -> list[str]:
+    """The symbols used, wrapped to the map's width, and what the agent holds."""
+    parts = ["@@ agent", "## wall"]
+    parts += [f"{c[0].upper() * 2} {c} lock" for c in layout.colors]
+    parts += [f"k{c[0].lower()} {c} key" for c in layout.colors]
+    if route:
+        parts += ["SS/.. route"]
+    lines = _wrap_entries(parts, max(2 * layout.width, 40))
+    if snap is not None:
+        keys = ", ".join(sorted(snap.held)) or "none"
+        lines.append(f"agent in {snap.room}; keys held: {keys}")
+    return lines
+
+
+def _wrap_entries(parts: Sequence[str], width: int) -> list[str]:
+    """Lines of ``parts`` two spaces apart, wrapped between entries, never inside one."""
+    lines: list[str] = []
+    line = ""
+    for part in parts:
+        if line and len(line) + 2 + len(part) > width:
+            lines.append(line)
+            line = ""
+        line = f"{line}  {part}" if line else part
+    lines.append(line)
+    return lines
 
 
 # ---------------------------------------------------------------------- images
@@ -147,6 +175,49 @@ def _font(size: int, bold: bool = True) -> ImageFont.FreeTypeFont | ImageFont.Im
     return ImageFont.load_default(size=size)
 
 
+@dataclass(frozen=True)
+class _Canvas:
+    """Where a layout's cells fall in a picture drawn ``ss`` times its final size.
+
+    ``cs`` is a cell's side in pixels at that size; a margin of half a cell surrounds
+    the map, and the title line above it is one and a half cells high.
+    """
+
+    layout: RoomLayout
+    cs: int
+    ss: int
+
+    @property
+    def margin(self) -> int:
+        return self.cs // 2
+
+    @property
+    def header(self) -> int:
+        return int(self.cs * 1.5)
+
+    @property
+    def width(self) -> int:
+        return self.layout.width * self.cs + 2 * self.margin
+
+    @property
+    def height(self) -> int:
+        return self.layout.height * self.cs + 2 * self.margin + self.header
+
+    @property
+    def title_y(self) -> float:
+        """The vertical middle of the title line."""
+        return self.header / 2 + self.margin / 2
+
+    def box(self, rc: Cell, inset: float = 0.0) -> tuple[float, float, float, float]:
+        x0 = self.margin + rc[1] * self.cs + inset
+        y0 = self.header + self.margin + rc[0] * self.cs + inset
+        return (x0, y0, x0 + self.cs - 2 * inset, y0 + self.cs - 2 * inset)
+
+    def centre(self, rc: Cell) -> tuple[float, float]:
+        x0, y0, _, _ = self.box(rc)
+        return (x0 + self.cs / 2, y0 + self.cs / 2)
+
+
 def render_image(
     obj: RoomView,
     route: Sequence[Cell] | None = None,
@@ -157,111 +228,126 @@ def render_image(
 
     Drawn at twice the size and scaled down, which is PIL's simplest anti-aliasing.
     """
-    layout = obj.layout
     snap = obj.get_snapshot()
     if route is None and isinstance(obj, RoutedRoomView):
         route = obj.route
-    ss = 2
-    cs = cell * ss
-    margin = cs // 2
-    header = int(cs * 1.5)
-    width = layout.width * cs + 2 * margin
-    height = layout.height * cs + 2 * margin + header
-    img = Image.new("RGB", (width, height), _BACKGROUND)
+    canvas = _Canvas(obj.layout, cs=cell * 2, ss=2)
+    img = Image.new("RGB", (canvas.width, canvas.height), _BACKGROUND)
     draw = ImageDraw.Draw(img)
+    _draw_rooms(draw, canvas, snap)
+    _draw_doors(draw, canvas, snap)
+    _draw_lying_keys(draw, canvas, snap)
+    if route and len(route) > 0:
+        _draw_route(img, [canvas.centre(rc) for rc in route], canvas.cs, canvas.ss)
+        draw = ImageDraw.Draw(img)
+    _draw_agent(draw, canvas, snap.pos)
+    _draw_header(draw, canvas, snap, title)
+    size = (canvas.width // canvas.ss, canvas.height // canvas.ss)
+    return img.resize(size, Image.Resampling.LANCZOS)
 
-    def box(rc: Cell, inset: float = 0.0) -> tuple[float, float, float, float]:
-        x0 = margin + rc[1] * cs + inset
-        y0 = header + margin + rc[0] * cs + inset
-        return (x0, y0, x0 + cs - 2 * inset, y0 + cs - 2 * inset)
 
-    def centre(rc: Cell) -> tuple[float, float]:
-        x0, y0, _, _ = box(rc)
-        return (x0 + cs / 2, y0 + cs / 2)
-
-    # walls: the whole map dark, then rooms and doors carved out
-    draw.rectangle(box((0, 0))[:2] + box((layout.height - 1, layout.width - 1))[2:], fill=_WALL)
+def _draw_rooms(draw: ImageDraw.ImageDraw, canvas: _Canvas, snap: RoomSnapshot) -> None:
+    """The whole map dark (walls), then each room's floor, grid lines and name."""
+    layout, cs, ss = canvas.layout, canvas.cs, canvas.ss
+    draw.rectangle(
+        canvas.box((0, 0))[:2] + canvas.box((layout.height - 1, layout.width - 1))[2:],
+        fill=_WALL,
+    )
     label_font = _font(int(cs * 0.42))
     for room in layout.room_names:
         floor = _VISITED if room in snap.visited else _FLOOR
         (r0, c0), n = layout.room_origin(room), layout.room_size
-        x0, y0, _, _ = box((r0, c0))
-        _, _, x1, y1 = box((r0 + n - 1, c0 + n - 1))
+        x0, y0, _, _ = canvas.box((r0, c0))
+        _, _, x1, y1 = canvas.box((r0 + n - 1, c0 + n - 1))
         draw.rectangle((x0, y0, x1, y1), fill=floor)
         for k in range(1, n):
             draw.line((x0 + k * cs, y0, x0 + k * cs, y1), fill=_GRIDLINE, width=ss)
             draw.line((x0, y0 + k * cs, x1, y0 + k * cs), fill=_GRIDLINE, width=ss)
         if room == snap.room:
             draw.rectangle((x0, y0, x1, y1), outline=_INK, width=2 * ss)
-        lx, ly, _, _ = box(_label_cell(layout, room))
+        lx, ly, _, _ = canvas.box(_label_cell(layout, room))
         draw.text((lx + cs * 0.18, ly + cs * 0.1), room, fill=_LABEL, font=label_font)
+
+
+def _draw_doors(draw: ImageDraw.ImageDraw, canvas: _Canvas, snap: RoomSnapshot) -> None:
+    """Door cells carved out of the walls; an opened lock keeps a coloured frame."""
+    layout, cs, ss = canvas.layout, canvas.cs, canvas.ss
     locks = layout.lock_map
     for rc, pair in layout.door_cells().items():
         a, b = layout.ordered(pair)
         floor = _VISITED if {a, b} & snap.visited else _FLOOR
-        x0, y0, x1, y1 = box(rc)
-        draw.rectangle((x0, y0, x1, y1), fill=floor)
+        draw.rectangle(canvas.box(rc), fill=floor)
         color = locks.get(pair)
         if color is None:
             continue
-        rgb = _rgb(color)
-        if pair in snap.opened:  # an opened lock keeps a coloured frame
-            draw.rectangle(box(rc, cs * 0.08), outline=rgb, width=3 * ss)
-            continue
-        draw.rounded_rectangle(
-            box(rc, cs * 0.04), radius=cs * 0.14, fill=rgb, outline=_darker(rgb), width=2 * ss
-        )
-        cx, cy = centre(rc)  # keyhole
-        hr = cs * 0.11
-        draw.ellipse((cx - hr, cy - hr * 1.6, cx + hr, cy + hr * 0.4), fill=_WALL)
-        draw.polygon(
-            [
-                (cx - hr * 0.55, cy),
-                (cx + hr * 0.55, cy),
-                (cx + hr * 0.9, cy + hr * 2.2),
-                (cx - hr * 0.9, cy + hr * 2.2),
-            ],
-            fill=_WALL,
-        )
+        if pair in snap.opened:
+            draw.rectangle(canvas.box(rc, cs * 0.08), outline=_rgb(color), width=3 * ss)
+        else:
+            _draw_lock(draw, canvas, rc, _rgb(color))
+
+
+def _draw_lock(
+    draw: ImageDraw.ImageDraw, canvas: _Canvas, rc: Cell, rgb: tuple[int, int, int]
+) -> None:
+    """A shut lock: a coloured rounded block with a keyhole."""
+    cs = canvas.cs
+    draw.rounded_rectangle(
+        canvas.box(rc, cs * 0.04),
+        radius=cs * 0.14,
+        fill=rgb,
+        outline=_darker(rgb),
+        width=2 * canvas.ss,
+    )
+    cx, cy = canvas.centre(rc)
+    hr = cs * 0.11
+    draw.ellipse((cx - hr, cy - hr * 1.6, cx + hr, cy + hr * 0.4), fill=_WALL)
+    draw.polygon(
+        [
+            (cx - hr * 0.55, cy),
+            (cx + hr * 0.55, cy),
+            (cx + hr * 0.9, cy + hr * 2.2),
+            (cx - hr * 0.9, cy + hr * 2.2),
+        ],
+        fill=_WALL,
+    )
+
+
+def _draw_lying_keys(draw: ImageDraw.ImageDraw, canvas: _Canvas, snap: RoomSnapshot) -> None:
+    """Every key not yet held, on its cell."""
+    layout = canvas.layout
     for color, room, offset in layout.keys:
         if color not in snap.held:
-            _draw_key(draw, centre(layout.room_cell(room, offset)), cs, _rgb(color), ss)
+            at = canvas.centre(layout.room_cell(room, offset))
+            _draw_key(draw, at, canvas.cs, _rgb(color), canvas.ss)
 
-    if route and len(route) > 0:
-        _draw_route(img, [centre(rc) for rc in route], cs, ss)
-        draw = ImageDraw.Draw(img)
 
-    ax, ay = centre(snap.pos)
-    ar = cs * 0.34
-    draw.ellipse(
-        (ax - ar, ay - ar, ax + ar, ay + ar), fill=_INK, outline=(255, 255, 255), width=2 * ss
-    )
-    draw.ellipse(
-        (ax - ar * 0.32, ay - ar * 0.32, ax + ar * 0.32, ay + ar * 0.32), fill=(255, 255, 255)
-    )
+def _draw_agent(draw: ImageDraw.ImageDraw, canvas: _Canvas, pos: Cell) -> None:
+    """A dark disc with a white rim and a white centre, drawn over the route."""
+    ax, ay = canvas.centre(pos)
+    ar, rim, white = canvas.cs * 0.34, 2 * canvas.ss, (255, 255, 255)
+    draw.ellipse((ax - ar, ay - ar, ax + ar, ay + ar), fill=_INK, outline=white, width=rim)
+    draw.ellipse((ax - ar * 0.32, ay - ar * 0.32, ax + ar * 0.32, ay + ar * 0.32), fill=white)
 
-    # header: title left, held keys right
-    title_font = _font(int(cs * 0.55))
-    text = title if title is not None else f"{layout.name}: agent in {snap.room}"
-    draw.text((margin, header / 2 + margin / 2), text, fill=_INK, font=title_font, anchor="lm")
-    small = _font(int(cs * 0.42), bold=False)
-    x = float(width - margin)
-    for color in reversed([c for c, _, _ in layout.keys]):
-        held = color in snap.held
-        r = cs * 0.22
-        cx, cy = x - r, header / 2 + margin / 2
-        if held:
-            draw.ellipse(
-                (cx - r, cy - r, cx + r, cy + r),
-                fill=_rgb(color),
-                outline=_darker(_rgb(color)),
-                width=ss,
-            )
+
+def _draw_header(
+    draw: ImageDraw.ImageDraw, canvas: _Canvas, snap: RoomSnapshot, title: str | None
+) -> None:
+    """The title on the left; on the right one ring per key, filled once it is held."""
+    cs, ss, y = canvas.cs, canvas.ss, canvas.title_y
+    text = title if title is not None else f"{canvas.layout.name}: agent in {snap.room}"
+    draw.text((canvas.margin, y), text, fill=_INK, font=_font(int(cs * 0.55)), anchor="lm")
+    x = float(canvas.width - canvas.margin)
+    r = cs * 0.22
+    for color in reversed([c for c, _, _ in canvas.layout.keys]):
+        cx = x - r
+        ring = (cx - r, y - r, cx + r, y + r)
+        if color in snap.held:
+            draw.ellipse(ring, fill=_rgb(color), outline=_darker(_rgb(color)), width=ss)
         else:
-            draw.ellipse((cx - r, cy - r, cx + r, cy + r), outline=_rgb(color), width=ss)
+            draw.ellipse(ring, outline=_rgb(color), width=ss)
         x = cx - r - cs * 0.15
-    draw.text((x, header / 2 + margin / 2), "keys held", fill=_LABEL, font=small, anchor="rm")
-    return img.resize((width // ss, height // ss), Image.Resampling.LANCZOS)
+    small = _font(int(cs * 0.42), bold=False)
+    draw.text((x, y), "keys held", fill=_LABEL, font=small, anchor="rm")
 
 
 def _draw_key(

@@ -74,7 +74,7 @@ def learn(data: Dataset, seed: int) -> LearnedModel:
 def run(options: BlocksLearningOptions = BlocksLearningOptions()) -> int:
     """Collect, learn, check, write; exit 1 unless the rules are right (99% held-out
     accuracy and no disagreement with the true semantics)."""
-    from ltl2pddl.app.domains import held_out_seed
+    from ltl2pddl.data.collect import held_out_seed
     from skills.blocks.symbolic_world import disagreements
 
     out = options.out

@@ -82,7 +82,8 @@ def _plan(options: LearningOptions) -> tuple[bool, list[str]]:
 
 def room_rows(method: str, seeds: Sequence[int], trajectories: int = 50) -> list[str]:
     from learners import learn_model
-    from ltl2pddl.app.domains import held_out_seed, room_dataset
+    from ltl2pddl.app.domains import room_dataset
+    from ltl2pddl.data.collect import held_out_seed
 
     rows = []
     for seed in seeds:

@@ -51,7 +51,14 @@ from unified_planning.model.problem_kind_versioning import LATEST_PROBLEM_KIND_V
 from unified_planning.model.types import domain_item, domain_size
 from unified_planning.plans import ActionInstance, SequentialPlan
 
-from ltl2pddl.engines.vi.mdp import DeadlineReached, MDPBuilder, StateLimitReached, solve_mdp
+from ltl2pddl.engines.vi.mdp import (
+    DeadlineReached,
+    ExplicitMDP,
+    IntArray,
+    MDPBuilder,
+    StateLimitReached,
+    solve_mdp,
+)
 from ltl2pddl.errors import InputError
 
 ENGINE_NAME = "ltl2pddl-vi"
@@ -436,6 +443,30 @@ def _search(
     deadline: float | None,
 ) -> _Search:
     task = _ground(problem, deadline)
+    mdp = _explore(task, state_limit, deadline)
+    reachable = mdp.n_states
+    solution = solve_mdp(mdp, epsilon=epsilon, max_iterations=max_iterations, deadline=deadline)
+    if solution.timed_out:
+        raise DeadlineReached(f"the timeout passed during value iteration over {reachable} "
+                              "states", reachable)
+    if solution.success[0] <= 0:
+        return _Search(PlanGenerationResultStatus.UNSOLVABLE_PROVEN, None,
+                       f"none of the {reachable} reachable states satisfies the goal",
+                       reachable, float("inf"))
+    steps = _greedy_plan(mdp, solution.policy)
+    status = (PlanGenerationResultStatus.SOLVED_OPTIMALLY if solution.converged
+              else PlanGenerationResultStatus.SOLVED_SATISFICING)
+    cost = float(solution.value[0])
+    return _Search(status, SequentialPlan(steps), f"plan of {len(steps)} actions, cost {cost:g}, "
+                   f"over {reachable} reachable states with {task.fluents} ground fluents",
+                   reachable, cost)
+
+
+def _explore(
+    task: _GroundTask, state_limit: int, deadline: float | None
+) -> ExplicitMDP[_GroundAction]:
+    """Every state reachable from the initial one, breadth first, as a deterministic table;
+    goal states are not expanded, since the plan ends there."""
     builder: MDPBuilder[_GroundAction] = MDPBuilder()
     index = {task.initial: builder.add_state(_holds(task.goal, task.initial))}
     states = [task.initial]
@@ -463,31 +494,23 @@ def _search(
                     states.append(nxt)
                 builder.add_choice(i, action.cost, action, [(j, 1.0)])
         i += 1
-    mdp = builder.build()
-    solution = solve_mdp(mdp, epsilon=epsilon, max_iterations=max_iterations, deadline=deadline)
-    if solution.timed_out:
-        raise DeadlineReached(f"the timeout passed during value iteration over {len(states)} "
-                              "states", len(states))
-    if solution.success[0] <= 0:
-        return _Search(PlanGenerationResultStatus.UNSOLVABLE_PROVEN, None,
-                       f"none of the {len(states)} reachable states satisfies the goal",
-                       len(states), float("inf"))
+    return builder.build()
+
+
+def _greedy_plan(mdp: ExplicitMDP[_GroundAction], policy: IntArray) -> list[ActionInstance]:
+    """The policy's actions from the initial state to a goal; the table is deterministic, so
+    each choice's only successor is the next state."""
     steps = []
     x = 0
     while not mdp.goal[x]:
-        c = int(solution.policy[x])
+        c = int(policy[x])
         if c < 0:
             raise AssertionError(f"no policy in reachable state {x}; the solver is broken")
         steps.append(mdp.choice_label[c].instance())
         x = int(mdp.entry_dst[mdp.entry_start[c]])
-        if len(steps) > len(states):
+        if len(steps) > mdp.n_states:
             raise AssertionError("the greedy policy loops; the solver is broken")
-    status = (PlanGenerationResultStatus.SOLVED_OPTIMALLY if solution.converged
-              else PlanGenerationResultStatus.SOLVED_SATISFICING)
-    cost = float(solution.value[0])
-    return _Search(status, SequentialPlan(steps), f"plan of {len(steps)} actions, cost {cost:g}, "
-                   f"over {len(states)} reachable states with {task.fluents} ground fluents",
-                   len(states), cost)
+    return steps
 
 
 class ValueIterationPlanner(Engine, OneshotPlannerMixin):

@@ -201,50 +201,75 @@ def solve_mdp(
 ) -> MDPSolution:
     """Maximise the probability of reaching a goal, then minimise the expected cost among the
     choices that keep it; see the module docstring for why both are needed."""
-    n, m = mdp.n_states, mdp.n_choices
-    goal = mdp.goal
-    all_choices = np.ones(m, dtype=np.bool_)
-    can_reach = _reach(mdp, goal, all_choices)
     deterministic = mdp.deterministic
-    sweeps = 0
-    converged = True
-    timed_out = False
+    can_reach = _reach(mdp, mdp.goal, np.ones(mdp.n_choices, dtype=np.bool_))
+    sure, success, k1, ok1, late1 = _success_probability(mdp, can_reach, deterministic, epsilon,
+                                                         max_iterations, deadline)
+    allowed, absorbing, proper = _cost_criterion(mdp, can_reach, sure, success, deterministic,
+                                                 epsilon)
+    value, k2, ok2, late2 = _min_cost(mdp, allowed, absorbing, proper, deterministic, epsilon,
+                                      max_iterations, deadline)
+    policy = _greedy_policy(mdp, value, allowed, proper, can_reach, deterministic)
+    value[~can_reach] = math.inf  # failure was free inside the sweeps; it is not an answer
+    return MDPSolution(value, success, policy, k1 + k2, ok1 and ok2, late1 or late2)
 
+
+def _success_probability(
+    mdp: ExplicitMDP[A],
+    can_reach: BoolArray,
+    deterministic: bool,
+    epsilon: float,
+    max_iterations: int,
+    deadline: float | None,
+) -> tuple[BoolArray, FloatArray, int, bool, bool]:
+    """The states that accept almost surely and each state's best probability of acceptance,
+    with the sweeps that took; a deterministic table needs no sweeps (reachable is sure)."""
     if deterministic:
-        sure = can_reach
-        success = sure.astype(np.float64)
-    else:
-        sure = _almost_sure(mdp, goal, all_choices)
-        success, k, ok, late = _max_probability(mdp, can_reach, sure, epsilon, max_iterations,
-                                                deadline)
-        sweeps += k
-        converged &= ok
-        timed_out |= late
+        return can_reach, can_reach.astype(np.float64), 0, True, False
+    sure = _almost_sure(mdp, mdp.goal, np.ones(mdp.n_choices, dtype=np.bool_))
+    success, sweeps, converged, late = _max_probability(mdp, can_reach, sure, epsilon,
+                                                        max_iterations, deadline)
+    return sure, success, sweeps, converged, late
 
-    # Which choices the cost criterion may use in each state.
-    owner = mdp.choice_state
+
+def _cost_criterion(
+    mdp: ExplicitMDP[A],
+    can_reach: BoolArray,
+    sure: BoolArray,
+    success: FloatArray,
+    deterministic: bool,
+    epsilon: float,
+) -> tuple[BoolArray, BoolArray, BoolArray]:
+    """Which choices the cost criterion may use (those keeping the best probability), which
+    states absorb the run, and which are absorbed almost surely (``proper``)."""
     if deterministic:
         allowed = can_reach[mdp.entry_dst]  # one entry per choice, in choice order
-        absorbing = goal.copy()
-        proper = can_reach
-    else:
-        outside_sure = np.bincount(mdp.entry_choice, weights=~sure[mdp.entry_dst],
-                                   minlength=m) > 0
-        q_success = _choice_sums(mdp, success)
-        keeps = q_success >= success[owner] - max(_TOLERANCE, 10 * epsilon)
-        allowed = np.where(sure[owner], ~outside_sure, keeps)
-        absorbing = goal | ~can_reach
-        proper = _almost_sure(mdp, absorbing | sure, allowed) & can_reach
-        if np.any((mdp.choice_cost <= 0) & allowed):
-            raise InputError("a stochastic model needs positive action costs: value iteration "
-                             "from zero cannot rule out zero-cost loops")
+        return allowed, mdp.goal.copy(), can_reach
+    owner = mdp.choice_state
+    outside_sure = np.bincount(mdp.entry_choice, weights=~sure[mdp.entry_dst],
+                               minlength=mdp.n_choices) > 0
+    q_success = _choice_sums(mdp, success)
+    keeps = q_success >= success[owner] - max(_TOLERANCE, 10 * epsilon)
+    allowed = np.where(sure[owner], ~outside_sure, keeps)
+    absorbing = mdp.goal | ~can_reach
+    proper = _almost_sure(mdp, absorbing | sure, allowed) & can_reach
+    if np.any((mdp.choice_cost <= 0) & allowed):
+        raise InputError("a stochastic model needs positive action costs: value iteration "
+                         "from zero cannot rule out zero-cost loops")
+    return allowed, absorbing, proper
 
-    value, k, ok, late = _min_cost(mdp, allowed, absorbing, proper, deterministic, epsilon,
-                                   max_iterations, deadline)
-    sweeps += k
-    converged &= ok
-    timed_out |= late
 
+def _greedy_policy(
+    mdp: ExplicitMDP[A],
+    value: FloatArray,
+    allowed: BoolArray,
+    proper: BoolArray,
+    can_reach: BoolArray,
+    deterministic: bool,
+) -> IntArray:
+    """One cost-optimal allowed choice per state (-1 at goals and where acceptance is
+    impossible); ties go to the first choice, or in a deterministic table the fewest steps."""
+    owner = mdp.choice_state
     q = mdp.choice_cost + _choice_sums(mdp, value)
     q[~allowed] = math.inf
     best = _segment_reduce(mdp, q, math.inf, use_max=False)
@@ -252,17 +277,16 @@ def solve_mdp(
     candidate = allowed & (q <= best[owner] + _TOLERANCE * scale[owner])
     candidate &= np.isfinite(q)
     if deterministic:
-        candidate = _shortest_hops(mdp, candidate, goal)
+        candidate = _shortest_hops(mdp, candidate, mdp.goal)
     # States that cannot finish almost surely but can still accept keep a max-probability move.
     fallback = ~proper[owner] & can_reach[owner] & allowed
     candidate |= fallback & ~np.isin(owner, owner[candidate])
-    policy = np.full(n, -1, dtype=np.int64)
+    policy = np.full(mdp.n_states, -1, dtype=np.int64)
     chosen = np.flatnonzero(candidate)
     states, first = np.unique(owner[chosen], return_index=True)
     policy[states] = chosen[first]
-    policy[goal | ~can_reach] = -1
-    value[~can_reach] = math.inf  # failure was free inside the sweeps; it is not an answer
-    return MDPSolution(value, success, policy, sweeps, converged, timed_out)
+    policy[mdp.goal | ~can_reach] = -1
+    return policy
 
 
 def _choice_sums(mdp: ExplicitMDP[A], x: FloatArray) -> FloatArray:
@@ -487,48 +511,99 @@ def value_iteration(
     live = live_states(automaton)
     q0 = automaton.step(automaton.initial, frozenset(init))
     start: ProductState = (q0, init)
-
+    outcome = _decided_at_start(automaton, live, q0)
+    if outcome is None:
+        task = _ProductTask(model, universe, start, automaton, live, costs, state_limit)
+        outcome = _explore_and_solve(task, epsilon, max_iterations, timeout, deadline)
+    status, message, changes = outcome
     blank = VIResult(status=PlanStatus.UNSOLVABLE, message="", start=start, value=math.inf,
                      success_probability=0.0, expanded=0, iterations=0, converged=True,
                      seconds=0.0, policy={}, plan=None, state_limit=state_limit)
+    return dataclasses.replace(blank, status=status, message=message,
+                               seconds=time.monotonic() - started, **changes)
 
-    def finish(status: PlanStatus, message: str, **changes: Any) -> VIResult:
-        return dataclasses.replace(blank, status=status, message=message,
-                                   seconds=time.monotonic() - started, **changes)
 
+_Outcome = tuple[PlanStatus, str, dict[str, Any]]
+"""A status, its message and the ``VIResult`` fields that differ from an empty answer."""
+
+
+def _decided_at_start(automaton: AutomatonLike, live: frozenset[int], q0: int) -> _Outcome | None:
+    """The answer when the initial label alone settles the task, else None."""
     if q0 not in live:
-        return finish(PlanStatus.UNSOLVABLE,
-                      f"the initial label already leads the automaton to q{q0}, "
-                      "from which no accepting state is reachable")
+        return (PlanStatus.UNSOLVABLE,
+                f"the initial label already leads the automaton to q{q0}, "
+                "from which no accepting state is reachable", {})
     if q0 in automaton.accepting:
-        return finish(PlanStatus.SOLVED, "the initial state already satisfies the instruction",
-                      value=0.0, success_probability=1.0, plan=())
+        return (PlanStatus.SOLVED, "the initial state already satisfies the instruction",
+                {"value": 0.0, "success_probability": 1.0, "plan": ()})
+    return None
+
+
+@dataclass(frozen=True)
+class _ProductTask:
+    """What ``_explore_product`` expands: the model's MDP times the automaton, from ``start``."""
+
+    model: LearnedModel
+    universe: Universe
+    start: ProductState
+    automaton: AutomatonLike
+    live: frozenset[int]
+    costs: CostFunction | None
+    state_limit: int
+
+
+def _explore_and_solve(
+    task: _ProductTask,
+    epsilon: float,
+    max_iterations: int,
+    timeout: float | None,
+    deadline: float | None,
+) -> _Outcome:
+    """Build the product MDP and solve it; running out of states or time is an answer too."""
     try:
-        mdp, states, expanded = _explore_product(model, universe, start, automaton, live, costs,
-                                                 state_limit, deadline)
+        mdp, states, expanded = _explore_product(task, deadline)
     except (StateLimitReached, DeadlineReached) as exc:
         status = (PlanStatus.TOO_LARGE if isinstance(exc, StateLimitReached)
                   else PlanStatus.TIMEOUT)
-        return finish(status, str(exc), expanded=exc.expanded)
-    index = {x: i for i, x in enumerate(states) if x is not None}
+        return status, str(exc), {"expanded": exc.expanded}
     solution = solve_mdp(mdp, epsilon=epsilon, max_iterations=max_iterations, deadline=deadline)
+    fields = _solution_fields(mdp, states, expanded, solution)
+    if solution.timed_out:
+        return (PlanStatus.TIMEOUT,
+                f"value iteration stopped at the {timeout:g} s timeout after "
+                f"{solution.sweeps} sweeps", fields)
+    if solution.success[0] <= 0.0:
+        return (PlanStatus.UNSOLVABLE,
+                f"none of the {len(fields['_index'])} reachable product states "
+                "accepts: the instruction cannot be satisfied in the model", fields)
+    plan, why = _most_likely_plan(mdp, solution.policy)
+    message = _solved_message(float(solution.value[0]), float(solution.success[0]), why,
+                              solution.converged, max_iterations)
+    return PlanStatus.SOLVED, message, {**fields, "plan": plan}
+
+
+def _solution_fields(
+    mdp: ExplicitMDP[GroundAction],
+    states: list[ProductState | None],
+    expanded: int,
+    solution: MDPSolution,
+) -> dict[str, Any]:
+    """The ``VIResult`` fields of a solved table, keyed by product state rather than index."""
+    index = {x: i for i, x in enumerate(states) if x is not None}
     policy = {x: mdp.choice_label[c] for x, c in zip(states, solution.policy, strict=True)
               if c >= 0 and x is not None}
-    value, success = float(solution.value[0]), float(solution.success[0])
-    common: dict[str, Any] = {
-        "expanded": expanded, "value": value, "success_probability": success,
+    return {
+        "expanded": expanded, "value": float(solution.value[0]),
+        "success_probability": float(solution.success[0]),
         "iterations": solution.sweeps, "converged": solution.converged, "policy": policy,
         "_index": index, "_mdp": mdp, "_solution": solution,
     }
-    if solution.timed_out:
-        return finish(PlanStatus.TIMEOUT,
-                      f"value iteration stopped at the {timeout:g} s timeout after "
-                      f"{solution.sweeps} sweeps", **common)
-    if success <= 0.0:
-        return finish(PlanStatus.UNSOLVABLE,
-                      f"none of the {len(index)} reachable product states "
-                      "accepts: the instruction cannot be satisfied in the model", **common)
-    plan, why = _most_likely_plan(mdp, solution.policy)
+
+
+def _solved_message(
+    value: float, success: float, why: str, converged: bool, max_iterations: int
+) -> str:
+    """What a SOLVED answer tells: how sure acceptance is, and what the plan or sweeps lack."""
     if success >= 1.0:
         message = f"acceptance is certain; expected cost {value:g}"
     else:
@@ -536,74 +611,95 @@ def value_iteration(
                    "maximises it, then minimises the expected cost")
     if why:
         message += f"; {why}"
-    if not solution.converged:
+    if not converged:
         message += f"; value iteration had not converged after {max_iterations} sweeps"
-    return finish(PlanStatus.SOLVED, message, plan=plan, **common)
+    return message
+
 
 def _explore_product(
-    model: LearnedModel,
-    universe: Universe,
-    start: ProductState,
-    automaton: AutomatonLike,
-    live: frozenset[int],
-    costs: CostFunction | None,
-    state_limit: int,
-    deadline: float | None,
+    task: _ProductTask, deadline: float | None
 ) -> tuple[ExplicitMDP[GroundAction], list[ProductState | None], int]:
     """Breadth-first expansion with the model's full distributions. All successors in dead
     automaton states share one sink (index kept as ``None`` in the state list), since they
     are equally hopeless and need no expansion."""
-    builder: MDPBuilder[GroundAction] = MDPBuilder()
-    states: list[ProductState | None] = [start]
-    index: dict[ProductState, int] = {start: builder.add_state(False)}
-    sink: int | None = None
+    model, universe, costs = task.model, task.universe, task.costs
+    found = _ProductStates(task.start, task.automaton, task.live, task.state_limit)
     action_cost: dict[GroundAction, float] = {}
-    queue = deque([0])
-    expanded = 0
-    while queue:
-        i = queue.popleft()
-        node = states[i]
-        assert node is not None
-        q, state = node
-        expanded += 1
-        if deadline is not None and expanded % _DEADLINE_CHECK_EVERY == 0 \
-                and time.monotonic() > deadline:
-            raise DeadlineReached("the timeout passed while exploring the product "
-                                  f"({expanded} states expanded)", expanded)
+    while found.queue:
+        i, (q, state) = found.next_to_expand(deadline)
         for action in model.applicable_actions(state, universe):
-            successors: dict[int, float] = {}
-            for nxt, p in model.distribution(state, action, universe):
-                if p <= 0.0:
-                    continue
-                q2 = automaton.step(q, frozenset(nxt))
-                if q2 not in live:
-                    if sink is None:
-                        sink = builder.add_state(False)
-                        states.append(None)
-                    j = sink
-                else:
-                    child = (q2, nxt)
-                    j = index.get(child, -1)
-                    if j < 0:
-                        if builder.n_states >= state_limit:
-                            raise StateLimitReached(
-                                f"more than state_limit={state_limit} product states are "
-                                f"reachable (stopped after expanding {expanded}); raise "
-                                "state_limit or simplify the task", expanded)
-                        j = builder.add_state(q2 in automaton.accepting)
-                        index[child] = j
-                        states.append(child)
-                        if q2 not in automaton.accepting:
-                            queue.append(j)
-                successors[j] = successors.get(j, 0.0) + p
+            successors = found.successors(q, model.distribution(state, action, universe))
             if list(successors) == [i]:
                 continue  # certainly changes nothing: never worth its cost
             if action not in action_cost:
                 action_cost[action] = 1.0 if costs is None else float(costs(action))
             total = sum(successors.values())
-            builder.add_choice(i, action_cost[action], action,
-                               [(j, p / total) for j, p in successors.items()])
-    return builder.build(), states, expanded
+            found.builder.add_choice(i, action_cost[action], action,
+                                     [(j, p / total) for j, p in successors.items()])
+    return found.builder.build(), found.states, found.expanded
+
+
+class _ProductStates:
+    """The product states ``_explore_product`` has found, numbered in discovery order (which
+    is also the builder's state order), and the queue of those still to expand."""
+
+    def __init__(self, start: ProductState, automaton: AutomatonLike, live: frozenset[int],
+                 state_limit: int) -> None:
+        self.automaton = automaton
+        self.live = live
+        self.state_limit = state_limit
+        self.builder: MDPBuilder[GroundAction] = MDPBuilder()
+        self.states: list[ProductState | None] = [start]
+        self.index: dict[ProductState, int] = {start: self.builder.add_state(False)}
+        self.sink: int | None = None
+        self.queue = deque([0])
+        self.expanded = 0
+
+    def next_to_expand(self, deadline: float | None) -> tuple[int, ProductState]:
+        """Dequeue the next state, counting it, and stop at the deadline (checked sparsely)."""
+        i = self.queue.popleft()
+        node = self.states[i]
+        assert node is not None
+        self.expanded += 1
+        if deadline is not None and self.expanded % _DEADLINE_CHECK_EVERY == 0 \
+                and time.monotonic() > deadline:
+            raise DeadlineReached("the timeout passed while exploring the product "
+                                  f"({self.expanded} states expanded)", self.expanded)
+        return i, node
+
+    def successors(self, q: int, distribution: Sequence[tuple[State, float]]) -> dict[int, float]:
+        """Index -> probability of the outcomes, merged where they meet in the product."""
+        successors: dict[int, float] = {}
+        for nxt, p in distribution:
+            if p <= 0.0:
+                continue
+            j = self._place(self.automaton.step(q, frozenset(nxt)), nxt)
+            successors[j] = successors.get(j, 0.0) + p
+        return successors
+
+    def _place(self, q2: int, nxt: State) -> int:
+        """The index of product state (q2, nxt): the shared sink if q2 is dead, else its own,
+        added (and queued unless accepting) when first seen."""
+        if q2 not in self.live:
+            if self.sink is None:
+                self.sink = self.builder.add_state(False)
+                self.states.append(None)
+            return self.sink
+        child = (q2, nxt)
+        j = self.index.get(child, -1)
+        if j >= 0:
+            return j
+        if self.builder.n_states >= self.state_limit:
+            raise StateLimitReached(
+                f"more than state_limit={self.state_limit} product states are "
+                f"reachable (stopped after expanding {self.expanded}); raise "
+                "state_limit or simplify the task", self.expanded)
+        j = self.builder.add_state(q2 in self.automaton.accepting)
+        self.index[child] = j
+        self.states.append(child)
+        if q2 not in self.automaton.accepting:
+            self.queue.append(j)
+        return j
 
 
 def _most_likely_plan(
