@@ -2,7 +2,7 @@
 
     python examples/bench_skills.py [--trials 100] [--seed 0] [--policy PATH] [--quick]
 
-The same as ``ltl2pddl bench skills --force`` (``ltl2pddl.app.bench.skills``), which
+The same as ``ltl2pddl bench skills --force`` (``ltl2pddl.app.bench.blocks_skills``), which
 takes the same options: the table goes to ``out/bench/skills.md``.
 """
 

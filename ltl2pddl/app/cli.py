@@ -415,10 +415,11 @@ def _bench_learning(args: argparse.Namespace) -> int:
 
 
 def _bench_skills(args: argparse.Namespace) -> int:
-    from ltl2pddl.app.bench import skills
+    from ltl2pddl.app.bench import blocks_skills
 
-    return skills.run(_bench_options(
-        args, skills.SkillsOptions(), skills.QUICK, trials=args.trials, blocks=args.blocks,
+    return blocks_skills.run(_bench_options(
+        args, blocks_skills.SkillsOptions(), blocks_skills.QUICK, trials=args.trials,
+        blocks=args.blocks,
         policy=args.policy, progress=not args.quiet))
 
 
