@@ -162,6 +162,6 @@ def test_solve_session_writes_product_and_plan(
     out = capsys.readouterr().out
     assert code == 0, out
     assert "formula satisfied on the observed labels" in out and "(accepting)" in out
-    steps = (tmp_path / "plan.txt").read_text().splitlines()
-    assert steps and all(s.startswith("(FromTo ") for s in steps)
+    steps = (tmp_path / "plan.txt").read_text().splitlines()  # PDDL names, sync steps too
+    assert steps and all(s.startswith(("(fromto", "(sync-")) for s in steps[:-1])
     assert (tmp_path / "domain.pddl").exists() and (tmp_path / "problem.pddl").exists()

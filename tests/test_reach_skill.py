@@ -54,7 +54,7 @@ def test_step_reward_matches_compute_reward(env: PandaReachEnv) -> None:
 
 
 def test_shipped_policy_reaches_random_targets(env: PandaReachEnv) -> None:
-    """SB3's own loader reads the zip, and the policy hits >= 90% of 20 targets at 5 mm."""
+    """The shipped files (rebuilt, never unpickled) hit >= 90% of 20 targets at 5 mm."""
     assert DEFAULT_POLICY.is_file()
     policy = load_reach_policy()
     rng = np.random.default_rng(123)

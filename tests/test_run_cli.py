@@ -72,7 +72,7 @@ def test_train_skill_refuses_to_replace_a_policy_before_training(
 ) -> None:
     existing = tmp_path / "mine.zip"
     existing.write_bytes(b"a user's policy")
-    assert main(["train-skill", "--out", str(existing), "--steps", "100"]) == 2
+    assert main(["train-skill", "--out", str(existing), "--steps", "2000"]) == 2
     assert "already exists; pass --force" in capsys.readouterr().err
     assert existing.read_bytes() == b"a user's policy"
 

@@ -11,11 +11,15 @@ import contextlib
 import dataclasses
 import functools
 import os
+import re
+import signal
 import sys
-from collections.abc import Callable
+import threading
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ltl2pddl.app import arguments
 from ltl2pddl.engines import registry
 from ltl2pddl.errors import InputError, Ltl2pddlError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
@@ -35,11 +39,23 @@ if TYPE_CHECKING:
     from ltl2pddl.ltl.formula import Formula
     from skills.recording import FrameRecorder
 
+COUNT = arguments.int_range(1, 100_000)
+"""Trajectories, steps, tasks, trials: at least one (0 used to mean the default, or an
+empty result), at most 100000 (a typo of 10**9 would otherwise run for days)."""
+WORKERS = arguments.int_range(1, 256)
+TRAIN_MIN_STEPS = 2_000
+"""SAC starts learning after 1000 steps (``skills.blocks.reach``); fewer saved an
+untrained policy."""
+
 LEARN_OUTPUTS = ("dataset.json", "model.json", "domain.pddl", "problem.pddl", "rules.txt")
 
 
 def _refuse_existing(out: Path, names: tuple[str, ...], force: bool) -> None:
     """Check every output before any work, so a refusal costs nothing and writes nothing."""
+    folders = [name for name in names if (out / name).is_dir()]
+    if folders:
+        raise InputError(f"{out} holds folders named {', '.join(folders)}, where this "
+                         f"command writes files; move them away")
     existing = [name for name in names if (out / name).exists()]
     if existing and not force:
         raise RefusingToOverwrite(
@@ -85,7 +101,7 @@ def _learn(args: argparse.Namespace) -> int:
     from ltl2pddl.io.pddl_writer import model_to_up_problem, write_pddl
 
     spec = domain(args.domain)
-    out = Path(args.out)
+    out = arguments.output_dir(args.out, "--out")
     _refuse_existing(out, LEARN_OUTPUTS, args.force)
     make_world = _world_factory(spec, args)
     world = make_world()
@@ -146,10 +162,10 @@ def _solve(args: argparse.Namespace) -> int:
     from ltl2pddl.execution.plan import plan_task
 
     registry.require(args.planner)  # a missing engine is reported before any work
-    out = Path(args.out) if args.out else None
+    out = arguments.output_dir(args.out, "--out") if args.out else None
     if out is not None:
         _refuse_existing(out, SOLVE_OUTPUTS, args.force)
-    model = LearnedModel.load(args.model)
+    model = LearnedModel.load(arguments.input_file(args.model, "--model"))
     origin = model.metadata.get("world", {})
     domain_name = args.domain or origin.get("domain") or "room"
     with contextlib.closing(domain(domain_name).make_world(args.layout or origin.get("layout"))
@@ -167,11 +183,16 @@ def _solve(args: argparse.Namespace) -> int:
         task = plan_task(model, product, args.planner, timeout=args.timeout)
         if not task.solved:
             print(f"{args.planner}: {task.status} after {task.seconds:.1f} s ({task.message})")
-            return 0 if task.status is PlanStatus.UNSOLVABLE else 1
+            # 1: the task has no plan; 3: the engine failed or ran out of time or memory
+            return 1 if task.status is PlanStatus.UNSOLVABLE else 3
         _print_plan(task, automaton)
-        if out is not None:
-            text = "".join(f"({a.operator} {' '.join(a.args)})\n" for a in task.actions)
-            atomic_write_text(out / "plan.txt", text, overwrite=args.force)
+        if out is not None and task.result is not None and task.result.plan is not None:
+            from ltl2pddl.io.plans import plan_to_pddl_text
+
+            atomic_write_text(out / "plan.txt", plan_to_pddl_text(product.exported,
+                                                                  task.result.plan),
+                              overwrite=args.force)
+            print(f"plan written to {out}/plan.txt (a plan of domain.pddl and problem.pddl)")
         if args.execute:
             return _execute_plan(world, automaton, task.actions, args.seed, domain_name)
     return 0
@@ -180,6 +201,7 @@ def _solve(args: argparse.Namespace) -> int:
 def _write_product(product: ProductProblem, formula: Formula, out: Path, force: bool) -> None:
     from ltl2pddl.io.pddl_writer import write_pddl
 
+    _remove_owned(out, [out / name for name in SOLVE_OUTPUTS])  # no old plan beside new PDDL
     write_pddl(product.exported, out / "domain.pddl", out / "problem.pddl",
                overwrite=force, comment=f"ltl2pddl product for: {formula}")
     print(f"product PDDL written to {out}/domain.pddl and {out}/problem.pddl")
@@ -215,15 +237,18 @@ def _run(args: argparse.Namespace) -> int:
     """Follow an instruction in the domain's (simulated) world, end to end: load or learn
     the model, then plan, execute, watch and replan (``follow``), filming if asked."""
     from ltl2pddl.app.domains import domain
+    from ltl2pddl.engines.status import PlanStatus
     from ltl2pddl.execution.follow import follow
 
     registry.require(args.planner)  # a missing engine is reported before any work
     spec = domain(args.domain)
     if spec.executes_in is not None:
         spec = domain(spec.executes_in)
-    gif = Path(args.gif) if args.gif else None
-    frames = Path(args.frames) if args.frames else None
+    gif = arguments.output_file(args.gif, "--gif") if args.gif else None
+    frames = arguments.output_dir(args.frames, "--frames") if args.frames else None
     _refuse_recordings(gif, frames, args.force)
+    _check_run_model(spec, args)
+    _costs_choice(spec, args)  # a conflict with --planner is refused before any learning
     make_world = _world_factory(spec, args)
     with contextlib.closing(_world_factory(spec, args, args.disturb)()) as world:
         formula, automaton = _instruction(args, world)
@@ -246,7 +271,10 @@ def _run(args: argparse.Namespace) -> int:
               f"({result.planning_seconds:.1f} s planning)")
         if recorder is not None:
             _write_recording(recorder, world, result.accepted, gif, frames, args.force)
-    return 0 if result.accepted else 1
+    if result.accepted:
+        return 0
+    engine_failed = result.planner_status not in (None, PlanStatus.UNSOLVABLE)
+    return 3 if engine_failed else 1
 
 
 def _refuse_recordings(gif: Path | None, frames: Path | None, force: bool) -> None:
@@ -340,6 +368,9 @@ def _write_recording(recorder: FrameRecorder, world: SymbolicWorld, accepted: bo
     if isinstance(world, RenderedWorld):
         recorder.add(world.render())
     if frames is not None:
+        if force:  # 75 old frames must not stay beside 2 new ones
+            _remove_owned(frames, [f for f in frames.glob("frame_*.png")
+                                   if FRAME_NAME.fullmatch(f.name)])
         paths = recorder.write_pngs(frames, overwrite=force)
         print(f"wrote {len(paths)} frames to {frames}/")
     if gif is not None:
@@ -347,13 +378,28 @@ def _write_recording(recorder: FrameRecorder, world: SymbolicWorld, accepted: bo
         print(f"wrote {gif} ({len(recorder.frames)} frames)")
 
 
+FRAME_NAME = re.compile(r"frame_\d{4,}\.png")
+"""The names ``FrameRecorder.write_pngs`` gives; only these are removed by --force."""
+
+
+def _remove_owned(folder: Path, files: list[Path]) -> None:
+    """``--force`` replaces a whole output set: remove the files of the previous one that
+    this command writes (and no other file in ``folder``) before writing the new set."""
+    for path in files:
+        try:
+            path.unlink(missing_ok=True)
+        except OSError as exc:
+            raise InputError(f"cannot replace {path} in {folder}: {exc.strerror or exc}"
+                             ) from None
+
+
 def _train_skill(args: argparse.Namespace) -> int:
     """Retrain the reaching policy and report how well it, and the skills built on it, do."""
-    from skills.blocks.reach import THRESHOLD, train_reach_policy
-
-    out = Path(args.out)
+    out = arguments.output_file(args.out, "--out")
     if out.exists() and not args.force:  # before minutes of training, not after
         raise RefusingToOverwrite(f"{out} already exists; pass --force to replace it")
+    from skills.blocks.reach import THRESHOLD, train_reach_policy  # PyBullet: after the checks
+
     print(f"training SAC + HER to reach within {1000 * THRESHOLD:.0f} mm, {args.steps} steps "
           f"(seed {args.seed})")
     report = train_reach_policy(args.steps, seed=args.seed, path=out, progress=not args.quiet,
@@ -380,24 +426,44 @@ def _edge_costs(spec: DomainSpec, args: argparse.Namespace, world: SymbolicWorld
     skills price operators (``DomainSpec.costs``) and the planner takes action costs (as
     its UP engine class says, see ``registry.takes_action_costs``)."""
 
-    takes_costs = registry.takes_action_costs(args.planner)
-    choice = args.costs or ("critic" if spec.costs is not None and takes_costs else "unit")
-    if choice == "unit":
+    if _costs_choice(spec, args) == "unit" or spec.costs is None:
         return None
+    return spec.costs(world, args.policy)
+
+
+def _costs_choice(spec: DomainSpec, args: argparse.Namespace) -> str:
+    """``critic`` or ``unit``, refusing a choice the world or the planner cannot honour;
+    ``run`` asks before learning, so a conflict costs nothing."""
+    takes_costs = registry.takes_action_costs(args.planner)
+    choice: str = args.costs or (
+        "critic" if spec.costs is not None and takes_costs else "unit")
+    if choice == "unit":
+        return choice
     if spec.costs is None:
         raise InputError(f"--costs critic needs a world executed by the learned skills; "
                          f"{spec.name} has none (use --costs unit)")
     if not takes_costs:
         raise InputError(f"{args.planner} cannot minimise action costs; pass --costs unit or "
                          f"use {', '.join(registry.cost_engines())}")
-    return spec.costs(world, args.policy)
+    return choice
+
+
+def _check_run_model(spec: DomainSpec, args: argparse.Namespace) -> None:
+    """``run --model``: a readable file, or a place where the learned one can be saved
+    (checked before learning it, not after)."""
+    path = Path(args.model or RUN_DEFAULT_MODEL.format(domain=spec.name))
+    if path.exists():
+        arguments.input_file(path, "--model")
+    else:
+        arguments.output_file(path, "--model")
 
 
 def _bench_options(args: argparse.Namespace, full: Any, quick: Any, **given: Any) -> Any:
     """The benchmark's full or ``--quick`` options, with what the command line gave
     (``None``: not given) on top, and the options every benchmark takes."""
     base = quick if args.quick else full
-    given.update(out=Path(args.out) if args.out else base.out, force=args.force)
+    out = Path(args.out) if args.out else base.out
+    given.update(out=arguments.output_dir(out, "--out"), force=args.force)
     if "seed" in {f.name for f in dataclasses.fields(base)}:
         given["seed"] = args.seed
     return dataclasses.replace(base, **{k: v for k, v in given.items() if v is not None})
@@ -466,8 +532,9 @@ def _bench_planners(args: argparse.Namespace) -> int:
     from ltl2pddl.engines.status import PlanStatus
 
     args.timeout = _bench_timeout(args)
-    out = Path(args.out or BENCH_OUT)
+    out = arguments.output_dir(args.out or BENCH_OUT, "--out")
     names = ("planners.csv", "planners.md", "planners.png")
+    _check_engine_names(args.engines)
     _refuse_existing(out, names, args.force)
     targets = [out / n for n in names]
     instances = _planner_instances(args.seed, args.quick)
@@ -485,6 +552,13 @@ def _bench_planners(args: argparse.Namespace) -> int:
     invalid = [r for r in records if r.status == PlanStatus.INVALID
                or (r.status == PlanStatus.SOLVED and not r.valid)]
     return 1 if invalid else 0
+
+
+def _check_engine_names(names: list[str] | None) -> None:
+    """Every --engines name is known (a misspelt one gets the nearest), before the rules
+    are learned; a known but missing engine is a row of the benchmark, not an error."""
+    for name in names or ():
+        registry.engine(name)
 
 
 def _planner_instances(seed: int, quick: bool) -> list[PlannerInstance]:
@@ -516,8 +590,9 @@ def _bench_routes(args: argparse.Namespace) -> int:
     from ltl2pddl.app.domains import room_model
 
     args.timeout = _bench_timeout(args)
-    out = Path(args.out or BENCH_OUT)
+    out = arguments.output_dir(args.out or BENCH_OUT, "--out")
     _refuse_existing(out, ("routes.md",), args.force)
+    _check_engine_names(args.engines)
     target = out / "routes.md"
     room = room_model(args.seed)
     sizes = (3, 4) if args.quick else (3, 4, 5, 6)
@@ -539,6 +614,12 @@ def _bench_routes(args: argparse.Namespace) -> int:
 
 
 BENCH_OUT = "out/bench"
+
+
+TRUST_POLICY_HELP = ("load an SB3 .zip as --policy. Such zips keep their settings as Python "
+                     "pickles, which can run any code when loaded: pass this only for a file "
+                     "you trust. It is converted once to the safe .json + .pt format "
+                     "(train-skill writes that format)")
 
 
 def _bench_parser(sub: Any) -> None:
@@ -565,7 +646,7 @@ def _bench_command(what: Any, name: str, help: str, func: Callable[[argparse.Nam
     p.add_argument("--quick", action="store_true",
                    help="a small, fast variant (a couple of minutes)")
     p.add_argument("--out", default=None, help=f"directory for the outputs (default: {out})")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=arguments.seed, default=0)
     p.add_argument("--force", action="store_true", help="replace existing outputs")
     p.set_defaults(func=func)
     return p
@@ -581,10 +662,11 @@ def _engines_argument(parser: argparse.ArgumentParser, help: str | None = None) 
 
 def _planner_limits(parser: argparse.ArgumentParser) -> None:
     """The planner comparisons' limits per call (``None``: the full or quick default)."""
-    parser.add_argument("--timeout", type=float, default=None,
+    parser.add_argument("--timeout", type=arguments.positive_seconds, default=None,
                         help=f"seconds per planner call (default {BENCH_TIMEOUT:g}, "
                         f"quick {QUICK_TIMEOUT:g})")
-    parser.add_argument("--memory-mb", type=int, default=4096, help="memory per planner call")
+    parser.add_argument("--memory-mb", type=arguments.int_range(64, 1 << 20), default=4096,
+                        help="memory per planner call, 64..1048576 MB")
 
 
 def _add_bench_planners(what: Any) -> None:
@@ -612,19 +694,21 @@ def _add_bench_learning(what: Any) -> None:
                           help="room and/or folders of --ipc (default: all)")
     learning.add_argument("--methods", nargs="*", choices=("lnn", "intersect"), default=None,
                           help="precondition learners (default: both)")
-    learning.add_argument("--room-seeds", type=int, default=None,
+    learning.add_argument("--room-seeds", type=arguments.int_range(1, 1000), default=None,
                           help="Room runs, seeds --seed, --seed+1, ... (default 3, quick 1)")
-    learning.add_argument("--trajectories", type=int, default=None,
+    learning.add_argument("--trajectories", type=COUNT, default=None,
                           help="Room's K (default 50)")
 
 
 def _add_bench_skills(what: Any) -> None:
     skills = _bench_command(what, "skills", "blocks skill success in PyBullet, learned policy "
                             "vs IK: skills.md", _bench_skills)
-    skills.add_argument("--trials", type=int, default=None,
+    skills.add_argument("--trials", type=COUNT, default=None,
                         help="per operator and controller (default 100, quick 5)")
-    skills.add_argument("--blocks", type=int, default=None, help="cubes (default 4)")
-    skills.add_argument("--policy", default=None, help="reaching policy (default: shipped)")
+    skills.add_argument("--blocks", type=arguments.int_range(3, 6), default=None,
+                        help="cubes, 3..6 (default 4)")
+    skills.add_argument("--policy", default=None, help="reaching policy .json (default: shipped)")
+    skills.add_argument("--trust-policy", action="store_true", help=TRUST_POLICY_HELP)
     _quiet_argument(skills)
 
 
@@ -632,9 +716,9 @@ def _add_bench_blocks_learning(what: Any) -> None:
     blearn = _bench_command(what, "blocks-learning", "the paper's blocks learning in PyBullet "
                             "(K=100, quick 6): model.json, dataset.json", _bench_blocks_learning,
                             out="out/blocks-pybullet")
-    blearn.add_argument("--trajectories", type=int, default=None)
-    blearn.add_argument("--max-steps", type=int, default=None)
-    blearn.add_argument("--workers", type=int, default=None, help="processes (default 2)")
+    blearn.add_argument("--trajectories", type=COUNT, default=None)
+    blearn.add_argument("--max-steps", type=COUNT, default=None)
+    blearn.add_argument("--workers", type=WORKERS, default=None, help="processes (default 2)")
     blearn.add_argument("--controller", choices=("learned", "ik"), default=None)
     _quiet_argument(blearn)
 
@@ -642,7 +726,7 @@ def _add_bench_blocks_learning(what: Any) -> None:
 def _add_bench_blocks_tasks(what: Any) -> None:
     tasks = _bench_command(what, "blocks-tasks", "random LTL tasks per family executed in "
                            "PyBullet (50, quick 2): blocks_tasks.{md,csv}", _bench_blocks_tasks)
-    tasks.add_argument("--tasks", type=int, default=None, help="per family")
+    tasks.add_argument("--tasks", type=COUNT, default=None, help="per family")
     tasks.add_argument("--model", default=None,
                        help="learned blocks model (default: out/blocks-pybullet/model.json; "
                        "where it is missing, --quick learns a small one and keeps it in --out)")
@@ -650,7 +734,7 @@ def _add_bench_blocks_tasks(what: Any) -> None:
     tasks.add_argument("--controller", choices=("learned", "ik"), default=None)
     tasks.add_argument("--costs", choices=("critic", "unit"), default=None,
                        help="edge costs: the reaching policy's critic (default) or unit")
-    tasks.add_argument("--disturb", type=float, default=None, metavar="P",
+    tasks.add_argument("--disturb", type=arguments.probability, default=None, metavar="P",
                        help="after each successful skill, someone else moves a cube with "
                        "probability P (replanning under surprises)")
 
@@ -659,29 +743,33 @@ def _add_bench_engines(what: Any) -> None:
     engines = _bench_command(what, "engines", "every engine on sampled Room tasks, checked "
                              "against BFS (100 per family, quick 1): engines.{md,csv}",
                              _bench_engines)
-    engines.add_argument("--tasks", type=int, default=None, help="per family")
+    engines.add_argument("--tasks", type=COUNT, default=None, help="per family")
     _engines_argument(engines)
-    engines.add_argument("--timeout", type=float, default=None, help="seconds per planner call")
+    engines.add_argument("--timeout", type=arguments.positive_seconds, default=None,
+                         help="seconds per planner call")
     _quiet_argument(engines)
 
 
 def _exploration_arguments(parser: argparse.ArgumentParser, trajectories: str, max_steps: str,
                            local_probability: str | None = None) -> None:
     """How the random policy explores, for ``learn`` and for ``run``'s learning."""
-    parser.add_argument("--trajectories", type=int, default=None, help=trajectories)
-    parser.add_argument("--max-steps", type=int, default=100, help=max_steps)
-    parser.add_argument("--local-probability", type=float, default=0.5, help=local_probability)
+    parser.add_argument("--trajectories", type=COUNT, default=None, help=trajectories)
+    parser.add_argument("--max-steps", type=COUNT, default=100, help=max_steps)
+    parser.add_argument("--local-probability", type=arguments.probability, default=0.5,
+                        help=local_probability)
 
 
 def _collection_arguments(parser: argparse.ArgumentParser, workers: str) -> None:
     """The collection's processes and the skills driving a simulated world."""
-    parser.add_argument("--workers", type=int, default=None, help=workers)
+    parser.add_argument("--workers", type=WORKERS, default=None, help=workers)
     parser.add_argument("--controller", choices=("learned", "ik"), default="learned",
                         help="simulated worlds: skills driven by the SAC+HER reaching policy "
                         "(default) or by the scripted IK fallback")
     parser.add_argument("--policy", default=None,
-                        help="reaching policy .zip (default: the one shipped in the package; "
-                        "`ltl2pddl train-skill` makes another)")
+                        help="reaching policy: a .json description with its .pt weights beside "
+                        "it (default: the one shipped in the package; `ltl2pddl train-skill` "
+                        "makes another)")
+    parser.add_argument("--trust-policy", action="store_true", help=TRUST_POLICY_HELP)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -713,11 +801,13 @@ def _add_learn_parser(sub: Any) -> None:
     learn.add_argument("--method", choices=METHODS, default="lnn",
                        help="precondition learner: logic network (default) or the "
                        "cluster-and-intersect baseline")
-    learn.add_argument("--epochs", type=int, default=LNNConfig.epochs,
+    learn.add_argument("--epochs", type=arguments.int_range(1, 1_000_000),
+                       default=LNNConfig.epochs,
                        help="logic network: most training epochs (default %(default)s)")
-    learn.add_argument("--conjunctions", type=int, default=LNNConfig.conjunctions,
+    learn.add_argument("--conjunctions", type=arguments.int_range(1, 1000),
+                       default=LNNConfig.conjunctions,
                        help="logic network: most rules per effect (default %(default)s)")
-    learn.add_argument("--seed", type=int, default=0)
+    learn.add_argument("--seed", type=arguments.seed, default=0)
     learn.add_argument("--goal", default=None,
                        help="goal atoms of problem.pddl, e.g. 'Visited(r7) & HasKey(red)' "
                        "(default: a room behind a lock)")
@@ -741,8 +831,9 @@ def _add_solve_parser(sub: Any) -> None:
                        "(finite traces, so G constraints hold along the whole plan)")
     solve.add_argument("--domain", default=None, help="world (default: the model's)")
     solve.add_argument("--layout", default=None, help="layout (default: the model's)")
-    solve.add_argument("--seed", type=int, default=0, help="seed of the start state")
-    solve.add_argument("--timeout", type=float, default=60.0, help="seconds (hard limit)")
+    solve.add_argument("--seed", type=arguments.seed, default=0, help="seed of the start state")
+    solve.add_argument("--timeout", type=arguments.positive_seconds, default=60.0,
+                       help="seconds (hard limit)")
     solve.add_argument("--out", default=None, help="write the product PDDL and the plan here")
     solve.add_argument("--force", action="store_true", help="replace existing outputs")
     solve.add_argument("--execute", action="store_true",
@@ -761,12 +852,14 @@ def _add_run_parser(sub: Any) -> None:
                      help="model.json to use; learned and saved there if missing "
                      f"(default: {RUN_DEFAULT_MODEL})")
     run.add_argument("--layout", default=None, help="blocks: the block count, 3..6 (default 4)")
-    run.add_argument("--seed", type=int, default=0, help="seed of the start state (and learning)")
+    run.add_argument("--seed", type=arguments.seed, default=0,
+                     help="seed of the start state (and learning)")
     run.add_argument("--planner", default="fast-downward", help="any engine `solve` takes")
     run.add_argument("--semantics", choices=("cosafe", "ltlf"), default="cosafe")
-    run.add_argument("--timeout", type=float, default=60.0, help="seconds per planner call")
-    run.add_argument("--max-replans", type=int, default=10)
-    run.add_argument("--disturb", type=float, default=0.0, metavar="P",
+    run.add_argument("--timeout", type=arguments.positive_seconds, default=60.0,
+                     help="seconds per planner call")
+    run.add_argument("--max-replans", type=arguments.int_range(0, 1000), default=10)
+    run.add_argument("--disturb", type=arguments.probability, default=0.0, metavar="P",
                      help="blocks: after each successful skill, with probability P someone "
                      "else moves a cube (to watch the run replan)")
     run.add_argument("--costs", choices=("critic", "unit"), default=None,
@@ -785,29 +878,78 @@ def _add_run_parser(sub: Any) -> None:
 def _add_train_skill_parser(sub: Any) -> None:
     train = sub.add_parser("train-skill", help="retrain the Panda's reaching policy (SAC + HER) "
                            "that the blocks skills are composed from")
-    train.add_argument("--steps", type=int, default=40_000,
+    train.add_argument("--steps", type=arguments.int_range(TRAIN_MIN_STEPS, 100_000_000),
+                       default=40_000,
                        help="environment steps (default 40000: about 98%% of targets at 5 mm)")
-    train.add_argument("--seed", type=int, default=0)
-    train.add_argument("--out", default="out/skills/reach_sac.zip",
-                       help="where to save the policy (default: out/skills/reach_sac.zip; the "
-                       "package's own is skills/blocks/data/reach_sac.zip)")
-    train.add_argument("--skill-trials", type=int, default=20,
+    train.add_argument("--seed", type=arguments.seed, default=0)
+    train.add_argument("--out", default="out/skills/reach_sac.json",
+                       help="where to save the policy's description, its weights going beside "
+                       "it as .pt (default: out/skills/reach_sac.json; the package's own is "
+                       "skills/blocks/data/reach_sac.json)")
+    train.add_argument("--skill-trials", type=arguments.int_range(0, 100_000), default=20,
                        help="then run each skill this many times with it (0: skip)")
     train.add_argument("--force", action="store_true", help="replace an existing file")
     _quiet_argument(train)
     train.set_defaults(func=_train_skill)
 
 
+@contextlib.contextmanager
+def _signals_as_exceptions() -> Iterator[list[signal.Signals]]:
+    """While a command runs, SIGINT and SIGTERM both raise KeyboardInterrupt, so that every
+    ``finally`` (the planner workers' cleanup above all) runs and no ``except Exception``
+    on the way swallows it; the list yielded records which signal it was. SIGINT's handler
+    is set too because a shell starts background jobs with SIGINT ignored, and the exit
+    status should not depend on how the command was started. Only the main thread can set
+    handlers; elsewhere (main called from a thread) nothing is changed."""
+    received: list[signal.Signals] = []
+    if threading.current_thread() is not threading.main_thread():
+        yield received
+        return
+
+    def interrupt(signum: int, frame: Any) -> None:
+        received.append(signal.Signals(signum))
+        raise KeyboardInterrupt
+
+    previous = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield received
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, handler)
+
+
+def _interrupted(signum: signal.Signals) -> int:
+    """Stop what a signal left running (planner process groups and their folders: a
+    worker has its own session, so it would outlive us), say so in one line, and return
+    the shell's code for death by that signal (130 for SIGINT, 143 for SIGTERM)."""
+    from ltl2pddl.engines.solve import stop_workers
+
+    for s in (signal.SIGINT, signal.SIGTERM):  # a second Ctrl-C must not cut the cleanup
+        signal.signal(s, signal.SIG_IGN)
+    stop_workers()
+    print(f"ltl2pddl: interrupted by {signum.name}", file=sys.stderr)
+    return 128 + signum
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run one command. A user's mistake (any :class:`Ltl2pddlError`) prints one
-    ``ltl2pddl: error: ...`` report and returns 2, like argparse's own errors; anything
-    else is a bug and keeps its traceback."""
+    ``ltl2pddl: error: ...`` report and returns 2, like argparse's own errors; SIGINT and
+    SIGTERM stop every planner process, print one line and return 130 / 143; anything
+    else is a bug and keeps its traceback. The codes are the README's "Errors and exit
+    codes"."""
     args = build_parser().parse_args(argv)
-    try:
-        return int(args.func(args))
-    except Ltl2pddlError as exc:
-        print(f"ltl2pddl: error: {exc}", file=sys.stderr)
-        return 2
+    with _signals_as_exceptions() as received:
+        try:
+            if getattr(args, "policy", None) is not None:  # checked once, before any work
+                from skills.blocks.reach import policy_argument
+
+                args.policy = policy_argument(args.policy, args.trust_policy)
+            return int(args.func(args))
+        except Ltl2pddlError as exc:
+            print(f"ltl2pddl: error: {exc}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            return _interrupted(received[0] if received else signal.SIGINT)
 
 
 if __name__ == "__main__":

@@ -16,7 +16,8 @@ from ltl2pddl.io.codec import (
     signature_from_json,
     signature_to_json,
 )
-from ltl2pddl.io.files import read_json, write_json
+from ltl2pddl.io.files import FileFormatError, read_json, write_json
+from ltl2pddl.io.validate import as_list, as_metadata, as_object, required, sub
 
 # The format tag names the kind of file, not the module that writes it: it stays when
 # code moves. Version 2 renamed the list of rules from "operators" to "rules"; version 1
@@ -116,15 +117,36 @@ class LearnedModel:
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> LearnedModel:
-        return cls(
-            signature=signature_from_json(data["signature"]),
-            rules=tuple(rule_from_json(r) for r in data["rules"]),
-            metadata=dict(data.get("metadata", {})),
-        )
+        """A model from its JSON body; every field is checked, and a bad one is named by its
+        path (``rules[0].precondition[2].positive: expected a boolean ...``)."""
+        return cls._from_document(data, "rules")
+
+    @classmethod
+    def _from_document(cls, data: Any, rules_key: str) -> LearnedModel:
+        body = as_object(data, "model")
+        signature = signature_from_json(required(body, "signature", ""), "signature")
+        entries = as_list(required(body, rules_key, ""), rules_key)
+        rules = tuple(rule_from_json(r, signature, sub(rules_key, i))
+                      for i, r in enumerate(entries))
+        first: dict[str, int] = {}
+        for i, rule in enumerate(rules):
+            if rule.name in first:
+                raise FileFormatError(
+                    f"{sub(sub(rules_key, i), 'name')}: duplicate rule name {rule.name!r} "
+                    f"(also {sub(rules_key, first[rule.name])}); each rule is one PDDL action"
+                )
+            first[rule.name] = i
+        metadata = as_metadata(body.get("metadata", {}), "metadata")
+        return cls(signature=signature, rules=rules, metadata=metadata)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> LearnedModel:
         document = read_json(path, MODEL_FORMAT, MODEL_SCHEMA_VERSION, older=_OLDER_SCHEMAS)
-        if document["schema_version"] == 1 and "operators" in document:
-            document["rules"] = document.pop("operators")
-        return cls.from_json(document)
+        # version 1 called the rules "operators"; errors name the key the file has
+        key = "operators" if document["schema_version"] == 1 and "operators" in document else (
+            "rules"
+        )
+        try:
+            return cls._from_document(document, key)
+        except FileFormatError as error:
+            raise FileFormatError(f"{path}: {error}") from None

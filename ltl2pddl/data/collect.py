@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import multiprocessing
 import random
+import signal
 from collections.abc import Callable
 
 from tqdm.auto import tqdm
@@ -100,6 +101,9 @@ _WORKER_WORLD: SymbolicWorld | None = None
 
 
 def _init_worker(make_world: Callable[[], SymbolicWorld]) -> None:
+    # Ctrl-C reaches the whole process group: the parent stops the pool and says so once,
+    # instead of every worker printing a KeyboardInterrupt traceback.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     global _WORKER_WORLD
     _WORKER_WORLD = make_world()
 

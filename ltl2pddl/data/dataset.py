@@ -13,9 +13,13 @@ from pathlib import Path
 from typing import Any
 
 from ltl2pddl.core.symbols import Atom, GroundAction, State, Transition, Universe
+from ltl2pddl.io import validate as check
+from ltl2pddl.io.atoms import nearest
 from ltl2pddl.io.codec import (
+    atom_parts_from_json,
     objects_from_json,
     objects_to_json,
+    operator_from_json,
     signature_from_json,
     signature_to_json,
 )
@@ -84,22 +88,39 @@ class Dataset:
 
     @classmethod
     def from_json(cls, data: dict[str, Any]) -> Dataset:
-        try:
-            universe = Universe(
-                signature_from_json(data["signature"]), objects_from_json(data["objects"])
-            )
-            atoms = [Atom(p, tuple(args)) for p, args in data["atoms"]]
-            states = [frozenset(atoms[i] for i in s) for s in data["states"]]
-            trajectories = tuple(
-                tuple(
-                    Transition(states[s], GroundAction(op, tuple(args)), states[n], cost)
-                    for s, op, args, n, cost in traj
-                )
-                for traj in data["trajectories"]
-            )
-        except (KeyError, TypeError, ValueError, IndexError) as exc:
-            raise FileFormatError(f"malformed dataset: {exc!r}") from None
-        return cls(universe, trajectories, dict(data.get("metadata", {})))
+        """A dataset from its JSON body. Every index is checked against the table it points
+        into (Python would wrap a negative one silently), and every atom and action against
+        the signature and the objects, with the field's path in the error."""
+        body = check.as_object(data, "dataset")
+
+        def top(key: str) -> Any:
+            return check.required(body, key, "")
+
+        signature = signature_from_json(top("signature"), "signature")
+        universe = Universe(signature, objects_from_json(top("objects"), signature))
+        atoms = []
+        for i, entry in enumerate(check.as_list(top("atoms"), "atoms")):
+            at = f"atoms[{i}]"
+            name, args = atom_parts_from_json(entry, signature, at)
+            for j, arg in enumerate(args):
+                _known_object(universe, arg, f"{at}[1][{j}]")
+            atoms.append(Atom(name, tuple(args)))
+        states = []
+        for i, entry in enumerate(check.as_list(top("states"), "states")):
+            indexes = check.as_list(entry, f"states[{i}]")
+            states.append(frozenset(
+                atoms[check.as_int(k, f"states[{i}][{j}]", high=len(atoms))]
+                for j, k in enumerate(indexes)
+            ))
+        trajectories = []
+        for i, traj in enumerate(check.as_list(top("trajectories"), "trajectories")):
+            steps = check.as_list(traj, f"trajectories[{i}]")
+            trajectories.append(tuple(
+                _transition(step, f"trajectories[{i}][{j}]", universe, states)
+                for j, step in enumerate(steps)
+            ))
+        metadata = check.as_metadata(body.get("metadata", {}), "metadata")
+        return cls(universe, tuple(trajectories), metadata)
 
     def save(self, path: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
         return write_json(path, DATASET_FORMAT, DATASET_SCHEMA_VERSION, self.to_json(),
@@ -107,4 +128,34 @@ class Dataset:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Dataset:
-        return cls.from_json(read_json(path, DATASET_FORMAT, DATASET_SCHEMA_VERSION))
+        document = read_json(path, DATASET_FORMAT, DATASET_SCHEMA_VERSION)
+        try:
+            return cls.from_json(document)
+        except FileFormatError as error:
+            raise FileFormatError(f"{path}: {error}") from None
+
+
+def _known_object(universe: Universe, name: str, path: str) -> None:
+    if not universe.has(name):
+        known = [o.name for o in universe.objects]
+        raise FileFormatError(f"{path}: unknown object {name!r}{nearest(name, known)}")
+
+
+def _transition(data: Any, path: str, universe: Universe, states: list[State]) -> Transition:
+    """``[state index, operator, [args], next state index, cost or null]``, checked."""
+    state, operator, args, following, cost = check.as_list(data, path, 5)
+    name = operator_from_json(operator, universe.signature, check.sub(path, 1)).name
+    arg_list = check.as_str_list(args, check.sub(path, 2))
+    arity = universe.signature.operator(name).arity
+    if len(arg_list) != arity:
+        raise FileFormatError(
+            f"{check.sub(path, 2)}: {name} takes {arity} argument(s), found {len(arg_list)}"
+        )
+    for k, arg in enumerate(arg_list):
+        _known_object(universe, arg, check.sub(check.sub(path, 2), k))
+    return Transition(
+        states[check.as_int(state, check.sub(path, 0), high=len(states))],
+        GroundAction(name, tuple(arg_list)),
+        states[check.as_int(following, check.sub(path, 3), high=len(states))],
+        None if cost is None else check.as_number(cost, check.sub(path, 4), low=0.0),
+    )

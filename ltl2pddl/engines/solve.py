@@ -7,6 +7,7 @@ install. Each call runs in its own process under hard limits; see ``solve``.
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import json
 import os
@@ -17,7 +18,7 @@ import sys
 import tempfile
 import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -87,9 +88,10 @@ def solve(
 ) -> PlanResult:
     """Solve a UP problem in a separate process and validate the plan.
 
-    The engine runs in its own process group under a hard ``timeout`` (plus a few
-    seconds for start-up) and an optional address-space limit, so an engine that
-    ignores UP's timeout or eats memory cannot take the caller down with it. A plan
+    The engine runs in its own process group under a hard ``timeout`` (counted from the
+    worker's start, start-up included, and enforced by killing the group within
+    ``WORKER_GRACE_SECONDS`` after it) and an optional address-space limit, so an engine
+    that ignores UP's timeout or eats memory cannot take the caller down with it. A plan
     the validator rejects raises InvalidPlan: a wrong answer is worse than none.
     """
     from unified_planning.io import PDDLWriter
@@ -105,7 +107,7 @@ def solve(
         "compilations": list(spec.forced_compilations),
     }
     started = time.perf_counter()
-    reply = _run_worker(request, timeout + WORKER_GRACE_SECONDS, memory_mb, java=spec.java)
+    reply = _run_worker(request, timeout, memory_mb, java=spec.java)
     seconds = time.perf_counter() - started
     status = PlanStatus(reply["status"]) if reply.get("status") in _WORDS else PlanStatus.ERROR
     log = reply.get("log", "")
@@ -156,22 +158,59 @@ def _failure(status: PlanStatus, reply: dict[str, Any], timeout: float,
     return status, message
 
 
-WORKER_GRACE_SECONDS = 15.0
+WORKER_GRACE_SECONDS = 0.5
+"""How long after its deadline a worker may still answer before its process group is
+killed. The worker gives the engine only what is left of ``timeout`` once it has started
+up (see ``worker.run``), so an engine that honours UP's timeout answers by the deadline;
+this margin only covers writing the reply, and keeps ``timeout`` the hard limit a user
+asked for (an engine that ignores it is stopped within ``timeout`` plus this)."""
+
+_LIVE_GROUPS: set[int] = set()
+"""Process groups of the workers running now (a worker leads its own session)."""
+_LIVE_DIRS: set[str] = set()
+"""Their working folders."""
+
+
+def stop_workers() -> None:
+    """Kill every worker process group still running and remove their folders.
+
+    A worker has its own session, so nothing kills it when its caller dies; each call
+    cleans up after itself in ``finally``, and this is for a caller that is stopping
+    everything at once (the command line on SIGINT or SIGTERM, or the interpreter's exit)
+    and cannot be sure a signal did not land between a start and its ``try``.
+    """
+    for group in list(_LIVE_GROUPS):
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(group, signal.SIGKILL)
+        _LIVE_GROUPS.discard(group)
+    for folder in list(_LIVE_DIRS):
+        shutil.rmtree(folder, ignore_errors=True)
+        _LIVE_DIRS.discard(folder)
+
+
+atexit.register(stop_workers)
+
+_HELD_SIGNALS = frozenset({signal.SIGINT, signal.SIGTERM})
+
+
+@contextlib.contextmanager
+def _signals_held() -> Iterator[None]:
+    """Defer SIGINT and SIGTERM while a process or folder is created and registered, so
+    that the exception their handlers raise cannot leave one that nobody knows of; a
+    signal that arrived meanwhile is delivered on leaving."""
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD_SIGNALS)
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
 def _run_worker(
-    request: dict[str, Any], hard_limit: float, memory_mb: int | None, java: bool = False
+    request: dict[str, Any], timeout: float, memory_mb: int | None, java: bool = False
 ) -> Any:
     """Run the worker under the limits. A Java engine gets its memory limit as a JVM
     heap limit instead: the JVM reserves far more address space than it uses, so an
     address-space limit that is fair to the others makes it fail at start-up."""
-
-    def limits() -> None:
-        import resource
-
-        cap = memory_mb * 1024 * 1024  # type: ignore[operator]
-        resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
-
     extra_env = {}
     if java and memory_mb is not None:
         extra_env["JAVA_TOOL_OPTIONS"] = f"-Xmx{max(256, memory_mb - 512)}m"
@@ -179,37 +218,63 @@ def _run_worker(
     # Each engine gets its own working directory: some UP engines (Fast Downward's
     # plan files, for one) write fixed file names into the current directory, so two
     # runs side by side would read each other's plans.
-    workdir = tempfile.mkdtemp(prefix="ltl2pddl-engine-")
+    with _signals_held():
+        workdir = tempfile.mkdtemp(prefix="ltl2pddl-engine-")
+        _LIVE_DIRS.add(workdir)
     try:
-        use_rlimit = memory_mb is not None and not java
-        return _run_in(workdir, request, hard_limit, limits if use_rlimit else None, extra_env)
+        cap = memory_mb if memory_mb is not None and not java else None
+        return _run_in(workdir, request, timeout, cap, extra_env)
     finally:
         shutil.rmtree(workdir, ignore_errors=True)
+        _LIVE_DIRS.discard(workdir)
+
+
+def _address_space_limit(memory_mb: int | None) -> Callable[[], None] | None:
+    """The worker's address-space limit, set in the child before it runs Python (None: no
+    limit, and no ``preexec_fn``, which is unsafe in a process with threads). The signals
+    held while it starts are inherited as blocked; the worker unblocks them itself."""
+    if memory_mb is None:
+        return None
+
+    def limit() -> None:
+        import resource
+
+        cap = memory_mb * 1024 * 1024
+        resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
+
+    return limit
 
 
 def _run_in(
     workdir: str,
     request: dict[str, Any],
-    hard_limit: float,
-    limits: Callable[[], None] | None,
+    timeout: float,
+    memory_mb: int | None,
     extra_env: dict[str, str],
 ) -> Any:
     env = dict(os.environ, **extra_env)
     package_root = str(Path(__file__).resolve().parent.parent)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "ltl2pddl.engines.worker"],
-        cwd=workdir,
-        env=env,
-        stdin=subprocess.PIPE,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-        preexec_fn=limits,
-    )
+    # The deadline is wall-clock time, which the worker shares; the kill is on this
+    # process's monotonic clock.
+    request = dict(request, deadline=time.time() + timeout)
+    kill_at = time.monotonic() + timeout + WORKER_GRACE_SECONDS
+    with _signals_held():
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "ltl2pddl.engines.worker"],
+            cwd=workdir,
+            env=env,
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,
+            preexec_fn=_address_space_limit(memory_mb),
+        )
+        _LIVE_GROUPS.add(proc.pid)
     try:
-        out, err = proc.communicate(json.dumps(request), timeout=hard_limit)
+        out, err = proc.communicate(json.dumps(request),
+                                    timeout=max(0.0, kill_at - time.monotonic()))
     except subprocess.TimeoutExpired:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)
@@ -219,6 +284,9 @@ def _run_in(
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)  # children the engine left behind
+        _LIVE_GROUPS.discard(proc.pid)
+        if proc.returncode is None:  # interrupted: reap it, SIGKILL is not refused
+            proc.wait()
     try:
         return json.loads(out)
     except json.JSONDecodeError:

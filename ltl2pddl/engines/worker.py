@@ -15,7 +15,9 @@ existential preconditions into axioms, which its admissible heuristics refuse.
 from __future__ import annotations
 
 import json
+import signal
 import sys
+import time
 import warnings
 from collections.abc import Sequence
 from typing import Any
@@ -82,8 +84,12 @@ def run(request: dict[str, Any]) -> dict[str, Any]:
     problem = PDDLReader().parse_problem_string(request["domain"], request["problem"])
     engine_name = request["engine"]
     compiled, compilations = _compile(problem, engine_name, request.get("compilations", ()))
+    timeout = engine_timeout(request)
+    if timeout is not None and timeout <= 0:
+        return {"status": PlanStatus.TIMEOUT.value, "plan": [], "engine_status": "TIMEOUT",
+                "log": "the time was up before the engine could start"}
     with OneshotPlanner(name=engine_name) as engine:
-        result = engine.solve(compiled, timeout=request.get("timeout"))
+        result = engine.solve(compiled, timeout=timeout)
     log = "\n".join(str(m.message) for m in (result.log_messages or []))[-20000:]
     status = PlanStatus.from_up(result.status)
     steps: list[list[Any]] = []
@@ -105,6 +111,19 @@ def run(request: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def engine_timeout(request: dict[str, Any]) -> float | None:
+    """The seconds the engine may take: what is left until the request's ``deadline``
+    (wall-clock time, set by the parent when it started this process), so that start-up,
+    parsing and compilation count against the user's ``--timeout`` instead of adding to it.
+    The parent kills the process group shortly after the deadline in any case."""
+    timeout = request.get("timeout")
+    deadline = request.get("deadline")
+    if deadline is None:
+        return timeout
+    left = float(deadline) - time.time()
+    return left if timeout is None else min(float(timeout), left)
+
+
 def peak_memory_mb() -> float:
     """Peak resident memory of this process or of any engine process it waited for."""
     import resource
@@ -115,6 +134,9 @@ def peak_memory_mb() -> float:
 
 
 def main() -> int:
+    # The parent blocks SIGINT and SIGTERM while it starts this process, and a blocked
+    # mask survives exec; engines this process starts should get them as usual.
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
     request = json.load(sys.stdin)
     try:
         reply = run(request)

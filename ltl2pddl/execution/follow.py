@@ -21,6 +21,7 @@ from ltl2pddl.compile.product import compile_product
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import GroundAction, State, Universe
 from ltl2pddl.core.world import SymbolicWorld
+from ltl2pddl.engines.status import PlanStatus
 from ltl2pddl.execution.plan import PlannedTask, plan_task
 from ltl2pddl.ltl.liveness import AutomatonLike, live_states
 from ltl2pddl.ltl.samplers import Task
@@ -52,6 +53,9 @@ class FollowResult:
     planning_seconds: float
     seconds: float
     failure: str = ""
+    planner_status: PlanStatus | None = None
+    """How the last planner call ended when the run stopped for want of a checked plan (an
+    engine failure is not the world's answer, and commands exit differently on it)."""
 
     @property
     def replans(self) -> int:
@@ -99,9 +103,10 @@ def follow(
     plans: list[tuple[GroundAction, ...]] = []
     planning = 0.0
 
-    def result(accepted: bool, failure: str = "") -> FollowResult:
+    def result(accepted: bool, failure: str = "",
+               status: PlanStatus | None = None) -> FollowResult:
         return FollowResult(accepted, tuple(steps), tuple(plans), q0, planning,
-                            time.perf_counter() - started, failure)
+                            time.perf_counter() - started, failure, status)
 
     while True:
         verdict = _verdict(run, q, len(plans), max_replans)
@@ -110,7 +115,7 @@ def follow(
         answer = _plan_from(run, state, q, planner, timeout, costs)
         planning += answer.seconds
         if not answer.solved:  # never executed: a plan is handed on only once checked
-            return result(False, answer.failure)
+            return result(False, answer.failure, answer.status)
         plan = answer.actions
         plans.append(plan)
         if run.watch.planned is not None:

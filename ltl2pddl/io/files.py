@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import sys
 import tempfile
 from collections.abc import Collection
 from pathlib import Path
@@ -113,6 +114,12 @@ def read_json(
         raise FileFormatError(
             f"{source} is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg}); "
             f"the file is corrupt or truncated — regenerate it"
+        ) from None
+    except RecursionError:
+        # Python's JSON reader recurses once per level; none of our files nests past a few
+        raise FileFormatError(
+            f"{source} is nested deeper than the JSON reader allows (about "
+            f"{sys.getrecursionlimit()} levels); it is not a file ltl2pddl wrote"
         ) from None
     if not isinstance(document, dict) or document.get("format") != fmt:
         found = document.get("format") if isinstance(document, dict) else type(document).__name__

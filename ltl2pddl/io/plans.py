@@ -87,6 +87,32 @@ def plan_from_pddl_text(exported: ExportedProblem, text: str) -> list[GroundActi
     return steps
 
 
+def plan_to_pddl_text(exported: ExportedProblem, up_plan: Any) -> str:
+    """A UP plan of the exported problem as a plan file of the written domain.
+
+    The standard format (one ``(action arg ...)`` a line, a ``; cost`` comment), with the
+    PDDL names of the written files and every action, the automaton's ``sync-*`` steps
+    too, so that any PDDL tool (``PDDLReader().parse_plan``, VAL) reads it against the
+    written domain and problem. Our operator names (``FromTo``) are not the file's.
+    """
+    pddl_action = {up: pddl for pddl, up in exported.pddl_actions.items()}
+    pddl_object = {ours: pddl for pddl, ours in exported.pddl_objects.items()}
+    lines = []
+    for instance in up_plan.actions:
+        name = pddl_action.get(instance.action.name)
+        if name is None:
+            raise UnknownName(f"plan action {instance.action.name!r} is not an exported action")
+        args = []
+        for parameter in instance.actual_parameters:
+            ours = exported.up_objects.get(parameter.object().name)
+            if ours is None or ours not in pddl_object:
+                raise UnknownName(f"plan object {parameter.object().name!r} is not exported")
+            args.append(pddl_object[ours])
+        lines.append(f"({' '.join([name, *args])})")
+    lines.append(f"; cost = {len(lines)} (unit cost)")
+    return "\n".join(lines) + "\n"
+
+
 def ground_actions_to_up_plan(
     exported: ExportedProblem, actions: Iterable[GroundAction], init: State
 ) -> SequentialPlan:

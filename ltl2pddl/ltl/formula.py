@@ -497,13 +497,55 @@ def _glued_operator(predicate: str, universe: Universe) -> str:
     return ""
 
 
+# How deeply a formula may nest. Instructions nest a few levels (a sequence of n rooms is 2n);
+# the limit keeps the parser and every later stage that walks the tree recursively (printing,
+# Spot text, co-safety, MONA, PDDL3) far from Python's recursion limit, so that 500 nested
+# parentheses are refused with a position instead of a RecursionError.
+MAX_FORMULA_DEPTH = 100
+
+
 class _Parser:
-    """Precedence climbing over Spot's levels; every rule says what it expected on failure."""
+    """Precedence climbing over Spot's levels; every rule says what it expected on failure.
+
+    Two depths are bounded by :data:`MAX_FORMULA_DEPTH`: the parser's own nesting (each
+    parenthesis, prefix operator and right-nested ``U R W M -> <->`` opens a level, even
+    ``((a))``, which builds no node) and the depth of the tree it builds, counted bottom-up.
+    """
 
     def __init__(self, text: str, universe: Universe | None) -> None:
         self.text = text
         self.tokens = _Lexer(text, universe).tokens()
         self.index = 0
+        self.nesting = 0
+        self.depths: dict[int, int] = {}  # id(node) -> depth of its subtree
+
+    def enter(self, token: _Token) -> None:
+        """Open one nesting level at ``token``, refusing the level past the limit."""
+        self.nesting += 1
+        if self.nesting > MAX_FORMULA_DEPTH:
+            raise FormulaSyntaxError(
+                self.text, token.position,
+                f"the formula nests {self.nesting} levels deep here, past the limit of "
+                f"{MAX_FORMULA_DEPTH} (each parenthesis and operator opens a level); "
+                "write it flatter",
+                "a formula nested less deeply",
+            )
+
+    def leave(self) -> None:
+        self.nesting -= 1
+
+    def node(self, formula: Formula, token: _Token) -> Formula:
+        """``formula``, after checking that its tree is at most the limit deep."""
+        depth = 1 + max((self.depths.get(id(c), 1) for c in formula.children), default=0)
+        if depth > MAX_FORMULA_DEPTH:
+            raise FormulaSyntaxError(
+                self.text, token.position,
+                f"the formula is {depth} operators deep here, past the limit of "
+                f"{MAX_FORMULA_DEPTH}; write it flatter",
+                "a formula nested less deeply",
+            )
+        self.depths[id(formula)] = depth
+        return formula
 
     @property
     def token(self) -> _Token:
@@ -530,42 +572,55 @@ class _Parser:
         left = self.disjunction()
         kind = self.token.kind
         if kind in ("->", "<->"):
-            self.advance()
+            operator = self.advance()
+            self.enter(operator)
             right = self.implication()
-            return Implies(left, right) if kind == "->" else Equiv(left, right)
+            self.leave()
+            return self.node(Implies(left, right) if kind == "->" else Equiv(left, right),
+                             operator)
         return left
 
     def disjunction(self) -> Formula:
         operands = [self.conjunction()]
+        operator = self.token
         while self.token.kind == "|":
-            self.advance()
+            operator = self.advance()
             operands.append(self.conjunction())
-        return disj(*operands)
+        return self.node(disj(*operands), operator)
 
     def conjunction(self) -> Formula:
         operands = [self.temporal()]
+        operator = self.token
         while self.token.kind == "&":
-            self.advance()
+            operator = self.advance()
             operands.append(self.temporal())
-        return conj(*operands)
+        return self.node(conj(*operands), operator)
 
     def temporal(self) -> Formula:
         left = self.unary()
         op = _BINARY_OPS.get(self.token.kind)
         if op is None:
             return left
-        self.advance()
-        return op(left, self.temporal())
+        operator = self.advance()
+        self.enter(operator)
+        right = self.temporal()
+        self.leave()
+        return self.node(op(left, right), operator)
 
     def unary(self) -> Formula:
         token = self.token
         op = _UNARY_OPS.get(token.kind)
         if op is not None:
             self.advance()
-            return op(self.unary())
+            self.enter(token)
+            operand = self.unary()
+            self.leave()
+            return self.node(op(operand), token)
         if token.kind == "(":
             self.advance()
+            self.enter(token)
             inner = self.implication()
+            self.leave()
             if self.token.kind != ")":
                 found = "the end" if self.token.kind == "end" else repr(
                     self.text[self.token.position : self.token.end]

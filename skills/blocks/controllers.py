@@ -90,13 +90,14 @@ class PolicyController:
         self.max_actions = max_actions
 
     @classmethod
-    def load(cls, path: Path | str | None = None) -> PolicyController:
-        """The shipped (or given) policy. Torch runs it on one thread: a 3-input MLP
+    def load(cls, path: Path | str | None = None, trust: bool = False) -> PolicyController:
+        """The shipped (or given) policy, loaded without unpickling (an SB3 zip only if
+        ``trust``: see ``load_reach_policy``). Torch runs it on one thread: a 3-input MLP
         gains nothing from more, and parallel collection runs one world per core."""
         import torch
 
         torch.set_num_threads(1)
-        return cls(load_reach_policy(path))
+        return cls(load_reach_policy(path, trust=trust))
 
     def move_to(self, arm: Arm, target: tuple[float, float, float], fine: bool = False) -> bool:
         start = arm.ee_position()

@@ -11,15 +11,16 @@ so a policy trained here drives a ``BulletBlocksWorld`` arm unchanged (see ``rea
 Observations contain only the end-effector position for the same reason: it is all both
 simulators share.
 
+Policies are saved and loaded without unpickling (``skills.blocks.policy_files``): a
+JSON description and a torch state dict. An SB3 zip loads only if the caller trusts it.
+
 Imports of torch and stable-baselines3 are deferred to the functions that need them, so
 loading the env (e.g. for tests or ``check_env``) stays cheap.
 """
 
 from __future__ import annotations
 
-import os
 import time
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -47,8 +48,9 @@ from skills.blocks.arm import (
 if TYPE_CHECKING:
     from stable_baselines3 import SAC
 
-DEFAULT_POLICY = Path(__file__).parent / "data" / "reach_sac.zip"
-"""Where ``train_reach_policy`` saves and ``load_reach_policy`` looks by default."""
+DEFAULT_POLICY = Path(__file__).parent / "data" / "reach_sac.json"
+"""Where ``load_reach_policy`` looks by default: the description; its weights are
+``reach_sac.pt`` beside it."""
 
 GOAL_LOW = np.array([0.28, -0.34, 0.02], dtype=np.float32)
 GOAL_HIGH = np.array([0.65, 0.34, 0.40], dtype=np.float32)
@@ -227,20 +229,20 @@ class TrainingReport:
 def train_reach_policy(steps: int = 40_000, seed: int = 0, path: Path | str = DEFAULT_POLICY,
                        progress: bool = True, threshold: float = THRESHOLD,
                        threads: int = 2, overwrite: bool = False) -> TrainingReport:
-    """Train SAC+HER on ``PandaReachEnv``, evaluate, and save the policy to ``path``.
+    """Train SAC+HER on ``PandaReachEnv``, evaluate, and save the policy to ``path`` (a
+    ``.json`` description, with its ``.pt`` weights beside it).
 
-    The file is written only after training and evaluation finished, atomically, and an
-    existing one is kept unless ``overwrite`` (a user's policy is never lost to a
-    half-finished run).
+    The files are written only after training and evaluation finished, atomically, and
+    existing ones are kept unless ``overwrite`` (a user's policy is never lost to a
+    half-finished run); both are checked before training starts.
     """
     import torch
     from stable_baselines3 import SAC, HerReplayBuffer
 
+    from skills.blocks.policy_files import save_policy
+
     target = Path(path)
-    if target.suffix != ".zip":
-        raise InputError(f"SB3 policies are .zip files, got {target}")
-    if target.exists() and not overwrite:
-        raise RefusingToOverwrite(f"{target} already exists; pass --force to replace it")
+    check_policy_target(target, overwrite)
     torch.set_num_threads(threads)
     env = PandaReachEnv(threshold=threshold)
     model = SAC("MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer,
@@ -252,11 +254,21 @@ def train_reach_policy(steps: int = 40_000, seed: int = 0, path: Path | str = DE
     seconds = time.perf_counter() - start
     rate = evaluate(model, env, 100, seed=held_out_seed(seed))
     env.close()
-    target.parent.mkdir(parents=True, exist_ok=True)
-    partial = target.with_name(f".{target.stem}.partial.zip")
-    model.save(partial, exclude=["replay_buffer"])
-    os.replace(partial, target)
+    save_policy(model, target, overwrite=overwrite, threshold=threshold, steps=steps, seed=seed,
+                success_rate=rate)
     return TrainingReport(steps, seconds, rate, target)
+
+
+def check_policy_target(path: Path, overwrite: bool) -> None:
+    """Refuse, before any training, a target that is no ``.json`` or whose description or
+    weights exist (unless ``overwrite``)."""
+    if path.suffix != ".json":
+        raise InputError(f"a policy is saved as a .json description (its .pt weights beside "
+                         f"it), got {path}")
+    existing = [str(f) for f in (path, path.with_suffix(".pt")) if f.exists()]
+    if existing and not overwrite:
+        raise RefusingToOverwrite(f"{' and '.join(existing)} already exist(s); "
+                                  "pass --force to replace")
 
 
 def _progress_callback(total: int) -> Any:
@@ -285,25 +297,53 @@ def _progress_callback(total: int) -> Any:
     return Progress()
 
 
-def load_reach_policy(path: Path | str | None = None) -> SAC:
-    """The shipped (or given) policy, through SB3's own loader; no env is attached.
+def load_reach_policy(path: Path | str | None = None, trust: bool = False) -> SAC:
+    """The shipped (or given) policy, rebuilt without unpickling; no env is attached.
 
-    ``HerReplayBuffer`` refuses to be rebuilt without an env, and acting needs no
-    buffer, so SB3's ``custom_objects`` swaps in a one-slot plain buffer; opening a
-    second simulator just to satisfy the loader would be wasteful.
+    ``path`` is the ``.json`` description (its ``.pt`` weights, or a name without suffix,
+    are accepted too). An SB3 ``.zip`` is unpickled by SB3's loader, which can run any
+    code in it, so it is refused unless ``trust``.
     """
-    source = Path(DEFAULT_POLICY if path is None else path)
-    if not source.is_file() and Path(f"{source}.zip").is_file():
-        source = Path(f"{source}.zip")  # as SB3 itself would
+    from skills.blocks.policy_files import UNTRUSTED_ZIP, load_policy, load_sb3_zip
+
+    source = _description_path(Path(DEFAULT_POLICY if path is None else path))
     if not source.is_file():
         raise NoSuchFile(f"{source}: no such policy file; train one with `ltl2pddl train-skill`")
-    if not zipfile.is_zipfile(source):
-        raise FileFormatError(f"{source} is not an SB3 policy (.zip) file")
-    from stable_baselines3 import SAC
+    if source.suffix == ".zip":
+        if not trust:
+            raise InputError(f"{source} is an SB3 .zip: {UNTRUSTED_ZIP}")
+        model = load_sb3_zip(source)
+    elif source.suffix == ".json":
+        model, _ = load_policy(source)
+    else:
+        raise FileFormatError(f"{source}: expected a policy description (.json) or, trusted, "
+                              "an SB3 .zip")
+    _check_reach_spaces(model, source)
+    return model
 
-    return SAC.load(source, device="cpu",
-                    custom_objects={"replay_buffer_class": None, "replay_buffer_kwargs": {},
-                                    "buffer_size": 1})
+
+def _description_path(source: Path) -> Path:
+    """The description a path means: itself, or the ``.json`` beside given ``.pt`` weights
+    (or beside a name without a suffix)."""
+    if source.suffix == ".pt" or (source.suffix == "" and source.with_suffix(".json").is_file()):
+        return source.with_suffix(".json")
+    return source
+
+
+def _check_reach_spaces(model: SAC, source: Path) -> None:
+    """A policy of another task would act on the wrong numbers: its spaces must be
+    ``PandaReachEnv``'s (3-d hand position, achieved and desired goal; 3-d action)."""
+    from gymnasium import spaces as s
+
+    obs = model.observation_space
+    keys = {"observation", "achieved_goal", "desired_goal"}
+    if not isinstance(obs, s.Dict) or set(obs.spaces) != keys or any(
+            sub.shape != (3,) for sub in obs.spaces.values()):
+        raise FileFormatError(f"{source}: observation_space: expected the reaching env's, a "
+                              f"Dict of 3-d {', '.join(sorted(keys))}, got {obs}")
+    if not isinstance(model.action_space, s.Box) or model.action_space.shape != (3,):
+        raise FileFormatError(f"{source}: action_space: expected a 3-d Box, "
+                              f"got {model.action_space}")
 
 
 def reach(arm: Arm, target: tuple[float, float, float] | np.ndarray, policy: SAC,
@@ -319,3 +359,39 @@ def reach(arm: Arm, target: tuple[float, float, float] | np.ndarray, policy: SAC
             return True
         policy_step(policy, arm, ee, goal)
     return bool(np.linalg.norm(arm.ee_position() - goal) < tolerance)
+
+
+def policy_argument(path: str | None, trust: bool = False) -> str | None:
+    """A command line's ``--policy``, checked before any work, as every process may load it.
+
+    A description is validated and its weights matched to it (cheap: torch is not needed);
+    an SB3 zip is refused unless ``trust``, and then converted once into a private
+    temporary folder, so that processes spawned later load the safe format and need no
+    trust of their own. ``None`` stays ``None`` (the shipped policy).
+    """
+    from skills.blocks.policy_files import (
+        UNTRUSTED_ZIP,
+        read_description,
+        trusted_copy,
+        weights_file,
+    )
+
+    if path is None:
+        return None
+    source = _description_path(Path(path))
+    if source.is_dir():
+        raise InputError(f"--policy {path}: is a folder, not a policy file")
+    if not source.is_file():
+        raise NoSuchFile(f"--policy {path}: no such policy file; train one with "
+                         "`ltl2pddl train-skill`")
+    if source.suffix == ".zip":
+        if not trust:
+            raise InputError(f"--policy {path} is an SB3 .zip: {UNTRUSTED_ZIP}")
+        converted = trusted_copy(source)
+        load_reach_policy(converted)  # a zip of another task is refused here, not in a worker
+        return str(converted)
+    if source.suffix != ".json":
+        raise FileFormatError(f"--policy {path}: expected a policy description (.json) or, "
+                              "with --trust-policy, an SB3 .zip")
+    weights_file(read_description(source), source)
+    return str(source)

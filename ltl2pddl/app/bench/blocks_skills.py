@@ -32,7 +32,8 @@ class SkillsOptions:
     blocks: int = 4
     seed: int = 0
     policy: str | None = None
-    """Reaching policy .zip of the learned controller (``None``: the shipped one)."""
+    """Reaching policy (``.json`` description beside its ``.pt`` weights) of the learned
+    controller (``None``: the shipped one)."""
     out: Path = Path("out/bench")
     force: bool = False
     progress: bool = True

@@ -1,0 +1,256 @@
+"""Signals, the hard timeout and exit codes: what a script or a user pressing Ctrl-C relies on.
+
+A planner worker leads its own session, so nothing stops it when ``ltl2pddl`` dies: these
+tests check that SIGTERM and SIGINT kill every planner process group and remove the
+engine folders, exit 143 / 130 with one line, that ``--timeout`` stops an engine within
+its margin, and that ``solve`` answers in the README's exit codes.
+
+Processes are found by scanning ``/proc`` (psutil is not a dependency), and only those
+of the command under test (its children and their process groups), since other planner
+runs may share the machine.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from ltl2pddl.app import cli
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.engines import solve as planning
+from ltl2pddl.engines.worker import engine_timeout
+
+WORKER = "ltl2pddl.engines.worker"
+
+#: Visit all 16 rooms of the default layout in a zig-zag order: the product has 17
+#: automaton states, and both optimal Fast Downward and pyperplan need a few seconds.
+ZIGZAG = (16, 1, 13, 4, 11, 6, 15, 2, 9, 8, 3, 14, 5, 12, 7, 10)
+
+
+def zigzag_formula() -> str:
+    formula = f"At(r{ZIGZAG[-1]})"
+    for room in reversed(ZIGZAG[:-1]):
+        formula = f"At(r{room}) & F({formula})"
+    return f"F({formula})"
+
+
+@pytest.fixture(scope="module")
+def model_file(room_model: LearnedModel, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return room_model.save(tmp_path_factory.mktemp("signals") / "model.json")
+
+
+def processes() -> dict[int, tuple[int, int, str]]:
+    """Every live process now (not the zombies, which have ended): pid -> (parent pid,
+    process group, command line)."""
+    table = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except OSError:  # it ended while we looked
+            continue
+        fields = stat[stat.rindex(")") + 2:].split()  # the name may hold spaces
+        if fields[0] != "Z":
+            table[int(entry.name)] = (int(fields[1]), int(fields[2]), cmdline)
+    return table
+
+
+def in_group(group: int) -> list[str]:
+    """The live processes of a process group, as command lines."""
+    return [cmd for _, pgrp, cmd in processes().values() if pgrp == group]
+
+
+def blocked(pid: int) -> set[signal.Signals]:
+    """The signals a process blocks (``SigBlk`` in its status)."""
+    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
+        if line.startswith("SigBlk:"):
+            mask = int(line.split()[1], 16)
+            return {s for s in signal.Signals if mask >> (s - 1) & 1}
+    raise AssertionError(f"no SigBlk line for process {pid}")
+
+
+def wait_for_worker(parent: int, seconds: float = 120.0) -> int:
+    """The pid of the planning worker that ``parent`` started, once it runs."""
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        for pid, (ppid, _, cmd) in processes().items():
+            if ppid == parent and WORKER in cmd:
+                return pid
+        time.sleep(0.2)
+    raise AssertionError(f"no planning worker started within {seconds} s")
+
+
+def interrupt_solve(model_file: Path, planner: str, signum: signal.Signals
+                    ) -> tuple[subprocess.CompletedProcess[str], int, Path]:
+    """Start ``ltl2pddl solve`` on a long task (its worker runs for three seconds or
+    more), send ``signum`` one second into the worker's run, and return the finished command, the
+    worker's process group and its folder."""
+    command = [sys.executable, "-m", "ltl2pddl.app.cli", "solve", "--model", str(model_file),
+               "--formula", zigzag_formula(), "--planner", planner, "--timeout", "120"]
+    proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        worker = wait_for_worker(proc.pid)
+        folder = Path(os.readlink(f"/proc/{worker}/cwd"))
+        time.sleep(1.0)
+        assert proc.poll() is None and in_group(worker), "planned before the signal: " \
+            "find a longer task"
+        assert not blocked(worker) & {signal.SIGINT, signal.SIGTERM}, "held at its start, " \
+            "and still blocked for the engines it starts"
+        proc.send_signal(signum)
+        out, err = proc.communicate(timeout=60)
+    finally:  # on a failed check, still let it clean up: SIGKILL would orphan the worker
+        if proc.poll() is None:
+            proc.terminate()
+            try:
+                proc.communicate(timeout=30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.communicate()
+    return subprocess.CompletedProcess(command, proc.returncode, out, err), worker, folder
+
+
+@pytest.mark.engines
+@pytest.mark.parametrize(("planner", "signum", "code"), [
+    ("fast-downward-opt", signal.SIGTERM, 143),
+    ("pyperplan", signal.SIGINT, 130),
+])
+def test_a_signal_stops_every_planner_process_and_exits_with_its_code(
+    model_file: Path, planner: str, signum: signal.Signals, code: int
+) -> None:
+    done, worker, folder = interrupt_solve(model_file, planner, signum)
+    assert done.returncode == code, done.stderr
+    assert done.stderr.splitlines() == [f"ltl2pddl: interrupted by {signum.name}"]
+    assert in_group(worker) == [], "planner processes outlived the command"
+    assert not folder.exists(), f"the engine folder {folder} was left behind"
+
+
+class Recorded:
+    """The process groups and folders ``solve`` creates, recorded as they are made."""
+
+    def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        self.groups: list[int] = []
+        self.folders: list[str] = []
+        popen, mkdtemp = planning.subprocess.Popen, planning.tempfile.mkdtemp
+        recorded = self
+
+        class Popen(popen):  # type: ignore[valid-type,misc]
+            def __init__(self, *args: Any, **kwargs: Any) -> None:
+                super().__init__(*args, **kwargs)
+                if WORKER in " ".join(map(str, args[0])):  # not Spot's or others' processes
+                    recorded.groups.append(self.pid)
+
+        def make_folder(*args: Any, **kwargs: Any) -> str:
+            folder = mkdtemp(*args, **kwargs)
+            recorded.folders.append(folder)
+            return folder
+
+        monkeypatch.setattr(planning.subprocess, "Popen", Popen)
+        monkeypatch.setattr(planning.tempfile, "mkdtemp", make_folder)
+
+    def left_behind(self) -> list[str]:
+        left = [cmd for group in self.groups for cmd in in_group(group)]
+        return left + [f for f in self.folders if Path(f).exists()]
+
+
+@pytest.mark.engines
+def test_timeout_is_a_hard_limit_that_leaves_nothing_behind(
+    model_file: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Optimal Fast Downward needs seconds on this task; with ``--timeout 1`` the call is
+    stopped at the deadline (plus ``WORKER_GRACE_SECONDS``, not the 15 s it once added),
+    ``solve`` exits 3 and no engine process or folder remains."""
+    recorded = Recorded(monkeypatch)
+    code = cli.main(["solve", "--model", str(model_file), "--formula", zigzag_formula(),
+                     "--planner", "fast-downward-opt", "--timeout", "1"])
+    out = capsys.readouterr().out
+    assert code == 3, out
+    report = out.strip().splitlines()[-1]
+    print(report)  # "fast-downward-opt: timeout after 1.5 s (...)": the time, for a reader
+    assert report.startswith("fast-downward-opt: timeout after "), out
+    assert len(recorded.groups) == 1 and len(recorded.folders) == 1
+    assert recorded.left_behind() == []
+
+
+@pytest.mark.engines
+def test_solve_exits_1_when_the_formula_cannot_be_satisfied(
+    model_file: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    code = cli.main(["solve", "--model", str(model_file), "--formula", "false",
+                     "--planner", "pyperplan", "--timeout", "60"])
+    assert code == 1, capsys.readouterr().out
+
+
+def test_main_turns_sigterm_into_one_line_and_exit_143(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """SIGTERM during a command unwinds it like Ctrl-C (``finally`` blocks run) instead of
+    killing the interpreter on the spot, and main restores the handlers it set."""
+    unwound = []
+
+    def command(args: Any) -> int:
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+            time.sleep(30)  # the handler raises here
+        finally:
+            unwound.append(True)
+        return 0
+
+    monkeypatch.setattr(cli, "_solve", command)
+    before = signal.getsignal(signal.SIGTERM)
+    assert cli.main(["solve", "--model", "m.json", "--formula", "true"]) == 143
+    assert unwound == [True]
+    assert capsys.readouterr().err.splitlines() == ["ltl2pddl: interrupted by SIGTERM"]
+    assert signal.getsignal(signal.SIGTERM) == before
+
+
+def test_main_turns_ctrl_c_into_one_line_and_exit_130(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    def command(args: Any) -> int:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "_solve", command)
+    assert cli.main(["solve", "--model", "m.json", "--formula", "true"]) == 130
+    assert capsys.readouterr().err.splitlines() == ["ltl2pddl: interrupted by SIGINT"]
+
+
+@pytest.fixture
+def sleeper(tmp_path: Path) -> Iterator[subprocess.Popen[bytes]]:
+    """A process in its own session, as a worker is, registered like one."""
+    proc = subprocess.Popen(["sleep", "60"], start_new_session=True)
+    planning._LIVE_GROUPS.add(proc.pid)
+    planning._LIVE_DIRS.add(str(tmp_path / "engine"))
+    (tmp_path / "engine").mkdir()
+    yield proc
+    proc.kill()
+    proc.wait()
+    planning._LIVE_GROUPS.discard(proc.pid)
+    planning._LIVE_DIRS.discard(str(tmp_path / "engine"))
+
+
+def test_stop_workers_kills_the_live_groups_and_removes_their_folders(
+    sleeper: subprocess.Popen[bytes], tmp_path: Path
+) -> None:
+    planning.stop_workers()
+    assert sleeper.wait(timeout=5) == -signal.SIGKILL
+    assert not (tmp_path / "engine").exists()
+    assert not planning._LIVE_GROUPS and not planning._LIVE_DIRS
+
+
+def test_the_engine_gets_what_is_left_until_the_deadline() -> None:
+    """Start-up counts against the user's timeout: the engine is given the time left."""
+    now = time.time()
+    assert engine_timeout({"timeout": 60.0}) == 60.0  # no deadline: as asked
+    assert 9.0 < engine_timeout({"timeout": 60.0, "deadline": now + 10}) <= 10.0  # type: ignore[operator]
+    assert engine_timeout({"timeout": 5.0, "deadline": now + 10}) == 5.0
+    assert engine_timeout({"timeout": 5.0, "deadline": now - 1}) < 0  # type: ignore[operator]
