@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import time
 from collections import defaultdict
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, TypeVar
 
 from tqdm.auto import tqdm
 
@@ -32,9 +32,12 @@ from learners.preconditions.intersect import IntersectLearner
 from learners.preconditions.lnn.learner import LogicNetworkLearner
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.rules import LiftedAtom, Literal, Outcome, Rule, StateIndex
-from ltl2pddl.core.symbols import Signature, State, Transition, Universe
+from ltl2pddl.core.symbols import Atom, GroundAction, Signature, State, Transition, Universe
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError, UnknownName
+from ltl2pddl.io.atoms import nearest
+
+_T = TypeVar("_T")
 
 
 @dataclass(frozen=True)
@@ -176,30 +179,196 @@ def _fit_precondition(
 def _samples(
     data: Dataset | Sequence[Dataset] | Sequence[Transition], universe: Universe | None
 ) -> tuple[list[Sample], Signature]:
+    """The distinct samples of ``data`` and the signature they share, after one pass that
+    checks every transition against its universe, so that bad input is refused by name
+    before any learning rather than giving no rules or a model that planning cannot use."""
     if isinstance(data, Dataset):
+        _same_universe(data.universe, universe)
+        if len(data) == 0:
+            raise InputError("trajectories: the dataset has no transitions to learn from")
+        _check_dataset(data, "")
         return distinct_samples(data.transitions, data.universe), data.universe.signature
+    if isinstance(data, str | bytes) or not isinstance(data, Iterable):
+        raise InputError(f"cannot learn from a {type(data).__name__}; pass a Dataset, "
+                         "a list of Datasets, or a list of Transitions with their universe")
     items = list(data)
-    if items and all(isinstance(d, Dataset) for d in items):
-        datasets: list[Dataset] = items  # type: ignore[assignment]
-        signature = datasets[0].universe.signature
-        def vocabulary(sig: Signature) -> tuple[object, ...]:
-            return (sig.predicates, sig.operators, sig.type_parents)
-
-        for d in datasets[1:]:
-            if vocabulary(d.universe.signature) != vocabulary(signature):
-                raise InputError(
-                    "all datasets must share one signature; "
-                    f"{d.universe.signature.name!r} differs from {signature.name!r}"
-                )
-        out: list[Sample] = []
-        for d in datasets:
-            out.extend(distinct_samples(d.transitions, d.universe))
-        return out, signature
+    if items and isinstance(items[0], Dataset):
+        return _samples_of_datasets(items, universe)
     if universe is None:
         raise InputError("plain transitions need the universe (objects) they come from")
+    if not isinstance(universe, Universe):
+        raise InputError(f"universe: expected a Universe, got a {type(universe).__name__}")
     if not items:
         raise InputError("no transitions to learn from")
-    return distinct_samples(items, universe), universe.signature  # type: ignore[arg-type]
+    transitions = _all_of(Transition, items, "transitions")
+    _Checker(universe).transitions(transitions, "transitions")
+    return distinct_samples(transitions, universe), universe.signature
+
+
+def _samples_of_datasets(
+    items: Sequence[object], universe: Universe | None
+) -> tuple[list[Sample], Signature]:
+    """Several Datasets: one vocabulary (their objects may differ), each checked."""
+    datasets = _all_of(Dataset, items, "datasets")
+    if universe is not None:
+        raise InputError("a universe goes only with plain transitions; each Dataset "
+                         "carries its own")
+    signature = datasets[0].universe.signature
+
+    def vocabulary(sig: Signature) -> tuple[object, ...]:
+        return (sig.predicates, sig.operators, sig.type_parents)
+
+    for i, d in enumerate(datasets[1:], start=1):
+        if vocabulary(d.universe.signature) != vocabulary(signature):
+            raise InputError(
+                f"datasets[{i}]: all datasets must share one signature; "
+                f"{d.universe.signature.name!r} differs from {signature.name!r} of "
+                f"datasets[0] ({_difference(d.universe.signature, signature)})"
+            )
+    if not any(len(d) for d in datasets):
+        raise InputError(f"no transitions to learn from: all {len(datasets)} datasets are empty")
+    out: list[Sample] = []
+    for i, d in enumerate(datasets):
+        _check_dataset(d, f"datasets[{i}].")
+        out.extend(distinct_samples(d.transitions, d.universe))
+    return out, signature
+
+
+def _same_universe(own: Universe, given: Universe | None) -> None:
+    """A universe passed beside a Dataset would be ignored: refuse it unless it is the
+    Dataset's own, so that the caller does not believe it was used."""
+    if given is not None and given != own:
+        raise InputError("the universe passed differs from the Dataset's own, which is the "
+                         "one its transitions are read in; pass a universe only with plain "
+                         "transitions")
+
+
+def _check_dataset(data: Dataset, prefix: str) -> None:
+    """Every step of ``data`` in its own universe, named by trajectory and step; a
+    Dataset built in code has not been through ``Dataset.from_json``'s checks."""
+    checker = _Checker(data.universe)
+    for i, traj in enumerate(data.trajectories):
+        for j, t in enumerate(traj):
+            where = f"{prefix}trajectories[{i}][{j}]"
+            if not isinstance(t, Transition):
+                raise InputError(f"{where}: expected a Transition, got {_kind(t)}")
+            checker.transition(t, where)
+
+
+class _Checker:
+    """Checks atoms and actions against one universe: names known, arity and argument
+    types as declared. Atoms already seen are remembered, since states share most of
+    theirs, so a dataset costs one pass over its distinct atoms."""
+
+    def __init__(self, universe: Universe) -> None:
+        self.universe = universe
+        self.signature = universe.signature
+        self.seen: set[Atom] = set()
+        sig = universe.signature
+        # per kind, each name's argument types and its declaration as the messages spell it
+        self.declared: dict[str, dict[str, tuple[tuple[str, ...], str]]] = {
+            "predicate": {p.name: (p.types, f"{p.name}({', '.join(p.types)})")
+                          for p in sig.predicates},
+            "operator": {o.name: (tuple(t for _, t in o.parameters),
+                                  f"{o.name}({', '.join(f'{v}: {t}' for v, t in o.parameters)})")
+                         for o in sig.operators},
+        }
+        # states checked, by identity: a trajectory passes each state on as the next
+        # step's start, and comparing equal states would cost an Atom comparison per atom
+        self.seen_states: dict[int, object] = {}
+
+    def transitions(self, items: Sequence[Transition], name: str) -> None:
+        for i, t in enumerate(items):
+            self.transition(t, f"{name}[{i}]")
+
+    def transition(self, t: Transition, where: str) -> None:
+        self.action(t.action, f"{where}.action")
+        self.state(t.state, f"{where}.state")
+        self.state(t.next_state, f"{where}.next_state")
+
+    def state(self, state: object, where: str) -> None:
+        if not isinstance(state, frozenset | set):
+            raise InputError(f"{where}: expected a frozenset of Atoms, got {_kind(state)}")
+        if id(state) in self.seen_states:
+            return
+        for atom in state:
+            if atom not in self.seen:
+                self.atom(atom, where)
+                self.seen.add(atom)
+        self.seen_states[id(state)] = state  # held, so that its id is not reused
+
+    def atom(self, atom: object, where: str) -> None:
+        if not isinstance(atom, Atom):
+            raise InputError(f"{where}: expected Atoms, found {_kind(atom)}")
+        self.applied("predicate", atom.predicate, atom.args, f"{where}: {atom}")
+
+    def action(self, action: object, where: str) -> None:
+        if not isinstance(action, GroundAction):
+            raise InputError(f"{where}: expected a GroundAction, got {_kind(action)}")
+        self.applied("operator", action.operator, action.args, f"{where}: {action}")
+
+    def applied(self, kind: str, name: str, args: tuple[str, ...], what: str) -> None:
+        """A predicate or operator ``name`` applied to ``args``, against its declaration."""
+        declarations = self.declared[kind]
+        if name not in declarations:
+            known = list(declarations)
+            raise UnknownName(f"{what} uses {kind} {name!r}, which signature "
+                              f"{self.signature.name!r} does not declare"
+                              f"{nearest(name, known)}; it declares {', '.join(known)}")
+        types, declared = declarations[name]
+        if len(args) != len(types):
+            raise InputError(f"{what} has {len(args)} argument(s), but the signature "
+                             f"declares {declared}")
+        for arg, type_name in zip(args, types, strict=True):
+            if not self.universe.has(arg):
+                known = [o.name for o in self.universe.objects]
+                raise UnknownName(f"{what}: unknown object {arg!r}{nearest(str(arg), known)}; "
+                                  f"the universe has {len(known)} objects, none of that name")
+            obj = self.universe.get(arg)
+            if not self.signature.is_subtype(obj.type, type_name):
+                raise InputError(f"{what}: {arg} is a {obj.type}, but the signature "
+                                 f"declares {declared}")
+
+
+def _all_of(kind: type[_T], items: Sequence[object], name: str) -> list[_T]:
+    """``items`` as a list of ``kind``, or an error naming the first item of another kind."""
+    for i, item in enumerate(items):
+        if not isinstance(item, kind):
+            raise InputError(f"{name}[{i}]: expected a {kind.__name__}, got "
+                             f"{_kind(item)}{_hint(item)}")
+    return list(items)  # type: ignore[arg-type]  # every item was checked above
+
+
+def _kind(item: object) -> str:
+    """``item``'s type, with its text when that is short enough to read in one line."""
+    text = repr(item)
+    return type(item).__name__ + (f" {text}" if len(text) <= 40 else "")
+
+
+def _hint(item: object) -> str:
+    """The likely mistake behind an item of the wrong kind."""
+    if isinstance(item, Sequence) and item and isinstance(item[0], Transition):
+        return "; for trajectories, pass a Dataset or flatten them into one list"
+    if isinstance(item, Transition):
+        return "; do not mix Datasets with other data"
+    return ""
+
+
+def _difference(sig: Signature, ref: Signature) -> str:
+    """What tells two signatures apart, in a few words."""
+    for kind, mine, theirs in (
+        ("predicates", sig.predicates, ref.predicates),
+        ("operators", sig.operators, ref.operators),
+        ("types", sig.type_parents, ref.type_parents),
+    ):
+        if mine != theirs:
+            names = {getattr(x, "name", x) for x in mine}
+            other = {getattr(x, "name", x) for x in theirs}
+            extra, missing = sorted(map(str, names - other)), sorted(map(str, other - names))
+            parts = [f"extra {', '.join(extra)}" if extra else "",
+                     f"missing {', '.join(missing)}" if missing else ""]
+            return f"{kind} differ: " + ("; ".join(p for p in parts if p) or "in order or types")
+    return "names only"
 
 
 def _make_rule(

@@ -152,6 +152,14 @@ def _instruction(args: argparse.Namespace, world: SymbolicWorld) -> tuple[Formul
     return formula, ltl_to_automaton(formula, semantics=args.semantics)
 
 
+def _warn_order(formula: Formula, model: LearnedModel) -> None:
+    """Once, on stderr: the formula seems to order atoms that never become false (Visited)."""
+    from ltl2pddl.ltl.monotone import monotone_order_warnings
+
+    for message in monotone_order_warnings(formula, model):
+        print(f"warning: {message}", file=sys.stderr)
+
+
 def _solve(args: argparse.Namespace) -> int:
     """Plan for an instruction on a learned model: compile the product, solve, check both
     ways, print the plan with the automaton's states, optionally execute it."""
@@ -176,6 +184,7 @@ def _solve(args: argparse.Namespace) -> int:
         product = compile_product(model, world.universe, init, automaton,
                                   name=f"{domain_name}-ltl")
         print(f"formula ({args.semantics}): {formula}")
+        _warn_order(formula, model)
         print(f"automaton: {len(automaton.states)} states, product adds "
               f"{product.sync_actions} sync actions")
         if out is not None:
@@ -254,6 +263,7 @@ def _run(args: argparse.Namespace) -> int:
         formula, automaton = _instruction(args, world)
         model = _run_model(spec, args, make_world, world)
         print(f"formula ({args.semantics}): {formula}")
+        _warn_order(formula, model)
         print(f"automaton: {len(automaton.states)} states, accepting "
               f"{', '.join(f'q{q}' for q in sorted(automaton.accepting))}")
         recorder = _recorder(world, spec, gif, frames)
@@ -598,7 +608,8 @@ def _bench_routes(args: argparse.Namespace) -> int:
     sizes = (3, 4) if args.quick else (3, 4, 5, 6)
     lengths = (2,) if args.quick else (2, 3, 4, 5)
     instances = (bench.room_instances(room, sizes, args.seed)
-                 + [i for i in bench.formula_instances(room, lengths, args.seed)
+                 + [i for i in bench.formula_instances(room, lengths, args.seed,
+                                                       subgoal="Visited")  # PDDL3 needs
                     if i.family == "sequential"])
     engine = args.engines[0] if args.engines else "fast-downward-opt"
     records = bench.compare_routes(

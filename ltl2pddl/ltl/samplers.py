@@ -60,6 +60,22 @@ class Task:
     text: str
 
 
+ROOM_SUBGOAL = "At"
+"""The Room predicate the task samplers and benchmarks use for subgoals by default.
+
+``At(X)``, not ``Visited(X)``: no rule deletes ``Visited``, so ``F(Visited(a) & F Visited(b))``
+is satisfied by visiting b first and the sequential families would order nothing (see
+:mod:`ltl2pddl.ltl.monotone`). ``At`` becomes false when the agent leaves, so a sequence over
+it is an order. Pass ``predicate="Visited"`` to :func:`room_subgoals` for the paper's
+original atoms (which UP's PDDL3 route can express, as the order does not matter there).
+"""
+
+
+def room_subgoals(rooms: Sequence[str], predicate: str = ROOM_SUBGOAL) -> list[Atom]:
+    """The subgoal atoms ``predicate(r)`` for each room, e.g. ``At(r1) .. At(r16)``."""
+    return [Atom(predicate, (room,)) for room in rooms]
+
+
 def _rng(seed: int | random.Random) -> random.Random:
     return seed if isinstance(seed, random.Random) else random.Random(seed)
 
@@ -213,9 +229,11 @@ def random_formulas(
 __all__ = [
     "FAMILIES",
     "Family",
+    "ROOM_SUBGOAL",
     "Task",
     "random_formula",
     "random_formulas",
+    "room_subgoals",
     "sample_or_sequential",
     "sample_recursive",
     "sample_sequential",

@@ -1,7 +1,8 @@
 """Every engine on sampled Room tasks, checked against BFS over the explicit product.
 
 Learns Room (K=50), samples ``tasks`` instructions per family (sequential, OR of
-sequences, recursive) over the atoms Visited(r1..r16), and solves each with every engine
+sequences, recursive) over the atoms At(r1..r16) (``subgoal="Visited"`` for the paper's
+monotone atoms, which order nothing: see ltl2pddl.ltl.monotone), and solves each with every engine
 on the compiled product. Prints a markdown summary; a task counts as answered when the
 plan is valid (UP's PlanValidator on the product, and replay through the model and
 automaton) or when unsolvability matches BFS, and optimal engines must match BFS's plan
@@ -31,6 +32,8 @@ class EnginesOptions:
     timeout: float = 60.0
     seed: int = 0
     """Seed of the Room data, the start state and the sampled tasks."""
+    subgoal: str = "At"
+    """Room predicate of the subgoal atoms; ``At`` so that sequences order visits."""
     out: Path = Path("out/bench")
     force: bool = False
     progress: bool = True
@@ -46,9 +49,8 @@ def run(options: EnginesOptions = EnginesOptions()) -> int:
 
     from ltl2pddl.app.bench.taskcheck import check_tasks, summary_table
     from ltl2pddl.app.domains import room_model
-    from ltl2pddl.core.symbols import Atom
     from ltl2pddl.engines import registry
-    from ltl2pddl.ltl.samplers import FAMILIES, sample_tasks
+    from ltl2pddl.ltl.samplers import FAMILIES, room_subgoals, sample_tasks
     from skills.room import RoomWorld
 
     if options.tasks < 1 or not options.engines:
@@ -63,7 +65,7 @@ def run(options: EnginesOptions = EnginesOptions()) -> int:
     world = RoomWorld()
     model = room_model(options.seed)
     init = world.reset(seed=options.seed)
-    atoms = [Atom("Visited", (f"r{i}",)) for i in range(1, 17)]
+    atoms = room_subgoals([f"r{i}" for i in range(1, 17)], options.subgoal)
     outcomes = []
     for family in FAMILIES:
         tasks = sample_tasks(family, atoms, options.tasks, seed=options.seed)

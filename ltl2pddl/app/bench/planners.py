@@ -28,6 +28,7 @@ from typing import Any
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom, State, Universe
 from ltl2pddl.errors import EngineError
+from ltl2pddl.ltl.samplers import ROOM_SUBGOAL
 
 ROOM_SIZES = (3, 4, 5, 6, 7, 8, 10)
 BLOCK_COUNTS = (3, 4, 5, 6, 8, 10, 12, 15, 20)
@@ -119,15 +120,19 @@ def blocks_instances(model: LearnedModel, counts: Iterable[int] = BLOCK_COUNTS,
 
 
 def formula_instances(model: LearnedModel, lengths: Iterable[int] = FORMULA_LENGTHS,
-                      seed: int = 0, per_family: int = 3) -> list[Instance]:
+                      seed: int = 0, per_family: int = 3,
+                      subgoal: str = ROOM_SUBGOAL) -> list[Instance]:
     """The 4x4 Room with a sequential instruction of each length, and ``per_family``
-    sampled instructions of the OR-of-sequences and recursive families."""
-    from ltl2pddl.ltl.samplers import sample_tasks
+    sampled instructions of the OR-of-sequences and recursive families, over
+    ``subgoal(X)`` atoms: ``At`` by default, so that a sequence is an order; ``Visited``
+    for the route comparison, as UP's PDDL3 route only expresses sequences of atoms
+    that never become false."""
+    from ltl2pddl.ltl.samplers import room_subgoals, sample_tasks
     from skills.room import RoomWorld
 
     world = RoomWorld()
     init = world.reset(seed=seed)
-    rooms = [Atom("Visited", (r,)) for r in world.universe.of_type("room")]
+    rooms = room_subgoals(world.universe.of_type("room"), subgoal)
     out = []
     for k in lengths:
         rng = random.Random(seed * 1000 + k)
