@@ -35,7 +35,7 @@ from ltl2pddl.core.rules import LiftedAtom, Literal, Outcome, Rule, StateIndex
 from ltl2pddl.core.symbols import Atom, GroundAction, Signature, State, Transition, Universe
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError, UnknownName
-from ltl2pddl.io.atoms import nearest
+from ltl2pddl.io.atoms import AtomError, check_atom, nearest
 
 _T = TypeVar("_T")
 
@@ -264,14 +264,12 @@ class _Checker:
         self.universe = universe
         self.signature = universe.signature
         self.seen: set[Atom] = set()
-        sig = universe.signature
-        # per kind, each name's argument types and its declaration as the messages spell it
-        self.declared: dict[str, dict[str, tuple[tuple[str, ...], str]]] = {
-            "predicate": {p.name: (p.types, f"{p.name}({', '.join(p.types)})")
-                          for p in sig.predicates},
-            "operator": {o.name: (tuple(t for _, t in o.parameters),
-                                  f"{o.name}({', '.join(f'{v}: {t}' for v, t in o.parameters)})")
-                         for o in sig.operators},
+        # each operator's argument types and its declaration as the messages spell it (atoms
+        # are checked by ``check_atom``, the check every atom a user hands us goes through)
+        self.operators: dict[str, tuple[tuple[str, ...], str]] = {
+            o.name: (tuple(t for _, t in o.parameters),
+                     f"{o.name}({', '.join(f'{v}: {t}' for v, t in o.parameters)})")
+            for o in universe.signature.operators
         }
         # states checked, by identity: a trajectory passes each state on as the next
         # step's start, and comparing equal states would cost an Atom comparison per atom
@@ -300,19 +298,22 @@ class _Checker:
     def atom(self, atom: object, where: str) -> None:
         if not isinstance(atom, Atom):
             raise InputError(f"{where}: expected Atoms, found {_kind(atom)}")
-        self.applied("predicate", atom.predicate, atom.args, f"{where}: {atom}")
+        try:
+            check_atom(atom, self.universe)
+        except AtomError as exc:
+            raise type(exc)(f"{where}: {atom}: {exc}") from None
 
     def action(self, action: object, where: str) -> None:
         if not isinstance(action, GroundAction):
             raise InputError(f"{where}: expected a GroundAction, got {_kind(action)}")
-        self.applied("operator", action.operator, action.args, f"{where}: {action}")
+        self.operator(action.operator, action.args, f"{where}: {action}")
 
-    def applied(self, kind: str, name: str, args: tuple[str, ...], what: str) -> None:
-        """A predicate or operator ``name`` applied to ``args``, against its declaration."""
-        declarations = self.declared[kind]
+    def operator(self, name: str, args: tuple[str, ...], what: str) -> None:
+        """Operator ``name`` applied to ``args``, against its declaration."""
+        declarations = self.operators
         if name not in declarations:
             known = list(declarations)
-            raise UnknownName(f"{what} uses {kind} {name!r}, which signature "
+            raise UnknownName(f"{what} uses operator {name!r}, which signature "
                               f"{self.signature.name!r} does not declare"
                               f"{nearest(name, known)}; it declares {', '.join(known)}")
         types, declared = declarations[name]

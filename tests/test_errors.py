@@ -113,7 +113,7 @@ def test_missing_and_unreadable_inputs_name_the_path(tmp_path: Path) -> None:
     with pytest.raises(FileNotFoundError, match="nope.json: no such file") as caught:
         LearnedModel.load(missing)
     assert isinstance(caught.value, Ltl2pddlError)
-    with pytest.raises(UnreadableFile, match="is a directory"):
+    with pytest.raises(UnreadableFile, match="is a folder, not a file"):
         LearnedModel.load(tmp_path)
 
 

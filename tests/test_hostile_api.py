@@ -55,15 +55,15 @@ def test_unknown_predicate_is_named_with_its_index_and_the_nearest_declared(
         _learn(items, data.universe)
     text = str(error.value)
     assert "transitions[2].state" in text and "Att(c1)" in text
-    assert "did you mean At" in text and "it declares At, Adj" in text
+    assert "did you mean At" in text and "known: At, Adj" in text
 
 
 def test_atom_of_the_wrong_arity_names_the_declaration(data: Dataset) -> None:
     items = data.transitions
     items[1] = Transition(items[1].state, items[1].action,
                           items[1].next_state | {Atom("At", ("c1", "c2"))})
-    with pytest.raises(InputError, match=r"transitions\[1\]\.next_state: At\(c1,c2\) has 2 "
-                                         r"argument\(s\), but the signature declares At\(cell\)"):
+    with pytest.raises(InputError, match=r"transitions\[1\]\.next_state: At\(c1,c2\): At takes "
+                                         r"1 argument\(s\) \(cell\), got 2"):
         _learn(items, data.universe)
 
 
@@ -78,8 +78,8 @@ def test_object_outside_the_universe_is_named(data: Dataset) -> None:
 def test_object_of_the_wrong_type_is_refused(data: Dataset) -> None:
     universe = Universe(data.universe.signature, data.universe.objects + (Object("lamp"),))
     items = [_with_atom(data.transitions[0], Atom("At", ("lamp",)))]
-    with pytest.raises(InputError, match=r"lamp is a object, but the signature declares "
-                                         r"At\(cell\)"):
+    with pytest.raises(InputError, match=r"At\(lamp\): 'lamp' is a object, but At expects a "
+                                         r"cell there"):
         _learn(items, universe)
 
 

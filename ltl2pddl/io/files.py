@@ -43,7 +43,7 @@ def read_text(path: str | os.PathLike[str]) -> str:
     except FileNotFoundError:
         raise NoSuchFile(f"{source}: no such file") from None
     except IsADirectoryError:
-        raise UnreadableFile(f"{source} is a directory, not a file") from None
+        raise UnreadableFile(f"{source} is a folder, not a file") from None
     except UnicodeDecodeError as exc:
         raise FileFormatError(
             f"{source} is not UTF-8 text ({exc.reason} at byte {exc.start})"
