@@ -30,7 +30,7 @@ from ltl2pddl.execution.plan import plan_task
 from ltl2pddl.ltl import Automaton, ltl_to_automaton, parse_formula
 from skills.room import RoomLayout, RoomWorld
 
-FORMULA = "F(Visited(r3) & F(Visited(r2) & F(Visited(r1) & F Visited(r4))))"
+FORMULA = "F(At(r3) & F(At(r2) & F(At(r1) & F At(r4))))"
 
 
 class SlipperyRoomWorld(RoomWorld):

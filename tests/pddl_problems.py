@@ -1,4 +1,4 @@
-"""The tests' own PDDL: four small domains in ``tests/pddl/`` and seeded problem generators.
+"""The tests' own PDDL: five small domains in ``tests/pddl/`` and seeded problem generators.
 
 The tests need real PDDL that was not written through our exporter, covering what
 users' domains contain (untyped STRIPS, unary "type" predicates, a 0-ary predicate,
@@ -23,7 +23,7 @@ from unified_planning.model import Problem
 from ltl2pddl.io.pddl_reader import read_pddl_problem
 
 PDDL_DIR = Path(__file__).resolve().parent / "pddl"
-DOMAINS = ("blocks", "porter", "lift", "transport")
+DOMAINS = ("blocks", "porter", "lift", "transport", "doors")
 
 
 @dataclass(frozen=True)
@@ -181,6 +181,32 @@ def transport_problem(places: int, cargo: int, seed: int) -> GeneratedProblem:
     return GeneratedProblem("transport", name, _problem(name, "transport", objects, init, goal))
 
 
+# --------------------------------------------------------------------------------- doors
+
+
+def doors_problem(cells: int, locks: int, seed: int) -> GeneratedProblem:
+    """A corridor of ``cells`` with ``locks`` of its passages doors, each door's key lying
+    somewhere before it; the goal is the far end, behind every door."""
+    rng = random.Random(f"doors-{cells}-{locks}-{seed}")
+    names = [f"cell{i}" for i in range(cells)]
+    keys = [f"key{i}" for i in range(1, locks + 1)]
+    doors = sorted(rng.sample(range(cells - 1), locks))
+    init = ["(at cell0)"]
+    for i in range(cells - 1):
+        a, b = names[i], names[i + 1]
+        if i in doors:
+            key = keys[doors.index(i)]
+            init += [f"(door {a} {b} {key})", f"(door {b} {a} {key})"]
+        else:
+            init += [f"(link {a} {b})", f"(link {b} {a})"]
+    for key, position in zip(keys, doors, strict=True):
+        init += [f"(locked {key})", f"(key-at {key} {names[rng.randint(0, position)]})"]
+    objects = [f"{' '.join(names)} - cell", f"{' '.join(keys)} - key"]
+    name = f"doors-{cells}-{locks}-{seed}"
+    return GeneratedProblem("doors", name,
+                            _problem(name, "doors", objects, init, [f"(at {names[-1]})"]))
+
+
 # -------------------------------------------------------------------------------- suites
 
 #: Six problems per domain, smallest first: (generator, size arguments).
@@ -191,6 +217,8 @@ SUITES: dict[str, list[tuple[Callable[..., GeneratedProblem], tuple[int, ...]]]]
     "lift": [(lift_problem, size) for size in ((3, 1), (3, 2), (4, 2), (4, 3), (5, 3), (6, 4))],
     "transport": [(transport_problem, size) for size in ((2, 1), (3, 1), (3, 2), (4, 2),
                                                            (5, 3), (6, 3))],
+    "doors": [(doors_problem, size) for size in ((3, 1), (4, 1), (4, 2), (5, 2), (6, 2),
+                                                   (7, 3))],
 }
 
 

@@ -28,8 +28,7 @@ PROBLEM = """(define (problem {name}) (:domain switches)
   (:goal (and {goal})))
 """
 
-HEADER = ("| data | learner | transitions | learn (s) | held-out accuracy | model | "
-          "plans valid on the original domain |")
+HEADER = "| data | learner | plans valid | held-out accuracy | model | transitions | learn (s) |"
 
 
 def _ipc(root: Path) -> Path:
@@ -65,30 +64,33 @@ def test_every_benchmark_takes_quick_out_seed_and_force() -> None:
         assert (args.quick, args.out, args.seed, args.force) == (True, "x", 3, True)
 
 
-@pytest.mark.engines
-@pytest.mark.engines  # Fast Downward plans for the IPC problems
+@pytest.mark.engines  # Fast Downward plans for the Room instructions and the IPC problems
 def test_learning_with_an_ipc_folder_writes_the_table(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Plan validity comes first: Room plans executed in the world, IPC plans validated on
+    the original domain."""
     ipc, out = _ipc(tmp_path), tmp_path / "out"
     code = main(["bench", "learning", "--quick", "--methods", "intersect",
-                 "--trajectories", "3", "--ipc", str(ipc), "--out", str(out)])
+                 "--trajectories", "30", "--room-tasks", "2", "--ipc", str(ipc),
+                 "--out", str(out)])
     assert code == 0
     lines = (out / "learning.md").read_text().splitlines()
     assert lines[0] == HEADER
-    assert lines[2].startswith("| room (seed 0) | intersect | 300 | ")
-    assert lines[2].endswith("| 100.0% | 3 rules, 14 literals | - |")
-    assert lines[3].startswith("| switches | intersect | ")
-    assert lines[3].endswith("| 100.0% | 2 rules, 2 literals | 2 of 2 solved (2 problems) |")
+    assert lines[2].startswith("| room (seed 0) | intersect | **2 of 2** | 100.0% | 3 rules, ")
+    assert " literals | 3000 | " in lines[2]
+    assert lines[3].startswith("| switches | intersect | **2 of 2** | 100.0% | 2 rules, "
+                               "2 literals | ")
     assert len(lines) == 4
     printed = capsys.readouterr().out
     assert "\n".join(lines) in printed and "no --ipc" not in printed
 
 
+@pytest.mark.engines  # the Room plans
 def test_learning_without_ipc_is_room_only_and_says_how_to_add_domains(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "out"
     argv = ["bench", "learning", "--methods", "intersect", "--room-seeds", "2",
-            "--trajectories", "2", "--seed", "5", "--out", str(out)]
+            "--trajectories", "2", "--room-tasks", "1", "--seed", "5", "--out", str(out)]
     assert main(argv) == 0
     printed = capsys.readouterr().out
     assert "--ipc DIR" in printed.splitlines()[0]

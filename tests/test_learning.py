@@ -112,13 +112,13 @@ def test_command_line_defaults_are_the_config_defaults() -> None:
 
 
 @pytest.mark.engines
-@pytest.mark.parametrize("domain", ["blocks", "porter", "lift", "transport"])
+@pytest.mark.parametrize("domain", ["blocks", "porter", "lift", "transport", "doors"])
 def test_pddl_domain_learned_from_traces_gives_valid_plans(
     domain: str, pddl_files: ProblemFiles
 ) -> None:
     """Learned from random walks in the three smallest problems, the exported domain solves
     the three larger ones, and each plan is valid on the *original* domain: untyped STRIPS
-    (blocks, porter, lift) and typed with a negative precondition (transport)."""
+    (blocks, porter, lift) and typed with negative preconditions (transport, doors)."""
     problems = [pddl_files.read(domain, i) for i in range(6)]
     train = [random_walk_dataset(p, 20, 100, seed=i) for i, p in enumerate(problems[:3])]
     model = learn_model(train, progress=False)

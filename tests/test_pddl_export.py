@@ -38,11 +38,9 @@ from ltl2pddl.io.plans import (
     plan_to_ground_actions,
     up_plan_from_ground_actions,
 )
-from tests.pddl_problems import ProblemFiles
+from tests.pddl_problems import DOMAINS, ProblemFiles
 
 get_environment().credits_stream = None
-
-DOMAINS = ["blocks", "porter", "lift", "transport"]
 
 
 def export_original(problem: Problem) -> ExportedProblem:

@@ -49,7 +49,8 @@ def simplify(examples: ExampleSet, dnf: DNF, space: FeatureSpace) -> DNF:
             candidate = result + [trial] + dnf[k + 1 :]
             if _not_worse(dnf_errors(examples, candidate), baseline):
                 current = trial
-        result.append(current)
+        result.append(_plain_instead(examples, literals, current, result, dnf[k + 1 :],
+                                     baseline, space))
     unique: DNF = []
     for conj in sorted(result, key=len):
         if not any(set(u) <= set(conj) for u in unique):
@@ -62,6 +63,38 @@ def simplify(examples: ExampleSet, dnf: DNF, space: FeatureSpace) -> DNF:
             if _not_worse(dnf_errors(examples, fewer), baseline):
                 unique = fewer
     return unique
+
+
+def _plain_instead(examples: ExampleSet, literals: np.ndarray, conj: list[int],
+                   before: DNF, after: DNF, baseline: tuple[int, int], space: FeatureSpace
+                   ) -> list[int]:
+    """``conj`` with each existential literal replaced by a plain one the data cannot tell
+    apart from it, where there is one.
+
+    ``hand-empty()`` and ``¬∃Z in-hand(Z)`` are often equally consistent with the data,
+    and the network picks either. The plain literal is the better rule: Fast Downward
+    turns a negated existential into an axiom whose negation its heuristics compute at a
+    cost that grows with the objects, and UP's compilers ground it into a conjunction
+    over every object. A replacement must not add errors on the data; among those that
+    do not, the one that agrees with the existential on most examples wins, then a
+    positive literal, then the one with fewer arguments.
+    """
+    width = len(space)
+    plain = [i for i in range(2 * width) if not space.literals[i % width].exists]
+    for lit in [i for i in conj if space.literals[i % width].exists]:
+        agreement = (literals[:, plain] == literals[:, [lit]]).sum(axis=0)
+        order = sorted(range(len(plain)), key=lambda j: (
+            -int(agreement[j]), plain[j] >= width, len(space.literals[plain[j] % width].atom.args),
+            plain[j]))
+        for j in order:
+            candidate = plain[j]
+            if candidate in conj:
+                continue
+            trial = sorted(candidate if i == lit else i for i in conj)
+            if _not_worse(dnf_errors(examples, before + [trial] + after), baseline):
+                conj = trial
+                break
+    return conj
 
 
 def _canonical(literals: np.ndarray, index: int) -> int:

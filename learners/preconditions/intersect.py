@@ -16,7 +16,12 @@ class IntersectLearner:
     """Cluster-and-intersect (LOFT / predicators): every positive literal true in all positives.
 
     It needs no negatives and never overfits them, but it keeps every coincidence of
-    the positives and cannot express "no key here", so its rules overlap.
+    the positives and cannot express "no key here", so its rules overlap. Above all it
+    cannot learn a negative precondition: on a domain where passing a door needs
+    ``¬locked(k)`` (tests/pddl/doors.pddl) its rule lets the robot through locked doors,
+    so every plan is invalid, while its held-out accuracy stays at 100% because random
+    walks rarely try a locked door. Judge it by plan validity (``ltl2pddl bench
+    learning``), not by accuracy.
     """
 
     def fit(self, examples: ExampleSet, space: FeatureSpace) -> DNF:

@@ -487,7 +487,8 @@ def _bench_learning(args: argparse.Namespace) -> int:
         ipc=Path(args.ipc) if args.ipc else None,
         domains=tuple(args.domains) if args.domains else None,
         methods=tuple(args.methods) if args.methods else None,
-        room_seeds=args.room_seeds, trajectories=args.trajectories))
+        room_seeds=args.room_seeds, trajectories=args.trajectories,
+        room_tasks=args.room_tasks))
 
 
 def _bench_skills(args: argparse.Namespace) -> int:
@@ -709,6 +710,9 @@ def _add_bench_learning(what: Any) -> None:
                           help="Room runs, seeds --seed, --seed+1, ... (default 3, quick 1)")
     learning.add_argument("--trajectories", type=COUNT, default=None,
                           help="Room's K (default 50)")
+    learning.add_argument("--room-tasks", type=arguments.int_range(1, 1000), default=None,
+                          help="Room instructions planned and executed per learned model "
+                          "(default 10, quick 5)")
 
 
 def _add_bench_skills(what: Any) -> None:

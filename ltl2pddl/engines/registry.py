@@ -49,13 +49,34 @@ class EngineSpec:
     forced_compilations: tuple[str, ...] = ()
     """UP ``CompilationKind`` names applied even when the engine claims to support the
     problem; see ``worker`` for why optimal Fast Downward needs the quantifier remover."""
+    quantified_params: tuple[tuple[str, str], ...] = ()
+    """UP engine parameters for problems with quantified conditions (a learned
+    ``¬∃C RoomHasKey(X,C)``); see ``LAMA_APPROXIMATE_NEGATIVE_AXIOMS``."""
+
+
+LAMA_APPROXIMATE_NEGATIVE_AXIOMS = (
+    "let(hlm,eval_modify_costs(landmark_sum(lm_factory=lm_reasonable_orders_hps(lm_rhw()),"
+    "pref=false,axioms=approximate_negative),cost_type=one),"
+    "let(hff,eval_modify_costs(ff(axioms=approximate_negative),cost_type=one),"
+    "lazy_greedy([hff,hlm],preferred=[hff,hlm],cost_type=one,reopen_closed=false)))"
+)
+"""Fast Downward's ``lama-first`` with both heuristics told ``axioms=approximate_negative``.
+
+FD turns a quantified precondition into axioms, and by default its heuristics compute
+how each derived atom can become false exactly, which can explode combinatorially: a
+porter domain whose pick needs ``¬∃Q holds(?h,Q)`` (12 rooms, 8 parcels) is not solved
+in 100 s, and is solved in 0.24 s with this setting (``ltl2pddl bench axioms`` measures
+it). Only the heuristic estimate is relaxed; the search and its plans stay exact. The
+config has no spaces because UP's wrapper splits it on whitespace."""
 
 
 ENGINES: dict[str, EngineSpec] = {
     spec.name: spec
     for spec in (
         EngineSpec("fast-downward", "fast-downward", "up-fast-downward",
-                   "Fast Downward, LAMA (satisficing)"),
+                   "Fast Downward, LAMA (satisficing)",
+                   quantified_params=(("fast_downward_search_config",
+                                       LAMA_APPROXIMATE_NEGATIVE_AXIOMS),)),
         EngineSpec("fast-downward-opt", "fast-downward-opt", "up-fast-downward",
                    "Fast Downward, A* with an admissible heuristic (optimal)",
                    forced_compilations=("QUANTIFIERS_REMOVING",)),

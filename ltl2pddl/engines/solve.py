@@ -18,12 +18,12 @@ import sys
 import tempfile
 import time
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from ltl2pddl.engines.registry import PlannerNotAvailable, require
+from ltl2pddl.engines.registry import EngineSpec, PlannerNotAvailable, require
 from ltl2pddl.engines.status import PlanStatus
 from ltl2pddl.errors import EngineError
 
@@ -85,6 +85,7 @@ def solve(
     planner: str = "fast-downward",
     timeout: float = 60.0,
     memory_mb: int | None = None,
+    params: Mapping[str, Any] | None = None,
 ) -> PlanResult:
     """Solve a UP problem in a separate process and validate the plan.
 
@@ -93,6 +94,9 @@ def solve(
     ``WORKER_GRACE_SECONDS`` after it) and an optional address-space limit, so an engine
     that ignores UP's timeout or eats memory cannot take the caller down with it. A plan
     the validator rejects raises InvalidPlan: a wrong answer is worse than none.
+
+    ``params`` are the UP engine's parameters (``OneshotPlanner(params=...)``); by default
+    those the registry gives the engine for this problem (``EngineSpec.quantified_params``).
     """
     from unified_planning.io import PDDLWriter
 
@@ -105,6 +109,7 @@ def solve(
         "engine": spec.up_name,
         "timeout": timeout,
         "compilations": list(spec.forced_compilations),
+        "params": dict(params) if params is not None else default_params(spec, problem),
     }
     started = time.perf_counter()
     reply = _run_worker(request, timeout, memory_mb, java=spec.java)
@@ -123,6 +128,17 @@ def solve(
 
 
 _WORDS = frozenset(s.value for s in PlanStatus)
+
+
+def default_params(spec: EngineSpec, problem: Problem) -> dict[str, Any]:
+    """The engine parameters ``solve`` uses unless told otherwise."""
+    return dict(spec.quantified_params) if has_quantified_conditions(problem) else {}
+
+
+def has_quantified_conditions(problem: Problem) -> bool:
+    """Conditions with ``exists`` or ``forall``: what Fast Downward turns into axioms."""
+    kind = problem.kind
+    return bool(kind.has_existential_conditions() or kind.has_universal_conditions())
 
 
 def _plan_from_reply(writer: PDDLWriter, steps: list[list[Any]]) -> SequentialPlan:

@@ -88,7 +88,7 @@ def run(request: dict[str, Any]) -> dict[str, Any]:
     if timeout is not None and timeout <= 0:
         return {"status": PlanStatus.TIMEOUT.value, "plan": [], "engine_status": "TIMEOUT",
                 "log": "the time was up before the engine could start"}
-    with OneshotPlanner(name=engine_name) as engine:
+    with OneshotPlanner(name=engine_name, params=request.get("params") or None) as engine:
         result = engine.solve(compiled, timeout=timeout)
     log = "\n".join(str(m.message) for m in (result.log_messages or []))[-20000:]
     status = PlanStatus.from_up(result.status)

@@ -278,6 +278,15 @@ def _add_objects(
     return objects
 
 
+FD_AXIOMS_NOTE = """\
+Negated existential preconditions (not (exists ...)): Fast Downward turns them into
+axioms, and its heuristics' default (axioms=approximate_negative_cycles) can take
+exponential time on them. Run its heuristics with axioms=approximate_negative, e.g.
+  fast-downward.py domain.pddl problem.pddl --search \\
+    "let(hff,ff(axioms=approximate_negative),lazy_greedy([hff],preferred=[hff]))"
+(ltl2pddl solve --planner fast-downward does this itself)."""
+
+
 def _add_rule_actions(
     problem: Problem, model: LearnedModel, names: _Names, types: Mapping[str, Any],
     fluents: Mapping[str, Any],
@@ -311,6 +320,9 @@ def _add_rule_actions(
                 ("", f"{op.name}: {len(model.rules_for(op.name))} rules exported as separate "
                      f"actions; a planner may pick any applicable one, the model the first")
             )
+    if any(not lit.positive and lit.exists for rule in rules.values()
+           for lit in rule.precondition):
+        pending_notes += [("", line) for line in FD_AXIOMS_NOTE.splitlines()]
     return actions, rules, pending_notes
 
 

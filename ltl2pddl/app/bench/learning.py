@@ -1,6 +1,13 @@
-"""Learning benchmark: time and accuracy on Room (K=50) and on traces of IPC domains.
+"""Learning benchmark: do the learned rules give valid plans? And time and accuracy.
 
-Room: K random trajectories of 100 operators per seed, held-out accuracy on 1000
+The headline is plan validity, not accuracy: a model can predict 99.8% of held-out
+transitions and still be useless for planning, when what it gets wrong is exactly what
+a planner exploits (the intersect baseline, which cannot learn a negative precondition,
+walks through locked doors: tests/pddl/doors.pddl).
+
+Room: K random trajectories of 100 operators per seed; plans for sampled sequential
+instructions over ``At(X)`` (Fast Downward on the learned rules), each executed in the
+Room world with the automaton reading the world's labels; held-out accuracy on 1000
 transitions of the held-out seed (failed operators included), and the rules' size.
 IPC (only with a folder of domains, ``ipc``): 20 random walks of 100 steps on each of
 the first three problems of a domain folder; accuracy on 5 held-out walks per problem;
@@ -16,18 +23,21 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.errors import InputError, UnknownName
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
 
 IPC_ORDER = ("blocks", "gripper", "miconic", "visitall-opt11-strips", "logistics00", "depot")
 """The order of the README's table; other domains of an ``ipc`` folder follow by name."""
 
-HEADER = ("| data | learner | transitions | learn (s) | held-out accuracy | model | "
-          "plans valid on the original domain |\n|---|---|---|---|---|---|---|")
+HEADER = ("| data | learner | plans valid | held-out accuracy | model | transitions | "
+          "learn (s) |\n|---|---|---|---|---|---|---|")
 IPC_HINT = ("no --ipc DIR given: Room only. To add IPC domains, pass --ipc DIR, a folder of "
             "domain folders, each with a domain.pddl and problem files (*.pddl)")
 OUTPUT = "learning.md"
 TRAINING_PROBLEMS = 3
+ROOM_TASKS = 10
+"""Sampled Room instructions per learned model whose plans are executed in the world."""
 
 
 @dataclass(frozen=True)
@@ -40,6 +50,7 @@ class LearningOptions:
     room_seeds: int = 3
     trajectories: int = 50
     """Room's K."""
+    room_tasks: int = ROOM_TASKS
     problems: int | None = None
     """Plan on at most this many problems per IPC domain (``None``: all of them)."""
     seed: int = 0
@@ -48,8 +59,9 @@ class LearningOptions:
     force: bool = False
 
 
-QUICK = LearningOptions(room_seeds=1, problems=TRAINING_PROBLEMS)
-"""One Room seed, and plans only for the problems the IPC rules were learned on."""
+QUICK = LearningOptions(room_seeds=1, problems=TRAINING_PROBLEMS, room_tasks=5)
+"""One Room seed with five instructions, and plans only for the problems the IPC rules
+were learned on."""
 
 
 def ipc_domains(ipc: Path) -> list[str]:
@@ -80,7 +92,8 @@ def _plan(options: LearningOptions) -> tuple[bool, list[str]]:
     return room, [d for d in wanted if d != "room"]
 
 
-def room_rows(method: str, seeds: Sequence[int], trajectories: int = 50) -> list[str]:
+def room_rows(method: str, seeds: Sequence[int], trajectories: int = 50,
+              tasks: int = ROOM_TASKS) -> list[str]:
     from learners import learn_model
     from ltl2pddl.app.domains import room_dataset
     from ltl2pddl.data.collect import held_out_seed
@@ -93,10 +106,43 @@ def room_rows(method: str, seeds: Sequence[int], trajectories: int = 50) -> list
         seconds = time.perf_counter() - started
         held = room_dataset(held_out_seed(seed), 10)
         acc = model.accuracy(held.transitions, held.universe)
-        literals = sum(len(r.precondition) for r in model.rules)
-        rows.append(f"| room (seed {seed}) | {method} | {len(data)} | {seconds:.1f} | "
-                    f"{100 * acc:.1f}% | {len(model.rules)} rules, {literals} literals | - |")
+        valid, solved = room_plans_valid(model, held_out_seed(seed), tasks)
+        rows.append(_row(f"room (seed {seed})", method, valid, solved, tasks, acc, model,
+                         len(data), seconds))
     return rows
+
+
+def room_plans_valid(model: LearnedModel, seed: int, tasks: int) -> tuple[int, int]:
+    """(valid, solved) of ``tasks`` sampled sequential instructions over ``At(X)``: a plan
+    is valid when every operator succeeds in the Room world and the automaton, reading
+    the world's labels, accepts."""
+    from ltl2pddl.compile.product import compile_product
+    from ltl2pddl.execution.plan import plan_task
+    from ltl2pddl.execution.replay import execute
+    from ltl2pddl.ltl import ltl_to_automaton
+    from ltl2pddl.ltl.samplers import room_subgoals, sample_tasks
+    from skills.room import RoomWorld
+
+    valid = solved = 0
+    with RoomWorld() as world:
+        atoms = room_subgoals(world.universe.of_type("room"))
+        for i, task in enumerate(sample_tasks("sequential", atoms, tasks, seed)):
+            automaton = ltl_to_automaton(task.formula)
+            product = compile_product(model, world.universe, world.reset(seed=seed + i),
+                                      automaton)
+            planned = plan_task(model, product, "fast-downward", timeout=60)
+            if planned.solved:
+                solved += 1
+                valid += execute(world, automaton, planned.actions, seed=seed + i).accepted
+    return valid, solved
+
+
+def _row(data: str, method: str, valid: int, solved: int, total: int, accuracy: float,
+         model: LearnedModel, transitions: int, seconds: float) -> str:
+    literals = sum(len(r.precondition) for r in model.rules)
+    unsolved = f" ({total - solved} unsolved)" if solved < total else ""
+    return (f"| {data} | {method} | **{valid} of {total}**{unsolved} | {100 * accuracy:.1f}% | "
+            f"{len(model.rules)} rules, {literals} literals | {transitions} | {seconds:.1f} |")
 
 
 def ipc_row(folder: Path, method: str, problems: int | None = None) -> str:
@@ -135,10 +181,8 @@ def ipc_row(folder: Path, method: str, problems: int | None = None) -> str:
             solved += 1
             plan = plan_to_ground_actions(exported, result.plan)
             valid += validate_plan(problem, up_plan_from_ground_actions(problem, plan))[0]
-    literals = sum(len(r.precondition) for r in model.rules)
-    return (f"| {folder.name} | {method} | {sum(len(d) for d in train)} | {seconds:.1f} | "
-            f"{100 * hits / total:.1f}% | {len(model.rules)} rules, {literals} literals | "
-            f"{valid} of {solved} solved ({len(tasks)} problems) |")
+    return _row(folder.name, method, valid, solved, len(tasks), hits / total, model,
+                sum(len(d) for d in train), seconds)
 
 
 def run(options: LearningOptions = LearningOptions()) -> int:
@@ -158,7 +202,7 @@ def run(options: LearningOptions = LearningOptions()) -> int:
     for domain in (["room"] if room else []) + ipc:
         for method in options.methods:
             if domain == "room":
-                new = room_rows(method, seeds, options.trajectories)
+                new = room_rows(method, seeds, options.trajectories, options.room_tasks)
             else:
                 assert options.ipc is not None
                 new = [ipc_row(options.ipc / domain, method, options.problems)]
