@@ -34,7 +34,7 @@ from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.rules import LiftedAtom, Literal, Outcome, Rule, StateIndex
 from ltl2pddl.core.symbols import Atom, GroundAction, Signature, State, Transition, Universe
 from ltl2pddl.data.dataset import Dataset
-from ltl2pddl.errors import InputError, UnknownName
+from ltl2pddl.errors import InputError, UnknownName, expect_int, expect_type
 from ltl2pddl.io.atoms import AtomError, check_atom, nearest
 
 _T = TypeVar("_T")
@@ -57,6 +57,7 @@ def make_learner(
 ) -> PreconditionLearner:
     """The precondition learner called ``method``; ``config`` and ``seed`` are the logic
     network's, and the intersect baseline refuses a config rather than ignore it."""
+    seed = _check_arguments("make_learner", method, config, seed)
     if method == "lnn":
         return LogicNetworkLearner(config or LNNConfig(), seed)
     if method == "intersect":
@@ -90,8 +91,12 @@ def learn_model(
     ``config`` holds the logic network's hyper-parameters (``LNNConfig``'s defaults
     when omitted); keyword ``overrides`` change single fields of it, so that
     ``learn_model(data, epochs=300, l2=1e-2)`` needs no config object. ``seed`` seeds
-    the network's initialisations and minibatches.
+    the network's initialisations and minibatches: an int from 0 to 2**32 - 1, the range
+    of the command line's ``--seed`` (torch is seeded with ``seed * 1009 + restart``).
     """
+    seed = _check_arguments("learn_model", method, config, seed)
+    expect_type(completion, bool, "learn_model: completion")
+    expect_type(progress, bool, "learn_model: progress")
     samples, signature = _samples(data, universe)
     lnn = (config or LNNConfig()).updated(**overrides)
     learner = make_learner(method, lnn, seed)
@@ -115,6 +120,21 @@ def learn_model(
         "clusters": [r.__dict__ for r in reports],
     }
     return LearnedModel(signature, tuple(rules), metadata)
+
+
+MAX_SEED = 2**32 - 1
+"""The largest seed: the command line's ``--seed`` and numpy's ``RandomState`` take 0 to
+2**32 - 1; torch would fail on a seed past 2**64 with an overflow of its own."""
+
+
+def _check_arguments(where: str, method: str, config: LNNConfig | None, seed: int) -> int:
+    """The seed as a plain int, once ``method``, ``config`` and ``seed`` have the types and
+    the range learning needs; before any data is read, so the cheap mistakes come first."""
+    expect_type(method, str, f"{where}: method", f"a str, one of: {', '.join(METHODS)}")
+    expect_type(config, (LNNConfig, type(None)), f"{where}: config",
+                "an LNNConfig or None (for single hyper-parameters, pass them as keywords, "
+                "e.g. epochs=300)")
+    return expect_int(seed, f"{where}: seed", minimum=0, maximum=MAX_SEED)
 
 
 @dataclass(frozen=True)

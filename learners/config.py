@@ -11,7 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields, replace
 from typing import Any
 
-from ltl2pddl.errors import InputError, UnknownName
+from ltl2pddl.errors import UnknownName, expect_float, expect_int
 
 METHODS = ("lnn", "intersect")
 """Precondition learners by name: the paper's logic network and the intersect baseline."""
@@ -37,15 +37,16 @@ class LNNConfig:
     min_epochs: int = 20
 
     def __post_init__(self) -> None:
-        for name in ("conjunctions", "epochs", "batch_size", "restarts"):
-            if getattr(self, name) < 1:
-                raise InputError(f"{name} must be at least 1, got {getattr(self, name)}")
-        if self.min_epochs < 0:
-            raise InputError(f"min_epochs must be >= 0, got {self.min_epochs}")
-        if not self.learning_rate > 0:
-            raise InputError(f"learning_rate must be > 0, got {self.learning_rate}")
-        if not self.l2 >= 0:
-            raise InputError(f"l2 must be >= 0, got {self.l2}")
+        """Check every field's type and range, here where ``LNNConfig(...)``, ``updated``
+        and ``learn_model``'s keyword overrides all pass, naming the field; store plain
+        ints and floats (numpy's would not go into a model file's JSON). A str, a bool, a
+        float where a count belongs or a non-finite rate would otherwise reach torch."""
+        for name, least in _COUNTS.items():
+            count = expect_int(getattr(self, name), f"LNNConfig: {name}", minimum=least)
+            object.__setattr__(self, name, count)
+        for name, (minimum, above) in _RATES.items():
+            rate = expect_float(getattr(self, name), f"LNNConfig: {name}", minimum, above)
+            object.__setattr__(self, name, rate)
 
     def updated(self, **changes: Any) -> LNNConfig:
         """A copy with the named fields changed; a name that is no field is refused."""
@@ -57,3 +58,11 @@ class LNNConfig:
                 f"known: {', '.join(known)}"
             )
         return replace(self, **changes)
+
+
+_COUNTS = {"conjunctions": 1, "epochs": 1, "batch_size": 1, "restarts": 1, "min_epochs": 0}
+"""LNNConfig's int fields and the least value of each."""
+_RATES: dict[str, tuple[float | None, float | None]] = {
+    "learning_rate": (None, 0.0), "l2": (0.0, None),
+}
+"""LNNConfig's float fields and their bounds: (at least, strictly above); all finite."""

@@ -26,12 +26,12 @@ def model_file(room_model: LearnedModel, tmp_path_factory: pytest.TempPathFactor
 
 
 def _usage_error(argv: list[str], capsys: pytest.CaptureFixture[str]) -> str:
-    """argparse's refusal: exit 2, a usage line and one error line."""
+    """argparse's refusal: exit 2 and one error line, which points to --help."""
     with pytest.raises(SystemExit) as stop:
         main(argv)
     assert stop.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err[0].startswith("usage: ") and err[-1].startswith("ltl2pddl ")
+    assert len(err) == 1 and err[0].startswith("ltl2pddl ") and "--help`)" in err[0], err
     return err[-1]
 
 

@@ -10,6 +10,7 @@ import argparse
 import contextlib
 import dataclasses
 import functools
+import json
 import os
 import re
 import signal
@@ -17,7 +18,7 @@ import sys
 import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from ltl2pddl.app import arguments
 from ltl2pddl.engines import registry
@@ -106,6 +107,9 @@ def _learn(args: argparse.Namespace) -> int:
     make_world = _world_factory(spec, args)
     world = make_world()
     init = world.reset(seed=args.seed)
+    if args.goal is not None and not args.goal.strip():
+        raise InputError("--goal is empty; give atoms such as 'Visited(r7) & HasKey(red)', or "
+                         "leave --goal out for the domain's default goal")
     goal = parse_atoms(args.goal, world.universe) if args.goal else spec.default_goal(init)
     dataset = _collect(spec, args, make_world, world)
     failed = sum(not t.changed for t in dataset.transitions)
@@ -174,7 +178,7 @@ def _solve(args: argparse.Namespace) -> int:
     if out is not None:
         _refuse_existing(out, SOLVE_OUTPUTS, args.force)
     model = LearnedModel.load(arguments.input_file(args.model, "--model"))
-    origin = model.metadata.get("world", {})
+    origin = _world_of(model, args.model)
     domain_name = args.domain or origin.get("domain") or "room"
     with contextlib.closing(domain(domain_name).make_world(args.layout or origin.get("layout"))
                             ) as world:
@@ -401,6 +405,20 @@ def _remove_owned(folder: Path, files: list[Path]) -> None:
         except OSError as exc:
             raise InputError(f"cannot replace {path} in {folder}: {exc.strerror or exc}"
                              ) from None
+
+
+def _world_of(model: LearnedModel, path: str) -> dict[str, str]:
+    """The world a model was learned in (``metadata.world``: domain and layout names), which
+    ``solve`` uses when no --domain or --layout is given; checked, since a user may edit it."""
+    world = model.metadata.get("world", {})
+    if not isinstance(world, dict):
+        raise InputError(f"{path}: metadata.world must be an object, got {type(world).__name__}")
+    for key in ("domain", "layout"):
+        value = world.get(key)
+        if value is not None and not isinstance(value, str):
+            raise InputError(f"{path}: metadata.world.{key} must be a name (a string), got "
+                             f"{json.dumps(value)}")
+    return {k: v for k, v in world.items() if k in ("domain", "layout") and v is not None}
 
 
 def _train_skill(args: argparse.Namespace) -> int:
@@ -787,8 +805,16 @@ def _collection_arguments(parser: argparse.ArgumentParser, workers: str) -> None
     parser.add_argument("--trust-policy", action="store_true", help=TRUST_POLICY_HELP)
 
 
+class _OneLineParser(argparse.ArgumentParser):
+    """argparse's refusals in one line, like every other error of the command line: the
+    usage block it prints by default buries the reason, and scripts read one line."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see `{self.prog} --help`)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _OneLineParser(
         prog="ltl2pddl",
         description="Learn a world's operators from random exploration, export them as PDDL, "
         "and plan for temporal-logic instructions.",

@@ -24,6 +24,7 @@ STRIPS features beyond the domain's own are used (negative preconditions on
 from __future__ import annotations
 
 import math
+import numbers
 from collections import OrderedDict
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -42,7 +43,8 @@ from unified_planning.shortcuts import (
 
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom, GroundAction, State, Universe
-from ltl2pddl.errors import InputError
+from ltl2pddl.errors import ArgumentTypeError, InputError, expect_type, kind_of
+from ltl2pddl.io.atoms import AtomError, check_atom
 from ltl2pddl.io.pddl_writer import (
     ExportBuilder,
     ExportedProblem,
@@ -85,7 +87,12 @@ def compile_product(
     ``costs`` prices each grounded operator (e.g. the skills' critic): the problem then
     minimises the total cost, through one static integer function per operator
     (``cost-Pick(?x)``) as PDDL's action costs require; sync actions cost nothing.
+
+    Every argument is checked first (see ``_check_arguments``): a wrong one is refused by
+    name rather than failing inside unified-planning, or being compiled into a task that
+    answers another question.
     """
+    init = _check_arguments(model, universe, init, automaton, name, start, costs)
     built = build_export(model, universe, init, goal=None, name=name)
     domain_actions = list(built.problem.actions)
     live = live_states(automaton)
@@ -106,6 +113,55 @@ def compile_product(
              f"sync-* actions track it after every domain action")
     )
     return ProductProblem(finish_export(built), automaton, init, q_init, live, syncs)
+
+
+_AUTOMATON_MEMBERS = ("initial", "accepting", "edges", "step")
+
+
+def _check_arguments(
+    model: LearnedModel, universe: Universe, init: State, automaton: AutomatonLike,
+    name: str, start: int | None, costs: Callable[[GroundAction], float] | None,
+) -> State:
+    """``init`` as a frozenset, once every argument of ``compile_product`` is what it must
+    be. The atoms of ``init`` and of the automaton's guards go through ``check_atom``, so an
+    atom of the wrong arity or over unknown objects is named with its declaration instead of
+    failing in UP's expression checks. ``start`` must be a state of the automaton: any other
+    number would compile a task whose automaton fluents are all false, which no plan solves."""
+    where = "compile_product"
+    expect_type(model, LearnedModel, f"{where}: model")
+    expect_type(universe, Universe, f"{where}: universe")
+    expect_type(init, (frozenset, set), f"{where}: init", "a frozenset of Atoms (a State)")
+    for atom in init:
+        _check_atom(atom, universe, f"{where}: init")
+    if not all(hasattr(automaton, member) for member in _AUTOMATON_MEMBERS):
+        raise ArgumentTypeError(f"{where}: automaton must be an Automaton (what "
+                                f"ltl_to_automaton returns), got {kind_of(automaton)}")
+    states = set(getattr(automaton, "states", ())) | {automaton.initial}
+    for src, guard, dst in automaton.edges:
+        states.update((src, dst))
+        for conjunction in guard:
+            for atom, _ in conjunction:
+                _check_atom(atom, universe, f"{where}: automaton")
+    expect_type(name, str, f"{where}: name")
+    if start is not None:
+        expect_type(start, int, f"{where}: start", "an int (a state of the automaton) or None")
+        if start not in states:
+            known = ", ".join(map(str, sorted(states)))
+            raise InputError(f"{where}: start {start} is not a state of the automaton; its "
+                             f"states are {known}")
+    if costs is not None and not callable(costs):
+        raise ArgumentTypeError(f"{where}: costs must be a function from a GroundAction to "
+                                f"its cost, or None; got {kind_of(costs)}")
+    return frozenset(init)
+
+
+def _check_atom(atom: Atom, universe: Universe, where: str) -> None:
+    """One atom of the input against the universe, named with where it stood."""
+    expect_type(atom, Atom, f"{where}: every atom", "an Atom")
+    try:
+        check_atom(atom, universe)
+    except AtomError as error:
+        raise type(error)(f"{where}: {atom}: {error}") from None
 
 
 @dataclass(frozen=True)
@@ -185,9 +241,7 @@ def _add_action_costs(built: ExportBuilder, model: LearnedModel, universe: Unive
         problem.add_fluent(fluent, default_initial_value=0)
         cost_fluents[op.name] = fluent
         for grounding in universe.groundings(op):
-            value = costs(grounding)
-            if not math.isfinite(value) or value < 0:
-                raise InputError(f"cost of {grounding} must be finite and >= 0, got {value}")
+            value = _cost(costs, grounding)
             problem.set_initial_value(
                 fluent(*(built.objects[a] for a in grounding.args)), int(round(value)))
     metric: dict[Any, Any] = {}
@@ -198,5 +252,18 @@ def _add_action_costs(built: ExportBuilder, model: LearnedModel, universe: Unive
         else:
             metric[action] = cost_fluents[exported.operator](*action.parameters[:exported.arity])
     problem.add_quality_metric(MinimizeActionCosts(metric, default=Int(0)))
+
+
+def _cost(costs: Callable[[GroundAction], float], action: GroundAction) -> float:
+    """``costs(action)``, refused unless it is a finite number >= 0 (not a str, nor a bool:
+    a critic that answers ``"1"`` or ``True`` is broken, and PDDL costs are numbers)."""
+    value: object = costs(action)
+    if not isinstance(value, numbers.Real) or isinstance(value, bool):
+        raise ArgumentTypeError(f"compile_product: costs({action}) must return a number, "
+                                f"got {kind_of(value)} {value!r}")
+    if not math.isfinite(value) or value < 0:
+        raise InputError(f"compile_product: costs({action}) must be finite and >= 0, "
+                         f"got {value!r}")
+    return float(value)
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 
-from ltl2pddl.errors import UnknownName
+from ltl2pddl.errors import InputError, UnknownName
 
 OBJECT_TYPE = "object"
 
@@ -121,6 +121,23 @@ class Signature:
     def __post_init__(self) -> None:
         object.__setattr__(self, "_pred_index", {p.name: p for p in self.predicates})
         object.__setattr__(self, "_op_index", {o.name: o for o in self.operators})
+        self._check_type_tree()
+
+    def _check_type_tree(self) -> None:
+        """Types form a tree: a type that is its own ancestor would make every subtype
+        question loop for ever."""
+        parents = dict(self.type_parents)
+        for start in parents:
+            seen = [start]
+            current = parents.get(start)
+            while current is not None:
+                if current in seen:
+                    chain = " -> ".join([*seen[seen.index(current):], current])
+                    raise InputError(f"signature {self.name!r}: the type hierarchy has a "
+                                     f"cycle ({chain}); each type needs one parent chain "
+                                     f"ending at {OBJECT_TYPE!r}")
+                seen.append(current)
+                current = parents.get(current)
 
     @property
     def types(self) -> tuple[str, ...]:

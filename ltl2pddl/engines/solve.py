@@ -25,7 +25,14 @@ from typing import TYPE_CHECKING, Any
 
 from ltl2pddl.engines.registry import EngineSpec, PlannerNotAvailable, require
 from ltl2pddl.engines.status import PlanStatus
-from ltl2pddl.errors import EngineError
+from ltl2pddl.errors import (
+    ArgumentTypeError,
+    EngineError,
+    expect_float,
+    expect_int,
+    expect_type,
+    kind_of,
+)
 
 if TYPE_CHECKING:
     from unified_planning.io import PDDLWriter
@@ -97,9 +104,27 @@ def solve(
 
     ``params`` are the UP engine's parameters (``OneshotPlanner(params=...)``); by default
     those the registry gives the engine for this problem (``EngineSpec.quantified_params``).
+
+    The arguments are checked before a process starts: ``timeout`` a finite number > 0
+    (NaN would time out at once, infinity never stop the worker), ``memory_mb`` an int >= 1
+    or None, ``params`` a mapping with str keys.
     """
     from unified_planning.io import PDDLWriter
+    from unified_planning.model import Problem as UPProblem
 
+    if not isinstance(problem, UPProblem):
+        hint = ("; pass its .problem" if isinstance(getattr(problem, "problem", None), UPProblem)
+                else "")
+        raise ArgumentTypeError("solve: problem must be a unified_planning Problem (such as "
+                                f"compile_product(...).problem), got {kind_of(problem)}{hint}")
+    expect_type(planner, str, "solve: planner", "a str, an engine name")
+    timeout = expect_float(timeout, "solve: timeout", above=0)
+    if memory_mb is not None:
+        memory_mb = expect_int(memory_mb, "solve: memory_mb", minimum=1)
+    if params is not None and (not isinstance(params, Mapping)
+                               or not all(isinstance(k, str) for k in params)):
+        raise ArgumentTypeError("solve: params must be a mapping from str parameter names "
+                                f"to values, or None; got {kind_of(params)}")
     quiet_up()
     spec = require(planner)
     writer = PDDLWriter(problem)

@@ -15,7 +15,7 @@ from collections.abc import Collection
 from pathlib import Path
 from typing import Any
 
-from ltl2pddl.errors import InputError, Ltl2pddlError
+from ltl2pddl.errors import ArgumentTypeError, InputError, Ltl2pddlError
 
 
 class FileFormatError(InputError):
@@ -37,8 +37,14 @@ class NoSuchFile(UnreadableFile, FileNotFoundError):
 
 def read_text(path: str | os.PathLike[str]) -> str:
     """The UTF-8 text of a user's input file, or an error that names the file."""
+    if not isinstance(path, str | os.PathLike):
+        raise ArgumentTypeError(f"expected a file path (a str or os.PathLike), got "
+                                f"{type(path).__name__}")
     source = Path(path)
     try:
+        if source.exists() and not source.is_dir() and not source.is_file():
+            # a FIFO or a device would block the read, or never end
+            raise UnreadableFile(f"{source} is not a regular file (a pipe, socket or device)")
         return source.read_text(encoding="utf-8")
     except FileNotFoundError:
         raise NoSuchFile(f"{source}: no such file") from None
@@ -106,8 +112,8 @@ def read_json(
     written before a format change keep loading; the document keeps its
     ``schema_version`` for the caller to tell them apart.
     """
+    text = read_text(path)
     source = Path(path)
-    text = read_text(source)
     try:
         document = json.loads(text)
     except json.JSONDecodeError as exc:
@@ -125,6 +131,9 @@ def read_json(
         found = document.get("format") if isinstance(document, dict) else type(document).__name__
         raise FileFormatError(f"{source} is not a {fmt} file (format tag: {found!r})")
     found_version = document.get("schema_version")
+    if isinstance(found_version, bool) or not isinstance(found_version, int):
+        raise FileFormatError(f"{source}: schema_version must be an integer, got "
+                              f"{json.dumps(found_version)}")
     if found_version != version and found_version not in older:
         raise FileFormatError(
             f"{source} has schema version {found_version!r}, but this ltl2pddl reads version "

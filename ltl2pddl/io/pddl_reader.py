@@ -40,8 +40,8 @@ from ltl2pddl.core.symbols import (
     State,
     Universe,
 )
-from ltl2pddl.errors import InputError
-from ltl2pddl.io.files import read_text
+from ltl2pddl.errors import ArgumentTypeError, InputError
+from ltl2pddl.io.files import FileFormatError, read_text
 
 __all__ = [
     "UnsupportedPDDLFeature",
@@ -133,11 +133,46 @@ def read_pddl_problem(
     Use this rather than ``PDDLReader().parse_problem`` for IPC files: logistics00
     does not load otherwise (see ``_dedupe_predicate_variables``).
     """
-    domain_text = read_text(domain_path)
+    for what, path in (("domain", domain_path), ("problem", problem_path)):
+        if not isinstance(path, str | os.PathLike):
+            raise ArgumentTypeError(f"read_pddl_problem: the {what} path must be a str or "
+                                    f"a path, got {type(path).__name__}")
+    domain_text = _dedupe_predicate_variables(read_text(domain_path))
     problem_text = read_text(problem_path)
-    return PDDLReader().parse_problem_string(
-        _dedupe_predicate_variables(domain_text), problem_text
-    )
+    _check_domain_names(domain_text, problem_text, domain_path, problem_path)
+    try:
+        return PDDLReader().parse_problem_string(domain_text, problem_text)
+    except RecursionError:
+        raise FileFormatError(f"{domain_path} or {problem_path} nests deeper than UP's PDDL "
+                              f"reader allows") from None
+    except Exception as exc:  # noqa: BLE001 - pyparsing's, UP's and Python's errors alike
+        culprit = problem_path
+        try:
+            PDDLReader().parse_problem_string(domain_text)
+        except Exception:  # noqa: BLE001 - the domain alone fails: it is the culprit
+            culprit = domain_path
+        reason = " ".join(str(exc).split()) or type(exc).__name__
+        raise FileFormatError(f"{culprit}: not PDDL that unified-planning can read ({reason})"
+                              ) from None
+
+
+_DOMAIN_NAME = re.compile(r"\(\s*domain\s+([^\s()]+)", re.IGNORECASE)
+_PROBLEM_DOMAIN = re.compile(r"\(\s*:domain\s+([^\s()]+)", re.IGNORECASE)
+
+
+def _check_domain_names(domain_text: str, problem_text: str, domain_path: Any,
+                        problem_path: Any) -> None:
+    """A problem written for another domain is refused: UP's reader would pair them anyway."""
+    declared = _DOMAIN_NAME.search(_without_comments(domain_text))
+    wanted = _PROBLEM_DOMAIN.search(_without_comments(problem_text))
+    if declared and wanted and declared.group(1).lower() != wanted.group(1).lower():
+        raise FileFormatError(
+            f"{problem_path} is a problem of domain {wanted.group(1)!r}, but {domain_path} "
+            f"defines domain {declared.group(1)!r}")
+
+
+def _without_comments(text: str) -> str:
+    return re.sub(r";[^\n]*", "", text)
 
 
 # ------------------------------------------------------------------------ checks

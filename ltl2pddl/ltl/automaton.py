@@ -35,7 +35,8 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from ltl2pddl.core.symbols import Atom, Universe
-from ltl2pddl.errors import EngineError, InputError
+from ltl2pddl.errors import EngineError, InputError, expect_type
+from ltl2pddl.io.atoms import AtomError, check_atom
 from ltl2pddl.ltl.formula import (
     Formula,
     NotCoSafeError,
@@ -43,8 +44,10 @@ from ltl2pddl.ltl.formula import (
     _spot,
     check_cosafe,
     check_semantics,
+    check_tree,
     parse_formula,
 )
+from ltl2pddl.ltl.spot_translate import translate
 
 Conjunction = tuple[tuple[Atom, bool], ...]
 Guard = tuple[Conjunction, ...]
@@ -213,20 +216,32 @@ def ltl_to_automaton(
 ) -> Automaton:
     """The minimal deterministic complete automaton of ``formula`` under ``semantics``.
 
-    Under ``"cosafe"`` a formula that is not co-safe raises :class:`NotCoSafeError`.
+    Under ``"cosafe"`` a formula that is not co-safe raises :class:`NotCoSafeError`; one
+    whose automaton is too large to plan with raises ``spot_translate.AutomatonTooLarge``.
+    With a ``universe`` the formula's atoms are checked against it, whether it comes as
+    text or as a :class:`Formula` built in code (which is also checked for the depth the
+    parser would have refused, see ``check_tree``).
     """
-    semantics = check_semantics(semantics)
+    expect_type(formula, (Formula, str), "ltl_to_automaton: formula", "a Formula or a str")
+    semantics = check_semantics(semantics, "ltl_to_automaton: semantics")
+    expect_type(universe, (Universe, type(None)), "ltl_to_automaton: universe",
+                "a Universe or None")
     if isinstance(formula, str):
         formula = parse_formula(formula, universe, semantics=None)
+    else:
+        check_tree(formula, "ltl_to_automaton: formula")
+        if universe is not None:
+            for atom in sorted(formula.atoms()):
+                try:
+                    check_atom(atom, universe)
+                except AtomError as error:
+                    raise type(error)(f"ltl_to_automaton: formula: {atom}: {error}") from None
     if semantics == "cosafe":
         check_cosafe(formula)
     spot = _spot()
     names = formula.propositions()
     text = formula.to_spot_string()
-    if semantics == "cosafe":
-        aut = spot.translate(text, "BA", "deterministic", "complete", "sbacc")
-    else:
-        aut = spot.to_finite(spot.translate(spot.from_ltlf(text), "BA", "deterministic", "sbacc"))
+    aut = translate(text, semantics)
     if not spot.is_deterministic(aut):
         raise EngineError(f"Spot gave a nondeterministic automaton for {text!r}")
     if not (aut.acc().is_buchi() and aut.prop_state_acc().is_true()):

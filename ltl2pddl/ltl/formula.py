@@ -31,15 +31,17 @@ from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
 from ltl2pddl.core.symbols import Atom, Universe
-from ltl2pddl.errors import InputError, UnknownName
+from ltl2pddl.errors import ArgumentTypeError, InputError, UnknownName, expect_type
 from ltl2pddl.io.atoms import AtomError, nearest, parse_atom
 
 Semantics = Literal["cosafe", "ltlf"]
 SEMANTICS: tuple[Semantics, ...] = ("cosafe", "ltlf")
 
 
-def check_semantics(semantics: str) -> Semantics:
-    """The semantics name, validated, so a typo fails here and not deep inside a translation."""
+def check_semantics(semantics: str, where: str = "semantics") -> Semantics:
+    """The semantics name, validated, so a typo fails here and not deep inside a translation
+    (and a value that is no str at all, here and not in the typo suggestions' difflib)."""
+    expect_type(semantics, str, where, f"a str, one of: {', '.join(SEMANTICS)}")
     if semantics == "cosafe":
         return "cosafe"
     if semantics == "ltlf":
@@ -300,7 +302,11 @@ class StrongRelease(_Binary):
 
 
 def prop(predicate: str, *args: str) -> Prop:
-    """Shorthand for tests and samplers: ``prop("Visited", "r4")``."""
+    """Shorthand for tests and samplers: ``prop("Visited", "r4")``. The names are checked
+    here: an atom of other values would only fail when the formula is printed."""
+    expect_type(predicate, str, "prop: predicate")
+    for i, arg in enumerate(args):
+        expect_type(arg, str, f"prop: args[{i}]")
     return Prop(Atom(predicate, tuple(args)))
 
 
@@ -504,6 +510,55 @@ def _glued_operator(predicate: str, universe: Universe) -> str:
 MAX_FORMULA_DEPTH = 100
 
 
+def check_tree(formula: Formula, where: str = "formula") -> None:
+    """Refuse a syntax tree built in code that the parser would not have built: one deeper
+    than :data:`MAX_FORMULA_DEPTH` (every stage after the parser walks the tree recursively,
+    so it would end in a RecursionError), or one holding something other than formula nodes
+    and atoms of names (which would fail only when printed or translated).
+
+    Iterative, and linear in the number of distinct nodes: a shared subtree is walked once.
+    The depth counts nodes from the root to the deepest leaf, as the parser counts it.
+    """
+    depth: dict[int, int] = {}
+    stack: list[tuple[Formula, bool]] = [(formula, False)]
+    while stack:
+        node, expanded = stack.pop()
+        if expanded:
+            below = max((depth[id(c)] for c in node.children), default=0)
+            depth[id(node)] = 1 + below
+            if depth[id(node)] > MAX_FORMULA_DEPTH:
+                raise FormulaError(
+                    f"{where} is more than {MAX_FORMULA_DEPTH} operators deep, past the "
+                    f"limit (MAX_FORMULA_DEPTH = {MAX_FORMULA_DEPTH}); build it flatter"
+                )
+            continue
+        if id(node) in depth:
+            continue
+        _check_node(node, where)
+        stack.append((node, True))
+        stack.extend((c, False) for c in node.children if id(c) not in depth)
+
+
+def _check_node(node: Formula, where: str) -> None:
+    """One node of a tree built in code: a known node class over formulas, or an atom."""
+    expect_type(node, (Constant, Prop, _Unary, _NAry, _Binary), f"{where}: every node",
+                "a formula node (Prop, Not, And, Until, ...)")
+    if isinstance(node, Prop):
+        atom = node.atom
+        expect_type(atom, Atom, f"{where}: Prop.atom")
+        if not isinstance(atom.predicate, str) or not isinstance(atom.args, tuple) or not all(
+            isinstance(a, str) for a in atom.args
+        ):
+            raise ArgumentTypeError(f"{where}: atom {atom!r} must have a str predicate and a "
+                                    "tuple of str arguments")
+    elif isinstance(node, _NAry):
+        expect_type(node.operands, tuple, f"{where}: {type(node).__name__}.operands",
+                    "a tuple of formulas")
+    for child in node.children:
+        expect_type(child, Formula, f"{where}: an operand of {type(node).__name__}",
+                    "a Formula")
+
+
 class _Parser:
     """Precedence climbing over Spot's levels; every rule says what it expected on failure.
 
@@ -657,8 +712,13 @@ def parse_formula(
     mistake surfaces where the user typed it; ``"ltlf"`` accepts any formula; ``None`` only
     checks syntax (and atoms), without importing Spot.
     """
+    expect_type(text, str, "parse_formula: formula")
+    expect_type(universe, (Universe, type(None)), "parse_formula: universe",
+                "a Universe or None")
+    if semantics is not None:
+        semantics = check_semantics(semantics, "parse_formula: semantics")
     formula = _Parser(text, universe).parse()
-    if semantics is not None and check_semantics(semantics) == "cosafe":
+    if semantics == "cosafe":
         check_cosafe(formula)
     return formula
 

@@ -13,7 +13,8 @@ import math
 from typing import Protocol
 
 import numpy as np
-import pybullet as p
+
+from skills.blocks.bullet import p
 
 EE_LINK = 11
 """The hand's grasp frame (``panda_grasptarget``, between the fingertips)."""

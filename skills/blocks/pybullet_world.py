@@ -23,8 +23,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pybullet as p
-import pybullet_data
 
 from ltl2pddl.core.symbols import Atom, GroundAction, Object, State, Universe
 from ltl2pddl.core.world import ExecutionResult, WorldBase
@@ -39,6 +37,7 @@ from skills.blocks.arm import (
     ee_position,
     load_panda,
 )
+from skills.blocks.bullet import p, pybullet_data
 from skills.blocks.controllers import Controller, make_controller
 from skills.blocks.symbolic_world import block_names, blocks_signature, blocks_successor
 

@@ -27,8 +27,6 @@ from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
-import pybullet as p
-import pybullet_data
 from gymnasium import spaces
 
 from ltl2pddl.data.collect import held_out_seed
@@ -44,6 +42,7 @@ from skills.blocks.arm import (
     ee_position,
     load_panda,
 )
+from skills.blocks.bullet import p, pybullet_data
 
 if TYPE_CHECKING:
     from stable_baselines3 import SAC

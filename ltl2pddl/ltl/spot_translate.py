@@ -1,0 +1,104 @@
+"""Spot's translation of a formula into a deterministic automaton, under limits.
+
+Determinisation can explode: ``F p1 & ... & F pn`` needs ``2^n`` states, Spot takes 9 s
+for n = 12 and hours for n = 20, and it cannot be interrupted from Python (it is C++
+code). So the translation runs in a forked child that the caller kills when its time is
+up, and an automaton with more states than planning can use is refused. The child
+sends the automaton back as HOA text, which Spot reads exactly.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import select
+import signal
+import time
+from typing import Any
+
+from ltl2pddl.errors import EngineError, InputError
+from ltl2pddl.ltl.formula import Semantics, _spot
+
+MAX_AUTOMATON_STATES = 2000
+"""More states than this and the product's automaton fluents and sync actions (one per
+edge) dwarf any domain; our own minimisation would also take minutes."""
+
+TRANSLATE_SECONDS = 60.0
+"""How long Spot may take for one formula."""
+
+
+class AutomatonTooLarge(InputError):
+    """The instruction's automaton is too large to build or to plan with."""
+
+
+def translate(text: str, semantics: Semantics, *, max_states: int = MAX_AUTOMATON_STATES,
+              seconds: float = TRANSLATE_SECONDS) -> Any:
+    """Spot's deterministic Büchi automaton (state-based acceptance) of ``text``."""
+    if not hasattr(os, "fork"):  # no fork (Windows): translate here, without a time limit
+        return _checked(_translate(text, semantics), text, max_states)
+    reader, writer = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: translate, answer, and leave without Python's clean-up
+        status = 1
+        try:
+            os.close(reader)
+            aut = _translate(text, semantics)
+            answer = (f"states {aut.num_states()}\n" if aut.num_states() > max_states
+                      else aut.to_str("hoa"))
+            with os.fdopen(writer, "wb") as out:
+                out.write(answer.encode())
+            status = 0
+        finally:
+            os._exit(status)
+    os.close(writer)
+    try:
+        answer = _read_until(reader, time.monotonic() + seconds)
+    finally:
+        os.close(reader)
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(pid, signal.SIGKILL)
+        with contextlib.suppress(ChildProcessError):
+            os.waitpid(pid, 0)
+    if answer is None:
+        raise AutomatonTooLarge(
+            f"Spot did not finish translating {text!r} within {seconds:g} s: its deterministic "
+            f"automaton is too large to plan with (a conjunction of n eventualities needs 2^n "
+            f"states); split the instruction into smaller ones")
+    if answer.startswith("states "):
+        raise AutomatonTooLarge(
+            f"the automaton of {text!r} has {answer.split()[1]} states, more than "
+            f"{max_states}; split the instruction into smaller ones")
+    if not answer.startswith("HOA:"):
+        raise EngineError(f"Spot failed to translate {text!r}")
+    return _spot().automaton(answer)
+
+
+def _translate(text: str, semantics: Semantics) -> Any:
+    spot = _spot()
+    if semantics == "cosafe":
+        return spot.translate(text, "BA", "deterministic", "complete", "sbacc")
+    return spot.to_finite(spot.translate(spot.from_ltlf(text), "BA", "deterministic", "sbacc"))
+
+
+def _checked(aut: Any, text: str, max_states: int) -> Any:
+    if aut.num_states() > max_states:
+        raise AutomatonTooLarge(
+            f"the automaton of {text!r} has {aut.num_states()} states, more than {max_states}; "
+            f"split the instruction into smaller ones")
+    return aut
+
+
+def _read_until(fd: int, deadline: float) -> str | None:
+    """All the child writes before it closes the pipe; None if that is not by ``deadline``."""
+    chunks: list[bytes] = []
+    while True:
+        left = deadline - time.monotonic()
+        if left <= 0:
+            return None
+        ready, _, _ = select.select([fd], [], [], left)
+        if not ready:
+            return None
+        chunk = os.read(fd, 1 << 16)
+        if not chunk:
+            return b"".join(chunks).decode()
+        chunks.append(chunk)
