@@ -101,6 +101,9 @@ def interrupt_solve(model_file: Path, planner: str, signum: signal.Signals
     try:
         worker = wait_for_worker(proc.pid)
         folder = Path(os.readlink(f"/proc/{worker}/cwd"))
+        environment = Path(f"/proc/{worker}/environ").read_bytes().split(b"\0")
+        assert f"TMPDIR={folder}".encode() in environment, "the engine's own temporary " \
+            "files (UP's) must go under the folder that is removed, or a kill leaves them"
         time.sleep(1.0)
         assert proc.poll() is None and in_group(worker), "planned before the signal: " \
             "find a longer task"

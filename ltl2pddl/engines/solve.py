@@ -294,6 +294,10 @@ def _run_in(
     extra_env: dict[str, str],
 ) -> Any:
     env = dict(os.environ, **extra_env)
+    # The engine's own temporary files (UP's PDDL planners write the problem into a
+    # TemporaryDirectory, which a killed worker cannot remove) go under our folder too,
+    # so removing it leaves nothing behind.
+    env.update(TMPDIR=workdir, TEMP=workdir, TMP=workdir)
     package_root = str(Path(__file__).resolve().parent.parent)
     env["PYTHONPATH"] = os.pathsep.join(p for p in (package_root, env.get("PYTHONPATH")) if p)
     # The deadline is wall-clock time, which the worker shares; the kill is on this
