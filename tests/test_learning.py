@@ -100,7 +100,7 @@ def test_hyper_parameters_come_from_one_config_and_single_ones_can_be_overridden
     assert recorded["conjunctions"] == LNNConfig().conjunctions  # the rest: the defaults
     with pytest.raises(ValueError, match="unknown logic-network hyper-parameter.*epoch.*known"):
         learn_model(data, epoch=60, progress=False)
-    with pytest.raises(ValueError, match="epochs must be at least 1"):
+    with pytest.raises(ValueError, match="epochs must be an int >= 1, got 0"):
         learn_model(data, epochs=0, progress=False)
     with pytest.raises(ValueError, match="intersect learner takes no hyper-parameters"):
         learn_model(data, method="intersect", epochs=60, progress=False)

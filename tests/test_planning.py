@@ -57,7 +57,7 @@ def test_worker_is_killed_at_the_process_level_limit(
     here the limit (timeout plus the start-up grace) is shorter than the worker's
     start-up, so it must be killed, and ``solve`` says it ran out of time."""
     monkeypatch.setattr(planning, "WORKER_GRACE_SECONDS", 0.05)
-    result = planning.solve(pddl_files.read("blocks"), "pyperplan", timeout=0.0)
+    result = planning.solve(pddl_files.read("blocks"), "pyperplan", timeout=0.001)
     assert result.status == PlanStatus.TIMEOUT and result.plan is None
-    assert result.message == "no plan within 0 s"
+    assert result.message == "no plan within 0.001 s"
     assert "killed" in result.log

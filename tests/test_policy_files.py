@@ -267,7 +267,7 @@ def test_missing_weights(saved: Path) -> None:
 def test_weights_that_are_no_state_dict_or_hold_objects_are_refused(saved: Path,
                                                                    tmp_path: Path) -> None:
     _replace_weights(saved, lambda w: w.write_bytes(b"not torch"))
-    with pytest.raises(FileFormatError, match=r"p\.pt: not a torch state dict"):
+    with pytest.raises(FileFormatError, match=r"p\.pt: not a plain torch state dict"):
         load_reach_policy(saved)
     marker = tmp_path / "pwned"
 
@@ -276,7 +276,7 @@ def test_weights_that_are_no_state_dict_or_hold_objects_are_refused(saved: Path,
             return (open, (str(marker), "w"))
 
     _replace_weights(saved, lambda w: torch.save({"actor.mu.bias": Payload()}, w))
-    with pytest.raises(FileFormatError, match="not a torch state dict"):
+    with pytest.raises(FileFormatError, match="not a plain torch state dict"):
         load_reach_policy(saved)
     assert not marker.exists()
 

@@ -270,6 +270,20 @@ def _run_worker(
         _LIVE_DIRS.discard(workdir)
 
 
+def _kill_engine_groups(workdir: str) -> None:
+    """Kill the process groups of the planners the worker started: UP gives each a session
+    of its own, out of reach of the worker's group (see ``worker._record_engine_processes``)."""
+    from ltl2pddl.engines.worker import ENGINE_PROCESSES
+
+    try:
+        pids = Path(workdir, ENGINE_PROCESSES).read_text(encoding="utf-8").split()
+    except OSError:
+        return
+    for pid in pids:
+        with contextlib.suppress(ProcessLookupError, PermissionError, ValueError):
+            os.killpg(int(pid), signal.SIGKILL)
+
+
 def _address_space_limit(memory_mb: int | None) -> Callable[[], None] | None:
     """The worker's address-space limit, set in the child before it runs Python (None: no
     limit, and no ``preexec_fn``, which is unsafe in a process with threads). The signals
@@ -329,6 +343,7 @@ def _run_in(
     finally:
         with contextlib.suppress(ProcessLookupError):
             os.killpg(proc.pid, signal.SIGKILL)  # children the engine left behind
+        _kill_engine_groups(workdir)
         _LIVE_GROUPS.discard(proc.pid)
         if proc.returncode is None:  # interrupted: reap it, SIGKILL is not refused
             proc.wait()

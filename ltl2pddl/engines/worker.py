@@ -20,6 +20,7 @@ import sys
 import time
 import warnings
 from collections.abc import Sequence
+from pathlib import Path
 from typing import Any
 
 from ltl2pddl.engines.status import PlanStatus
@@ -133,10 +134,34 @@ def peak_memory_mb() -> float:
     return round(max(own, children) / 1024.0, 1)  # Linux reports kilobytes
 
 
+ENGINE_PROCESSES = "engine-processes"
+"""File in the worker's folder listing the pid of every process the engine starts."""
+
+
+def _record_engine_processes() -> None:
+    """Note every process this worker starts in ``ENGINE_PROCESSES``.
+
+    UP starts planners in sessions of their own (``start_new_session=True``), so killing
+    this worker's process group does not reach them; the parent reads the list and kills
+    each of those groups too (``solve._kill_engine_groups``)."""
+    import subprocess
+
+    listing = Path.cwd() / ENGINE_PROCESSES
+    original = subprocess.Popen.__init__
+
+    def init(self: subprocess.Popen[Any], *args: Any, **kwargs: Any) -> None:
+        original(self, *args, **kwargs)
+        with listing.open("a", encoding="utf-8") as out:
+            out.write(f"{self.pid}\n")
+
+    subprocess.Popen.__init__ = init  # type: ignore[method-assign]
+
+
 def main() -> int:
     # The parent blocks SIGINT and SIGTERM while it starts this process, and a blocked
     # mask survives exec; engines this process starts should get them as usual.
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
+    _record_engine_processes()
     request = json.load(sys.stdin)
     try:
         reply = run(request)

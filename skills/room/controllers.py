@@ -1,5 +1,9 @@
 """Skills: one hand-written controller per direction, executing ``FromTo(X, Y)``.
 
+These shortest-path controllers are the ``bfs`` reference: the learned controller
+(``skills.room.learned``) is called the same way, refuses the same requests, and is
+measured against their step counts (``skills.room.evaluation``).
+
 A controller drives the low-level env with ordinary ``step`` calls, so its cost is
 honest (cells walked) and the env's own rules decide what happens at doors. Before
 leaving room X it walks over every key lying in X: that is what makes the paper's
