@@ -35,6 +35,7 @@ from skills.common.policy_files import (
     activation_name,
     box_json,
     check_target,
+    fill_policy,
     load_tensors,
     read_common,
     save_files,
@@ -122,11 +123,7 @@ def load_policy(path: Path | str) -> tuple[SAC, dict[str, Any]]:
     description = read_description(path)
     model = build(description)
     tensors = load_tensors(description, path, _weights(model))
-    state = dict(tensors)
-    state.update({f"critic_target.{k[len('critic.'):]}": v for k, v in tensors.items()
-                  if k.startswith("critic.")})
-    model.policy.load_state_dict(state)
-    model.policy.set_training_mode(False)
+    fill_policy(model, tensors, "critic", "critic_target")
     return model, description["skill"]
 
 

@@ -344,3 +344,15 @@ def load_tensors(description: dict[str, Any], path: Path | str,
         raise FileFormatError(f"{weights}: tensor {extra[0]}: not part of the network "
                               f"{path} describes")
     return dict(tensors)
+
+
+def fill_policy(model: Any, tensors: Mapping[str, Any], online: str, target: str) -> None:
+    """Load ``tensors`` into ``model.policy`` for acting: the files keep only the online
+    network (``online``, e.g. ``critic`` or ``q_net``), so its target copy (``target``)
+    gets the same weights."""
+    prefix = f"{online}."
+    state = dict(tensors)
+    state.update({f"{target}.{k[len(prefix):]}": v for k, v in tensors.items()
+                  if k.startswith(prefix)})
+    model.policy.load_state_dict(state)
+    model.policy.set_training_mode(False)

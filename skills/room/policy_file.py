@@ -22,6 +22,7 @@ from skills.common.policy_files import (
     SpacesOnly,
     activation_name,
     check_target,
+    fill_policy,
     load_tensors,
     read_common,
     save_files,
@@ -115,9 +116,5 @@ def load_room_policy(path: Path | str | None = None) -> DQN:
     description = read_room_description(source)
     model = build(description)
     tensors = load_tensors(description, source, _weights(model))
-    state = dict(tensors)
-    state.update({f"q_net_target.{k[len('q_net.'):]}": v for k, v in tensors.items()
-                  if k.startswith("q_net.")})
-    model.policy.load_state_dict(state)
-    model.policy.set_training_mode(False)
+    fill_policy(model, tensors, "q_net", "q_net_target")
     return model
