@@ -7,11 +7,13 @@
 3. The rules become a PDDL domain; the task "visit a room behind a lock" becomes a
    problem; Fast Downward (through unified-planning) solves it, and the plan is
    validated by UP's PlanValidator.
-4. The plan runs in the Room environment with the low-level controllers; the route is
-   drawn in the terminal and saved as a PNG.
+4. The plan runs in the Room environment with the learned low-level controller (a DQN
+   policy that sees the current room only); the route is drawn in the terminal and
+   saved as a PNG.
 5. The same rules follow an LTL instruction on the paper's counter-example layout:
-   the automaton is compiled into the domain and SymK finds the shortest plan, which
-   fetches a key the instruction never mentions.
+   the automaton is compiled into the domain, the controller's Q-values price each
+   FromTo in expected steps, and SymK finds the cheapest plan, which fetches a key the
+   instruction never mentions; the learned controller walks it.
 """
 
 from __future__ import annotations
@@ -34,7 +36,8 @@ from ltl2pddl.execution.replay import execute
 from ltl2pddl.io.pddl_writer import model_to_up_problem, write_pddl
 from ltl2pddl.io.plans import plan_to_ground_actions
 from ltl2pddl.ltl import ltl_to_automaton, parse_formula
-from skills.room import RoomLayout, RoomWorld, render_ascii, render_png
+from skills.room import LearnedRoomController, RoomLayout, RoomWorld, render_ascii, render_png
+from skills.room.costs import SCALE, learned_costs
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -114,7 +117,7 @@ def _plan_past_a_lock(world: RoomWorld, model: LearnedModel, seed: int, out: Pat
 def _walk(world: RoomWorld, model: LearnedModel, route: _Route, seed: int, out: Path) -> bool:
     """Part 4: the plan executed by the room controllers and drawn; whether the goal was
     reached."""
-    print("\n== 4. executing the plan with the room controllers")
+    print("\n== 4. executing the plan with the learned room controller (DQN, 32x32 MLP)")
     walked = _execute_checked(world, model, route, seed)
     if walked is None:
         return False
@@ -152,7 +155,9 @@ def _execute_checked(world: RoomWorld, model: LearnedModel, route: _Route, seed:
     return state, steps
 
 
-COUNTER_FORMULA = "F(Visited(r3) & F(Visited(r2) & F(Visited(r1) & F Visited(r4))))"
+COUNTER_FORMULA = "F(At(r3) & F(At(r2) & F(At(r1) & F At(r4))))"
+"""Visit r3, r2, r1, then r4, in that order (``At``, unlike ``Visited``, can become false,
+so the formula orders the visits)."""
 
 
 def ltl_instruction(model: LearnedModel, out: Path) -> int:
@@ -161,16 +166,23 @@ def ltl_instruction(model: LearnedModel, out: Path) -> int:
     world = RoomWorld(RoomLayout.named("counterexample"))
     init = world.reset(seed=0)
     automaton = ltl_to_automaton(parse_formula(COUNTER_FORMULA, world.universe))
-    product = compile_product(model, world.universe, init, automaton, name="counterexample")
+    controller = world.controller
+    assert isinstance(controller, LearnedRoomController)
+    costs = learned_costs(world, controller)
+    product = compile_product(model, world.universe, init, automaton, name="counterexample",
+                              costs=costs)
     task = plan_task(model, product, "symk-opt", timeout=60)
     if not task.solved:
         print(f"   no plan: {task.failure}")
         return 1
     plan = task.actions
     print(f"   {COUNTER_FORMULA}\n   r4 lies behind a red lock; the red key is in r8")
-    print(f"   symk-opt plan ({len(plan)} operators): {', '.join(map(str, plan))}")
+    expected = sum(costs(a) for a in plan) / SCALE
+    print(f"   symk-opt plan ({len(plan)} operators, {expected:.0f} steps by the controller's "
+          f"Q-values): {', '.join(map(str, plan))}")
     run = execute(world, automaton, plan, seed=0)
     verdict = "satisfied" if run.accepted else f"NOT satisfied ({run.failure})"
+    print(f"   walked by the learned controller in {len(world.route) - 1} steps")
     png = render_png(world, out / "counterexample.png", route=world.route,
                      title="Visit r3, r2, r1, then r4")
     print(f"   executed: formula {verdict} on the world's labels; route in {png}")

@@ -68,12 +68,27 @@ def _world_factory(spec: DomainSpec, args: argparse.Namespace, disturbance: floa
                    ) -> Callable[[], SymbolicWorld]:
     """A picklable world factory (parallel collection builds one world per process).
     ``disturbance`` is for execution only: data are never collected with it."""
+    skills: dict[str, Any] = {}
+    if spec.controllers:
+        skills.update(controller=_controller_choice(spec, args),
+                      policy=getattr(args, "policy", None))
     if spec.simulated:
-        return functools.partial(spec.make_world, args.layout, controller=args.controller,
-                                 policy=args.policy, disturbance=disturbance)
-    if disturbance:
+        skills["disturbance"] = disturbance
+    elif disturbance:
         raise InputError(f"--disturb applies to simulated worlds; {spec.name} has none")
-    return functools.partial(spec.make_world, args.layout)
+    return functools.partial(spec.make_world, args.layout, **skills)
+
+
+def _controller_choice(spec: DomainSpec, args: argparse.Namespace) -> str:
+    """``--controller``, or the domain's default (its learned skills), if the domain has
+    it; a name of another domain's controllers is refused rather than ignored."""
+    choice: str | None = getattr(args, "controller", None)
+    if choice is None:
+        return spec.controllers[0]
+    if choice not in spec.controllers:
+        raise InputError(f"--controller {choice}: {spec.name}'s operators are executed by "
+                         f"{' or '.join(spec.controllers)}")
+    return choice
 
 
 def _collect(spec: DomainSpec, args: argparse.Namespace,
@@ -83,8 +98,9 @@ def _collect(spec: DomainSpec, args: argparse.Namespace,
 
     trajectories = args.trajectories or spec.default_trajectories
     workers = args.workers or (min(2, os.cpu_count() or 1) if spec.simulated else 1)
+    skills = (f", {_controller_choice(spec, args)} controller" if spec.controllers else "")
     print(f"collecting {trajectories} random trajectories of at most {args.max_steps} operators "
-          f"in {spec.name} (seed {args.seed}"
+          f"in {spec.name} (seed {args.seed}{skills}"
           + (f", {workers} worker processes)" if workers > 1 else ")"))
     if spec.simulated or workers > 1:
         return collect_parallel(
@@ -180,8 +196,12 @@ def _solve(args: argparse.Namespace) -> int:
     model = LearnedModel.load(arguments.input_file(args.model, "--model"))
     origin = _world_of(model, args.model)
     domain_name = args.domain or origin.get("domain") or "room"
-    with contextlib.closing(domain(domain_name).make_world(args.layout or origin.get("layout"))
-                            ) as world:
+    spec = domain(domain_name)
+    if args.controller is not None and not spec.controllers:
+        raise InputError(f"--controller: {spec.name}'s operators act on the symbols; no "
+                         "controller executes them")
+    args.layout = args.layout or origin.get("layout")
+    with contextlib.closing(_world_factory(spec, args)()) as world:
         _check_vocabulary(model, world, args.model, domain_name)
         init = world.reset(seed=args.seed)
         formula, automaton = _instruction(args, world)
@@ -245,6 +265,10 @@ def _execute_plan(world: SymbolicWorld, automaton: Automaton,
 
 RUN_DEFAULT_MODEL = "out/{domain}/model.json"
 
+CRITIC_NAMES = {"blocks-pybullet": "the reaching policy's critic",
+                "room": "the Room controller's Q-values (expected steps)"}
+"""What prices operators under ``--costs critic``, as ``run`` reports it."""
+
 
 def _run(args: argparse.Namespace) -> int:
     """Follow an instruction in the domain's (simulated) world, end to end: load or learn
@@ -274,8 +298,8 @@ def _run(args: argparse.Namespace) -> int:
         if recorder is not None:
             recorder.caption = f"{formula}"
         costs = _edge_costs(spec, args, world)
-        print("edge costs: " + ("the reaching policy's critic, recomputed at every (re)plan"
-                                if costs is not None else "unit (plan length)"))
+        print("edge costs: " + (f"{CRITIC_NAMES.get(spec.name, 'the skills')}, recomputed at "
+                                "every (re)plan" if costs is not None else "unit (plan length)"))
         result = follow(world, model, automaton, args.planner, seed=args.seed,
                         timeout=args.timeout, max_replans=args.max_replans,
                         observer=_run_observer(args.planner, automaton, recorder), costs=costs)
@@ -421,11 +445,28 @@ def _world_of(model: LearnedModel, path: str) -> dict[str, str]:
     return {k: v for k, v in world.items() if k in ("domain", "layout") and v is not None}
 
 
+TRAIN_DEFAULTS = {"blocks": ("out/skills/reach_sac.json", 40_000, 20),
+                  "room": ("out/skills/room_dqn.json", 600_000, 1000)}
+"""Per ``train-skill --domain``: where the policy goes, training steps, evaluation trials."""
+ROOM_TRAIN_MIN_STEPS = 10_000
+"""DQN starts learning after 5000 steps (``skills.room.training``)."""
+
+
 def _train_skill(args: argparse.Namespace) -> int:
-    """Retrain the reaching policy and report how well it, and the skills built on it, do."""
-    out = arguments.output_file(args.out, "--out")
-    if out.exists() and not args.force:  # before minutes of training, not after
-        raise RefusingToOverwrite(f"{out} already exists; pass --force to replace it")
+    """Retrain the domain's skill policy and report how well it, and the skills built on
+    it, do."""
+    default_out, default_steps, default_trials = TRAIN_DEFAULTS[args.domain]
+    out = arguments.output_file(args.out or default_out, "--out")
+    args.steps = args.steps or default_steps
+    args.skill_trials = default_trials if args.skill_trials is None else args.skill_trials
+    if args.domain == "room" and args.steps < ROOM_TRAIN_MIN_STEPS:
+        raise InputError(f"--steps {args.steps}: the Room DQN needs at least "
+                         f"{ROOM_TRAIN_MIN_STEPS} (it starts learning after 5000)")
+    from skills.common.policy_files import check_target
+
+    check_target(out, args.force)  # before minutes of training, not after
+    if args.domain == "room":
+        return _train_room_skill(args, out)
     from skills.blocks.reach import THRESHOLD, train_reach_policy  # PyBullet: after the checks
 
     print(f"training SAC + HER to reach within {1000 * THRESHOLD:.0f} mm, {args.steps} steps "
@@ -445,6 +486,43 @@ def _train_skill(args: argparse.Namespace) -> int:
             print(f"  {op:<11} {r.successes}/{r.trials} from random applicable states")
         world.close()
     print(f"use it with: ltl2pddl run --policy {out} ...")
+    return 0
+
+
+def _train_room_skill(args: argparse.Namespace, out: Path) -> int:
+    """Train the Room controller's DQN, measure it on real layouts, then save it: exit 1
+    (saved all the same, to be looked at) if it misses the acceptance figures."""
+    import time
+
+    from skills.room.evaluation import evaluate_controller
+    from skills.room.learned import LearnedRoomController
+    from skills.room.policy_file import save_room_policy
+    from skills.room.training import NET_ARCH, train_room_controller
+
+    print(f"training DQN ({'x'.join(map(str, NET_ARCH))} MLP) to leave a room towards a "
+          f"neighbour, {args.steps} steps (seed {args.seed})")
+    start = time.perf_counter()
+    model = train_room_controller(args.steps, seed=args.seed, progress=not args.quiet)
+    seconds = time.perf_counter() - start
+    print(f"trained in {seconds:.0f} s")
+    figures: dict[str, float | int | str] = {"steps": args.steps, "seed": args.seed,
+                                             "training_seconds": round(seconds, 1)}
+    report = None
+    if args.skill_trials:
+        report = evaluate_controller(LearnedRoomController(model), args.skill_trials,
+                                     args.skill_trials, seed=args.seed,
+                                     progress=not args.quiet)
+        print(f"on {args.skill_trials} passable and {args.skill_trials} blocked trials in "
+              "random layouts:\n  " + report.summary().replace("\n", "\n  "))
+        figures.update(success_rate=round(report.success_rate, 4),
+                       step_ratio=round(report.step_ratio, 4),
+                       false_successes=report.false_successes)
+    path = save_room_policy(model, out, overwrite=args.force, **figures)
+    print(f"saved to {path}; use it with: ltl2pddl run --domain room --policy {path} ...")
+    if report is not None and not report.acceptable():
+        print("below the acceptance figures (99% success, step ratio 1.1, no false success): "
+              "train longer (--steps) or with another --seed", file=sys.stderr)
+        return 1
     return 0
 
 
@@ -512,10 +590,25 @@ def _bench_learning(args: argparse.Namespace) -> int:
 def _bench_skills(args: argparse.Namespace) -> int:
     from ltl2pddl.app.bench import blocks_skills
 
+    if args.domain == "room":
+        return _bench_room_skills(args)
+    if args.blocked is not None or args.layouts is not None:
+        raise InputError("--blocked and --layouts are for --domain room")
     return blocks_skills.run(_bench_options(
         args, blocks_skills.SkillsOptions(), blocks_skills.QUICK, trials=args.trials,
         blocks=args.blocks,
         policy=args.policy, progress=not args.quiet))
+
+
+def _bench_room_skills(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.bench import room_skills
+
+    if args.blocks is not None:
+        raise InputError("--blocks is for --domain blocks")
+    return room_skills.run(_bench_options(
+        args, room_skills.RoomSkillsOptions(), room_skills.QUICK, trials=args.trials,
+        blocked=args.blocked, layouts=args.layouts, policy=args.policy,
+        progress=not args.quiet))
 
 
 def _bench_blocks_learning(args: argparse.Namespace) -> int:
@@ -734,13 +827,21 @@ def _add_bench_learning(what: Any) -> None:
 
 
 def _add_bench_skills(what: Any) -> None:
-    skills = _bench_command(what, "skills", "blocks skill success in PyBullet, learned policy "
-                            "vs IK: skills.md", _bench_skills)
+    skills = _bench_command(what, "skills", "skill success: blocks in PyBullet, learned "
+                            "policy vs IK (skills.md), or --domain room, the learned FromTo "
+                            "controller vs shortest paths (room_skills.md)", _bench_skills)
+    skills.add_argument("--domain", choices=("blocks", "room"), default="blocks")
     skills.add_argument("--trials", type=COUNT, default=None,
-                        help="per operator and controller (default 100, quick 5)")
+                        help="blocks: per operator and controller (default 100, quick 5); "
+                        "room: passable trials per controller (default 1000, quick 100)")
+    skills.add_argument("--blocked", type=arguments.int_range(0, 100_000), default=None,
+                        help="room: blocked trials per controller (default 1000, quick 100)")
+    skills.add_argument("--layouts", type=arguments.int_range(0, 10_000), default=None,
+                        help="room: random layouts to draw trials from (default 50, quick 5)")
     skills.add_argument("--blocks", type=arguments.int_range(3, 6), default=None,
                         help="cubes, 3..6 (default 4)")
-    skills.add_argument("--policy", default=None, help="reaching policy .json (default: shipped)")
+    skills.add_argument("--policy", default=None,
+                        help="the learned policy's .json (default: shipped)")
     skills.add_argument("--trust-policy", action="store_true", help=TRUST_POLICY_HELP)
     _quiet_argument(skills)
 
@@ -795,14 +896,19 @@ def _exploration_arguments(parser: argparse.ArgumentParser, trajectories: str, m
 def _collection_arguments(parser: argparse.ArgumentParser, workers: str) -> None:
     """The collection's processes and the skills driving a simulated world."""
     parser.add_argument("--workers", type=WORKERS, default=None, help=workers)
-    parser.add_argument("--controller", choices=("learned", "ik"), default="learned",
-                        help="simulated worlds: skills driven by the SAC+HER reaching policy "
-                        "(default) or by the scripted IK fallback")
+    _controller_argument(parser)
     parser.add_argument("--policy", default=None,
-                        help="reaching policy: a .json description with its .pt weights beside "
-                        "it (default: the one shipped in the package; `ltl2pddl train-skill` "
-                        "makes another)")
+                        help="the learned skills' policy: a .json description with its .pt "
+                        "weights beside it (default: the one shipped in the package; "
+                        "`ltl2pddl train-skill [--domain room]` makes another)")
     parser.add_argument("--trust-policy", action="store_true", help=TRUST_POLICY_HELP)
+
+
+def _controller_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--controller", choices=("learned", "bfs", "ik"), default=None,
+                        help="what executes the operators: learned (default; room: the DQN "
+                        "controller, blocks-pybullet: the SAC+HER reaching policy), bfs "
+                        "(room: shortest paths) or ik (blocks-pybullet: scripted IK)")
 
 
 class _OneLineParser(argparse.ArgumentParser):
@@ -879,6 +985,7 @@ def _add_solve_parser(sub: Any) -> None:
     solve.add_argument("--force", action="store_true", help="replace existing outputs")
     solve.add_argument("--execute", action="store_true",
                        help="run the plan in the world and check the formula on its labels")
+    _controller_argument(solve)
     solve.set_defaults(func=_solve)
 
 
@@ -917,18 +1024,23 @@ def _add_run_parser(sub: Any) -> None:
 
 
 def _add_train_skill_parser(sub: Any) -> None:
-    train = sub.add_parser("train-skill", help="retrain the Panda's reaching policy (SAC + HER) "
-                           "that the blocks skills are composed from")
+    train = sub.add_parser("train-skill", help="retrain a skill policy: the Panda's reaching "
+                           "policy (SAC + HER) that the blocks skills are composed from, or "
+                           "with --domain room the DQN controller executing FromTo")
+    train.add_argument("--domain", choices=tuple(TRAIN_DEFAULTS), default="blocks")
     train.add_argument("--steps", type=arguments.int_range(TRAIN_MIN_STEPS, 100_000_000),
-                       default=40_000,
-                       help="environment steps (default 40000: about 98%% of targets at 5 mm)")
+                       default=None,
+                       help="environment steps (blocks: default 40000, about 98%% of targets "
+                       "at 5 mm; room: default 600000)")
     train.add_argument("--seed", type=arguments.seed, default=0)
-    train.add_argument("--out", default="out/skills/reach_sac.json",
+    train.add_argument("--out", default=None,
                        help="where to save the policy's description, its weights going beside "
-                       "it as .pt (default: out/skills/reach_sac.json; the package's own is "
-                       "skills/blocks/data/reach_sac.json)")
-    train.add_argument("--skill-trials", type=arguments.int_range(0, 100_000), default=20,
-                       help="then run each skill this many times with it (0: skip)")
+                       "it as .pt (default: out/skills/reach_sac.json or room_dqn.json; the "
+                       "package's own are in skills/blocks/data and skills/room/data)")
+    train.add_argument("--skill-trials", type=arguments.int_range(0, 100_000), default=None,
+                       help="then measure it (0: skip): blocks, each skill this many times "
+                       "(default 20); room, this many passable and as many blocked moves in "
+                       "random layouts (default 1000)")
     train.add_argument("--force", action="store_true", help="replace an existing file")
     _quiet_argument(train)
     train.set_defaults(func=_train_skill)
@@ -972,6 +1084,20 @@ def _interrupted(signum: signal.Signals) -> int:
     return 128 + signum
 
 
+def _policy_argument(args: argparse.Namespace) -> str | None:
+    """``--policy`` checked for the domain it drives (Room's DQN or the Panda's SAC)."""
+    if getattr(args, "domain", None) == "room":
+        from skills.room.policy_file import room_policy_argument
+
+        if args.trust_policy:
+            raise InputError("--trust-policy converts SB3 zips of the reaching policy; Room "
+                             "policies are only read as .json + .pt")
+        return room_policy_argument(args.policy)
+    from skills.blocks.reach import policy_argument
+
+    return policy_argument(args.policy, args.trust_policy)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run one command. A user's mistake (any :class:`Ltl2pddlError`) prints one
     ``ltl2pddl: error: ...`` report and returns 2, like argparse's own errors; SIGINT and
@@ -982,9 +1108,7 @@ def main(argv: list[str] | None = None) -> int:
     with _signals_as_exceptions() as received:
         try:
             if getattr(args, "policy", None) is not None:  # checked once, before any work
-                from skills.blocks.reach import policy_argument
-
-                args.policy = policy_argument(args.policy, args.trust_policy)
+                args.policy = _policy_argument(args)
             return int(args.func(args))
         except Ltl2pddlError as exc:
             print(f"ltl2pddl: error: {exc}", file=sys.stderr)

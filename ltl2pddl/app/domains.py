@@ -27,11 +27,17 @@ class DomainSpec:
     name: str
     description: str
     make_world: Callable[..., SymbolicWorld]
-    """``make_world(layout)``; a ``simulated`` domain also takes ``controller`` and
-    ``policy`` keywords (the skills that execute its operators)."""
+    """``make_world(layout)``; a domain with ``controllers`` also takes ``controller`` and
+    ``policy`` keywords (the skills that execute its operators), a ``simulated`` one a
+    ``disturbance``."""
     default_goal: Callable[[State], list[Atom]]
     default_trajectories: int
     simulated: bool = False
+    """A physics simulation: slow enough to collect in parallel processes, and someone
+    else may move things (``--disturb``)."""
+    controllers: tuple[str, ...] = ()
+    """The skills that can execute the operators, by ``--controller`` name, the default
+    first; empty where operators act on the symbols directly."""
     executes_in: str | None = None
     """The domain whose world ``ltl2pddl run`` executes plans in (same vocabulary)."""
     costs: EdgeCosts | None = None
@@ -40,10 +46,31 @@ class DomainSpec:
     where the skills have no such measure."""
 
 
-def _room_world(layout: str | None) -> SymbolicWorld:
+def room_world(layout: str | None, controller: str = "learned", policy: str | None = None
+               ) -> SymbolicWorld:
+    """Module level (picklable). The shortest-path controller takes no policy file; one
+    given with it is only for ``--costs critic`` (``room_critic_costs``)."""
     from skills.room import RoomLayout, RoomWorld
 
-    return RoomWorld(RoomLayout.named(layout or "default"))
+    return RoomWorld(RoomLayout.named(layout or "default"), controller=controller,
+                     policy=policy if controller == "learned" else None)
+
+
+def room_critic_costs(world: SymbolicWorld, policy: str | None
+                      ) -> Callable[[], Callable[[GroundAction], float]]:
+    """The learned controller's Q-values price each ``FromTo`` from the current state (see
+    ``skills.room.costs``). The shortest-path controller may execute; the policy at
+    ``policy`` (or the shipped one) still prices."""
+    from skills.room import LearnedRoomController, RoomWorld
+    from skills.room.costs import learned_costs
+    from skills.room.learned import shared_controller
+
+    if not isinstance(world, RoomWorld):
+        raise InputError(f"critic costs need the Room world, not {type(world).__name__}")
+    controller = world.controller
+    if not isinstance(controller, LearnedRoomController):
+        controller = shared_controller(policy)
+    return functools.partial(learned_costs, world, controller)
 
 
 def rooms_behind_locks(state: State) -> list[str]:
@@ -127,9 +154,11 @@ DOMAINS: dict[str, DomainSpec] = {
     "room": DomainSpec(
         "room",
         "grid of rooms with walls, coloured locks and their keys (Xu & Fekri 2022)",
-        _room_world,
+        room_world,
         _room_goal,
         50,
+        controllers=("learned", "bfs"),
+        costs=room_critic_costs,
     ),
     "blocks": DomainSpec(
         "blocks",
@@ -147,6 +176,7 @@ DOMAINS: dict[str, DomainSpec] = {
         _blocks_goal,
         100,
         simulated=True,
+        controllers=("learned", "ik"),
         costs=bullet_critic_costs,
     ),
 }

@@ -27,7 +27,9 @@ def progress_callback(total: int, description: str, window: int = 100) -> Any:
                                   strict=False):
                 if done:
                     self.hits = (self.hits + [bool(info.get("is_success"))])[-window:]
-                    self.bar.set_postfix(success=f"{sum(self.hits) / len(self.hits):.0%}")
+                    # refresh=False: the bar redraws at its own pace, not at every episode
+                    self.bar.set_postfix(success=f"{sum(self.hits) / len(self.hits):.0%}",
+                                         refresh=False)
             return True
 
         def _on_training_end(self) -> None:

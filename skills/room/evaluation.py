@@ -91,6 +91,31 @@ class ControllerEvaluation:
         return self.shortest / self.successes if self.successes else float("nan")
 
 
+    def acceptable(self) -> bool:
+        """The acceptance figures of the shipped controller: at least 99% of passable
+        trials, mean steps within 1.1x the shortest path's, and every blocked attempt a
+        failure that left the env as it was."""
+        return (self.success_rate >= SUCCESS_TARGET and self.step_ratio <= RATIO_TARGET
+                and self.false_successes == 0 and self.unrestored == 0)
+
+    def summary(self) -> str:
+        """The figures in a few lines, as ``train-skill`` and ``bench skills`` print them."""
+        lines = [
+            f"passable: {self.successes}/{self.trials} entered the target room "
+            f"({100 * self.success_rate:.1f}%; with a key to collect: "
+            f"{self.key_successes}/{self.key_trials})",
+            f"steps: {self.mean_steps:.2f} mean against {self.mean_shortest:.2f} for the "
+            f"shortest path (ratio {self.step_ratio:.3f}, worst trial {self.worst_ratio:.2f})",
+            f"blocked: {self.blocked_trials} attempts through walls or closed locks, "
+            f"{self.false_successes} reported as successes, {self.unrestored} not restored",
+        ]
+        return "\n".join(lines)
+
+
+SUCCESS_TARGET = 0.99
+RATIO_TARGET = 1.1
+
+
 def layout_pool(count: int, seed: int, room_sizes: Sequence[int]) -> list[RoomLayout]:
     """``count`` random layouts (3..10 rows and columns, 0..3 locks) plus the named ones."""
     rng = Random(seed)

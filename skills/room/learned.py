@@ -19,6 +19,7 @@ discount g, a route of n steps is worth V = g^(n-1), so n = 1 + log V / log g
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -61,6 +62,21 @@ def _direction(layout: RoomLayout, source: str, target: str) -> Direction:
     return direction
 
 
+def _numpy_layers(model: DQN) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The online Q-network's linear layers as (weight.T, bias) arrays; the network is the
+    ``MlpPolicy`` the policy file describes (flatten, then Linear and ReLU, ..., Linear)."""
+    import torch
+
+    layers = [m for m in model.q_net.q_net if isinstance(m, torch.nn.Linear)]
+    others = [m for m in model.q_net.q_net
+              if not isinstance(m, torch.nn.Linear | torch.nn.ReLU)]
+    if not layers or others:
+        raise InputError(f"the Room policy must be Linear layers with ReLU between them, got "
+                         f"{model.q_net.q_net}")
+    return [(m.weight.detach().cpu().numpy().T.copy(), m.bias.detach().cpu().numpy().copy())
+            for m in layers]
+
+
 class LearnedRoomController:
     """``FromTo(X, Y)`` for every direction, by one DQN policy (see the module doc)."""
 
@@ -69,6 +85,7 @@ class LearnedRoomController:
     def __init__(self, model: DQN) -> None:
         self.model = model
         self.gamma = float(model.gamma)
+        self._layers = _numpy_layers(model)
 
     def __repr__(self) -> str:
         return f"LearnedRoomController(gamma={self.gamma})"
@@ -83,13 +100,16 @@ class LearnedRoomController:
     # ---- acting ----------------------------------------------------------------------
 
     def q_values(self, observations: np.ndarray) -> np.ndarray:
-        """Q(s, a) for a batch of local views, shape (n, 4)."""
-        import torch
-
-        batch = torch.as_tensor(np.asarray(observations, dtype=np.float32)).reshape(
-            len(observations), -1)
-        with torch.no_grad():
-            return self.model.q_net(batch).cpu().numpy()
+        """Q(s, a) for a batch of local views, shape (n, 4), by a NumPy copy of the
+        network: one torch call per step costs about a millisecond (more when another
+        process holds the cores), the copy a few microseconds, and an episode is one call
+        per cell walked."""
+        x = np.asarray(observations, dtype=np.float32).reshape(len(observations), -1)
+        for i, (weight, bias) in enumerate(self._layers):
+            x = x @ weight + bias
+            if i < len(self._layers) - 1:
+                x = np.maximum(x, 0.0)
+        return x
 
     def _refusal(self, env: RoomEnv, source: str, target: str) -> str | None:
         """Why the attempt cannot start (the shortest-path controllers' refusals), or None."""
@@ -171,3 +191,28 @@ class LearnedRoomController:
                           for state, t in queries])
         values = self.q_values(views).max(axis=1)
         return steps_from_value(values, self.gamma, step_limit(layout.room_size))
+
+
+_SHARED: dict[tuple[str, int, int], LearnedRoomController] = {}
+_SHARED_LOCK = threading.Lock()
+
+
+def shared_controller(path: Path | str | None = None) -> LearnedRoomController:
+    """The controller described at ``path`` (None: the shipped one), loaded once per process
+    and file version: every ``RoomWorld`` of a collection or a benchmark uses the same
+    weights, so loading them per world would only repeat the work. A file changed since
+    (another size or mtime) is loaded again."""
+    from skills.room.policy_file import DEFAULT_POLICY
+
+    source = Path(DEFAULT_POLICY if path is None else path)
+    if source.suffix == ".pt":
+        source = source.with_suffix(".json")
+    try:
+        stat = source.stat()
+        key = (str(source.resolve()), stat.st_mtime_ns, stat.st_size)
+    except OSError:
+        return LearnedRoomController.load(source)  # the loader says what is wrong
+    with _SHARED_LOCK:
+        if key not in _SHARED:
+            _SHARED[key] = LearnedRoomController.load(source)
+        return _SHARED[key]

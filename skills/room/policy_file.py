@@ -15,7 +15,8 @@ from typing import TYPE_CHECKING, Any
 
 from gymnasium import spaces
 
-from ltl2pddl.io.files import FileFormatError
+from ltl2pddl.errors import InputError
+from ltl2pddl.io.files import FileFormatError, NoSuchFile
 from skills.common.policy_files import (
     FORMAT,
     VERSION,
@@ -27,6 +28,7 @@ from skills.common.policy_files import (
     read_common,
     save_files,
     space_json,
+    weights_file,
 )
 from skills.room.local_view import (
     MAX_ROOM_SIZE,
@@ -118,3 +120,26 @@ def load_room_policy(path: Path | str | None = None) -> DQN:
     tensors = load_tensors(description, source, _weights(model))
     fill_policy(model, tensors, "q_net", "q_net_target")
     return model
+
+
+def room_policy_argument(path: str | None) -> str | None:
+    """A command line's ``--policy`` for Room, checked before any work: a description of
+    this view's DQN with its weights beside it (cheap: torch is not needed). SB3 zips are
+    refused, trusted or not: a Room policy is only ever written by ``train-skill --domain
+    room``, which writes the safe format. ``None`` stays ``None`` (the shipped policy)."""
+    if path is None:
+        return None
+    source = Path(path)
+    if source.suffix == ".pt" or (source.suffix == "" and source.with_suffix(".json").is_file()):
+        source = source.with_suffix(".json")
+    if source.is_dir():
+        raise InputError(f"--policy {path}: is a folder, not a policy file")
+    if not source.is_file():
+        raise NoSuchFile(f"--policy {path}: no such policy file; train one with "
+                         "`ltl2pddl train-skill --domain room`")
+    if source.suffix != ".json":
+        raise FileFormatError(f"--policy {path}: a Room policy is a description (.json) with "
+                              "its .pt weights beside it, as `ltl2pddl train-skill --domain "
+                              "room` writes it")
+    weights_file(read_room_description(source), source)
+    return str(source)

@@ -7,6 +7,9 @@ are made of cells.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from pathlib import Path
+
 from ltl2pddl.core.symbols import (
     GroundAction,
     Object,
@@ -17,15 +20,23 @@ from ltl2pddl.core.symbols import (
     Universe,
 )
 from ltl2pddl.core.world import ExecutionResult, WorldBase
-from ltl2pddl.errors import InputError
+from ltl2pddl.errors import ArgumentTypeError, InputError, UnknownName
 from skills.room.controllers import SkillResult, run_from_to
 from skills.room.env import RoomEnv
 from skills.room.layout import Cell, RoomLayout
+from skills.room.local_view import check_room_size
 from skills.room.snapshot import RoomSnapshot
 
 ROOM_TYPE = "room"
 COLOR_TYPE = "color"
 FROM_TO = "FromTo"
+
+RoomController = Callable[[RoomEnv, str, str], SkillResult]
+"""Executes ``FromTo(X, Y)`` in the env: ``run_from_to`` or a ``LearnedRoomController``."""
+
+CONTROLLERS = ("learned", "bfs")
+"""The controllers by name: the DQN policy (the default, as the paper) and the
+shortest-path reference."""
 
 
 def room_signature() -> Signature:
@@ -48,13 +59,23 @@ def room_signature() -> Signature:
 class RoomWorld(WorldBase):
     """A ``SymbolicWorld`` over a ``RoomEnv``: L(s) for states, controllers for actions.
 
-    ``route`` accumulates the cells walked since ``reset`` (successful skills only,
-    since failed ones are undone) so an episode can be drawn afterwards.
+    ``controller`` is ``"learned"`` (the DQN policy at ``policy``, the shipped one by
+    default; loaded at the first ``FromTo`` and shared by the worlds of a process, so a
+    world that only labels states never loads torch), ``"bfs"`` (shortest paths, the
+    reference) or any ``RoomController``. ``route`` accumulates the cells walked since
+    ``reset`` (successful skills only, since failed ones are undone) so an episode can be
+    drawn afterwards.
     """
 
-    def __init__(self, layout: RoomLayout | None = None, render_mode: str | None = None) -> None:
+    def __init__(self, layout: RoomLayout | None = None, render_mode: str | None = None,
+                 controller: str | RoomController = "learned",
+                 policy: Path | str | None = None) -> None:
+        self._controller = _controller(controller, policy)
+        self._policy = policy
         self.env = RoomEnv(layout, render_mode=render_mode)
         self.layout = self.env.layout
+        if self._controller is None:  # refused now, not at the first FromTo
+            check_room_size(self.layout.room_size)
         signature = room_signature()
         objects = tuple(Object(r, ROOM_TYPE) for r in self.layout.room_names)
         objects += tuple(Object(c, COLOR_TYPE) for c in self.layout.colors)
@@ -66,6 +87,15 @@ class RoomWorld(WorldBase):
         ]
         self.route: list[Cell] = [self.env.pos]
         self.last_result: SkillResult | None = None
+
+    @property
+    def controller(self) -> RoomController:
+        """The controller executing ``FromTo`` (the learned one is loaded here, once)."""
+        if self._controller is None:
+            from skills.room.learned import shared_controller
+
+            self._controller = shared_controller(self._policy)
+        return self._controller
 
     @property
     def universe(self) -> Universe:
@@ -112,8 +142,27 @@ class RoomWorld(WorldBase):
         if action.operator != FROM_TO or len(action.args) != 2:
             raise InputError(f"the Room world only executes FromTo(X,Y), got {action}")
         source, target = action.args
-        result = run_from_to(self.env, source, target)
+        result = self.controller(self.env, source, target)
         self.last_result = result
         if result.success:
             self.route.extend(result.cells[1:])
         return ExecutionResult(self.labels(), result.success, float(result.steps))
+
+
+def _controller(controller: str | RoomController, policy: Path | str | None
+                ) -> RoomController | None:
+    """The controller ``controller`` names (None: the learned one, loaded when first used)."""
+    if isinstance(controller, str):
+        if controller not in CONTROLLERS:
+            raise UnknownName(f"unknown Room controller {controller!r}; known: "
+                              f"{', '.join(CONTROLLERS)}")
+        if policy is not None and controller != "learned":
+            raise InputError(f"a policy file is for the learned controller, not {controller!r}")
+        return None if controller == "learned" else run_from_to
+    if not callable(controller):
+        raise ArgumentTypeError(f"RoomWorld: controller must be one of {', '.join(CONTROLLERS)} "
+                                f"or a function (env, source, target) -> SkillResult, got "
+                                f"{type(controller).__name__}")
+    if policy is not None:
+        raise InputError("a policy file is for the learned controller, not a given function")
+    return controller

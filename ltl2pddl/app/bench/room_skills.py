@@ -1,0 +1,90 @@
+"""Skill benchmark for Room: the learned ``FromTo`` controller against shortest paths.
+
+Trials are random layouts (grids of 3x3 to 10x10 rooms of every supported room size, and
+the named layouts), rooms, start cells, held keys and opened locks, and a direction (see
+``skills.room.evaluation``). Passable trials must enter the target room with the room's
+keys collected, and are compared in steps with the shortest-path controller from the same
+state; blocked ones (a wall, a lock without its key) must fail and restore the env. Both
+controllers run the same trials (same seed).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from ltl2pddl.errors import InputError
+from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
+
+if TYPE_CHECKING:
+    from skills.room.evaluation import ControllerEvaluation
+
+OUTPUT = "room_skills.md"
+
+
+@dataclass(frozen=True)
+class RoomSkillsOptions:
+    trials: int = 1000
+    """Passable trials per controller."""
+    blocked: int = 1000
+    """Blocked trials per controller."""
+    layouts: int = 50
+    """Random layouts the trials draw from (besides the named ones)."""
+    seed: int = 0
+    policy: str | None = None
+    """The learned controller's policy (``.json`` beside its ``.pt`` weights; ``None``:
+    the shipped one)."""
+    out: Path = Path("out/bench")
+    force: bool = False
+    progress: bool = True
+
+
+QUICK = RoomSkillsOptions(trials=100, blocked=100, layouts=5)
+
+
+def table(reports: dict[str, ControllerEvaluation]) -> str:
+    """One row per controller, then the learned controller's figures per room size."""
+    lines = ["| controller | passable trials entered | with a key to collect | mean steps "
+             "(shortest path) | step ratio | blocked: false successes | not restored | s |",
+             "|---|---|---|---|---|---|---|---|"]
+    for name, r in reports.items():
+        lines.append(
+            f"| {name} | {r.successes}/{r.trials} ({100 * r.success_rate:.1f}%) | "
+            f"{r.key_successes}/{r.key_trials} | {r.mean_steps:.2f} ({r.mean_shortest:.2f}) | "
+            f"{r.step_ratio:.3f} | {r.false_successes}/{r.blocked_trials} | {r.unrestored} | "
+            f"{r.seconds:.0f} |")
+    learned = reports["learned"]
+    lines += ["", "| room size | passable trials entered | step ratio |", "|---|---|---|"]
+    for size in learned.by_size:
+        ratio = size.steps / size.shortest if size.shortest else float("nan")
+        lines.append(f"| {size.room_size}x{size.room_size} | {size.successes}/{size.trials} | "
+                     f"{ratio:.3f} |")
+    return "\n".join(lines)
+
+
+def run(options: RoomSkillsOptions = RoomSkillsOptions()) -> int:
+    """Run the trials, print and write ``out/room_skills.md``; exit 1 unless the learned
+    controller meets the acceptance figures (``ControllerEvaluation.acceptable``)."""
+    from skills.room.controllers import run_from_to
+    from skills.room.evaluation import evaluate_controller
+    from skills.room.learned import LearnedRoomController
+
+    if options.trials < 1 or options.blocked < 0 or options.layouts < 0:
+        raise InputError("--trials must be at least 1, --blocked and --layouts at least 0")
+    target = options.out / OUTPUT
+    if target.exists() and not options.force:
+        raise RefusingToOverwrite(f"{target} already exists; pass --force to replace it")
+    learned = LearnedRoomController.load(options.policy)
+    reports: dict[str, ControllerEvaluation] = {}
+    for name, controller in (("learned", learned), ("bfs", run_from_to)):
+        report = evaluate_controller(controller, options.trials, options.blocked,
+                                     seed=options.seed, layouts=options.layouts,
+                                     progress=options.progress)
+        reports[name] = report
+        print(f"{name}:\n  " + report.summary().replace("\n", "\n  "), flush=True)
+    text = table(reports)
+    print("\n" + text)
+    atomic_write_text(target, text + "\n", overwrite=options.force)
+    print(f"\nwrote {target}")
+    return 0 if reports["learned"].acceptable() else 1
