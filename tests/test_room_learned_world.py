@@ -199,7 +199,8 @@ def test_a_room_policy_argument_is_checked_before_any_work(
 def test_bench_skills_room_prints_and_writes_the_acceptance_figures(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "skills", "--domain", "room", "--trials", "60", "--blocked", "60",
-                 "--layouts", "3", "--out", str(tmp_path), "--quiet"]) == 0
+                 "--key-trials", "10", "--layouts", "3", "--out", str(tmp_path),
+                 "--quiet"]) == 0
     printed = capsys.readouterr().out
     assert "60/60 entered the target room" in printed
     assert "0 reported as successes, 0 not restored" in printed
@@ -208,6 +209,18 @@ def test_bench_skills_room_prints_and_writes_the_acceptance_figures(
     assert main(["bench", "skills", "--domain", "room", "--blocks", "4", "--out",
                  str(tmp_path)]) == 2
     assert "--blocks is for --domain blocks" in capsys.readouterr().err
+    assert main(["bench", "skills", "--key-trials", "5", "--out", str(tmp_path)]) == 2
+    assert "--key-trials and --layouts are for --domain room" in capsys.readouterr().err
+
+
+def test_key_trials_start_with_a_key_to_collect() -> None:
+    """Keys lie in few random states; the benchmark's key trials all have one."""
+    from skills.room.evaluation import evaluate_controller
+
+    report = evaluate_controller(shared_controller(), 30, 0, seed=1, layouts=3,
+                                 with_keys=True)
+    assert report.key_trials == report.trials == 30 and report.key_successes >= 29
+    assert report.mean_shortest > 6  # the detour over the key
 
 
 COUNTER = "F(At(r3) & F(At(r2) & F(At(r1) & F At(r4))))"

@@ -592,8 +592,8 @@ def _bench_skills(args: argparse.Namespace) -> int:
 
     if args.domain == "room":
         return _bench_room_skills(args)
-    if args.blocked is not None or args.layouts is not None:
-        raise InputError("--blocked and --layouts are for --domain room")
+    if any(v is not None for v in (args.blocked, args.key_trials, args.layouts)):
+        raise InputError("--blocked, --key-trials and --layouts are for --domain room")
     return blocks_skills.run(_bench_options(
         args, blocks_skills.SkillsOptions(), blocks_skills.QUICK, trials=args.trials,
         blocks=args.blocks,
@@ -607,7 +607,8 @@ def _bench_room_skills(args: argparse.Namespace) -> int:
         raise InputError("--blocks is for --domain blocks")
     return room_skills.run(_bench_options(
         args, room_skills.RoomSkillsOptions(), room_skills.QUICK, trials=args.trials,
-        blocked=args.blocked, layouts=args.layouts, policy=args.policy,
+        blocked=args.blocked, key_trials=args.key_trials, layouts=args.layouts,
+        policy=args.policy,
         progress=not args.quiet))
 
 
@@ -836,6 +837,9 @@ def _add_bench_skills(what: Any) -> None:
                         "room: passable trials per controller (default 1000, quick 100)")
     skills.add_argument("--blocked", type=arguments.int_range(0, 100_000), default=None,
                         help="room: blocked trials per controller (default 1000, quick 100)")
+    skills.add_argument("--key-trials", type=arguments.int_range(0, 100_000), default=None,
+                        help="room: passable trials from states with a key lying in the room "
+                        "(default 200, quick 20)")
     skills.add_argument("--layouts", type=arguments.int_range(0, 10_000), default=None,
                         help="room: random layouts to draw trials from (default 50, quick 5)")
     skills.add_argument("--blocks", type=arguments.int_range(3, 6), default=None,

@@ -151,8 +151,12 @@ def evaluate_controller(controller: Controller, trials: int = 1000,
                         blocked_trials: int = 1000, seed: int = 0, layouts: int = 50,
                         room_sizes: Sequence[int] = tuple(range(MIN_ROOM_SIZE,
                                                                 MAX_ROOM_SIZE + 1)),
-                        progress: bool = False) -> ControllerEvaluation:
-    """Run ``trials`` passable and ``blocked_trials`` blocked trials (see the module doc)."""
+                        progress: bool = False, with_keys: bool = False
+                        ) -> ControllerEvaluation:
+    """Run ``trials`` passable and ``blocked_trials`` blocked trials (see the module doc).
+
+    ``with_keys`` draws only states with a key lying in the room (the detours the skill
+    must make, rare among random states: about 2%)."""
     if trials < 0 or blocked_trials < 0 or layouts < 0:
         raise InputError("trials, blocked_trials and layouts must not be negative")
     start = time.perf_counter()
@@ -164,6 +168,8 @@ def evaluate_controller(controller: Controller, trials: int = 1000,
     while counts.passable + counts.blocked < trials + blocked_trials:
         env = rng.choice(envs)
         state = random_state(rng, env.layout)
+        if with_keys and not _keys_in(env.layout, state):
+            continue
         target = rng.choice(env.layout.grid_neighbours(state.room))
         is_passable = passable(env.layout, state, target)
         if (counts.passable >= trials) if is_passable else (counts.blocked >= blocked_trials):

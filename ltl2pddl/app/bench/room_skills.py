@@ -21,6 +21,7 @@ if TYPE_CHECKING:
     from skills.room.evaluation import ControllerEvaluation
 
 OUTPUT = "room_skills.md"
+KEYS = "learned, a key lying in the room"
 
 
 @dataclass(frozen=True)
@@ -29,6 +30,9 @@ class RoomSkillsOptions:
     """Passable trials per controller."""
     blocked: int = 1000
     """Blocked trials per controller."""
+    key_trials: int = 200
+    """Passable trials of the learned controller from states with a key lying in the room
+    (rare among random states, so measured apart)."""
     layouts: int = 50
     """Random layouts the trials draw from (besides the named ones)."""
     seed: int = 0
@@ -40,7 +44,7 @@ class RoomSkillsOptions:
     progress: bool = True
 
 
-QUICK = RoomSkillsOptions(trials=100, blocked=100, layouts=5)
+QUICK = RoomSkillsOptions(trials=100, blocked=100, key_trials=20, layouts=5)
 
 
 def table(reports: dict[str, ControllerEvaluation]) -> str:
@@ -49,11 +53,11 @@ def table(reports: dict[str, ControllerEvaluation]) -> str:
              "(shortest path) | step ratio | blocked: false successes | not restored | s |",
              "|---|---|---|---|---|---|---|---|"]
     for name, r in reports.items():
+        blocked = f"{r.false_successes}/{r.blocked_trials}" if r.blocked_trials else "–"
         lines.append(
             f"| {name} | {r.successes}/{r.trials} ({100 * r.success_rate:.1f}%) | "
             f"{r.key_successes}/{r.key_trials} | {r.mean_steps:.2f} ({r.mean_shortest:.2f}) | "
-            f"{r.step_ratio:.3f} | {r.false_successes}/{r.blocked_trials} | {r.unrestored} | "
-            f"{r.seconds:.0f} |")
+            f"{r.step_ratio:.3f} | {blocked} | {r.unrestored} | {r.seconds:.0f} |")
     learned = reports["learned"]
     lines += ["", "| room size | passable trials entered | step ratio |", "|---|---|---|"]
     for size in learned.by_size:
@@ -67,7 +71,7 @@ def run(options: RoomSkillsOptions = RoomSkillsOptions()) -> int:
     """Run the trials, print and write ``out/room_skills.md``; exit 1 unless the learned
     controller meets the acceptance figures (``ControllerEvaluation.acceptable``)."""
     from skills.room.controllers import run_from_to
-    from skills.room.evaluation import evaluate_controller
+    from skills.room.evaluation import SUCCESS_TARGET, evaluate_controller
     from skills.room.learned import LearnedRoomController
 
     if options.trials < 1 or options.blocked < 0 or options.layouts < 0:
@@ -83,8 +87,15 @@ def run(options: RoomSkillsOptions = RoomSkillsOptions()) -> int:
                                      progress=options.progress)
         reports[name] = report
         print(f"{name}:\n  " + report.summary().replace("\n", "\n  "), flush=True)
+    if options.key_trials:
+        report = evaluate_controller(learned, options.key_trials, 0, seed=options.seed,
+                                     layouts=options.layouts, progress=options.progress,
+                                     with_keys=True)
+        reports[KEYS] = report
+        print(f"{KEYS}:\n  " + "\n  ".join(report.summary().splitlines()[:2]), flush=True)
     text = table(reports)
     print("\n" + text)
     atomic_write_text(target, text + "\n", overwrite=options.force)
     print(f"\nwrote {target}")
-    return 0 if reports["learned"].acceptable() else 1
+    keys_ok = KEYS not in reports or reports[KEYS].success_rate >= SUCCESS_TARGET
+    return 0 if reports["learned"].acceptable() and keys_ok else 1
