@@ -31,7 +31,7 @@ from gymnasium import spaces
 
 from ltl2pddl.data.collect import held_out_seed
 from ltl2pddl.errors import InputError
-from ltl2pddl.io.files import FileFormatError, NoSuchFile, RefusingToOverwrite
+from ltl2pddl.io.files import FileFormatError, NoSuchFile
 from skills.blocks.arm import (
     ARM_JOINTS,
     FINGERS,
@@ -43,6 +43,8 @@ from skills.blocks.arm import (
     load_panda,
 )
 from skills.blocks.bullet import p, pybullet_data
+from skills.common.policy_files import check_target
+from skills.common.progress import progress_callback
 
 if TYPE_CHECKING:
     from stable_baselines3 import SAC
@@ -241,7 +243,7 @@ def train_reach_policy(steps: int = 40_000, seed: int = 0, path: Path | str = DE
     from skills.blocks.policy_files import save_policy
 
     target = Path(path)
-    check_policy_target(target, overwrite)
+    check_target(target, overwrite)
     torch.set_num_threads(threads)
     env = PandaReachEnv(threshold=threshold)
     model = SAC("MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer,
@@ -249,51 +251,14 @@ def train_reach_policy(steps: int = 40_000, seed: int = 0, path: Path | str = DE
                 learning_starts=1000, policy_kwargs={"net_arch": [256, 256]}, gamma=0.95,
                 seed=seed, verbose=0)
     start = time.perf_counter()
-    model.learn(steps, callback=_progress_callback(steps) if progress else None)
+    bar = progress_callback(steps, "training reach (SAC+HER)", window=50) if progress else None
+    model.learn(steps, callback=bar)
     seconds = time.perf_counter() - start
     rate = evaluate(model, env, 100, seed=held_out_seed(seed))
     env.close()
     save_policy(model, target, overwrite=overwrite, threshold=threshold, steps=steps, seed=seed,
                 success_rate=rate)
     return TrainingReport(steps, seconds, rate, target)
-
-
-def check_policy_target(path: Path, overwrite: bool) -> None:
-    """Refuse, before any training, a target that is no ``.json`` or whose description or
-    weights exist (unless ``overwrite``)."""
-    if path.suffix != ".json":
-        raise InputError(f"a policy is saved as a .json description (its .pt weights beside "
-                         f"it), got {path}")
-    existing = [str(f) for f in (path, path.with_suffix(".pt")) if f.exists()]
-    if existing and not overwrite:
-        raise RefusingToOverwrite(f"{' and '.join(existing)} already exist(s); "
-                                  "pass --force to replace")
-
-
-def _progress_callback(total: int) -> Any:
-    """A tqdm bar over environment steps (SB3's own bar needs ``rich``, not a dependency),
-    showing the recent success rate that HER training is judged by."""
-    from stable_baselines3.common.callbacks import BaseCallback
-    from tqdm.auto import tqdm
-
-    class Progress(BaseCallback):
-        def _on_training_start(self) -> None:
-            self.bar = tqdm(total=total, desc="training reach (SAC+HER)", unit="step")
-            self.hits: list[bool] = []
-
-        def _on_step(self) -> bool:
-            self.bar.update(1)
-            for info, done in zip(self.locals.get("infos", []), self.locals.get("dones", []),
-                                  strict=False):
-                if done:
-                    self.hits = (self.hits + [bool(info.get("is_success"))])[-50:]
-                    self.bar.set_postfix(success=f"{sum(self.hits) / len(self.hits):.0%}")
-            return True
-
-        def _on_training_end(self) -> None:
-            self.bar.close()
-
-    return Progress()
 
 
 def load_reach_policy(path: Path | str | None = None, trust: bool = False) -> SAC:
