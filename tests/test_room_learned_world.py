@@ -17,6 +17,7 @@ from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import GroundAction
 from ltl2pddl.errors import InputError, UnknownName
 from ltl2pddl.execution.plan import plan_task
+from ltl2pddl.io.files import NoSuchFile
 from ltl2pddl.ltl import ltl_to_automaton, parse_formula
 from skills.room import LearnedRoomController, RoomLayout, RoomWorld
 from skills.room.controllers import run_from_to
@@ -42,6 +43,8 @@ def test_bfs_is_the_shortest_path_reference_and_names_are_checked() -> None:
         RoomWorld(controller="dqn")
     with pytest.raises(InputError, match="policy file is for the learned controller"):
         RoomWorld(controller="bfs", policy="p.json")
+    with pytest.raises(NoSuchFile, match="missing.json: no such policy file"):
+        RoomWorld(policy="missing.json")  # named when the world is made, not at its first move
     big = RoomLayout(rows=2, cols=2, room_size=9)
     with pytest.raises(InputError, match="room sizes 3..7, got 9; use the bfs controller"):
         RoomWorld(big)

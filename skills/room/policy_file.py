@@ -141,5 +141,14 @@ def room_policy_argument(path: str | None) -> str | None:
         raise FileFormatError(f"--policy {path}: a Room policy is a description (.json) with "
                               "its .pt weights beside it, as `ltl2pddl train-skill --domain "
                               "room` writes it")
-    weights_file(read_room_description(source), source)
+    check_policy_file(source)
     return str(source)
+
+
+def check_policy_file(path: Path | str) -> None:
+    """Refuse, without loading torch, a description that is not this view's DQN or whose
+    weights are missing (the weights' checksum is checked when they are loaded)."""
+    source = Path(path)
+    if source.suffix == ".pt":
+        source = source.with_suffix(".json")
+    weights_file(read_room_description(source), source)

@@ -158,6 +158,10 @@ def _controller(controller: str | RoomController, policy: Path | str | None
                               f"{', '.join(CONTROLLERS)}")
         if policy is not None and controller != "learned":
             raise InputError(f"a policy file is for the learned controller, not {controller!r}")
+        if controller == "learned" and policy is not None:  # a bad file is named now
+            from skills.room.policy_file import check_policy_file
+
+            check_policy_file(policy)
         return None if controller == "learned" else run_from_to
     if not callable(controller):
         raise ArgumentTypeError(f"RoomWorld: controller must be one of {', '.join(CONTROLLERS)} "
