@@ -12,21 +12,27 @@ loader drops the file's ``armature="1"`` and ``damping="1"``, which in MuJoCo ma
 joint a heavy, viscous rotor. What is left is an arm of 75 g whose mass matrix has
 eigenvalues from 8.4e-5 kg m² (stretched out) to 1.6e-3 kg m²:
 
-- without damping, a torque of 0.01 N m on the shoulder spins it up to 2.1 rad/s in
-  0.1 s and 7.3 rad/s in 1 s, with no terminal speed; a controller sampling at 60 Hz can
-  only brake it with derivative gains below 2·8.4e-5·60 ≈ 0.01 N m s/rad before its own
-  delay makes it unstable, so every stop would be an overshoot;
+- without damping, a torque of 0.01 N m on the shoulder spins it up to 2.2 rad/s in
+  0.1 s and 11.6 rad/s in 1 s, with no terminal speed, and an elbow let go at 5 rad/s
+  still turns at 4.9 rad/s ten steps later; a controller sampling at 60 Hz can only brake
+  it with derivative gains below 2·8.4e-5·60 ≈ 0.01 N m s/rad before its own delay makes
+  it unstable, so every stop would be an overshoot;
 - PyBullet applies ``jointDamping`` explicitly, once per physics step, as the torque
   ``-d·q̇``. Per step a velocity is scaled by ``1 - d·dt/λ`` for a mass-matrix eigenvalue
   λ, so the damping itself is stable only for ``d < 2·λmin/dt ≈ 0.040`` and decays
-  without sign flips only for ``d < λmin/dt ≈ 0.020`` (measured: 0.05 runs away to
-  PyBullet's 100 rad/s velocity clamp within ten steps, 0.02 already rings);
+  without sign flips only for ``d < λmin/dt ≈ 0.020``. Measured: 0.05 flips the elbow's
+  speed every step and runs away to PyBullet's 100 rad/s clamp within ten steps; 0.02
+  removes 86% of it in the first step;
 - ``JOINT_DAMPING = 0.01`` is half the monotone bound (worst per-step factor 0.50) and a
-  quarter of the stability bound. It turns torque into a velocity command: a torque τ
-  settles at ``q̇ = τ/d`` with a time constant of at most λmax/d = 0.16 s, so the arm
-  comes to rest by itself 0.5 s after the torque stops, which is what makes "the
-  fingertip stopped at a ball" a state a controller (or a learned policy) can reach and
-  hold.
+  quarter of the stability bound. It turns torque into a velocity command: 0.01 N m
+  settles the shoulder at ``q̇ = τ/d`` = 1.0 rad/s, with a time constant of at most
+  λmax/d = 0.16 s, so the arm comes to rest by itself about 0.5 s after the torque stops,
+  which is what makes "the fingertip stopped at a ball" a state a controller (or a
+  learned policy) can reach and hold.
+
+One trap, found on the way: ``changeDynamics(..., maxJointVelocity=...)`` in the same
+call as ``jointDamping`` silently drops the damping in PyBullet 3.2.7 (the arm then spins
+up to 40 rad/s under 0.02 N m), so the speed clamp is left at PyBullet's default.
 
 With ``TORQUE_LIMIT = 0.05`` N m the joints' terminal speed is 5 rad/s, the fingertip's
 about 1 m/s: a reach across the workspace takes well under a second.
@@ -62,7 +68,9 @@ JOINT_DAMPING = 0.01
 TORQUE_LIMIT = 0.05
 """N m: the largest torque either joint is given (an action of ±1)."""
 MAX_JOINT_SPEED = 100.0
-"""rad/s: PyBullet's own clamp on joint speeds, stated so observations can be bounded."""
+"""rad/s: PyBullet's default clamp on joint speeds, stated so observations can be bounded."""
+
+FLOOR_RGBA = (0.22, 0.24, 0.28, 1.0)
 
 REACHER_XML = os.path.join(pybullet_data.getDataPath(), "mjcf", "reacher.xml")
 
@@ -136,7 +144,7 @@ class ReacherArm:
     """The arm inside one physics client: its state, torques and physics steps.
 
     Loading the MJCF also creates its arena (ground, four low walls, the shoulder's
-    post) as bodies without collision, which are kept as scenery, and a target ball on
+    post), which collide with nothing (``contype=0``) and are kept as scenery, and a target ball on
     two slide joints, which is removed: the worlds draw their own balls.
     """
 
@@ -151,6 +159,7 @@ class ReacherArm:
         p.setTimeStep(TIME_STEP, **self._p)
         bodies = p.loadMJCF(REACHER_XML, **self._p)
         self.body = -1
+        self.scenery: list[int] = []
         for body in bodies:
             names = {p.getJointInfo(body, j, **self._p)[1].decode()
                      for j in range(p.getNumJoints(body, **self._p))}
@@ -158,15 +167,33 @@ class ReacherArm:
                 self.body = body
             elif "target_x" in names:
                 p.removeBody(body, **self._p)
+            else:
+                self.scenery.append(body)
         if self.body < 0:
             raise EngineError(f"{REACHER_XML}: no body with joints joint0 and joint1")
+        self._paint()
         for joint in self.JOINTS:
+            # Not with ``maxJointVelocity`` in the same call: PyBullet 3.2.7 then silently
+            # drops the damping (measured: the arm spins up to 40 rad/s under 0.02 N m).
             p.changeDynamics(self.body, joint, jointDamping=JOINT_DAMPING, linearDamping=0.0,
-                             angularDamping=0.0, maxJointVelocity=MAX_JOINT_SPEED, **self._p)
+                             angularDamping=0.0, **self._p)
         # PyBullet gives every joint a velocity motor that acts as friction; torque
         # control needs it switched off.
         p.setJointMotorControlArray(self.body, list(self.JOINTS), p.VELOCITY_CONTROL,
                                     forces=[0.0, 0.0], **self._p)
+
+    def _paint(self) -> None:
+        """The file's colours (PyBullet's MJCF loader drops ``rgba``), on a dark floor
+        without the default checker texture, so that every ball, white included, stands
+        out from above."""
+        for body in self.scenery:
+            name = p.getBodyInfo(body, **self._p)[0].decode()
+            rgba = FLOOR_RGBA if name == "ground" else (0.9, 0.4, 0.6, 1.0)
+            p.changeVisualShape(body, -1, rgbaColor=rgba, textureUniqueId=-1, **self._p)
+        for link in (1, 3):
+            p.changeVisualShape(self.body, link, rgbaColor=(0.0, 0.4, 0.6, 1.0), **self._p)
+        p.changeVisualShape(self.body, self.TIP_LINK, rgbaColor=(0.0, 0.8, 0.6, 1.0),
+                            **self._p)
 
     def state(self) -> ArmState:
         """Read the joints; the fingertip follows by forward kinematics (exact here)."""
