@@ -9,6 +9,15 @@ A transition whose observed change is smaller than a cluster's effect only becau
 some added atoms were already true (entering an already visited room) is folded
 into that cluster: the lifted effect then explains both, and the precondition
 learner does not have to tell apart rooms by whether they were visited.
+
+Clusters that add the same atoms (or some of them, the others already true) and differ
+in what they delete are merged when the union of their deletes explains every member:
+the Reacher's ``GoToGreen()`` deletes ``AtRed()`` coming from red and ``AtBlue()`` coming
+from blue, and one rule deleting both (PDDL deletes an atom that is false to no
+effect) is the operator, where the clusters would be one rule per ball the arm came
+from, each with a precondition naming that ball. The deletes so added are *optional*:
+unlike a cluster's own deletes (see ``explains``), they need not hold, so they do not
+become preconditions.
 """
 
 from __future__ import annotations
@@ -52,6 +61,8 @@ class EffectCluster:
     effect: Effect
     extra: tuple[tuple[str, str], ...]
     members: tuple[tuple[Sample, Mapping[str, str]], ...]
+    optional: frozenset[LiftedAtom] = frozenset()
+    """Deletes that need not hold (merged in from clusters that deleted other atoms)."""
 
     @property
     def parameters(self) -> tuple[tuple[str, str], ...]:
@@ -133,15 +144,17 @@ def _effect_key(effect: Effect, extra: Sequence[tuple[str, str]]) -> tuple[str, 
     )  # type: ignore[return-value]
 
 
-def explains(effect: Effect, t: Transition, binding: Mapping[str, str]) -> bool:
-    """Whether ``effect`` under ``binding`` turns s into s', deleting only atoms that hold.
+def explains(effect: Effect, t: Transition, binding: Mapping[str, str],
+             optional: frozenset[LiftedAtom] = frozenset()) -> bool:
+    """Whether ``effect`` under ``binding`` turns s into s', deleting only atoms that hold
+    (the ``optional`` deletes excepted).
 
     Requiring the deleted atoms to hold is the STRIPS reading of a delete list.
     Without it an elevator's ``up(f1,f2)`` issued while the lift is already at f2
     would look like a success (add lift-at(f2): already true; delete lift-at(f1):
     already false), and the learner would never learn that the lift must be at f1.
     """
-    if any(a.ground(binding) not in t.state for a in effect.delete):
+    if any(a.ground(binding) not in t.state for a in effect.delete - optional):
         return False
     return effect.apply(t.state, binding) == t.next_state
 
@@ -152,6 +165,7 @@ def explaining_bindings(
     arity: int,
     t: Transition,
     universe: Universe,
+    optional: frozenset[LiftedAtom] = frozenset(),
 ) -> list[dict[str, str]]:
     """Bindings of the effect variables under which ``effect`` turns s into s'."""
     base = dict(zip((v for v, _ in parameters[:arity]), t.action.args, strict=True))
@@ -160,7 +174,7 @@ def explaining_bindings(
     for combo in itertools.product(*(universe.of_type(tp) for _, tp in extra)):
         binding = dict(base)
         binding.update({v: o for (v, _), o in zip(extra, combo, strict=True)})
-        if explains(effect, t, binding):
+        if explains(effect, t, binding, optional):
             found.append(binding)
     return found
 
@@ -184,7 +198,7 @@ def cluster_effects(
         clusters = [
             EffectCluster(op, shapes[k][0], shapes[k][1], tuple(groups[k])) for k in groups
         ]
-        result[op.name] = _fold_subsumed(clusters)
+        result[op.name] = _fold_subsumed(_merge_deletes(_fold_subsumed(clusters)))
     return result
 
 
@@ -217,6 +231,7 @@ def _fold_subsumed(clusters: list[EffectCluster]) -> list[EffectCluster]:
                     host.operator.arity,
                     sample.transition,
                     sample.universe,
+                    host.optional,
                 )
                 if len(found) != 1:
                     break
@@ -231,8 +246,45 @@ def _fold_subsumed(clusters: list[EffectCluster]) -> list[EffectCluster]:
         merged = host.members + tuple(
             (t, b) for (t, _), b in zip(cluster.members, target_bindings, strict=True)
         )
-        kept[target_index] = EffectCluster(host.operator, host.effect, host.extra, merged)
+        kept[target_index] = EffectCluster(host.operator, host.effect, host.extra, merged,
+                                           host.optional)
     return sorted(kept, key=lambda c: (c.is_empty, -len(c)))
+
+
+def _merge_deletes(clusters: list[EffectCluster]) -> list[EffectCluster]:
+    """Merge clusters that add the same atoms into one deleting the union of their deletes,
+    where that union explains every member (see the module doc). Only clusters without
+    effect variables are merged: their members' bindings are the action's arguments, so
+    the merged cluster keeps them as they are. Largest first, each cluster absorbing every
+    later one it can."""
+    kept: list[EffectCluster] = []
+    for cluster in sorted(clusters, key=lambda c: (-len(c), _effect_key(c.effect, c.extra))):
+        for i, host in enumerate(kept):
+            merged = _union(host, cluster)
+            if merged is not None:
+                kept[i] = merged
+                break
+        else:
+            kept.append(cluster)
+    return kept
+
+
+def _union(host: EffectCluster, other: EffectCluster) -> EffectCluster | None:
+    """``host`` and ``other`` as one cluster, or None if they have effect variables, if
+    neither's adds contain the other's (the smaller adds must be the larger ones, some
+    already true, as in ``_fold_subsumed``), or if the union mispredicts a member."""
+    small, large = sorted((host.effect.add, other.effect.add), key=len)
+    if (host.extra or other.extra or host.is_empty or other.is_empty
+            or not small <= large or host.effect.delete == other.effect.delete):
+        return None
+    delete = host.effect.delete | other.effect.delete
+    required = (host.effect.delete - host.optional) & (other.effect.delete - other.optional)
+    effect = Effect(large, delete)
+    optional = delete - required
+    members = host.members + other.members
+    if not all(explains(effect, s.transition, b, optional) for s, b in members):
+        return None
+    return EffectCluster(host.operator, effect, (), members, optional)
 
 
 def state_indexes(samples: Iterable[Sample]) -> dict[tuple[int, State], StateIndex]:

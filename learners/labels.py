@@ -64,7 +64,7 @@ def build_examples(
             binding.update({v: o for (v, _), o in zip(extra, combo, strict=True)})
             if own is not None and all(own[v] == binding[v] for v, _ in extra):
                 label = 1
-            elif explains(cluster.effect, t, binding):
+            elif explains(cluster.effect, t, binding, cluster.optional):
                 continue
             else:
                 label = 0

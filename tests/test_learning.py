@@ -149,3 +149,44 @@ def test_stochastic_outcome_probability_is_estimated() -> None:
     assert dist[s] == pytest.approx(0.2, abs=0.04)
     exported = model_to_up_problem(model, world.universe, s, [Atom("At", ("c3",))])
     assert "most likely outcome (p=0.8" in exported.domain_pddl
+
+
+def test_deletes_that_depend_on_where_the_agent_was_make_one_rule() -> None:
+    """A pointer that goes to one of three places: going to A deletes AtB() coming from B
+    and AtC() coming from C. One rule deleting both is the operator (PDDL deletes a false
+    atom to no effect); without merging, the learner gave one rule per place it came
+    from, each requiring that place (and from nowhere, a coincidence of the start)."""
+    from ltl2pddl.core.symbols import (
+        OperatorSignature,
+        Predicate,
+        Signature,
+        Transition,
+        Universe,
+    )
+
+    places = ("A", "B", "C")
+    signature = Signature(
+        name="pointer",
+        predicates=tuple(Predicate(f"At{x}", ()) for x in places)
+        + tuple(Predicate(f"Seen{x}", ()) for x in places),
+        operators=tuple(OperatorSignature(f"Go{x}", ()) for x in places),
+    )
+    universe = Universe(signature, ())
+    transitions = []
+    for here in (None, *places):
+        for seen in ((), ("A",), ("A", "B"), ("A", "B", "C")):
+            if here is not None and here not in seen:
+                continue
+            state = frozenset({Atom(f"Seen{x}", ()) for x in seen}
+                              | ({Atom(f"At{here}", ())} if here else set()))
+            for target in places:
+                after = state if target == here else frozenset(
+                    {a for a in state if not a.predicate.startswith("At")}
+                    | {Atom(f"At{target}", ()), Atom(f"Seen{target}", ())})
+                transitions.append(Transition(state, GroundAction(f"Go{target}", ()), after))
+    model = learn_model(transitions, universe, seed=0, progress=False)
+    assert sorted(str(r.outcomes[0].effect) for r in model.rules) == [
+        f"At{x}(), Seen{x}(), " + ", ".join(f"¬At{y}()" for y in places if y != x)
+        for x in places]
+    assert all(not r.precondition for r in model.rules)  # going anywhere always works
+    assert model.accuracy(transitions, universe) == 1.0
