@@ -69,7 +69,7 @@ def _world_factory(spec: DomainSpec, args: argparse.Namespace, disturbance: floa
     """A picklable world factory (parallel collection builds one world per process).
     ``disturbance`` is for execution only: data are never collected with it."""
     skills: dict[str, Any] = {}
-    if spec.controllers:
+    if spec.controllers or getattr(args, "controller", None) is not None:
         skills.update(controller=_controller_choice(spec, args),
                       policy=getattr(args, "policy", None))
     if spec.simulated:
@@ -82,7 +82,13 @@ def _world_factory(spec: DomainSpec, args: argparse.Namespace, disturbance: floa
 def _controller_choice(spec: DomainSpec, args: argparse.Namespace) -> str:
     """``--controller``, or the domain's default (its learned skills), if the domain has
     it; a name of another domain's controllers is refused rather than ignored."""
+    from ltl2pddl.app.domains import DOMAINS
+
     choice: str | None = getattr(args, "controller", None)
+    if not spec.controllers:
+        raise InputError(f"--controller {choice}: {spec.name}'s operators act on the symbols; "
+                         "no controller executes them (it applies to "
+                         f"{', '.join(n for n, d in DOMAINS.items() if d.controllers)})")
     if choice is None:
         return spec.controllers[0]
     if choice not in spec.controllers:
@@ -197,9 +203,6 @@ def _solve(args: argparse.Namespace) -> int:
     origin = _world_of(model, args.model)
     domain_name = args.domain or origin.get("domain") or "room"
     spec = domain(domain_name)
-    if args.controller is not None and not spec.controllers:
-        raise InputError(f"--controller: {spec.name}'s operators act on the symbols; no "
-                         "controller executes them")
     args.layout = args.layout or origin.get("layout")
     with contextlib.closing(_world_factory(spec, args)()) as world:
         _check_vocabulary(model, world, args.model, domain_name)
@@ -997,13 +1000,16 @@ def _add_run_parser(sub: Any) -> None:
     run = sub.add_parser("run", help="follow an LTL instruction in the (simulated) world: "
                          "learn or load the model, plan, execute with the skills, replan")
     run.add_argument("--domain", default="blocks",
-                     help="blocks (executed by the Panda in PyBullet, default) or room")
+                     help="blocks (executed by the Panda in PyBullet, default), room or "
+                     "reacher (the 2-link arm in PyBullet)")
     run.add_argument("--formula", required=True,
                      help="LTL over the domain's atoms, e.g. 'F(On(red,blue) & F On(green,red))'")
     run.add_argument("--model", default=None,
                      help="model.json to use; learned and saved there if missing "
                      f"(default: {RUN_DEFAULT_MODEL})")
-    run.add_argument("--layout", default=None, help="blocks: the block count, 3..6 (default 4)")
+    run.add_argument("--layout", default=None,
+                     help="blocks: the block count, 3..6 (default 4); room: default or "
+                     "counterexample; reacher: default, a ball-layout seed N or dag-N")
     run.add_argument("--seed", type=arguments.seed, default=0,
                      help="seed of the start state (and learning)")
     run.add_argument("--planner", default="fast-downward", help="any engine `solve` takes")
@@ -1089,13 +1095,19 @@ def _interrupted(signum: signal.Signals) -> int:
 
 
 def _policy_argument(args: argparse.Namespace) -> str | None:
-    """``--policy`` checked for the domain it drives (Room's DQN or the Panda's SAC)."""
-    if getattr(args, "domain", None) == "room":
+    """``--policy`` checked for the domain it drives (Room's DQN, the Reacher's or the
+    Panda's SAC)."""
+    domain = getattr(args, "domain", None)
+    if domain in ("room", "reacher"):
+        if args.trust_policy:
+            raise InputError(f"--trust-policy converts SB3 zips of the Panda's reaching "
+                             f"policy; {domain} policies are only read as .json + .pt")
+        if domain == "reacher":
+            from skills.reacher.policy_file import reacher_policy_argument
+
+            return reacher_policy_argument(args.policy)
         from skills.room.policy_file import room_policy_argument
 
-        if args.trust_policy:
-            raise InputError("--trust-policy converts SB3 zips of the reaching policy; Room "
-                             "policies are only read as .json + .pt")
         return room_policy_argument(args.policy)
     from skills.blocks.reach import policy_argument
 

@@ -140,6 +140,59 @@ def bullet_critic_costs(world: SymbolicWorld, policy: str | None
     return functools.partial(critic_costs, world, controller)
 
 
+def reacher_layout(layout: str | None) -> tuple[int, str]:
+    """``--layout`` of the Reacher: ``default`` (balls of seed 0, the paper's precedences:
+    green needs red, yellow needs blue), a ball-layout seed ``N`` (the paper's
+    precedences), or ``dag-N`` (balls and a random precedence DAG, both of seed N)."""
+    text = layout or "default"
+    if text == "default":
+        return 0, "paper"
+    kind, _, number = text.rpartition("-") if text.startswith("dag-") else ("", "", text)
+    if number.isdigit() and kind in ("", "dag") and int(number) < 2**32:
+        return int(number), "random" if kind == "dag" else "paper"
+    raise InputError(f"reacher layouts are default, a ball-layout seed N (e.g. --layout 3) or "
+                     f"dag-N for random precedences of seed N (e.g. --layout dag-3); got "
+                     f"{text!r}")
+
+
+def reacher_world(layout: str | None, controller: str = "learned", policy: str | None = None,
+                  disturbance: float = 0.0) -> SymbolicWorld:
+    """Module level (picklable), so parallel collection can build one per process."""
+    from skills.reacher import Precedences
+    from skills.reacher.controllers import make_controller
+    from skills.reacher.world import ReacherWorld
+
+    if disturbance:
+        raise InputError("--disturb: nothing moves the Reacher's balls behind the plan's back "
+                         "(it applies to blocks-pybullet)")
+    seed, kind = reacher_layout(layout)
+    precedences = Precedences.random(seed) if kind == "random" else Precedences.default()
+    return ReacherWorld(seed=seed, precedences=precedences, controller=make_controller(
+        controller, policy if controller == "learned" else None))
+
+
+def reacher_critic_costs(world: SymbolicWorld, policy: str | None
+                         ) -> Callable[[], Callable[[GroundAction], float]]:
+    """The reaching policy's critic prices each ``GoTo`` from the current arm state (see
+    ``skills.reacher.costs``). IK may execute; the critic still prices, from ``policy``."""
+    from skills.reacher.controllers import ReacherPolicyController, shared_policy_controller
+    from skills.reacher.costs import critic_costs
+    from skills.reacher.world import ReacherWorld
+
+    if not isinstance(world, ReacherWorld):
+        raise InputError(f"critic costs need the Reacher world, not {type(world).__name__}")
+    controller = world.controller
+    if not isinstance(controller, ReacherPolicyController):
+        controller = shared_policy_controller(policy)
+    return functools.partial(critic_costs, world, controller)
+
+
+def _reacher_goal(state: State) -> list[Atom]:
+    """Green and yellow visited: the paper's precedences make the plan visit red and blue
+    first, though the goal never names them."""
+    return [Atom("GreenVisited", ()), Atom("YellowVisited", ())]
+
+
 def _blocks_goal(state: State) -> list[Atom]:
     blocks = sorted({a.args[0] for a in state if a.predicate in ("OnTable", "On", "Holding")})
     on = {a.args for a in state if a.predicate == "On"}
@@ -178,6 +231,18 @@ DOMAINS: dict[str, DomainSpec] = {
         simulated=True,
         controllers=("learned", "ik"),
         costs=bullet_critic_costs,
+    ),
+    "reacher": DomainSpec(
+        "reacher",
+        "the paper's planar 2-link arm in PyBullet visiting five coloured balls, some only "
+        "after others; --layout: default, a ball-layout seed N, or dag-N (random "
+        "precedences)",
+        reacher_world,
+        _reacher_goal,
+        100,
+        simulated=True,
+        controllers=("learned", "ik"),
+        costs=reacher_critic_costs,
     ),
 }
 
