@@ -37,10 +37,9 @@ def test_reacher_layouts_are_named_and_checked() -> None:
 
 
 @pytest.mark.parametrize("extra, message", [
-    (["--controller", "bfs"], "--controller bfs: reacher's operators are executed by "
-                              "learned or ik"),
+    (["--controller", "bfs"], "--controller bfs: reacher's operators are executed by ik"),
     (["--layout", "big"], "reacher layouts are default, a ball-layout seed N"),
-    (["--policy", "nowhere.json"], "nowhere.json"),
+    (["--policy", "nowhere.json"], "learned reaching policy is not shipped yet"),
 ])
 def test_bad_reacher_options_are_refused_before_any_work(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], extra: list[str],

@@ -70,10 +70,10 @@ def test_learn_in_pybullet_with_parallel_workers(tmp_path: Path,
 def test_train_skill_refuses_to_replace_a_policy_before_training(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    existing = tmp_path / "mine.zip"
+    existing = tmp_path / "mine.json"
     existing.write_bytes(b"a user's policy")
     assert main(["train-skill", "--out", str(existing), "--steps", "2000"]) == 2
-    assert "already exists; pass --force" in capsys.readouterr().err
+    assert "mine.json already exist(s); pass --force" in capsys.readouterr().err
     assert existing.read_bytes() == b"a user's policy"
 
 

@@ -1103,9 +1103,8 @@ def _policy_argument(args: argparse.Namespace) -> str | None:
             raise InputError(f"--trust-policy converts SB3 zips of the Panda's reaching "
                              f"policy; {domain} policies are only read as .json + .pt")
         if domain == "reacher":
-            from skills.reacher.policy_file import reacher_policy_argument
-
-            return reacher_policy_argument(args.policy)
+            raise InputError("--policy: the Reacher's learned reaching policy is not shipped "
+                             "yet; its skills run on the IK + PD controller")
         from skills.room.policy_file import room_policy_argument
 
         return room_policy_argument(args.policy)
