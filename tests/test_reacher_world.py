@@ -334,7 +334,8 @@ def test_worlds_coexist_and_close_is_idempotent() -> None:
     assert second.execute(goto("white")).success
     second.close()
     second.close()
-    with pytest.raises(UnknownName, match="unknown reacher controller 'sac'; choose one of ik"):
+    with pytest.raises(UnknownName,
+                       match="unknown reacher controller 'sac'; choose one of learned, ik"):
         make_controller("sac")
     with pytest.raises(InputError, match="seed"):
         ReacherWorld(seed=-1)

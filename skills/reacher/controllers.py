@@ -1,9 +1,17 @@
-"""How the Reacher's fingertip gets to a ball: the analytic IK + PD fallback.
+"""How the Reacher's fingertip gets to a ball: the learned SAC + HER policy, or the
+analytic IK + PD fallback.
 
 A controller sees exactly what ``ReacherGoalEnv`` gives a policy (``observe``'s Dict) and
-returns the env's action (two torques in [-1, 1]), so the world can run the fallback and,
-later, a learned SAC + HER policy through one loop (``ReacherWorld``). ``begin`` marks the
-start of a reach; a learned policy can ignore it.
+returns the env's action (two torques in [-1, 1]), so the world runs the learned policy
+and the fallback through one loop (``ReacherWorld``). ``begin`` marks the start of a
+reach; the learned policy ignores it.
+
+The learned controller (``ReacherPolicyController``, ``"learned"``) is one goal-conditioned
+policy for every ball, trained by ``skills.reacher.training`` and shipped as
+``skills/reacher/data/reacher_sac.json`` + ``.pt`` (``skills.reacher.policy_file``). It acts
+through a NumPy copy of the actor (one torch call per control step would cost more than
+the physics), and its critic prices reaches for the planners (``cost_to_go``,
+``skills.reacher.costs``).
 
 The IK + PD controller solves the two-link inverse kinematics once per reach (choosing the
 elbow solution nearer the current pose, the shoulder the short way round) and then runs
@@ -29,16 +37,23 @@ measured success of reaches and chains is in ``skills.reacher.evaluation``.
 from __future__ import annotations
 
 import math
-from typing import Protocol
+import threading
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
-from ltl2pddl.errors import EngineError, UnknownName
+from ltl2pddl.errors import EngineError, InputError, UnknownName
 from skills.reacher.arm import MIN_REACH, REACH, inverse, wrap
+from skills.reacher.encoding import encode
 from skills.reacher.env import joints_of
 
-CONTROLLERS = ("ik",)
-"""Names ``make_controller`` accepts; the learned policy is the next step."""
+if TYPE_CHECKING:
+    from stable_baselines3 import SAC
+
+CONTROLLERS = ("learned", "ik")
+"""Names ``make_controller`` accepts: the shipped SAC + HER policy, the IK + PD fallback."""
 
 
 class ReacherController(Protocol):
@@ -93,9 +108,133 @@ class IKPDController:
         return np.clip(action, -1.0, 1.0).astype(np.float32)
 
 
-def make_controller(name: str) -> ReacherController:
-    """``"ik"`` (the analytic IK + PD controller); anything else is refused."""
+_Layers = list[tuple[np.ndarray, np.ndarray] | None]
+"""An ``nn.Sequential`` of Linear layers, as (weight.T, bias), and ReLUs, as None."""
+
+
+def _numpy_mlp(modules: Any, what: str) -> _Layers:
+    """A copy of ``modules`` (Linear and ReLU only, anything else is refused) in float64."""
+    import torch
+
+    layers: _Layers = []
+    for m in modules:
+        if isinstance(m, torch.nn.Linear):
+            layers.append((m.weight.detach().cpu().numpy().T.astype(np.float64),
+                           m.bias.detach().cpu().numpy().astype(np.float64)))
+        elif isinstance(m, torch.nn.ReLU):
+            layers.append(None)
+        else:
+            raise InputError(f"the Reacher policy's {what} must be Linear layers and ReLUs, "
+                             f"got {m}")
+    return layers
+
+
+def _run(layers: _Layers, x: np.ndarray) -> np.ndarray:
+    for layer in layers:
+        x = np.maximum(x, 0.0) if layer is None else x @ layer[0] + layer[1]
+    return x
+
+
+class ReacherPolicyController:
+    """The learned goal-conditioned SAC policy (deterministic: the mean action, squashed).
+
+    It takes ``observe``'s Dicts, as every controller does, and encodes them for the network
+    (``skills.reacher.encoding``). The NumPy copy of the actor gives the actions SB3's
+    ``predict(encode(obs), deterministic=True)`` gives (``tests/test_reacher_policy.py``
+    checks it), in a few microseconds instead of a torch call's fraction of a millisecond.
+    """
+
+    name = "learned"
+
+    def __init__(self, model: SAC) -> None:
+        from stable_baselines3.common.torch_layers import CombinedExtractor
+
+        policy = model.policy
+        for part in (policy.actor, policy.critic):
+            if not isinstance(part.features_extractor, CombinedExtractor):
+                raise InputError("the Reacher policy must read its Dict observation with SB3's "
+                                 f"CombinedExtractor, got {part.features_extractor}")
+        self.model = model
+        self.gamma = float(model.gamma)
+        self.keys = tuple(model.observation_space.spaces)  # type: ignore[attr-defined]
+        """The order CombinedExtractor concatenates the observation's parts in."""
+        self._actor = _numpy_mlp(policy.actor.latent_pi, "actor") + _numpy_mlp(
+            [policy.actor.mu], "actor")
+        self._critics = [_numpy_mlp(q, "critic") for q in policy.critic.q_networks]
+
+    def __repr__(self) -> str:
+        return f"ReacherPolicyController(gamma={self.gamma})"
+
+    @classmethod
+    def load(cls, path: Path | str | None = None) -> ReacherPolicyController:
+        """The shipped policy, or the one described at ``path``, loaded without unpickling."""
+        from skills.reacher.policy_file import load_reacher_policy
+
+        model, _ = load_reacher_policy(path)
+        return cls(model)
+
+    def _features(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The network's input: ``obs`` encoded, its parts flattened in the extractor's
+        order."""
+        encoded = encode(obs)
+        return np.concatenate([encoded[k].reshape(
+            -1, int(np.prod(self.model.observation_space[k].shape)))  # type: ignore[index]
+            for k in self.keys], axis=1).astype(np.float64)
+
+    def actions(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
+        """Deterministic actions for a batch of ``observe`` Dicts (each part of shape
+        (n, d)); they are encoded (``skills.reacher.encoding``) on the way in."""
+        return np.tanh(_run(self._actor, self._features(obs)))
+
+    def begin(self, obs: dict[str, np.ndarray]) -> None:
+        """Nothing to prepare: the policy reads the goal from every observation."""
+
+    def act(self, obs: dict[str, np.ndarray]) -> np.ndarray:
+        return self.actions(obs)[0].astype(np.float32)
+
+    def cost_to_go(self, obs: Mapping[str, np.ndarray]) -> np.ndarray:
+        """The critic's discounted cost of each reach: -Q(s, pi(s), g), for a batch.
+
+        With reward -1 per control step until the fingertip is stopped at the goal
+        (``skills.reacher.training``), this is (1 - gamma^T) / (1 - gamma) for a reach of
+        T steps: it orders reaches by their length, and is clipped to [0, 1 / (1 - gamma)].
+        It is not inverted into T: SAC's soft Q carries the entropy bonus. The mean of the
+        twin critics is used; their minimum is a pessimistic training target, not an
+        estimate.
+        """
+        features = self._features(obs)
+        x = np.concatenate([features, self.actions(obs)], axis=1)
+        q = np.mean([_run(layers, x)[:, 0] for layers in self._critics], axis=0)
+        return np.clip(-q, 0.0, 1.0 / (1.0 - self.gamma))
+
+
+_SHARED: dict[tuple[str, int, int], ReacherPolicyController] = {}
+_SHARED_LOCK = threading.Lock()
+
+
+def shared_policy_controller(path: Path | str | None = None) -> ReacherPolicyController:
+    """The controller described at ``path`` (None: the shipped one), loaded once per process
+    and file version: it holds no state between reaches, so every world of a collection or
+    a benchmark can share it. A file changed since (size or mtime) is loaded again."""
+    from skills.reacher.policy_file import description_path
+
+    source = description_path(path)
+    stat = source.stat()
+    key = (str(source.resolve()), stat.st_mtime_ns, stat.st_size)
+    with _SHARED_LOCK:
+        if key not in _SHARED:
+            _SHARED[key] = ReacherPolicyController.load(source)
+        return _SHARED[key]
+
+
+def make_controller(name: str, policy: Path | str | None = None) -> ReacherController:
+    """``"learned"`` (the shipped policy, or the one described at ``policy``) or ``"ik"``
+    (the analytic IK + PD controller); anything else is refused."""
     if name == "ik":
+        if policy is not None:
+            raise InputError("a policy file is for the learned controller, not for 'ik'")
         return IKPDController()
+    if name == "learned":
+        return shared_policy_controller(policy)
     raise UnknownName(f"unknown reacher controller {name!r}; choose one of "
                       f"{', '.join(CONTROLLERS)}")
