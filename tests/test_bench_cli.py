@@ -58,7 +58,7 @@ def _one_line_error(capsys: pytest.CaptureFixture[str], *words: str) -> None:
 def test_every_benchmark_takes_quick_out_seed_and_force() -> None:
     parser = build_parser()
     for what in ("planners", "routes", "learning", "skills", "blocks-learning",
-                 "blocks-tasks", "engines"):
+                 "blocks-tasks", "reacher-learning", "reacher-tasks", "engines"):
         args = parser.parse_args(["bench", what, "--quick", "--out", "x", "--seed", "3",
                                   "--force"])
         assert (args.quick, args.out, args.seed, args.force) == (True, "x", 3, True)

@@ -190,3 +190,36 @@ def test_deletes_that_depend_on_where_the_agent_was_make_one_rule() -> None:
         for x in places]
     assert all(not r.precondition for r in model.rules)  # going anywhere always works
     assert model.accuracy(transitions, universe) == 1.0
+
+
+def test_one_skill_failure_among_many_successes_is_noise_not_a_precondition() -> None:
+    """Measured in the Reacher (layout 4, K=100): one ``GoToRed()`` the controller failed,
+    from a state without ``BlueVisited()``, against 83 successes there and 1669 with it.
+    The class-balanced training weights let that one failure weigh as much as every
+    success, and the network read out ``pre BlueVisited()``. By the errors on the
+    transitions, ``(always)`` is right (1 error against 98): the rule must say so, with
+    the failure kept as the outcome's small probability of no change."""
+    from ltl2pddl.core.symbols import (
+        OperatorSignature,
+        Predicate,
+        Signature,
+        Transition,
+        Universe,
+    )
+
+    signature = Signature(name="noisy", predicates=(Predicate("Seen", ()), Predicate("Done", ())),
+                          operators=(OperatorSignature("Go", ()),))
+    universe = Universe(signature, ())
+    seen, done = Atom("Seen", ()), Atom("Done", ())
+    go = GroundAction("Go", ())
+    before_seen, before_none = frozenset({seen}), frozenset()
+    transitions = ([Transition(before_seen, go, before_seen | {done})] * 1669
+                   + [Transition(before_none, go, frozenset({done}))] * 83
+                   + [Transition(before_none, go, before_none)])  # the controller failed
+    model = learn_model(transitions, universe, seed=0, progress=False)
+    (rule,) = model.rules
+    assert rule.precondition == ()
+    assert rule.outcomes[0].probability == pytest.approx(1752 / 1753)
+    assert model.accuracy(transitions, universe) == pytest.approx(1752 / 1753)
+    exact = [t for t in transitions if t.changed]  # without the failure the rule is exact
+    assert learn_model(exact, universe, seed=0, progress=False).rules[0].precondition == ()

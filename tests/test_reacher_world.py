@@ -20,7 +20,7 @@ from skills.reacher.env import ReacherGoalEnv, observe, settled
 from skills.reacher.layout import BALL_INNER, BALL_OUTER, MIN_SEPARATION, VISIT_RADIUS
 from skills.reacher.render import pixel_of
 from skills.reacher.symbols import at_atom, goal_colour, goto, reacher_universe, visited_atom
-from skills.reacher.world import ReacherWorld
+from skills.reacher.world import VISITED_RING, ReacherWorld
 
 pytestmark = pytest.mark.pybullet
 
@@ -28,7 +28,7 @@ pytestmark = pytest.mark.pybullet
 @pytest.fixture(scope="module")
 def world() -> Iterator[ReacherWorld]:
     """One simulator for the module (seed 0's layout, the paper's precedences)."""
-    w = ReacherWorld(seed=0)
+    w = ReacherWorld(seed=0, controller="ik")
     yield w
     w.close()
 
@@ -93,7 +93,7 @@ def test_analytic_ik_inverts_forward_kinematics() -> None:
 
 def test_a_visit_needs_a_stop() -> None:
     """Sweeping over red at speed registers nothing; stopping on it does."""
-    with ReacherWorld(layout=SWEEP, precedences=Precedences.none()) as w:
+    with ReacherWorld(layout=SWEEP, precedences=Precedences.none(), controller="ik") as w:
         w.reset(0)
         red = SWEEP.position("red")
         r, before, after = math.hypot(*red), -0.6, 0.6
@@ -193,8 +193,9 @@ def test_default_precedences_are_the_papers_table() -> None:
     assert default == Precedences.of({"yellow": ["blue", "blue"], "green": ["red"]})
     assert not default.unlocked("green", []) and default.unlocked("green", ["red"])
     assert Precedences.none().order() == COLOURS
-    with ReacherWorld(seed=0) as w:  # the world's default
+    with ReacherWorld(seed=0) as w:  # the world's defaults: the paper's table, learned skills
         assert w.precedences == default
+        assert w.controller.name == "learned"
 
 
 def is_acyclic(precedences: Precedences) -> bool:
@@ -267,14 +268,14 @@ def test_seeds_make_runs_reproducible() -> None:
     plan = [goto(c) for c in ("green", "red", "green", "white", "yellow", "blue", "yellow")]
     runs = []
     for _ in range(2):
-        with ReacherWorld(seed=3) as w:
+        with ReacherWorld(seed=3, controller="ik") as w:
             w.reset(11)
             start = w.arm.state()
             results = [w.execute(a) for a in plan]
             runs.append((w.layout, start, results, w.arm.state()))
     assert runs[0] == runs[1]
     assert [r.success for r in runs[0][2]] == [False, True, True, True, False, True, True]
-    with ReacherWorld(seed=4) as other:
+    with ReacherWorld(seed=4, controller="ik") as other:
         assert other.layout != runs[0][0]
         other.reset(11)
         starts = {other.arm.state().q}
@@ -306,7 +307,7 @@ def test_random_walk_respects_the_precedences(world: ReacherWorld) -> None:
 
 
 def test_render_dims_locked_balls() -> None:
-    with ReacherWorld(layout=SWEEP) as w:
+    with ReacherWorld(layout=SWEEP, controller="ik") as w:
         w.reset(0)
 
         def green_pixel() -> np.ndarray:
@@ -320,14 +321,19 @@ def test_render_dims_locked_balls() -> None:
         unlocked = green_pixel()
         assert unlocked[1] > locked[1] + 40  # green, bright once red is visited
         assert unlocked[1] > 1.5 * max(unlocked[0], unlocked[2])
+        image = w.render(160, 160)  # visited red is ringed in white, unvisited green not
+        for colour, ringed in (("red", True), ("green", False)):
+            x, y = SWEEP.position(colour)
+            row, col = pixel_of((x, y + VISITED_RING), 160, 160)
+            assert (image[row - 1:row + 2, col - 1:col + 2] == 255).all(axis=2).any() == ringed
         frames: list[np.ndarray] = []
         w.recorder = frames.append
         assert w.execute(goto("green")).success
-        assert frames and frames[0].shape == (240, 240, 3)
+        assert frames and frames[0].shape == (320, 320, 3)
 
 
 def test_worlds_coexist_and_close_is_idempotent() -> None:
-    first, second = ReacherWorld(seed=1), ReacherWorld(seed=2)
+    first, second = ReacherWorld(seed=1, controller="ik"), ReacherWorld(seed=2, controller="ik")
     first.close()
     first.close()
     second.reset(0)

@@ -65,6 +65,41 @@ def simplify(examples: ExampleSet, dnf: DNF, space: FeatureSpace) -> DNF:
     return unique
 
 
+def prune_for_noise(examples: ExampleSet, dnf: DNF, space: FeatureSpace) -> DNF:
+    """Drop literals while that makes strictly fewer errors on the data, counted by
+    multiplicity: for a DNF that fits the data only up to noise.
+
+    The network trains on class-balanced weights (a rare effect must not lose to the many
+    transitions without it), so a single noisy negative, one skill failure among
+    thousands of successes, weighs as much as all the positives together. The network
+    then keeps a literal that excludes it at the price of ~5% of the positives: in the
+    Reacher's layout 4 one failed ``GoToRed()`` (the controller, not a precedence)
+    against 83 successes made ``pre BlueVisited()``. Judged by the errors it makes on the
+    transitions themselves, ``(always)`` is the better rule (1 error against 98). Only
+    strict improvements count, so an exact rule is never touched and a tie keeps the
+    literal the network chose.
+    """
+    current = [list(c) for c in dnf]
+
+    def total(candidate: DNF) -> int:
+        return sum(dnf_errors(examples, candidate))
+
+    best = total(current)
+    improved = True
+    while improved and best > 0:
+        improved = False
+        for k, conj in enumerate(current):
+            for lit in _removal_order(conj, space):
+                trial = current[:k] + [[c for c in conj if c != lit]] + current[k + 1:]
+                errors = total(trial)
+                if errors < best:
+                    current, best, improved = trial, errors, True
+                    break
+            if improved:
+                break
+    return current
+
+
 def _plain_instead(examples: ExampleSet, literals: np.ndarray, conj: list[int],
                    before: DNF, after: DNF, baseline: tuple[int, int], space: FeatureSpace
                    ) -> list[int]:

@@ -269,6 +269,7 @@ def _execute_plan(world: SymbolicWorld, automaton: Automaton,
 RUN_DEFAULT_MODEL = "out/{domain}/model.json"
 
 CRITIC_NAMES = {"blocks-pybullet": "the reaching policy's critic",
+                "reacher": "the reaching policy's critic (control steps)",
                 "room": "the Room controller's Q-values (expected steps)"}
 """What prices operators under ``--costs critic``, as ``run`` reports it."""
 
@@ -280,10 +281,11 @@ def _run(args: argparse.Namespace) -> int:
     from ltl2pddl.engines.status import PlanStatus
     from ltl2pddl.execution.follow import follow
 
-    registry.require(args.planner)  # a missing engine is reported before any work
     spec = domain(args.domain)
     if spec.executes_in is not None:
         spec = domain(spec.executes_in)
+    args.planner = args.planner or spec.planner
+    registry.require(args.planner)  # a missing engine is reported before any work
     gif = arguments.output_file(args.gif, "--gif") if args.gif else None
     frames = arguments.output_dir(args.frames, "--frames") if args.frames else None
     _refuse_recordings(gif, frames, args.force)
@@ -449,7 +451,8 @@ def _world_of(model: LearnedModel, path: str) -> dict[str, str]:
 
 
 TRAIN_DEFAULTS = {"blocks": ("out/skills/reach_sac.json", 40_000, 20),
-                  "room": ("out/skills/room_dqn.json", 600_000, 1000)}
+                  "room": ("out/skills/room_dqn.json", 600_000, 1000),
+                  "reacher": ("out/skills/reacher_sac.json", 60_000, 200)}
 """Per ``train-skill --domain``: where the policy goes, training steps, evaluation trials."""
 ROOM_TRAIN_MIN_STEPS = 10_000
 """DQN starts learning after 5000 steps (``skills.room.training``)."""
@@ -465,11 +468,16 @@ def _train_skill(args: argparse.Namespace) -> int:
     if args.domain == "room" and args.steps < ROOM_TRAIN_MIN_STEPS:
         raise InputError(f"--steps {args.steps}: the Room DQN needs at least "
                          f"{ROOM_TRAIN_MIN_STEPS} (it starts learning after 5000)")
+    if args.domain == "reacher" and args.skill_trials < 4:
+        raise InputError(f"--skill-trials {args.skill_trials}: the Reacher's policy is always "
+                         "measured (it takes seconds), on at least 4 reaches and 1 chain")
     from skills.common.policy_files import check_target
 
     check_target(out, args.force)  # before minutes of training, not after
     if args.domain == "room":
         return _train_room_skill(args, out)
+    if args.domain == "reacher":
+        return _train_reacher_skill(args, out)
     from skills.blocks.reach import THRESHOLD, train_reach_policy  # PyBullet: after the checks
 
     print(f"training SAC + HER to reach within {1000 * THRESHOLD:.0f} mm, {args.steps} steps "
@@ -525,6 +533,32 @@ def _train_room_skill(args: argparse.Namespace, out: Path) -> int:
     if report is not None and not report.acceptable():
         print("below the acceptance figures (99% success, step ratio 1.1, no false success): "
               "train longer (--steps) or with another --seed", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _train_reacher_skill(args: argparse.Namespace, out: Path) -> int:
+    """Train the Reacher's reaching policy, measure single reaches and chains of five as
+    ``bench skills --domain reacher`` does, then save it with the figures: exit 1 (saved
+    all the same, to be looked at) if it misses the marks."""
+    from skills.reacher.evaluation import CHAIN_MARK, REACH_MARK, describe
+    from skills.reacher.training import NET_ARCH, retrain_reacher_policy
+
+    reaches, chains = args.skill_trials, args.skill_trials // 4
+    print(f"training SAC + HER ({'x'.join(map(str, NET_ARCH))} MLP) to stop the fingertip at "
+          f"a ball, {args.steps} steps (seed {args.seed}); then {reaches} reaches and "
+          f"{chains} chains of five")
+    report = retrain_reacher_policy(out, args.steps, seed=args.seed, overwrite=args.force,
+                                    progress=not args.quiet, reach_count=reaches,
+                                    chain_count=chains)
+    print(f"trained in {report.seconds:.0f} s")
+    for figures in (report.reaches, report.chains):
+        print("  " + describe(figures).replace("\n", "\n  "))
+    print(f"saved to {report.path}; use it with: ltl2pddl run --domain reacher --policy "
+          f"{report.path} ...")
+    if not report.passed:
+        print(f"below the marks ({100 * REACH_MARK:.0f}% of reaches, {100 * CHAIN_MARK:.0f}% "
+              "of chains): train longer (--steps) or with another --seed", file=sys.stderr)
         return 1
     return 0
 
@@ -595,8 +629,13 @@ def _bench_skills(args: argparse.Namespace) -> int:
 
     if args.domain == "room":
         return _bench_room_skills(args)
+    if args.domain == "reacher":
+        return _bench_reacher_skills(args)
     if any(v is not None for v in (args.blocked, args.key_trials, args.layouts)):
-        raise InputError("--blocked, --key-trials and --layouts are for --domain room")
+        raise InputError("--blocked, --key-trials and --layouts are for --domain room "
+                         "(--layouts also for reacher)")
+    if args.chains is not None:
+        raise InputError("--chains is for --domain reacher")
     return blocks_skills.run(_bench_options(
         args, blocks_skills.SkillsOptions(), blocks_skills.QUICK, trials=args.trials,
         blocks=args.blocks,
@@ -606,12 +645,24 @@ def _bench_skills(args: argparse.Namespace) -> int:
 def _bench_room_skills(args: argparse.Namespace) -> int:
     from ltl2pddl.app.bench import room_skills
 
-    if args.blocks is not None:
-        raise InputError("--blocks is for --domain blocks")
+    if args.blocks is not None or args.chains is not None:
+        raise InputError("--blocks is for --domain blocks, --chains for --domain reacher")
     return room_skills.run(_bench_options(
         args, room_skills.RoomSkillsOptions(), room_skills.QUICK, trials=args.trials,
         blocked=args.blocked, key_trials=args.key_trials, layouts=args.layouts,
         policy=args.policy,
+        progress=not args.quiet))
+
+
+def _bench_reacher_skills(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.bench import reacher_skills
+
+    if any(v is not None for v in (args.blocks, args.blocked, args.key_trials)):
+        raise InputError("--blocks is for --domain blocks; --blocked and --key-trials for "
+                         "--domain room")
+    return reacher_skills.run(_bench_options(
+        args, reacher_skills.ReacherSkillsOptions(), reacher_skills.QUICK, trials=args.trials,
+        chains=args.chains, layouts=args.layouts, policy=args.policy,
         progress=not args.quiet))
 
 
@@ -631,6 +682,25 @@ def _bench_blocks_tasks(args: argparse.Namespace) -> int:
         args, blocks_tasks.BlocksTasksOptions(), blocks_tasks.QUICK, tasks=args.tasks,
         model=Path(args.model) if args.model else None, planner=args.planner,
         controller=args.controller, costs=args.costs, disturb=args.disturb))
+
+
+def _bench_reacher_learning(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.bench import reacher_learning
+
+    return reacher_learning.run(_bench_options(
+        args, reacher_learning.ReacherLearningOptions(), reacher_learning.QUICK,
+        trajectories=args.trajectories, max_steps=args.max_steps, seeds=args.seeds,
+        dags=args.dags, workers=args.workers, controller=args.controller,
+        progress=not args.quiet))
+
+
+def _bench_reacher_tasks(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.bench import reacher_tasks
+
+    return reacher_tasks.run(_bench_options(
+        args, reacher_tasks.ReacherTasksOptions(), reacher_tasks.QUICK, tasks=args.tasks,
+        model=Path(args.model) if args.model else None, layout=args.layout,
+        planner=args.planner, controller=args.controller, costs=args.costs))
 
 
 def _bench_engines(args: argparse.Namespace) -> int:
@@ -763,6 +833,8 @@ def _bench_parser(sub: Any) -> None:
     _add_bench_skills(what)
     _add_bench_blocks_learning(what)
     _add_bench_blocks_tasks(what)
+    _add_bench_reacher_learning(what)
+    _add_bench_reacher_tasks(what)
     _add_bench_engines(what)
 
 
@@ -832,19 +904,26 @@ def _add_bench_learning(what: Any) -> None:
 
 def _add_bench_skills(what: Any) -> None:
     skills = _bench_command(what, "skills", "skill success: blocks in PyBullet, learned "
-                            "policy vs IK (skills.md), or --domain room, the learned FromTo "
-                            "controller vs shortest paths (room_skills.md)", _bench_skills)
-    skills.add_argument("--domain", choices=("blocks", "room"), default="blocks")
+                            "policy vs IK (skills.md); --domain room, the learned FromTo "
+                            "controller vs shortest paths (room_skills.md); --domain reacher, "
+                            "the learned reaching policy vs IK (reacher_skills.md)",
+                            _bench_skills)
+    skills.add_argument("--domain", choices=("blocks", "room", "reacher"), default="blocks")
     skills.add_argument("--trials", type=COUNT, default=None,
                         help="blocks: per operator and controller (default 100, quick 5); "
-                        "room: passable trials per controller (default 1000, quick 100)")
+                        "room: passable trials per controller (default 1000, quick 100); "
+                        "reacher: single reaches per controller (default 200, quick 20)")
+    skills.add_argument("--chains", type=COUNT, default=None,
+                        help="reacher: chains of five visits per controller (default 50, "
+                        "quick 5)")
     skills.add_argument("--blocked", type=arguments.int_range(0, 100_000), default=None,
                         help="room: blocked trials per controller (default 1000, quick 100)")
     skills.add_argument("--key-trials", type=arguments.int_range(0, 100_000), default=None,
                         help="room: passable trials from states with a key lying in the room "
                         "(default 200, quick 20)")
     skills.add_argument("--layouts", type=arguments.int_range(0, 10_000), default=None,
-                        help="room: random layouts to draw trials from (default 50, quick 5)")
+                        help="room: random layouts to draw trials from (default 50, quick 5); "
+                        "reacher: ball layouts (default 10, quick 2)")
     skills.add_argument("--blocks", type=arguments.int_range(3, 6), default=None,
                         help="cubes, 3..6 (default 4)")
     skills.add_argument("--policy", default=None,
@@ -878,6 +957,41 @@ def _add_bench_blocks_tasks(what: Any) -> None:
     tasks.add_argument("--disturb", type=arguments.probability, default=None, metavar="P",
                        help="after each successful skill, someone else moves a cube with "
                        "probability P (replanning under surprises)")
+
+
+def _add_bench_reacher_learning(what: Any) -> None:
+    rlearn = _bench_command(what, "reacher-learning", "the Reacher's rules learned in PyBullet "
+                            "(K=100) for 5 ball layouts with the paper's precedences and 5 "
+                            "random precedence DAGs, checked against the true semantics: "
+                            "reacher_learning.md, model.json, dataset.json",
+                            _bench_reacher_learning, out="out/reacher")
+    rlearn.add_argument("--trajectories", type=COUNT, default=None, help="K (default 100)")
+    rlearn.add_argument("--max-steps", type=COUNT, default=None,
+                        help="operators per trajectory (default 100)")
+    rlearn.add_argument("--seeds", type=arguments.int_range(0, 1000), default=None,
+                        help="runs with the paper's precedences, ball layouts --seed, "
+                        "--seed+1, ... (default 5)")
+    rlearn.add_argument("--dags", type=arguments.int_range(0, 1000), default=None,
+                        help="runs with random precedence DAGs dag-<--seed>, ... (default 5)")
+    rlearn.add_argument("--workers", type=WORKERS, default=None, help="processes (default 2)")
+    rlearn.add_argument("--controller", choices=("learned", "ik"), default=None)
+    _quiet_argument(rlearn)
+
+
+def _add_bench_reacher_tasks(what: Any) -> None:
+    tasks = _bench_command(what, "reacher-tasks", "random LTL tasks over the At atoms per "
+                           "family executed by the Reacher in PyBullet (50, quick 3): "
+                           "reacher_tasks.{md,csv}", _bench_reacher_tasks)
+    tasks.add_argument("--tasks", type=COUNT, default=None, help="per family")
+    tasks.add_argument("--model", default=None,
+                       help="learned Reacher model (default: out/reacher/model.json; where it "
+                       "is missing, --quick learns a small one and keeps it in --out)")
+    tasks.add_argument("--layout", default=None,
+                       help="default, a ball-layout seed N or dag-N (the model's precedences)")
+    tasks.add_argument("--planner", default=None, help="default: fast-downward-opt")
+    tasks.add_argument("--controller", choices=("learned", "ik"), default=None)
+    tasks.add_argument("--costs", choices=("critic", "unit"), default=None,
+                       help="edge costs: the reaching policy's critic (default) or unit")
 
 
 def _add_bench_engines(what: Any) -> None:
@@ -1012,7 +1126,9 @@ def _add_run_parser(sub: Any) -> None:
                      "counterexample; reacher: default, a ball-layout seed N or dag-N")
     run.add_argument("--seed", type=arguments.seed, default=0,
                      help="seed of the start state (and learning)")
-    run.add_argument("--planner", default="fast-downward", help="any engine `solve` takes")
+    run.add_argument("--planner", default=None,
+                     help="any engine `solve` takes (default: fast-downward; reacher: "
+                     "fast-downward-opt, whose search is instant on its small products)")
     run.add_argument("--semantics", choices=("cosafe", "ltlf"), default="cosafe")
     run.add_argument("--timeout", type=arguments.positive_seconds, default=60.0,
                      help="seconds per planner call")
@@ -1035,22 +1151,25 @@ def _add_run_parser(sub: Any) -> None:
 
 def _add_train_skill_parser(sub: Any) -> None:
     train = sub.add_parser("train-skill", help="retrain a skill policy: the Panda's reaching "
-                           "policy (SAC + HER) that the blocks skills are composed from, or "
-                           "with --domain room the DQN controller executing FromTo")
+                           "policy (SAC + HER) that the blocks skills are composed from; with "
+                           "--domain room the DQN controller executing FromTo; with --domain "
+                           "reacher the 2-link arm's reaching policy (SAC + HER)")
     train.add_argument("--domain", choices=tuple(TRAIN_DEFAULTS), default="blocks")
     train.add_argument("--steps", type=arguments.int_range(TRAIN_MIN_STEPS, 100_000_000),
                        default=None,
                        help="environment steps (blocks: default 40000, about 98%% of targets "
-                       "at 5 mm; room: default 600000)")
+                       "at 5 mm; room: default 600000; reacher: default 60000, about 17 CPU "
+                       "minutes)")
     train.add_argument("--seed", type=arguments.seed, default=0)
     train.add_argument("--out", default=None,
                        help="where to save the policy's description, its weights going beside "
-                       "it as .pt (default: out/skills/reach_sac.json or room_dqn.json; the "
-                       "package's own are in skills/blocks/data and skills/room/data)")
+                       "it as .pt (default: out/skills/reach_sac.json, room_dqn.json or "
+                       "reacher_sac.json; the package's own are in skills/<domain>/data)")
     train.add_argument("--skill-trials", type=arguments.int_range(0, 100_000), default=None,
                        help="then measure it (0: skip): blocks, each skill this many times "
                        "(default 20); room, this many passable and as many blocked moves in "
-                       "random layouts (default 1000)")
+                       "random layouts (default 1000); reacher, this many single reaches and "
+                       "a quarter as many chains of five (default 200, at least 4)")
     train.add_argument("--force", action="store_true", help="replace an existing file")
     _quiet_argument(train)
     train.set_defaults(func=_train_skill)
@@ -1103,8 +1222,9 @@ def _policy_argument(args: argparse.Namespace) -> str | None:
             raise InputError(f"--trust-policy converts SB3 zips of the Panda's reaching "
                              f"policy; {domain} policies are only read as .json + .pt")
         if domain == "reacher":
-            raise InputError("--policy: the Reacher's learned reaching policy is not shipped "
-                             "yet; its skills run on the IK + PD controller")
+            from skills.reacher.policy_file import reacher_policy_argument
+
+            return reacher_policy_argument(args.policy)
         from skills.room.policy_file import room_policy_argument
 
         return room_policy_argument(args.policy)

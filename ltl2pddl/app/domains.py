@@ -44,6 +44,8 @@ class DomainSpec:
     """``costs(world, policy)``: how the domain's skills price operators (``ltl2pddl run
     --costs critic``), a factory the run asks for fresh costs at every (re)plan; None
     where the skills have no such measure."""
+    planner: str = "fast-downward"
+    """The engine ``ltl2pddl run`` plans with unless ``--planner`` names another."""
 
 
 def room_world(layout: str | None, controller: str = "learned", policy: str | None = None
@@ -155,10 +157,11 @@ def reacher_layout(layout: str | None) -> tuple[int, str]:
                      f"{text!r}")
 
 
-def reacher_world(layout: str | None, controller: str = "ik", policy: str | None = None,
+def reacher_world(layout: str | None, controller: str = "learned", policy: str | None = None,
                   disturbance: float = 0.0) -> SymbolicWorld:
-    """Module level (picklable), so parallel collection can build one per process. The
-    learned reaching policy is not shipped yet: the IK + PD controller executes."""
+    """Module level (picklable), so parallel collection can build one per process. The IK
+    controller takes no policy file; one given with it is only for ``--costs critic``
+    (``reacher_critic_costs``)."""
     from skills.reacher import Precedences
     from skills.reacher.controllers import make_controller
     from skills.reacher.world import ReacherWorld
@@ -166,13 +169,27 @@ def reacher_world(layout: str | None, controller: str = "ik", policy: str | None
     if disturbance:
         raise InputError("--disturb: nothing moves the Reacher's balls behind the plan's back "
                          "(it applies to blocks-pybullet)")
-    if policy is not None:
-        raise InputError("--policy: the Reacher's learned reaching policy is not shipped yet; "
-                         "its skills run on the IK + PD controller")
     seed, kind = reacher_layout(layout)
     precedences = Precedences.random(seed) if kind == "random" else Precedences.default()
     return ReacherWorld(seed=seed, precedences=precedences,
-                        controller=make_controller(controller))
+                        controller=make_controller(controller,
+                                                   policy if controller == "learned" else None))
+
+
+def reacher_critic_costs(world: SymbolicWorld, policy: str | None
+                         ) -> Callable[[], Callable[[GroundAction], float]]:
+    """The reaching policy's critic prices each ``GoTo`` from the arm's current state (see
+    ``skills.reacher.costs``). IK may execute; the critic still prices, from ``policy``."""
+    from skills.reacher.controllers import ReacherPolicyController, shared_policy_controller
+    from skills.reacher.costs import critic_costs
+    from skills.reacher.world import ReacherWorld
+
+    if not isinstance(world, ReacherWorld):
+        raise InputError(f"critic costs need the Reacher world, not {type(world).__name__}")
+    controller = world.controller
+    if not isinstance(controller, ReacherPolicyController):
+        controller = shared_policy_controller(policy)
+    return functools.partial(critic_costs, world, controller)
 
 
 def _reacher_goal(state: State) -> list[Atom]:
@@ -229,7 +246,9 @@ DOMAINS: dict[str, DomainSpec] = {
         _reacher_goal,
         100,
         simulated=True,
-        controllers=("ik",),
+        controllers=("learned", "ik"),
+        costs=reacher_critic_costs,
+        planner="fast-downward-opt",
     ),
 }
 

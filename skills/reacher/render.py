@@ -48,3 +48,15 @@ def dimmed(rgba: tuple[float, float, float, float], amount: float = 0.7
     grey = 0.45
     r, g, b, a = rgba
     return (r + (grey - r) * amount, g + (grey - g) * amount, b + (grey - b) * amount, a)
+
+
+def ring(image: np.ndarray, point: tuple[float, float], radius: float,
+         rgb: tuple[int, int, int] = (255, 255, 255), width: float = 1.5) -> None:
+    """Draw a circle of ``radius`` metres around the plane point ``point`` into ``image``
+    (in place): how a visited ball is marked, since its colour alone cannot say so."""
+    height, width_px = image.shape[:2]
+    row, col = pixel_of(point, width_px, height)
+    pixels = radius * height / (2 * HALF_EXTENT)
+    rows, cols = np.ogrid[:height, :width_px]
+    distance = np.hypot(rows - row, cols - col)
+    image[np.abs(distance - pixels) <= width / 2] = rgb

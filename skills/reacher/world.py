@@ -8,12 +8,13 @@ ball on the way to another does not count, and a ball whose prerequisites
 (``Precedences``) are not all visited registers nothing at all, neither its Visited nor its
 At atom: the arm stops on it and the labels stay as they were.
 
-``GoToX()`` drives the fingertip to ball X with a controller (the analytic IK + PD
-fallback, or later a learned policy) and stops there. It succeeds only if the labels then
-are exactly its effect (X visited, the fingertip at X and at no other ball); otherwise (X
-locked, the controller failed, or the fingertip was at X already) the simulator and the
-monitor are restored to the state before (``p.saveState``/``p.restoreState``) and a failure
-is reported, the convention of ``ltl2pddl.core.world.ExecutionResult``. Its cost is the
+``GoToX()`` drives the fingertip to ball X with a controller (by default the shipped
+SAC + HER policy, ``"ik"`` the analytic IK + PD fallback) and stops there. It succeeds
+only if the labels then are exactly its effect (X visited, the fingertip at X and at no
+other ball); otherwise (X locked, the controller failed, or the fingertip was at X
+already) the simulator and the monitor are restored to the state before
+(``p.saveState``/``p.restoreState``) and a failure is reported, the convention of
+``ltl2pddl.core.world.ExecutionResult``. Its cost is the
 number of control steps (1/60 s each) the attempt used.
 
 Every PyBullet call passes this world's own ``physicsClientId``, so several worlds (e.g.
@@ -43,7 +44,7 @@ from skills.reacher.layout import (
     BallLayout,
     Precedences,
 )
-from skills.reacher.render import dimmed, top_down
+from skills.reacher.render import dimmed, ring, top_down
 from skills.reacher.symbols import (
     expected_effect,
     goal_colour,
@@ -59,6 +60,8 @@ FRAME_EVERY = 6
 """Control steps (0.1 s) between the frames handed to ``recorder``."""
 BALL_RADIUS = 0.015
 """Drawn radius (m) of a ball; the visit zone (``VISIT_RADIUS``) is a little larger."""
+VISITED_RING = 1.6 * BALL_RADIUS
+"""Radius (m) of the white ring ``render`` draws around a visited ball."""
 START_CLEARANCE = 2 * VISIT_RADIUS
 """A random start keeps the fingertip this far from every ball, so no episode begins at
 (or, stopped, registering) a ball."""
@@ -75,7 +78,7 @@ class ReacherWorld(WorldBase):
 
     def __init__(self, seed: int = 0, layout: BallLayout | None = None,
                  precedences: Precedences | None = None,
-                 controller: str | ReacherController = "ik", gui: bool = False,
+                 controller: str | ReacherController = "learned", gui: bool = False,
                  max_reach_steps: int = MAX_REACH_STEPS) -> None:
         seed = expect_int(seed, "ReacherWorld: seed", 0, 2**32 - 1)
         expect_type(layout, (BallLayout, type(None)), "ReacherWorld: layout")
@@ -189,15 +192,19 @@ class ReacherWorld(WorldBase):
 
     # ---- RenderedWorld -------------------------------------------------------------
 
-    def render(self, width: int = 240, height: int = 240) -> np.ndarray:
-        """The scene from above (TinyRenderer); balls still locked are drawn dimmed."""
+    def render(self, width: int = 320, height: int = 320) -> np.ndarray:
+        """The scene from above (TinyRenderer); balls still locked are drawn dimmed, and
+        visited ones ringed in white."""
         for colour, body in self.balls.items():
             locked = not self.precedences.unlocked(colour, self.visited)
             if locked != self._drawn_locked[colour]:
                 rgba = dimmed(RGBA[colour]) if locked else RGBA[colour]
                 p.changeVisualShape(body, -1, rgbaColor=rgba, **self._p)
                 self._drawn_locked[colour] = locked
-        return top_down(self.client, width, height)
+        image = top_down(self.client, width, height)
+        for colour in self.visited:
+            ring(image, self.layout.position(colour), VISITED_RING)
+        return image
 
     # ---- the low level ---------------------------------------------------------------
 

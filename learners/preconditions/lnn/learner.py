@@ -9,7 +9,7 @@ import numpy as np
 from learners.config import LNNConfig
 from learners.features import FeatureSpace
 from learners.labels import ExampleSet, dnf_errors
-from learners.preconditions.base import DNF, simplify
+from learners.preconditions.base import DNF, prune_for_noise, simplify
 
 
 @dataclass(frozen=True)
@@ -18,7 +18,11 @@ class LogicNetworkLearner:
 
     The crisp readout is then simplified against the same data: a literal is dropped
     when the rule classifies every example as well without it, so that redundant
-    literals the network did not bother to switch off do not reach the PDDL.
+    literals the network did not bother to switch off do not reach the PDDL. Where no
+    restart fits the data exactly (noise: a skill that failed where the rule holds), a
+    literal is also dropped when the rule then makes fewer errors on the transitions
+    (``prune_for_noise``): the balanced training weights would otherwise let one noisy
+    failure outweigh every success.
     """
 
     config: LNNConfig = field(default_factory=LNNConfig)
@@ -53,4 +57,6 @@ class LogicNetworkLearner:
             if score == (0, 0):
                 break
         assert best is not None
-        return best[1]
+        if best[0][0] == 0:
+            return best[1]
+        return prune_for_noise(examples, best[1], space)

@@ -12,14 +12,18 @@ writes; a quick run learns a small one where it is missing.
 
 from __future__ import annotations
 
-import csv
-import io
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ltl2pddl.app.bench.task_runs import (
+    check_options,
+    follow_families,
+    refuse_outputs,
+    worst_rate,
+    write_outputs,
+)
 from ltl2pddl.errors import InputError
-from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
 
 if TYPE_CHECKING:
     from ltl2pddl.core.model import LearnedModel
@@ -94,7 +98,7 @@ def run(options: BlocksTasksOptions = BlocksTasksOptions()) -> int:
 
     _check_options(options)
     table_path, csv_path = outputs(options)
-    _refuse_outputs((table_path, csv_path), options.force)
+    refuse_outputs((table_path, csv_path), options.force)
     model = _model(options)
     from skills.blocks.pybullet_world import BulletBlocksWorld  # after refusals: slow import
 
@@ -105,75 +109,23 @@ def run(options: BlocksTasksOptions = BlocksTasksOptions()) -> int:
     table = tasks_table(records)
     print("\n" + table)
     print(f"cubes moved by someone else: {world.stats['disturbed']}")
-    _write_outputs(table, records, table_path, csv_path, options.force)
+    write_outputs(table, records, table_path, csv_path, options.force)
     print(f"\nwrote {table_path} and {csv_path}")
     world.close()
-    return 0 if _worst_rate(records) >= WORST_RATE else 1
+    return 0 if worst_rate(records) >= WORST_RATE else 1
 
 
 def _check_options(options: BlocksTasksOptions) -> None:
-    """Before any work: options that cannot run are refused, a missing engine reported."""
-    from ltl2pddl.engines import registry
-
-    if options.tasks < 1:
-        raise InputError(f"--tasks must be at least 1, got {options.tasks}")
-    if options.costs not in ("critic", "unit"):
-        raise InputError(f"costs are 'critic' or 'unit', not {options.costs!r}")
-    registry.require(options.planner)
-    if options.costs == "critic" and not registry.takes_action_costs(options.planner):
-        raise InputError(f"{options.planner} cannot minimise action costs; pass --costs unit "
-                         f"or use {', '.join(registry.cost_engines())}")
-
-
-def _refuse_outputs(paths: tuple[Path, ...], force: bool) -> None:
-    existing = [str(p) for p in paths if p.exists()]
-    if existing and not force:
-        raise RefusingToOverwrite(f"{', '.join(existing)} already exist(s); "
-                                  "pass --force to replace them")
+    check_options(options.tasks, options.planner, options.costs)
 
 
 def _follow_families(world: BulletBlocksWorld, model: LearnedModel,
                      options: BlocksTasksOptions) -> list[TaskRecord]:
-    """Each family's sampled tasks over the On atoms, followed in the world, a line each."""
+    """Each family's sampled tasks over the On atoms of the world's blocks."""
     from ltl2pddl.app.domains import bullet_critic_costs
     from ltl2pddl.core.symbols import Atom
-    from ltl2pddl.execution.follow import follow_tasks
-    from ltl2pddl.ltl.samplers import FAMILIES, sample_tasks
 
     costs = bullet_critic_costs(world, None) if options.costs == "critic" else None
     atoms = [Atom("On", (x, y)) for x in world.names for y in world.names if x != y]
-    records: list[TaskRecord] = []
-    for k, family in enumerate(FAMILIES):
-        tasks = sample_tasks(family, atoms, options.tasks, seed=options.seed + k)
-        print(f"{family}: {len(tasks)} tasks")
-        records += follow_tasks(world, model, tasks, options.planner,
-                                seed=1000 * (k + 1) + options.seed, progress=_show,
-                                costs=costs)
-    return records
-
-
-def _show(r: TaskRecord) -> None:
-    verdict = "ok  " if r.accepted else "FAIL"
-    print(f"  {verdict} {r.operators:2d} ops {r.replans} replans {r.seconds:5.1f} s  "
-          f"{r.formula}" + ("" if r.accepted else f"  ({r.failure})"), flush=True)
-
-
-def _write_outputs(table: str, records: list[TaskRecord], table_path: Path, csv_path: Path,
-                   force: bool) -> None:
-    """The Markdown table and a CSV row per task."""
-    from ltl2pddl.execution.follow import TaskRecord
-
-    atomic_write_text(table_path, table + "\n", overwrite=force)
-    buffer = io.StringIO()
-    writer = csv.DictWriter(buffer, [f.name for f in fields(TaskRecord)])
-    writer.writeheader()
-    writer.writerows(asdict(r) for r in records)
-    atomic_write_text(csv_path, buffer.getvalue(), overwrite=force)
-
-
-def _worst_rate(records: list[TaskRecord]) -> float:
-    """The lowest success rate over the families, which decides the exit status."""
-    from ltl2pddl.ltl.samplers import FAMILIES
-
-    return min(sum(r.accepted for r in records if r.family == f)
-               / sum(r.family == f for r in records) for f in FAMILIES)
+    return follow_families(world, model, atoms, options.tasks, options.planner,
+                           options.seed, costs)

@@ -1,0 +1,124 @@
+"""End to end in PyBullet: random LTL tasks over the Reacher's At atoms, planned, executed.
+
+For each of the paper's three families (sequential, OR of sequences, recursive), samples
+``tasks`` instructions over the five non-monotone atoms ``AtRed()`` .. ``AtWhite()`` (the
+Visited atoms never become false, so they could not order anything) and follows each
+from its own random start pose with ``ltl2pddl.execution.follow``: plan on the learned
+model, execute with the reaching skills, let the automaton read the simulator's labels,
+replan on surprises. The formulas never mention the precedences (green needs red, yellow
+needs blue); the learned rules make the plans respect them. Edge costs are the reaching
+policy's critic (``costs="unit"`` for plan length); the planner is optimal by default,
+since the Reacher's products are small enough for its search to be instant. Prints the
+success rate and the mean operators, replans and wall time per task; writes
+``reacher_tasks.{md,csv}``. The model is the one ``ltl2pddl bench reacher-learning``
+writes; a quick run learns a small one where it is missing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from ltl2pddl.app.bench.task_runs import (
+    check_options,
+    follow_families,
+    refuse_outputs,
+    worst_rate,
+    write_outputs,
+)
+from ltl2pddl.errors import InputError
+
+if TYPE_CHECKING:
+    from ltl2pddl.core.model import LearnedModel
+
+SUCCESS_RATE = 0.95
+"""Every family must be satisfied this often for the benchmark to pass (exit 0)."""
+
+
+@dataclass(frozen=True)
+class ReacherTasksOptions:
+    tasks: int = 50
+    """Tasks per family."""
+    model: Path = Path("out/reacher/model.json")
+    layout: str = "default"
+    """The world's ``--layout`` (balls and precedences); the model must have been learned
+    in a world with the same precedences."""
+    learn_trajectories: int | None = None
+    """Where ``model`` is missing: learn a small one from this many short trajectories and
+    keep it beside the tables, never at ``model`` (``None``: refuse, and say how to make
+    it)."""
+    planner: str = "fast-downward-opt"
+    controller: str = "learned"
+    costs: str = "critic"
+    """``critic`` (the reaching policy's cost-to-go) or ``unit`` (shortest plan)."""
+    seed: int = 0
+    out: Path = Path("out/bench")
+    force: bool = False
+
+
+QUICK = ReacherTasksOptions(tasks=3, learn_trajectories=8)
+"""Three tasks per family, and a small model learned first where there is none (a minute)."""
+
+QUICK_MAX_STEPS = 30
+"""Operators per trajectory of a quick run's small model."""
+
+
+def outputs(options: ReacherTasksOptions) -> tuple[Path, Path]:
+    return options.out / "reacher_tasks.md", options.out / "reacher_tasks.csv"
+
+
+def _model(options: ReacherTasksOptions) -> LearnedModel:
+    from ltl2pddl.app.bench.reacher_learning import collect, learn
+    from ltl2pddl.core.model import LearnedModel
+
+    path = options.model
+    if path.exists():
+        return LearnedModel.load(path)
+    if options.learn_trajectories is None:
+        raise InputError(f"no model at {path}: make it with `ltl2pddl bench reacher-learning`, "
+                         "pass --model, or add --quick to learn a small one first")
+    k = options.learn_trajectories
+    small = options.out / f"reacher_tasks_model_{options.layout}_k{k}_seed{options.seed}.json"
+    if small.exists():
+        print(f"no model at {path}: using the small one learned before, {small}")
+        return LearnedModel.load(small)
+    print(f"no model at {path}: learning a small one first ({k} trajectories of at most "
+          f"{QUICK_MAX_STEPS} operators in PyBullet; `ltl2pddl bench reacher-learning` makes "
+          "the K=100 one)")
+    data = collect(options.layout, k, QUICK_MAX_STEPS, options.seed,
+                   controller=options.controller, progress=False)
+    model = learn(data, options.layout, options.seed)
+    model.save(small)
+    print(f"learned {len(model.rules)} rules from {len(data)} transitions, saved to {small}")
+    return model
+
+
+def run(options: ReacherTasksOptions = ReacherTasksOptions()) -> int:
+    """Follow the sampled tasks, print and write the table; exit 1 if a family is
+    satisfied less than 95% of the time."""
+    from ltl2pddl.app.domains import reacher_critic_costs, reacher_layout, reacher_world
+    from ltl2pddl.execution.follow import tasks_table
+
+    check_options(options.tasks, options.planner, options.costs)
+    reacher_layout(options.layout)  # a bad layout is named before any work
+    table_path, csv_path = outputs(options)
+    refuse_outputs((table_path, csv_path), options.force)
+    model = _model(options)
+    from skills.reacher.layout import COLOURS  # after refusals: PyBullet is slow to import
+    from skills.reacher.symbols import at_atom
+
+    world = reacher_world(options.layout, controller=options.controller)
+    try:
+        costs = reacher_critic_costs(world, None) if options.costs == "critic" else None
+        print(f"world: layout {options.layout}, {options.controller} controller; planner "
+              f"{options.planner}, {options.costs} costs")
+        records = follow_families(world, model, [at_atom(c) for c in COLOURS], options.tasks,
+                                  options.planner, options.seed, costs)
+    finally:
+        world.close()
+    table = tasks_table(records)
+    print("\n" + table)
+    write_outputs(table, records, table_path, csv_path, options.force)
+    print(f"\nwrote {table_path} and {csv_path}")
+    return 0 if worst_rate(records) >= SUCCESS_RATE else 1
