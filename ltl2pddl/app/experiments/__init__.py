@@ -1,0 +1,1 @@
+"""The paper's experiments: RL baselines against learned models, as resumable job sweeps."""

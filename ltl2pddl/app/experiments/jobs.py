@@ -1,0 +1,148 @@
+"""A sweep as independent jobs: each a pure function of its parameters and seed, each
+result written once, atomically, so an interrupted sweep resumes where it stopped.
+
+A job's result is a list of CSV rows in ``<out>/jobs/<key>.csv``. A job whose file exists
+is finished and is not run again; a job killed half-way leaves no file (the write is
+atomic), so it runs again from its start, and since it is a pure function of its
+parameters the rows it then writes are those it would have written the first time. The
+sweep's combined CSV is assembled from the job files in the sweep's own job order, so it
+is byte for byte the same however the sweep was interrupted, resumed or parallelised.
+
+Jobs run in spawned worker processes (physics engines and torch do not survive a fork);
+``workers=1`` runs them in-process, which is what tests and debuggers want.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import multiprocessing
+import re
+import signal
+from collections.abc import Callable, Iterator, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+from tqdm import tqdm
+
+from ltl2pddl.errors import InputError
+from ltl2pddl.io.files import atomic_write_text
+
+Row = Mapping[str, Any]
+
+_KEY = re.compile(r"^[A-Za-z0-9_.=+-]+$")
+
+
+class Job(Protocol):
+    """What the runner needs of a job: a key naming its file, and its parameters."""
+
+    @property
+    def key(self) -> str: ...
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    ran: int
+    """Jobs run by this call."""
+    skipped: int
+    """Jobs already finished by an earlier call (their files existed)."""
+    csv: Path
+    """The combined CSV of every job, in job order."""
+
+
+def job_file(out: Path, job: Job) -> Path:
+    key = job.key
+    if not _KEY.match(key):
+        raise InputError(f"job key {key!r} is not a safe file name (letters, digits, _.=+-)")
+    return out / "jobs" / f"{key}.csv"
+
+
+def rows_to_csv(rows: Sequence[Row], columns: Sequence[str] | None = None) -> str:
+    """CSV text with a header; columns in first-seen order unless given."""
+    names = list(columns) if columns is not None else list(dict.fromkeys(
+        name for row in rows for name in row))
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, names, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    return buffer.getvalue()
+
+
+def read_rows(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="", encoding="utf-8") as handle:
+        return list(csv.DictReader(handle))
+
+
+def run_sweep(jobs: Sequence[Job], run: Callable[[Any], Sequence[Row]], out: Path,
+              combined: str = "results.csv", workers: int = 2, progress: bool = True,
+              description: str = "jobs") -> SweepResult:
+    """Run every job not yet finished, writing its rows as soon as it is done; then
+    write ``out/combined`` from all the job files.
+
+    ``run`` must be picklable (module level) and pure: its rows depend on the job alone.
+    A KeyboardInterrupt (Ctrl-C, or SIGTERM through the command line's handler) stops
+    the workers; the jobs finished so far keep their files, and the next call resumes.
+    """
+    if workers < 1:
+        raise InputError(f"workers must be at least 1, got {workers}")
+    keys = [job.key for job in jobs]
+    if len(set(keys)) != len(keys):
+        duplicate = next(k for k in keys if keys.count(k) > 1)
+        raise InputError(f"two jobs share the key {duplicate!r}")
+    todo = [job for job in jobs if not job_file(out, job).exists()]
+    bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc=description,
+               disable=not progress, unit="job")
+    try:
+        for job, rows in _results(todo, run, workers):
+            atomic_write_text(job_file(out, job), rows_to_csv(rows), overwrite=True)
+            bar.update()
+    finally:
+        bar.close()
+    target = out / combined
+    atomic_write_text(target, combine(out, jobs), overwrite=True)
+    return SweepResult(len(todo), len(jobs) - len(todo), target)
+
+
+def combine(out: Path, jobs: Sequence[Job]) -> str:
+    """Every job's rows, in job order, under one header (the union of their columns)."""
+    rows: list[dict[str, str]] = []
+    for job in jobs:
+        rows += read_rows(job_file(out, job))
+    return rows_to_csv(rows)
+
+
+def _results(jobs: Sequence[Job], run: Callable[[Any], Sequence[Row]], workers: int
+             ) -> Iterator[tuple[Job, Sequence[Row]]]:
+    if workers == 1 or len(jobs) <= 1:
+        for job in jobs:
+            yield job, run(job)
+        return
+    context = multiprocessing.get_context("spawn")
+    pool = context.Pool(min(workers, len(jobs)), initializer=_ignore_interrupts)
+    try:
+        for index, rows in pool.imap_unordered(_Indexed(run), list(enumerate(jobs))):
+            yield jobs[index], rows
+        pool.close()
+    except BaseException:
+        pool.terminate()
+        raise
+    finally:
+        pool.join()
+
+
+def _ignore_interrupts() -> None:
+    """Ctrl-C reaches the whole process group: the workers leave it to the parent, which
+    stops them (``pool.terminate``) instead of each printing its own traceback."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@dataclass(frozen=True)
+class _Indexed:
+    """``run`` over ``(index, job)`` pairs, so results can come back in any order."""
+
+    run: Callable[[Any], Sequence[Row]]
+
+    def __call__(self, item: tuple[int, Any]) -> tuple[int, Sequence[Row]]:
+        index, job = item
+        return index, self.run(job)

@@ -1,0 +1,76 @@
+"""Sweeps as jobs: each result written once, a resumed sweep equal to an uninterrupted one."""
+
+from __future__ import annotations
+
+import random
+from dataclasses import dataclass
+from pathlib import Path
+
+import pytest
+
+from ltl2pddl.app.experiments.jobs import job_file, run_sweep
+from ltl2pddl.errors import InputError
+
+
+@dataclass(frozen=True)
+class Draw:
+    """A toy job: a few numbers from its own seed."""
+
+    name: str
+    seed: int
+
+    @property
+    def key(self) -> str:
+        return f"{self.name}_seed={self.seed}"
+
+
+def draws(job: Draw) -> list[dict[str, object]]:
+    rng = random.Random(job.seed)
+    return [{"job": job.key, "step": k, "value": round(rng.random(), 6)} for k in range(3)]
+
+
+JOBS = [Draw(name, seed) for name in ("a", "b") for seed in range(4)]
+
+
+class InterruptAt:
+    """``draws``, but Ctrl-C arrives while the ``n``th job runs."""
+
+    def __init__(self, n: int) -> None:
+        self.n, self.calls = n, 0
+
+    def __call__(self, job: Draw) -> list[dict[str, object]]:
+        self.calls += 1
+        if self.calls == self.n:
+            raise KeyboardInterrupt
+        return draws(job)
+
+
+def test_a_sweep_writes_every_job_and_combines_them_in_job_order(tmp_path: Path) -> None:
+    result = run_sweep(JOBS, draws, tmp_path, workers=1, progress=False)
+    assert (result.ran, result.skipped) == (8, 0)
+    lines = result.csv.read_text().splitlines()
+    assert lines[0] == "job,step,value" and len(lines) == 1 + 8 * 3
+    assert [line.split(",")[0] for line in lines[1::3]] == [j.key for j in JOBS]
+    parallel = run_sweep(JOBS, draws, tmp_path / "parallel", workers=2, progress=False)
+    assert parallel.csv.read_bytes() == result.csv.read_bytes()
+
+
+def test_an_interrupted_sweep_resumes_and_gives_the_same_csv(tmp_path: Path) -> None:
+    whole = run_sweep(JOBS, draws, tmp_path / "whole", workers=1, progress=False)
+    out = tmp_path / "interrupted"
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(JOBS, InterruptAt(4), out, workers=1, progress=False)
+    finished = sorted(p.name for p in (out / "jobs").iterdir())
+    assert finished == sorted(f"{j.key}.csv" for j in JOBS[:3])  # no half-written file
+    assert not (out / "results.csv").exists()
+    again = InterruptAt(0)  # never interrupts; counts what it runs
+    resumed = run_sweep(JOBS, again, out, workers=1, progress=False)
+    assert (resumed.ran, resumed.skipped, again.calls) == (5, 3, 5)
+    assert resumed.csv.read_bytes() == whole.csv.read_bytes()
+
+
+def test_job_keys_must_be_file_names_and_unique(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match="not a safe file name"):
+        job_file(tmp_path, Draw("../up", 0))
+    with pytest.raises(InputError, match="share the key 'a_seed=0'"):
+        run_sweep([Draw("a", 0), Draw("a", 0)], draws, tmp_path, progress=False)

@@ -1,0 +1,67 @@
+"""Symbolic twins: the Reacher's labels without the arm, and skills failing at a rate."""
+
+from __future__ import annotations
+
+import random
+
+import pytest
+
+from ltl2pddl.core.world import SymbolicWorld
+from ltl2pddl.errors import InputError
+from skills.blocks import BlocksWorld
+from skills.common.twin import FailingSkills
+from skills.reacher import Precedences
+from skills.reacher.symbols import goto
+from skills.reacher.twin import ReacherTwin
+
+
+def test_the_twin_obeys_the_precedences() -> None:
+    twin = ReacherTwin()
+    assert isinstance(twin, SymbolicWorld) and twin.reset(3) == frozenset()
+    assert not twin.execute(goto("green")).success  # green needs red
+    assert twin.execute(goto("red")).success
+    assert not twin.execute(goto("red")).success  # already there
+    result = twin.execute(goto("green"))
+    assert result.success and {str(a) for a in result.state} == {
+        "RedVisited()", "GreenVisited()", "AtGreen()"}
+    assert goto("green") not in twin.local_actions() and len(twin.all_actions()) == 5
+
+
+@pytest.mark.pybullet
+def test_the_twin_labels_a_random_walk_as_the_simulator_does() -> None:
+    from skills.reacher.world import ReacherWorld
+
+    precedences = Precedences.random(2)
+    twin = ReacherTwin(precedences)
+    with ReacherWorld(seed=2, precedences=precedences, controller="ik") as world:
+        rng = random.Random(0)
+        assert twin.reset(0) == world.reset(0)
+        for _ in range(40):
+            action = rng.choice(world.all_actions())
+            real, symbolic = world.execute(action), twin.execute(action)
+            assert (real.success, real.state) == (symbolic.success, symbolic.state), action
+
+
+def test_failing_skills_fail_at_the_rate_and_change_nothing() -> None:
+    world = FailingSkills(BlocksWorld(4), failure_rate=0.2, seed=0)
+    rng = random.Random(1)
+    attempts = failed = 0
+    for episode in range(200):
+        world.reset(episode)
+        for _ in range(10):  # local actions of the blocks world always succeed ...
+            action = rng.choice(world.local_actions())
+            before = world.labels()
+            result = world.execute(action)
+            attempts += 1
+            if not result.success:  # ... unless made to fail, which changes nothing
+                failed += 1
+                assert result.state == before == world.labels()
+    assert attempts == 2000 and abs(failed / attempts - 0.2) < 0.03
+    replay = FailingSkills(BlocksWorld(4), failure_rate=0.2)
+    outcomes = []
+    for _ in range(2):
+        replay.reset(7)
+        outcomes.append([replay.execute(a).success for a in replay.all_actions() * 3])
+    assert outcomes[0] == outcomes[1]  # an episode is reproducible from its seed
+    with pytest.raises(InputError, match="failure_rate"):
+        FailingSkills(BlocksWorld(4), failure_rate=1.5)
