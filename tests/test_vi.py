@@ -328,6 +328,31 @@ def test_engine_runs_in_the_planning_worker(room_model: LearnedModel) -> None:
     assert len(reply["plan"]) == 16
 
 
+@pytest.mark.engines  # the memory-limited call starts a worker
+def test_solve_runs_value_iteration_in_process_unless_memory_is_limited(
+        room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Value iteration keeps its own limits (a deadline, a state limit), so ``solve`` runs
+    it here, without a worker's start-up; a memory limit needs the worker's rlimit."""
+    import ltl2pddl.engines.solve as solving
+
+    world, init = counterexample()
+    product = compile_product(room_model, world.universe, init, automaton_for(COUNTER, world))
+    started: list[float] = []
+    real_worker = solving._run_worker
+
+    def counting(*args: object, **kwargs: object) -> object:
+        started.append(1.0)
+        return real_worker(*args, **kwargs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(solving, "_run_worker", counting)
+    here = solve(product.problem, "ltl2pddl-vi", timeout=60)
+    assert here.solved and len(here.plan.actions) == 16 and not started  # type: ignore[union-attr]
+    assert solve(product.problem, "ltl2pddl-vi", timeout=1e-3).status is PlanStatus.TIMEOUT
+    limited = solve(product.problem, "ltl2pddl-vi", timeout=60, memory_mb=4096)
+    assert limited.solved and started == [1.0]
+    assert [registry.engine(n).in_process for n in registry.names()].count(True) == 1
+
+
 def test_engine_module_stays_out_of_the_core_import() -> None:
     code = ("import sys, ltl2pddl, ltl2pddl.engines.vi.mdp, ltl2pddl.engines.registry; "
             "print('ltl2pddl.engines.vi.engine' in sys.modules, "

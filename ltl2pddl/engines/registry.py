@@ -52,6 +52,11 @@ class EngineSpec:
     quantified_params: tuple[tuple[str, str], ...] = ()
     """UP engine parameters for problems with quantified conditions (a learned
     ``¬∃C RoomHasKey(X,C)``); see ``LAMA_APPROXIMATE_NEGATIVE_AXIOMS``."""
+    in_process: bool = False
+    """The engine honours UP's timeout and bounds its own memory (a state limit), so
+    ``solve`` runs it in the caller's process when no memory limit is asked for: a call
+    then costs no worker start-up (about 2 s here, more than the search on small
+    products). Engines that may ignore the timeout or spawn processes never do."""
 
 
 LAMA_APPROXIMATE_NEGATIVE_AXIOMS = (
@@ -85,7 +90,8 @@ ENGINES: dict[str, EngineSpec] = {
         EngineSpec("pyperplan", "pyperplan", "up-pyperplan",
                    "pyperplan, greedy best-first search (satisficing, no action costs)"),
         EngineSpec("ltl2pddl-vi", "ltl2pddl-vi", "ltl2pddl",
-                   "value iteration over the explicit state space (optimal, small problems)"),
+                   "value iteration over the explicit state space (optimal, small problems)",
+                   in_process=True),
     )
 }
 """Our planners, in the order commands list and benchmark them."""

@@ -2,7 +2,8 @@
 
 Engines are chosen by our names (``registry.ENGINES``), which map to UP engine names and
 to the pip package that provides them, so a missing engine is reported with what to
-install. Each call runs in its own process under hard limits; see ``solve``.
+install. Each call runs in its own process under hard limits (our own value iteration,
+which keeps its limits itself, in the caller's); see ``solve``.
 """
 
 from __future__ import annotations
@@ -137,7 +138,10 @@ def solve(
         "params": dict(params) if params is not None else default_params(spec, problem),
     }
     started = time.perf_counter()
-    reply = _run_worker(request, timeout, memory_mb, java=spec.java)
+    if spec.in_process and memory_mb is None:
+        reply = _run_here(request, timeout)
+    else:
+        reply = _run_worker(request, timeout, memory_mb, java=spec.java)
     seconds = time.perf_counter() - started
     status = PlanStatus(reply["status"]) if reply.get("status") in _WORDS else PlanStatus.ERROR
     log = reply.get("log", "")
@@ -268,6 +272,18 @@ def _run_worker(
     finally:
         shutil.rmtree(workdir, ignore_errors=True)
         _LIVE_DIRS.discard(workdir)
+
+
+def _run_here(request: dict[str, Any], timeout: float) -> Any:
+    """The worker's own code, in this process (``EngineSpec.in_process``): the same PDDL
+    round trip, compilations and reply, without the process."""
+    from ltl2pddl.engines.worker import run
+
+    try:
+        return run(dict(request, deadline=time.time() + timeout))
+    except Exception as exc:  # noqa: BLE001 - reported as the worker would report it
+        return {"status": PlanStatus.ERROR.value, "plan": [],
+                "log": f"{type(exc).__name__}: {exc}"}
 
 
 def _kill_engine_groups(workdir: str) -> None:
