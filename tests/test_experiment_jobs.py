@@ -60,13 +60,16 @@ def test_an_interrupted_sweep_resumes_and_gives_the_same_csv(tmp_path: Path) -> 
     out = tmp_path / "interrupted"
     with pytest.raises(KeyboardInterrupt):
         run_sweep(JOBS, InterruptAt(4), out, workers=1, progress=False)
-    finished = sorted(p.name for p in (out / "jobs").iterdir())
+    finished = sorted(p.name for p in (out / "jobs").glob("*.csv"))
     assert finished == sorted(f"{j.key}.csv" for j in JOBS[:3])  # no half-written file
     assert not (out / "results.csv").exists()
     again = InterruptAt(0)  # never interrupts; counts what it runs
     resumed = run_sweep(JOBS, again, out, workers=1, progress=False)
     assert (resumed.ran, resumed.skipped, again.calls) == (5, 3, 5)
     assert resumed.csv.read_bytes() == whole.csv.read_bytes()
+    timings = (out / "results_timings.csv").read_text().splitlines()
+    assert timings[0] == "job,seconds" and [t.split(",")[0] for t in timings[1:]] == [
+        j.key for j in JOBS] and all(float(t.split(",")[1]) >= 0 for t in timings[1:])
 
 
 def test_job_keys_must_be_file_names_and_unique(tmp_path: Path) -> None:

@@ -1052,7 +1052,51 @@ def build_parser() -> argparse.ArgumentParser:
     _add_run_parser(sub)
     _add_train_skill_parser(sub)
     _bench_parser(sub)
+    _add_experiments_parser(sub)
     return parser
+
+
+def _add_experiments_parser(sub: Any) -> None:
+    from ltl2pddl.app.experiments.domains import DOMAINS
+
+    exp = sub.add_parser("experiments", help="the paper's comparison: Q-learning and QRM "
+                         "against learned rules + planning, as a resumable sweep of jobs",
+                         description="Runs domain x family x task x method x seed as "
+                         "independent jobs (a CSV each, written atomically); run it again "
+                         "after an interruption and it resumes. Writes ours.csv and "
+                         "baselines.csv into --out.")
+    exp.add_argument("--quick", action="store_true",
+                     help="a small check that every part runs (under 3 minutes)")
+    exp.add_argument("--domains", nargs="*", choices=DOMAINS, default=None)
+    exp.add_argument("--tasks", type=COUNT, default=None, help="per family (default 20)")
+    exp.add_argument("--seeds", type=arguments.int_range(1, 1000), default=None,
+                     help="default 3")
+    exp.add_argument("--seed", type=arguments.seed, default=0, help="the first seed")
+    exp.add_argument("--train-steps", type=COUNT, default=None,
+                     help="baselines' training operators per task (default 20000)")
+    exp.add_argument("--new-steps", type=COUNT, default=None,
+                     help="baselines' operators on each unseen task (default 10000)")
+    exp.add_argument("--workers", type=WORKERS, default=None, help="processes (default 2)")
+    exp.add_argument("--out", default=None, help="default: out/experiments")
+    _quiet_argument(exp)
+    exp.set_defaults(func=_experiments)
+
+
+def _experiments(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.experiments import sweep
+
+    base = sweep.QUICK if args.quick else sweep.SweepOptions()
+    out = arguments.output_dir(Path(args.out) if args.out else base.out, "--out")
+    given = {"domains": tuple(args.domains) if args.domains else None, "tasks": args.tasks,
+             "seeds": args.seeds, "train_steps": args.train_steps,
+             "new_steps": args.new_steps, "workers": args.workers}
+    options = dataclasses.replace(base, out=out, seed=args.seed, progress=not args.quiet,
+                                  **{k: v for k, v in given.items() if v is not None})
+    ours, baselines = sweep.run(options)
+    for name, result in (("ours", ours), ("baselines", baselines)):
+        print(f"{name}: {result.ran} jobs run, {result.skipped} finished before; "
+              f"wrote {result.csv}")
+    return 0
 
 
 def _add_learn_parser(sub: Any) -> None:

@@ -1,7 +1,9 @@
 """A sweep as independent jobs: each a pure function of its parameters and seed, each
 result written once, atomically, so an interrupted sweep resumes where it stopped.
 
-A job's result is a list of CSV rows in ``<out>/jobs/<key>.csv``. A job whose file exists
+A job's result is a list of CSV rows in ``<out>/jobs/<key>.csv``, and its wall time goes
+beside it (``<key>.seconds``, gathered into ``<out>/timings.csv``): rows hold no clock
+readings, so that they are a pure function of the job. A job whose file exists
 is finished and is not run again; a job killed half-way leaves no file (the write is
 atomic), so it runs again from its start, and since it is a pure function of its
 parameters the rows it then writes are those it would have written the first time. The
@@ -19,6 +21,7 @@ import io
 import multiprocessing
 import re
 import signal
+import time
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -94,14 +97,29 @@ def run_sweep(jobs: Sequence[Job], run: Callable[[Any], Sequence[Row]], out: Pat
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc=description,
                disable=not progress, unit="job")
     try:
-        for job, rows in _results(todo, run, workers):
-            atomic_write_text(job_file(out, job), rows_to_csv(rows), overwrite=True)
+        for job, rows, seconds in _results(todo, run, workers):
+            path = job_file(out, job)
+            atomic_write_text(path.with_suffix(".seconds"), f"{seconds:.2f}\n", overwrite=True)
+            atomic_write_text(path, rows_to_csv(rows), overwrite=True)  # last: "finished"
             bar.update()
     finally:
         bar.close()
     target = out / combined
     atomic_write_text(target, combine(out, jobs), overwrite=True)
+    atomic_write_text(target.with_name(target.stem + "_timings.csv"), timings(out, jobs),
+                      overwrite=True)
     return SweepResult(len(todo), len(jobs) - len(todo), target)
+
+
+def timings(out: Path, jobs: Sequence[Job]) -> str:
+    """``key,seconds`` of every job, in job order (empty where a job ran before timings
+    were kept)."""
+    rows = []
+    for job in jobs:
+        clock = job_file(out, job).with_suffix(".seconds")
+        rows.append({"job": job.key,
+                     "seconds": clock.read_text().strip() if clock.exists() else ""})
+    return rows_to_csv(rows, ("job", "seconds"))
 
 
 def combine(out: Path, jobs: Sequence[Job]) -> str:
@@ -113,16 +131,18 @@ def combine(out: Path, jobs: Sequence[Job]) -> str:
 
 
 def _results(jobs: Sequence[Job], run: Callable[[Any], Sequence[Row]], workers: int
-             ) -> Iterator[tuple[Job, Sequence[Row]]]:
+             ) -> Iterator[tuple[Job, Sequence[Row], float]]:
     if workers == 1 or len(jobs) <= 1:
-        for job in jobs:
-            yield job, run(job)
+        timed = _Indexed(run)
+        for index, job in enumerate(jobs):
+            _, rows, seconds = timed((index, job))
+            yield job, rows, seconds
         return
     context = multiprocessing.get_context("spawn")
     pool = context.Pool(min(workers, len(jobs)), initializer=_ignore_interrupts)
     try:
-        for index, rows in pool.imap_unordered(_Indexed(run), list(enumerate(jobs))):
-            yield jobs[index], rows
+        for index, rows, seconds in pool.imap_unordered(_Indexed(run), list(enumerate(jobs))):
+            yield jobs[index], rows, seconds
         pool.close()
     except BaseException:
         pool.terminate()
@@ -139,10 +159,12 @@ def _ignore_interrupts() -> None:
 
 @dataclass(frozen=True)
 class _Indexed:
-    """``run`` over ``(index, job)`` pairs, so results can come back in any order."""
+    """``run`` over ``(index, job)`` pairs, timed, so results can come back in any order."""
 
     run: Callable[[Any], Sequence[Row]]
 
-    def __call__(self, item: tuple[int, Any]) -> tuple[int, Sequence[Row]]:
+    def __call__(self, item: tuple[int, Any]) -> tuple[int, Sequence[Row], float]:
         index, job = item
-        return index, self.run(job)
+        started = time.perf_counter()
+        rows = self.run(job)
+        return index, rows, time.perf_counter() - started

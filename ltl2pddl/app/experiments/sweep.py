@@ -1,0 +1,92 @@
+"""The experiment sweep: domain × family × task × method × seed, as resumable jobs.
+
+``ltl2pddl experiments`` builds the job list from ``SweepOptions`` and runs it with
+``ltl2pddl.app.experiments.jobs.run_sweep`` into ``out``: a CSV per finished job under
+``out/jobs/``, then ``baselines.csv`` (every baseline checkpoint) and ``ours.csv``
+(every data budget of our method). Run it again after an interruption and it picks up
+where it stopped; the CSVs come out the same as from an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from ltl2pddl.app.experiments.baselines import METHODS, BaselineJob, run_baseline
+from ltl2pddl.app.experiments.domains import DOMAINS
+from ltl2pddl.app.experiments.jobs import SweepResult, run_sweep
+from ltl2pddl.app.experiments.ours import OursJob, run_ours
+from ltl2pddl.errors import InputError
+from ltl2pddl.ltl.samplers import FAMILIES
+
+
+@dataclass(frozen=True)
+class SweepOptions:
+    domains: tuple[str, ...] = DOMAINS
+    tasks: int = 20
+    """Training tasks per family (and as many unseen ones)."""
+    seeds: int = 3
+    seed: int = 0
+    """The first seed; runs use ``seed .. seed + seeds - 1``."""
+    methods: tuple[str, ...] = METHODS
+    train_steps: int = 20_000
+    new_steps: int = 10_000
+    every: int = 500
+    episodes: int = 5
+    budgets: tuple[int, ...] = (10, 20, 50, 100, 200, 500, 1000)
+    """Our method's data budgets, in operators."""
+    ours_episodes: int = 2
+    planner: str = "ltl2pddl-vi"
+    actions: str = "local"
+    workers: int = 2
+    out: Path = Path("out/experiments")
+    progress: bool = True
+
+
+QUICK = SweepOptions(domains=("reacher",), tasks=2, seeds=1, train_steps=1500, new_steps=500,
+                     every=500, episodes=3, budgets=(10, 50, 200), ours_episodes=1)
+"""A check that every part runs (well under 3 minutes on 2 cores), not a measurement."""
+
+
+def check(options: SweepOptions) -> None:
+    unknown = [d for d in options.domains if d not in DOMAINS]
+    if unknown:
+        raise InputError(f"unknown experiment domain(s) {', '.join(unknown)}; use: "
+                         f"{', '.join(DOMAINS)}")
+    bad = [m for m in options.methods if m not in METHODS]
+    if bad:
+        raise InputError(f"unknown baseline(s) {', '.join(bad)}; use: {', '.join(METHODS)}")
+    for name in ("tasks", "seeds", "every", "episodes", "ours_episodes", "workers"):
+        if getattr(options, name) < 1:
+            raise InputError(f"--{name.replace('_', '-')} must be at least 1")
+    if not options.budgets or min(options.budgets) < 1:
+        raise InputError("--budgets must be positive operator counts")
+
+
+def baseline_jobs(options: SweepOptions) -> list[BaselineJob]:
+    return [BaselineJob(domain, family, task, method, seed, options.tasks,
+                        options.train_steps, options.new_steps, options.every,
+                        options.episodes, actions=options.actions)
+            for domain in options.domains for family in FAMILIES
+            for task in range(options.tasks) for method in options.methods
+            for seed in range(options.seed, options.seed + options.seeds)]
+
+
+def ours_jobs(options: SweepOptions) -> list[OursJob]:
+    return [OursJob(domain, seed, tuple(sorted(set(options.budgets))), options.tasks,
+                    options.ours_episodes, options.planner)
+            for domain in options.domains
+            for seed in range(options.seed, options.seed + options.seeds)]
+
+
+def run(options: SweepOptions) -> tuple[SweepResult, SweepResult]:
+    """Our method's jobs first (few, and every curve is drawn against them), then the
+    baselines'."""
+    check(options)
+    ours = run_sweep(ours_jobs(options), run_ours, options.out, combined="ours.csv",
+                     workers=options.workers, progress=options.progress,
+                     description="ours")
+    baselines = run_sweep(baseline_jobs(options), run_baseline, options.out,
+                          combined="baselines.csv", workers=options.workers,
+                          progress=options.progress, description="baselines")
+    return ours, baselines

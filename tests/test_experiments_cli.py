@@ -1,0 +1,45 @@
+"""`ltl2pddl experiments`: the sweep runs every part, and Ctrl-C half-way then a second
+run gives the CSVs an uninterrupted run gives."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from ltl2pddl.app.cli import main
+
+SMALL = ["experiments", "--quick", "--tasks", "1", "--quiet"]
+"""The quick sweep on one task per family: 1 job of ours, 6 of the baselines."""
+
+
+def test_an_interrupted_sweep_resumes_to_the_uninterrupted_csvs(tmp_path: Path) -> None:
+    whole, cut = tmp_path / "whole", tmp_path / "cut"
+    assert main([*SMALL, "--out", str(whole), "--workers", "1"]) == 0
+    ours = (whole / "ours.csv").read_text().splitlines()
+    assert ours[0].startswith("domain,method,seed,family,split,task,formula,steps")
+    assert {line.split(",")[1] for line in ours[1:]} == {"ours-ltl2pddl-vi"}
+    baselines = (whole / "baselines.csv").read_text().splitlines()
+    assert {line.split(",")[1] for line in baselines[1:]} == {"q-learning", "qrm"}
+
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parent.parent))
+    run = subprocess.Popen([sys.executable, "-m", "ltl2pddl.app.cli", *SMALL, "--out",
+                            str(cut), "--workers", "1"], env=env, stderr=subprocess.PIPE,
+                           text=True)
+    jobs = cut / "jobs"
+    deadline = time.monotonic() + 120
+    while len(list(jobs.glob("*.csv")) if jobs.exists() else []) < 3:  # ours + 2 baselines
+        assert run.poll() is None and time.monotonic() < deadline, "finished before Ctrl-C"
+        time.sleep(0.05)
+    run.send_signal(signal.SIGINT)
+    _, err = run.communicate(timeout=60)
+    assert run.returncode == 130 and "interrupted by SIGINT" in err
+    finished = len(list(jobs.glob("*.csv")))
+    assert 3 <= finished < 7 and not (cut / "baselines.csv").exists()
+
+    assert main([*SMALL, "--out", str(cut), "--workers", "2"]) == 0
+    for name in ("ours.csv", "baselines.csv"):
+        assert (cut / name).read_bytes() == (whole / name).read_bytes(), name
