@@ -1,0 +1,117 @@
+"""Baseline 2 of Xu & Fekri (IJCNN 2022): Q-learning for reward machines (QRM).
+
+Icarte et al. (ICML 2018) keep one table ``q_z(s, op)`` per automaton state ``z`` and
+use what a reward machine knows that a plain learner does not: the automaton's
+transitions. Any experience ``(s, op, s')`` can be replayed *counterfactually* for every
+automaton state ``z``, as if the agent had been in ``z`` when it happened::
+
+    z' = step(z, L(s'))   (z' = z when the operator failed: the world did not change,
+                           and, as in ``follow``, the automaton reads no failed step)
+    r  = task_reward(z' accepting, success)
+    q_z(s, op) <- q_z(s, op) + alpha * (r + gamma * max_a q_{z'}(s', a) * (1 - done') - q_z(s, op))
+
+where ``done'`` says ``z'`` is accepting or dead (the bootstrap is 0 there). So one walk
+through the world teaches every stage of the task at once, also stages the agent never
+reached. Greedy execution follows ``q_{z}`` of the current automaton state.
+
+Experiences come from the same replay buffer as double Q-learning's (``common.py``):
+each replayed experience is applied to every automaton state the episode can be in
+(those reachable from ``initial`` in at least one step, minus accepting and dead ones,
+whose values are 0 by definition). The ``z`` the agent was actually in is not used.
+Single (not double) Q-learning, as in the QRM paper.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import ClassVar
+
+from learners.baselines.common import Experience, TabularLearner
+from learners.baselines.task_env import TaskEnv, task_reward
+from ltl2pddl.core.symbols import GroundAction, State
+
+
+class RewardMachine:
+    """A task's automaton as QRM replays it: the states to learn, the successor of a
+    state on a label (memoised) and the task's reward."""
+
+    def __init__(self, env: TaskEnv) -> None:
+        self.env = env
+        self.automaton = env.automaton
+        self.states = tuple(q for q in _reachable_after_one_step(env) if not env.decided(q))
+        """The automaton states learned, in ascending order."""
+        self._next: dict[tuple[int, State], int] = {}
+
+    def next(self, z: int, s2: State) -> int:
+        """``step(z, s2)``, memoised (a frozenset caches its hash, so the key is cheap)."""
+        key = (z, s2)
+        z2 = self._next.get(key)
+        if z2 is None:
+            z2 = self._next[key] = self.automaton.step(z, s2)
+        return z2
+
+    def reward(self, z2: int, success: bool) -> float:
+        return task_reward(z2 in self.automaton.accepting, success,
+                           self.env.goal_reward, self.env.fail_reward)
+
+
+def _reachable_after_one_step(env: TaskEnv) -> list[int]:
+    """The automaton states some non-empty word leads to from ``initial``."""
+    out: dict[int, set[int]] = {}
+    for src, guard, dst in env.automaton.edges:
+        if guard:
+            out.setdefault(src, set()).add(dst)
+    seen: set[int] = set()
+    frontier = sorted(out.get(env.automaton.initial, ()))
+    while frontier:
+        q = frontier.pop()
+        if q not in seen:
+            seen.add(q)
+            frontier.extend(out.get(q, ()))
+    return sorted(seen)
+
+
+class QRM(TabularLearner):
+    """One table per automaton state, every experience replayed for every one of them."""
+
+    kind: ClassVar[str] = "qrm"
+    table_names: ClassVar[tuple[str, ...]] = ("Q",)
+    _machine: RewardMachine | None = None
+
+    def _fresh(self) -> None:
+        super()._fresh()
+        self._machine = None
+
+    def bind(self, env: TaskEnv) -> None:
+        """Read the automaton of ``env`` (again only when the environment changed)."""
+        if self._machine is None or self._machine.env is not env:
+            self._machine = RewardMachine(env)
+
+    def values(self, z: int, s: State, actions: Sequence[GroundAction]) -> list[float]:
+        """``q_z(s, a)`` for each action."""
+        return self.tables["Q"].values(z, self.state_index.find(s), actions)
+
+    def q_value(self, z: int, s: State, action: GroundAction) -> float:
+        """``q_z(s, action)``."""
+        return self.tables["Q"].get(z, self.state_index.find(s), action)
+
+    def learn(self, experience: Experience, env: TaskEnv) -> None:
+        self.update(experience, env)
+
+    def update(self, experience: Experience, env: TaskEnv) -> None:
+        """Replay ``experience`` for every automaton state (module docstring)."""
+        self.bind(env)
+        assert self._machine is not None
+        machine, table, e = self._machine, self.tables["Q"], experience
+        gamma, rate = self.config.gamma, self.config.learning_rate
+        s2 = self.state_index.states[e.sid2]
+        actions = self.action_sets.sets[e.actions2]
+        for z in machine.states:
+            z2 = machine.next(z, s2) if e.success else z
+            target = machine.reward(z2, e.success)
+            if not env.decided(z2):
+                target += gamma * table.max(z2, e.sid2, actions)
+            table.update(z, e.sid, e.action, target, rate)
+
+
+__all__ = ["QRM", "RewardMachine"]
