@@ -1092,10 +1092,15 @@ def _experiments(args: argparse.Namespace) -> int:
              "new_steps": args.new_steps, "workers": args.workers}
     options = dataclasses.replace(base, out=out, seed=args.seed, progress=not args.quiet,
                                   **{k: v for k, v in given.items() if v is not None})
+    from ltl2pddl.app.experiments.report import write_report
+
     ours, baselines = sweep.run(options)
     for name, result in (("ours", ours), ("baselines", baselines)):
         print(f"{name}: {result.ran} jobs run, {result.skipped} finished before; "
               f"wrote {result.csv}")
+    table, figures = write_report(out, options.domains)
+    print("\noperators to 90% success (mean over tasks and seeds):\n" + table)
+    print(f"\nwrote {out / 'summary.md'}, " + ", ".join(str(f) for f in figures))
     return 0
 
 
