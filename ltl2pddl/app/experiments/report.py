@@ -94,6 +94,22 @@ def summary_table(ours: Sequence[Mapping[str, str]], baselines: Sequence[Mapping
     return "\n".join(lines)
 
 
+def counterexample_table(rows: Sequence[Mapping[str, str]]) -> str:
+    """Markdown: per method, how many seeds' greedy behaviour satisfied the counter-example
+    and in how many operators, against the optimum (BFS over the explicit product)."""
+    lines = ["| method | training operators | satisfied | operators (mean, per seed) | "
+             "optimal |", "|---|---|---|---|---|"]
+    for method in dict.fromkeys(r["method"] for r in rows):
+        mine = [r for r in rows if r["method"] == method]
+        done = [r for r in mine if r["satisfied"] == "True"]
+        lengths = [int(r["operators"]) for r in done]
+        mean = f"{sum(lengths) / len(lengths):.1f} ({', '.join(map(str, lengths))})" \
+            if lengths else "–"
+        lines.append(f"| {method} | {mine[0]['training_operators']} | {len(done)}/{len(mine)} "
+                     f"| {mean} | {mine[0]['optimal']} |")
+    return "\n".join(lines)
+
+
 def _count(reach: int | None, points: Sequence[Point]) -> str:
     if not points:
         return "–"
@@ -158,6 +174,8 @@ def write_report(out: Path, domains: Sequence[str]) -> tuple[str, list[Path]]:
 
     ours, baselines = read_rows(out / "ours.csv"), read_rows(out / "baselines.csv")
     table = summary_table(ours, baselines)
+    if (out / "counterexample.csv").exists():
+        table += "\n\n" + counterexample_table(read_rows(out / "counterexample.csv"))
     atomic_write_text(out / "summary.md", table + "\n", overwrite=True)
     figures = [plot(ours, baselines, domain, out / f"{domain}.png") for domain in domains]
     return table, figures

@@ -12,6 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from ltl2pddl.app.experiments import counterexample
 from ltl2pddl.app.experiments.baselines import METHODS, BaselineJob, run_baseline
 from ltl2pddl.app.experiments.domains import DOMAINS
 from ltl2pddl.app.experiments.jobs import SweepResult, run_sweep
@@ -38,13 +39,16 @@ class SweepOptions:
     ours_episodes: int = 2
     planner: str = "ltl2pddl-vi"
     actions: str = "local"
+    counterexample_steps: int = 20_000
+    """Training operators of each baseline on the counter-example (0: skip it)."""
     workers: int = 2
     out: Path = Path("out/experiments")
     progress: bool = True
 
 
 QUICK = SweepOptions(domains=("reacher",), tasks=2, seeds=1, train_steps=1500, new_steps=500,
-                     every=500, episodes=3, budgets=(10, 50, 200), ours_episodes=1)
+                     every=500, episodes=3, budgets=(10, 50, 200), ours_episodes=1,
+                     counterexample_steps=0)
 """A check that every part runs (well under 3 minutes on 2 cores), not a measurement."""
 
 
@@ -79,9 +83,17 @@ def ours_jobs(options: SweepOptions) -> list[OursJob]:
             for seed in range(options.seed, options.seed + options.seeds)]
 
 
+def counterexample_jobs(options: SweepOptions) -> list[counterexample.CounterexampleJob]:
+    if not options.counterexample_steps:
+        return []
+    return [counterexample.CounterexampleJob(method, seed, options.counterexample_steps)
+            for method in counterexample.METHODS
+            for seed in range(options.seed, options.seed + options.seeds)]
+
+
 def run(options: SweepOptions) -> tuple[SweepResult, SweepResult]:
     """Our method's jobs first (few, and every curve is drawn against them), then the
-    baselines'."""
+    baselines', then the counter-example's (``counterexample.csv``)."""
     check(options)
     ours = run_sweep(ours_jobs(options), run_ours, options.out, combined="ours.csv",
                      workers=options.workers, progress=options.progress,
@@ -89,4 +101,9 @@ def run(options: SweepOptions) -> tuple[SweepResult, SweepResult]:
     baselines = run_sweep(baseline_jobs(options), run_baseline, options.out,
                           combined="baselines.csv", workers=options.workers,
                           progress=options.progress, description="baselines")
+    jobs = counterexample_jobs(options)
+    if jobs:
+        run_sweep(jobs, counterexample.run_counterexample, options.out,
+                  combined="counterexample.csv", workers=options.workers,
+                  progress=options.progress, description="counter-example")
     return ours, baselines
