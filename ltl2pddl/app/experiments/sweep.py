@@ -46,8 +46,8 @@ class SweepOptions:
     progress: bool = True
 
 
-QUICK = SweepOptions(domains=("reacher",), tasks=2, seeds=1, train_steps=1500, new_steps=500,
-                     every=500, episodes=3, budgets=(10, 50, 200), ours_episodes=1,
+QUICK = SweepOptions(domains=("reacher",), tasks=2, seeds=1, train_steps=1000, new_steps=500,
+                     every=500, episodes=3, budgets=(10, 100), ours_episodes=1,
                      counterexample_steps=0)
 """A check that every part runs (well under 3 minutes on 2 cores), not a measurement."""
 
