@@ -92,3 +92,21 @@ def reacher_successor(state: State, action: GroundAction,
     if not precedences.unlocked(colour, visited):
         return None
     return expected_effect(state, colour)
+
+
+class ReacherLabels:
+    """What a Reacher world shows the symbolic layer, from its ``visited`` balls and the
+    ball the fingertip is ``at``: written once for the PyBullet world and its twin."""
+
+    visited: frozenset[str]
+    at: str | None
+
+    def labels(self) -> State:
+        return labels_of(self.visited, self.at)
+
+    def local_actions(self) -> list[GroundAction]:
+        """Every ball but the one the fingertip is at: the arm can set off for any of them."""
+        return [goto(c) for c in COLOURS if c != self.at]
+
+    def all_actions(self) -> list[GroundAction]:
+        return [goto(c) for c in COLOURS]

@@ -13,12 +13,11 @@ from __future__ import annotations
 from ltl2pddl.core.symbols import GroundAction, State, Universe
 from ltl2pddl.core.world import ExecutionResult, WorldBase
 from ltl2pddl.errors import expect_type
-from skills.reacher.layout import COLOURS, Precedences
+from skills.reacher.layout import Precedences
 from skills.reacher.symbols import (
+    ReacherLabels,
     at_atom,
     goal_colour,
-    goto,
-    labels_of,
     reacher_successor,
     reacher_universe,
     visited_atom,
@@ -31,7 +30,7 @@ reacher-learning``; every other failure there was a locked ball or the fingertip
 at the ball), and 0 of 450 in ``ltl2pddl bench skills --domain reacher``."""
 
 
-class ReacherTwin(WorldBase):
+class ReacherTwin(ReacherLabels, WorldBase):
     """Labels and operators of the Reacher under ``precedences`` (default: the paper's)."""
 
     def __init__(self, precedences: Precedences | None = None) -> None:
@@ -49,15 +48,6 @@ class ReacherTwin(WorldBase):
         """Every start is the same to the symbols: nothing visited, at no ball."""
         self.visited, self.at = frozenset(), None
         return self.labels()
-
-    def labels(self) -> State:
-        return labels_of(self.visited, self.at)
-
-    def local_actions(self) -> list[GroundAction]:
-        return [goto(c) for c in COLOURS if c != self.at]
-
-    def all_actions(self) -> list[GroundAction]:
-        return [goto(c) for c in COLOURS]
 
     def execute(self, action: GroundAction) -> ExecutionResult:
         expect_type(action, GroundAction, "ReacherTwin.execute: action")

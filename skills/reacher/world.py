@@ -46,10 +46,9 @@ from skills.reacher.layout import (
 )
 from skills.reacher.render import dimmed, ring, top_down
 from skills.reacher.symbols import (
+    ReacherLabels,
     expected_effect,
     goal_colour,
-    goto,
-    labels_of,
     reacher_universe,
 )
 
@@ -67,7 +66,7 @@ START_CLEARANCE = 2 * VISIT_RADIUS
 (or, stopped, registering) a ball."""
 
 
-class ReacherWorld(WorldBase):
+class ReacherWorld(ReacherLabels, WorldBase):
     """A ``SymbolicWorld`` (and ``RenderedWorld``) of the Reacher and its five balls.
 
     The balls lie where ``layout`` says, by default ``BallLayout.random(seed)``: the world's
@@ -136,16 +135,6 @@ class ReacherWorld(WorldBase):
         self.visited, self.at = frozenset(), None
         self.control_steps = self.physics_steps = 0
         return self.labels()
-
-    def labels(self) -> State:
-        return labels_of(self.visited, self.at)
-
-    def local_actions(self) -> list[GroundAction]:
-        """Every ball but the one the fingertip is at: the arm can set off for any of them."""
-        return [goto(c) for c in COLOURS if c != self.at]
-
-    def all_actions(self) -> list[GroundAction]:
-        return [goto(c) for c in COLOURS]
 
     def execute(self, action: GroundAction) -> ExecutionResult:
         """Drive to the action's ball; keep the outcome only if it is exactly the effect.

@@ -19,11 +19,11 @@ from typing import TYPE_CHECKING
 from ltl2pddl.app.bench.task_runs import (
     check_options,
     follow_families,
+    model_or_small,
     refuse_outputs,
     worst_rate,
     write_outputs,
 )
-from ltl2pddl.errors import InputError
 
 if TYPE_CHECKING:
     from ltl2pddl.core.model import LearnedModel
@@ -67,27 +67,14 @@ def outputs(options: BlocksTasksOptions) -> tuple[Path, Path]:
 def _model(options: BlocksTasksOptions) -> LearnedModel:
     from ltl2pddl.app.bench.blocks_learning import QUICK as QUICK_LEARNING
     from ltl2pddl.app.bench.blocks_learning import collect, learn
-    from ltl2pddl.core.model import LearnedModel
 
-    path = options.model
-    if path.exists():
-        return LearnedModel.load(path)
-    if options.learn_trajectories is None:
-        raise InputError(f"no model at {path}: make it with `ltl2pddl bench blocks-learning`, "
-                         "pass --model, or add --quick to learn a small one first")
     k, steps = options.learn_trajectories, QUICK_LEARNING.max_steps
-    small = options.out / f"blocks_tasks_model_k{k}_seed{options.seed}.json"
-    if small.exists():
-        print(f"no model at {path}: using the small one learned before, {small}")
-        return LearnedModel.load(small)
-    print(f"no model at {path}: learning a small one first ({k} trajectories of at most "
-          f"{steps} operators in PyBullet; `ltl2pddl bench blocks-learning` makes the K=100 one)")
-    data = collect(k, steps, options.seed, controller=options.controller)
-    model = learn(data, options.seed)
-    model.save(small)
-    print(f"learned {len(model.rules)} rules from {len(data)} transitions in "
-          f"{model.metadata['learning_seconds']:.1f} s, saved to {small}")
-    return model
+    return model_or_small(
+        options.model, options.out / f"blocks_tasks_model_k{k}_seed{options.seed}.json",
+        "blocks-learning", k,
+        lambda: learn(collect(k or 1, steps, options.seed, controller=options.controller),
+                      options.seed),
+        f"{k} trajectories of at most {steps} operators in PyBullet")
 
 
 def run(options: BlocksTasksOptions = BlocksTasksOptions()) -> int:

@@ -23,11 +23,11 @@ from typing import TYPE_CHECKING
 from ltl2pddl.app.bench.task_runs import (
     check_options,
     follow_families,
+    model_or_small,
     refuse_outputs,
     worst_rate,
     write_outputs,
 )
-from ltl2pddl.errors import InputError
 
 if TYPE_CHECKING:
     from ltl2pddl.core.model import LearnedModel
@@ -70,28 +70,16 @@ def outputs(options: ReacherTasksOptions) -> tuple[Path, Path]:
 
 def _model(options: ReacherTasksOptions) -> LearnedModel:
     from ltl2pddl.app.bench.reacher_learning import collect, learn
-    from ltl2pddl.core.model import LearnedModel
 
-    path = options.model
-    if path.exists():
-        return LearnedModel.load(path)
-    if options.learn_trajectories is None:
-        raise InputError(f"no model at {path}: make it with `ltl2pddl bench reacher-learning`, "
-                         "pass --model, or add --quick to learn a small one first")
     k = options.learn_trajectories
-    small = options.out / f"reacher_tasks_model_{options.layout}_k{k}_seed{options.seed}.json"
-    if small.exists():
-        print(f"no model at {path}: using the small one learned before, {small}")
-        return LearnedModel.load(small)
-    print(f"no model at {path}: learning a small one first ({k} trajectories of at most "
-          f"{QUICK_MAX_STEPS} operators in PyBullet; `ltl2pddl bench reacher-learning` makes "
-          "the K=100 one)")
-    data = collect(options.layout, k, QUICK_MAX_STEPS, options.seed,
-                   controller=options.controller, progress=False)
-    model = learn(data, options.layout, options.seed)
-    model.save(small)
-    print(f"learned {len(model.rules)} rules from {len(data)} transitions, saved to {small}")
-    return model
+    return model_or_small(
+        options.model,
+        options.out / f"reacher_tasks_model_{options.layout}_k{k}_seed{options.seed}.json",
+        "reacher-learning", k,
+        lambda: learn(collect(options.layout, k or 1, QUICK_MAX_STEPS, options.seed,
+                              controller=options.controller, progress=False),
+                      options.layout, options.seed),
+        f"{k} trajectories of at most {QUICK_MAX_STEPS} operators in PyBullet")
 
 
 def run(options: ReacherTasksOptions = ReacherTasksOptions()) -> int:

@@ -24,6 +24,31 @@ if TYPE_CHECKING:
     from ltl2pddl.execution.follow import TaskRecord
 
 
+def model_or_small(path: Path, small: Path, benchmark: str, learn_trajectories: int | None,
+                   learn: Callable[[], LearnedModel], what: str) -> LearnedModel:
+    """The model at ``path``; where it is missing, the small one kept at ``small`` from an
+    earlier quick run, or one learned now by ``learn`` and kept there (never at ``path``,
+    so a later full run does not take it for the K=100 one). ``learn_trajectories`` None:
+    refuse, naming the benchmark that makes the model."""
+    from ltl2pddl.core.model import LearnedModel
+
+    if path.exists():
+        return LearnedModel.load(path)
+    if learn_trajectories is None:
+        raise InputError(f"no model at {path}: make it with `ltl2pddl bench {benchmark}`, "
+                         "pass --model, or add --quick to learn a small one first")
+    if small.exists():
+        print(f"no model at {path}: using the small one learned before, {small}")
+        return LearnedModel.load(small)
+    print(f"no model at {path}: learning a small one first ({what}; `ltl2pddl bench "
+          f"{benchmark}` makes the K=100 one)")
+    model = learn()
+    model.save(small)
+    print(f"learned {len(model.rules)} rules in {model.metadata['learning_seconds']:.1f} s, "
+          f"saved to {small}")
+    return model
+
+
 def check_options(tasks: int, planner: str, costs: str) -> None:
     """Before any work: options that cannot run are refused, a missing engine reported."""
     from ltl2pddl.engines import registry
