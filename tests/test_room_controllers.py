@@ -266,3 +266,33 @@ def test_a_closed_lock_costs_far_more_than_an_open_door(
         layout, [(state, target) for target in ("r7", "r2", "r10", "r5")])
     assert closed > 5 * max(open_doors)
     assert closed <= step_limit(layout.room_size)
+
+
+def test_remembered_outcomes_replay_exactly_what_walking_does(
+        controller: LearnedRoomController) -> None:
+    """The memory of outcomes must be invisible: over random walks in several layouts,
+    with visited sets that differ between the first attempt and its replay, every
+    result and every end state is the one the policy reaches by walking."""
+    import random
+
+    from skills.room.evaluation import layout_pool
+
+    rng = random.Random(3)
+    layouts = [RoomLayout.default(), *layout_pool(3, seed=5, room_sizes=(5,))]
+    replays = 0
+    for lay in layouts:
+        remembered, walked = RoomEnv(lay), RoomEnv(lay)
+        for episode in range(40):
+            remembered.reset(seed=episode)
+            walked.reset(seed=episode)
+            for _ in range(25):
+                here = walked.room
+                target = rng.choice(lay.grid_neighbours(here))
+                replays += (type(remembered), remembered.pos, here, remembered.held,
+                            remembered.get_snapshot().opened, target) in \
+                    controller._outcomes.get(id(lay), (None, {}))[1]
+                got = controller(remembered, here, target)
+                want = controller.walk(walked, here, target)
+                assert got == want
+                assert remembered.get_snapshot() == walked.get_snapshot()
+    assert replays > 500  # the memory was used, not only filled

@@ -77,6 +77,19 @@ def _numpy_layers(model: DQN) -> list[tuple[np.ndarray, np.ndarray]]:
             for m in layers]
 
 
+_Start = tuple[type, Cell, str, frozenset[str], frozenset[frozenset[str]], str]
+"""What an attempt's outcome depends on besides the layout: the env's class, the cell,
+the room, keys held, locks opened, and the target room."""
+
+_Outcome = tuple[SkillResult, tuple[Cell, str, frozenset[str], frozenset[frozenset[str]],
+                                    frozenset[str]] | None]
+"""The result and the end state (cell, room, keys, locks, rooms newly visited), or None
+where the env ended where it began (a failure is undone)."""
+
+_OUTCOMES_REMEMBERED = 200_000
+_LAYOUTS_REMEMBERED = 64
+
+
 class LearnedRoomController:
     """``FromTo(X, Y)`` for every direction, by one DQN policy (see the module doc)."""
 
@@ -86,6 +99,7 @@ class LearnedRoomController:
         self.model = model
         self.gamma = float(model.gamma)
         self._layers = _numpy_layers(model)
+        self._outcomes: dict[int, tuple[RoomLayout, dict[_Start, _Outcome]]] = {}
 
     def __repr__(self) -> str:
         return f"LearnedRoomController(gamma={self.gamma})"
@@ -126,7 +140,46 @@ class LearnedRoomController:
         return None
 
     def __call__(self, env: RoomEnv, source: str, target: str) -> SkillResult:
-        """Execute ``FromTo(source, target)``; restore the env snapshot if it fails."""
+        """Execute ``FromTo(source, target)``; restore the env snapshot if it fails.
+
+        The greedy policy and the env's moves are deterministic, so an attempt's outcome
+        is a function of the layout and of where it starts (cell, keys held, locks open;
+        the rooms visited before change nothing but themselves): outcomes are remembered
+        and replayed, which makes the thousands of operators an RL baseline trains on
+        cost microseconds instead of a network call per cell. ``walk`` always walks."""
+        start = env.pos
+        refusal = self._refusal(env, source, target)
+        if refusal is not None:
+            return SkillResult(False, 0, (start,), refusal)
+        before = env.get_snapshot()
+        key = (type(env), before.pos, before.room, before.held, before.opened, target)
+        lay = env.layout
+        entry = self._outcomes.get(id(lay))
+        if entry is None or entry[0] is not lay:
+            if len(self._outcomes) >= _LAYOUTS_REMEMBERED:
+                self._outcomes.clear()
+            entry = self._outcomes[id(lay)] = (lay, {})  # holding lay keeps its id unique
+        outcomes = entry[1]
+        known = outcomes.get(key)
+        if known is None:
+            result = self.walk(env, source, target)
+            after = env.get_snapshot()
+            entered = frozenset(room for cell in result.cells[1:]
+                                if (room := lay.room_of_cell(cell)) is not None)
+            known = (result, None if after == before else
+                     (after.pos, after.room, after.held, after.opened, entered))
+            if len(outcomes) >= _OUTCOMES_REMEMBERED:
+                outcomes.clear()
+            outcomes[key] = known
+            return result
+        result, end = known
+        if end is not None:
+            pos, room, held, opened, entered = end
+            env.set_snapshot(RoomSnapshot(pos, room, held, opened, before.visited | entered))
+        return result
+
+    def walk(self, env: RoomEnv, source: str, target: str) -> SkillResult:
+        """Run the policy cell by cell (``__call__`` without its memory of outcomes)."""
         start = env.pos
         refusal = self._refusal(env, source, target)
         if refusal is not None:
