@@ -2,13 +2,17 @@
 
 from __future__ import annotations
 
+import os
 import random
+import signal
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
 from ltl2pddl.app.experiments.jobs import job_file, run_sweep
+from ltl2pddl.app.interrupts import signals_as_exceptions
 from ltl2pddl.errors import InputError
 
 
@@ -77,3 +81,23 @@ def test_job_keys_must_be_file_names_and_unique(tmp_path: Path) -> None:
         job_file(tmp_path, Draw("../up", 0))
     with pytest.raises(InputError, match="share the key 'a_seed=0'"):
         run_sweep([Draw("a", 0), Draw("a", 0)], draws, tmp_path, progress=False)
+
+
+def swallowing(job: Draw) -> list[dict[str, object]]:
+    """``draws``, where a Ctrl-C lands in code that drops its exception, as Python does in
+    an at-fork hook or a ``__del__`` ("Exception ignored in ...")."""
+    if job.seed == 1:
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(5)  # the handler runs here, at once
+        except KeyboardInterrupt:
+            pass
+    return draws(job)
+
+
+def test_a_ctrl_c_whose_exception_was_swallowed_still_stops_the_sweep(tmp_path: Path) -> None:
+    with signals_as_exceptions() as received, pytest.raises(KeyboardInterrupt):
+        run_sweep(JOBS, swallowing, tmp_path, workers=1, progress=False)
+    assert received == [signal.SIGINT]
+    finished = sorted(p.stem for p in (tmp_path / "jobs").glob("*.csv"))
+    assert finished == ["a_seed=0", "a_seed=1"]  # the job it landed in, and no other

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+from typing import Any
 
 import pytest
 from unified_planning.engines import PlanGenerationResultStatus as Status
@@ -360,3 +361,83 @@ def test_engine_module_stays_out_of_the_core_import() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          check=True).stdout
     assert out.strip() == "False False"
+
+
+# ----------------------------------------------------------------- grounding by templates
+
+WEIGHTED_PROBLEM = """
+(define (problem weighted-1) (:domain weighted)
+ (:objects n1 n2 n3 - node)
+ (:init (at n1) (edge n1 n2) (edge n2 n3) (edge n1 n3)
+        (= (w n1) 1) (= (w n2) 1) (= (w n3) 7) (= (total-cost) 0))
+ (:goal (at n3)) (:metric minimize (total-cost)))
+"""
+WEIGHTED_DOMAIN = """
+(define (domain weighted) (:requirements :strips :typing :action-costs)
+ (:types node) (:predicates (at ?n - node) (edge ?a ?b - node))
+ (:functions (w ?n - node) - number (total-cost) - number)
+ (:action walk :parameters (?a ?b - node) :precondition (and (at ?a) (edge ?a ?b))
+  :effect (and (not (at ?a)) (at ?b) (increase (total-cost) (+ (w ?a) (w ?b))))))
+"""
+
+
+def _grounding_summary(task: Any) -> list[tuple[Any, ...]]:
+    return [(a.action.name, tuple(str(p) for p in a.parameters), a.positive.bit_count(),
+             a.negative.bit_count(), a.add.bit_count(), a.delete.bit_count(), len(a.dynamic),
+             a.cost) for a in task.actions]
+
+
+def _problems(room_model: LearnedModel) -> list[Any]:
+    world, init = counterexample()
+    problems = [PDDLReader().parse_problem_string(COST_DOMAIN, COST_PROBLEM)]
+    for family in ("sequential", "or_sequential", "recursive"):
+        for task in sample_tasks(family, [Atom("At", (f"r{i}",)) for i in range(1, 9)], 2, 4):
+            automaton = ltl_to_automaton(task.formula)
+            problems.append(compile_product(room_model, world.universe, init, automaton).problem)
+    return problems
+
+
+def test_templates_ground_every_action_as_ups_grounder_does(room_model: LearnedModel) -> None:
+    """The same groundings, in the same order, with the same literals, effects and costs,
+    and the same reachable states: on products (existential preconditions, action costs)
+    and on a domain with disjunctions, equality, quantifiers and conditional effects."""
+    from ltl2pddl.engines.vi.engine import _explore, _ground_with_up
+    from ltl2pddl.engines.vi.lifted import ground_lifted
+
+    for problem in _problems(room_model):
+        by_up, by_templates = _ground_with_up(problem, None), ground_lifted(problem, None)
+        assert _grounding_summary(by_templates) == _grounding_summary(by_up)
+        assert (_explore(by_templates, 10**6, None).n_states
+                == _explore(by_up, 10**6, None).n_states)
+
+
+def test_fluents_nothing_reads_are_projected_away_at_the_same_cost(
+        room_model: LearnedModel) -> None:
+    """Room's ``Visited`` is set by every move and read by no precondition of the learned
+    model nor by the task (over ``At``): dropping it must merge states, never change the
+    optimal cost."""
+    from ltl2pddl.engines.vi.engine import _explore
+    from ltl2pddl.engines.vi.lifted import ground_lifted
+    from ltl2pddl.engines.vi.mdp import solve_mdp
+
+    for problem in _problems(room_model)[1:]:
+        full = ground_lifted(problem, None)
+        small = full.relevant()
+        whole, merged = _explore(full, 10**6, None), _explore(small, 10**6, None)
+        assert merged.n_states < whole.n_states
+        assert solve_mdp(merged).value[0] == solve_mdp(whole).value[0]
+
+
+def test_costs_the_templates_do_not_compile_fall_back_to_ups_grounder() -> None:
+    """``w(a) + w(b)`` is not a constant or a static function: UP's grounder folds it, and
+    the plan is still the cheapest (n1-n2-n3 costs 2 + 8 = 10, the direct edge 8)."""
+    from ltl2pddl.engines.vi.lifted import Unsupported, ground_lifted
+
+    problem = PDDLReader().parse_problem_string(WEIGHTED_DOMAIN, WEIGHTED_PROBLEM)
+    with pytest.raises(Unsupported, match="cost"):
+        ground_lifted(problem, None)
+    with OneshotPlanner(name="ltl2pddl-vi") as planner:
+        result = planner.solve(problem)
+    assert result.status == Status.SOLVED_OPTIMALLY
+    assert result.metrics["plan_cost"] == "8"
+    assert [str(a) for a in result.plan.actions] == ["walk(n1, n3)"]

@@ -15,12 +15,12 @@ import os
 import re
 import signal
 import sys
-import threading
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
 from ltl2pddl.app import arguments
+from ltl2pddl.app.interrupts import interrupted, signals_as_exceptions
 from ltl2pddl.engines import registry
 from ltl2pddl.errors import InputError, Ltl2pddlError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
@@ -1224,44 +1224,6 @@ def _add_train_skill_parser(sub: Any) -> None:
     train.set_defaults(func=_train_skill)
 
 
-@contextlib.contextmanager
-def _signals_as_exceptions() -> Iterator[list[signal.Signals]]:
-    """While a command runs, SIGINT and SIGTERM both raise KeyboardInterrupt, so that every
-    ``finally`` (the planner workers' cleanup above all) runs and no ``except Exception``
-    on the way swallows it; the list yielded records which signal it was. SIGINT's handler
-    is set too because a shell starts background jobs with SIGINT ignored, and the exit
-    status should not depend on how the command was started. Only the main thread can set
-    handlers; elsewhere (main called from a thread) nothing is changed."""
-    received: list[signal.Signals] = []
-    if threading.current_thread() is not threading.main_thread():
-        yield received
-        return
-
-    def interrupt(signum: int, frame: Any) -> None:
-        received.append(signal.Signals(signum))
-        raise KeyboardInterrupt
-
-    previous = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield received
-    finally:
-        for s, handler in previous.items():
-            signal.signal(s, handler)
-
-
-def _interrupted(signum: signal.Signals) -> int:
-    """Stop what a signal left running (planner process groups and their folders: a
-    worker has its own session, so it would outlive us), say so in one line, and return
-    the shell's code for death by that signal (130 for SIGINT, 143 for SIGTERM)."""
-    from ltl2pddl.engines.solve import stop_workers
-
-    for s in (signal.SIGINT, signal.SIGTERM):  # a second Ctrl-C must not cut the cleanup
-        signal.signal(s, signal.SIG_IGN)
-    stop_workers()
-    print(f"ltl2pddl: interrupted by {signum.name}", file=sys.stderr)
-    return 128 + signum
-
-
 def _policy_argument(args: argparse.Namespace) -> str | None:
     """``--policy`` checked for the domain it drives (Room's DQN, the Reacher's or the
     Panda's SAC)."""
@@ -1289,16 +1251,19 @@ def main(argv: list[str] | None = None) -> int:
     else is a bug and keeps its traceback. The codes are the README's "Errors and exit
     codes"."""
     args = build_parser().parse_args(argv)
-    with _signals_as_exceptions() as received:
+    with signals_as_exceptions() as received:
         try:
             if getattr(args, "policy", None) is not None:  # checked once, before any work
                 args.policy = _policy_argument(args)
-            return int(args.func(args))
+            code = int(args.func(args))
         except Ltl2pddlError as exc:
             print(f"ltl2pddl: error: {exc}", file=sys.stderr)
             return 2
         except KeyboardInterrupt:
-            return _interrupted(received[0] if received else signal.SIGINT)
+            return interrupted(received[0] if received else signal.SIGINT)
+        if received:  # the signal's exception was swallowed on the way (see interrupts)
+            return interrupted(received[0])
+        return code
 
 
 if __name__ == "__main__":

@@ -29,6 +29,7 @@ from typing import Any, Protocol
 
 from tqdm import tqdm
 
+from ltl2pddl.app.interrupts import raise_if_interrupted
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import atomic_write_text
 
@@ -102,6 +103,7 @@ def run_sweep(jobs: Sequence[Job], run: Callable[[Any], Sequence[Row]], out: Pat
             atomic_write_text(path.with_suffix(".seconds"), f"{seconds:.2f}\n", overwrite=True)
             atomic_write_text(path, rows_to_csv(rows), overwrite=True)  # last: "finished"
             bar.update()
+            raise_if_interrupted()
     finally:
         bar.close()
     target = out / combined

@@ -51,6 +51,14 @@ from unified_planning.model.problem_kind_versioning import LATEST_PROBLEM_KIND_V
 from unified_planning.model.types import domain_item, domain_size
 from unified_planning.plans import ActionInstance, SequentialPlan
 
+from ltl2pddl.engines.vi.ground import (
+    Condition,
+    GroundAction,
+    GroundTask,
+    conjunction,
+    holds,
+)
+from ltl2pddl.engines.vi.lifted import Unsupported, ground_lifted
 from ltl2pddl.engines.vi.mdp import (
     DeadlineReached,
     ExplicitMDP,
@@ -63,9 +71,6 @@ from ltl2pddl.errors import InputError
 
 ENGINE_NAME = "ltl2pddl-vi"
 _CHECK_EVERY = 256
-
-Condition = Callable[[int], bool]
-"""A ground condition over a state encoded as an int whose bit ``i`` is ground fluent ``i``."""
 
 _CREDITS = Credits(
     name=ENGINE_NAME,
@@ -89,48 +94,6 @@ def register() -> None:
     factory = get_environment().factory
     if ENGINE_NAME not in factory.engines:
         factory.add_engine(ENGINE_NAME, "ltl2pddl.engines.vi.engine", "ValueIterationPlanner")
-
-
-@dataclass(frozen=True)
-class _GroundAction:
-    """One ground action, compiled: masks for the conjunctive part of the precondition (which
-    is nearly all of it in STRIPS-like problems), closures only for what masks cannot say."""
-
-    action: InstantaneousAction
-    parameters: tuple[FNode, ...]
-    positive: int
-    negative: int
-    test: Condition | None
-    add: int
-    delete: int
-    dynamic: tuple[tuple[Condition | bool, int, Condition | bool], ...]
-    cost: float
-
-    def applicable(self, state: int) -> bool:
-        return (state & self.positive == self.positive and not state & self.negative
-                and (self.test is None or self.test(state)))
-
-    def apply(self, state: int) -> int:
-        """PDDL semantics: every condition and value is read in the old state, deletes happen
-        before adds (so an add wins over a delete of the same fluent)."""
-        add, delete = self.add, self.delete
-        for condition, bit, value in self.dynamic:
-            if _holds(condition, state):
-                if _holds(value, state):
-                    add |= bit
-                else:
-                    delete |= bit
-        return (state & ~delete) | add
-
-    def instance(self) -> ActionInstance:
-        return ActionInstance(self.action, self.parameters)
-
-    def __str__(self) -> str:
-        return str(self.instance())
-
-
-def _holds(condition: Condition | bool, state: int) -> bool:
-    return condition if isinstance(condition, bool) else condition(state)
 
 
 class _ConditionCompiler:
@@ -191,7 +154,7 @@ class _ConditionCompiler:
             positive, negative, rest, possible = self.literals(node)
             if not possible:
                 return False
-            return _conjunction(positive, negative, rest)
+            return conjunction(positive, negative, rest)
         if node.is_or():
             parts = [self.condition(a) for a in node.args]
             if any(p is True for p in parts):
@@ -205,7 +168,7 @@ class _ConditionCompiler:
             return self.condition(em.Or(em.Not(node.arg(0)), node.arg(1)))
         if node.is_iff():
             left, right = self.condition(node.arg(0)), self.condition(node.arg(1))
-            return lambda s: _holds(left, s) == _holds(right, s)
+            return lambda s: holds(left, s) == holds(right, s)
         if node.is_exists() or node.is_forall():
             parts = [self.condition(body) for body in self._instances(node)]
             tests = [p for p in parts if not isinstance(p, bool)]
@@ -234,21 +197,6 @@ class _ConditionCompiler:
             yield self.simplifier.simplify(body)
 
 
-def _conjunction(positive: int, negative: int, rest: list[Condition]) -> Condition:
-    def test(s: int) -> bool:
-        return s & positive == positive and not s & negative and all(t(s) for t in rest)
-
-    return test
-
-
-@dataclass(frozen=True)
-class _GroundTask:
-    initial: int
-    goal: Condition | bool
-    actions: tuple[_GroundAction, ...]
-    fluents: int
-
-
 class _Grounder(GrounderHelper):
     """UP 1.3's grounder, minus a crash: when a parameter occurs in two static preconditions
     (miconic's ``(above ?f1 ?f2)`` with ``(origin ?p ?f)``...) its pruning removes an object
@@ -269,7 +217,15 @@ class _Grounder(GrounderHelper):
         return pruned
 
 
-def _ground(problem: Problem, deadline: float | None) -> _GroundTask:
+def _ground(problem: Problem, deadline: float | None) -> GroundTask:
+    """By templates (``lifted``), or with UP's grounder where they do not apply."""
+    try:
+        return ground_lifted(problem, deadline)
+    except Unsupported:
+        return _ground_with_up(problem, deadline)
+
+
+def _ground_with_up(problem: Problem, deadline: float | None) -> GroundTask:
     helper = _Grounder(problem)
     compiler = _ConditionCompiler(problem, helper)
     initial = 0
@@ -297,7 +253,7 @@ def _ground(problem: Problem, deadline: float | None) -> _GroundTask:
                                    cost_of(lifted, tuple(parameters)))
         if compiled is not None:
             actions.append(compiled)
-    return _GroundTask(initial, goal, tuple(actions), len(compiler.bits))
+    return GroundTask(initial, goal, tuple(actions), len(compiler.bits))
 
 
 def _compile_action(
@@ -307,7 +263,7 @@ def _compile_action(
     parameters: tuple[FNode, ...],
     ground: InstantaneousAction,
     cost: float,
-) -> _GroundAction | None:
+) -> GroundAction | None:
     positive, negative, rest, possible = compiler.literals(em.And(ground.preconditions))
     if not possible:
         return None
@@ -329,8 +285,8 @@ def _compile_action(
                 delete |= bit
         else:
             dynamic.append((condition, bit, value))
-    test = _conjunction(0, 0, rest) if rest else None
-    return _GroundAction(lifted, parameters, positive, negative, test, add, delete,
+    test = conjunction(0, 0, rest) if rest else None
+    return GroundAction(lifted, parameters, positive, negative, test, add, delete,
                          tuple(dynamic), cost)
 
 
@@ -376,16 +332,16 @@ class _SuccessorGenerator:
     state are tested. The first states are scanned in full, to learn those frequencies.
     """
 
-    def __init__(self, actions: tuple[_GroundAction, ...], warmup: int = 64) -> None:
+    def __init__(self, actions: tuple[GroundAction, ...], warmup: int = 64) -> None:
         self.actions = actions
         self.warmup = warmup
         self.warming = True
         self.seen: list[int] = []
-        self.always: tuple[_GroundAction, ...] = actions
-        self.buckets: dict[int, tuple[_GroundAction, ...]] = {}
+        self.always: tuple[GroundAction, ...] = actions
+        self.buckets: dict[int, tuple[GroundAction, ...]] = {}
         self.triggers = 0
 
-    def __call__(self, state: int) -> Iterator[_GroundAction]:
+    def __call__(self, state: int) -> Iterator[GroundAction]:
         if self.warming:
             self.seen.append(state)
             if len(self.seen) >= self.warmup:
@@ -409,8 +365,8 @@ class _SuccessorGenerator:
                 low = state & -state
                 state ^= low
                 counts[low] = counts.get(low, 0) + 1
-        always: list[_GroundAction] = []
-        buckets: dict[int, list[_GroundAction]] = {}
+        always: list[GroundAction] = []
+        buckets: dict[int, list[GroundAction]] = {}
         for action in self.actions:
             bits = action.positive
             if not bits:
@@ -442,7 +398,7 @@ def _search(
     problem: Problem, state_limit: int, epsilon: float, max_iterations: int,
     deadline: float | None,
 ) -> _Search:
-    task = _ground(problem, deadline)
+    task = _ground(problem, deadline).relevant()
     mdp = _explore(task, state_limit, deadline)
     reachable = mdp.n_states
     solution = solve_mdp(mdp, epsilon=epsilon, max_iterations=max_iterations, deadline=deadline)
@@ -463,12 +419,12 @@ def _search(
 
 
 def _explore(
-    task: _GroundTask, state_limit: int, deadline: float | None
-) -> ExplicitMDP[_GroundAction]:
+    task: GroundTask, state_limit: int, deadline: float | None
+) -> ExplicitMDP[GroundAction]:
     """Every state reachable from the initial one, breadth first, as a deterministic table;
     goal states are not expanded, since the plan ends there."""
-    builder: MDPBuilder[_GroundAction] = MDPBuilder()
-    index = {task.initial: builder.add_state(_holds(task.goal, task.initial))}
+    builder: MDPBuilder[GroundAction] = MDPBuilder()
+    index = {task.initial: builder.add_state(holds(task.goal, task.initial))}
     states = [task.initial]
     applicable = _SuccessorGenerator(task.actions)
     i = 0
@@ -476,7 +432,7 @@ def _explore(
         if deadline is not None and i % _CHECK_EVERY == 0 and time.monotonic() > deadline:
             raise DeadlineReached(f"the timeout passed after exploring {i} states", i)
         state = states[i]
-        if not _holds(task.goal, state):
+        if not holds(task.goal, state):
             for action in applicable(state):
                 nxt = action.apply(state)
                 if nxt == state:
@@ -489,7 +445,7 @@ def _explore(
                             f"(stopped after exploring {i}); raise it with "
                             f"OneshotPlanner(name={ENGINE_NAME!r}, "
                             "params={'state_limit': ...})", i)
-                    j = builder.add_state(_holds(task.goal, nxt))
+                    j = builder.add_state(holds(task.goal, nxt))
                     index[nxt] = j
                     states.append(nxt)
                 builder.add_choice(i, action.cost, action, [(j, 1.0)])
@@ -497,7 +453,7 @@ def _explore(
     return builder.build()
 
 
-def _greedy_plan(mdp: ExplicitMDP[_GroundAction], policy: IntArray) -> list[ActionInstance]:
+def _greedy_plan(mdp: ExplicitMDP[GroundAction], policy: IntArray) -> list[ActionInstance]:
     """The policy's actions from the initial state to a goal; the table is deterministic, so
     each choice's only successor is the next state."""
     steps = []

@@ -1,0 +1,93 @@
+"""A ground planning task as bit masks: what both grounders produce and the search reads.
+
+A state is an int whose bit ``i`` is ground fluent ``i``. Conjunctions of literals, nearly
+all of a STRIPS-like precondition, are two masks; closures remain only for what masks
+cannot say (disjunctions, conditional effects).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+
+from unified_planning.model import FNode, InstantaneousAction
+from unified_planning.plans import ActionInstance
+
+Condition = Callable[[int], bool]
+"""A ground condition over a state encoded as an int whose bit ``i`` is ground fluent ``i``."""
+
+
+@dataclass(frozen=True)
+class GroundAction:
+    """One ground action, compiled: masks for the conjunctive part of the precondition,
+    a test for the rest, add and delete masks, and conditional effects."""
+
+    action: InstantaneousAction
+    parameters: tuple[FNode, ...]
+    positive: int
+    negative: int
+    test: Condition | None
+    add: int
+    delete: int
+    dynamic: tuple[tuple[Condition | bool, int, Condition | bool], ...]
+    cost: float
+
+    def applicable(self, state: int) -> bool:
+        return (state & self.positive == self.positive and not state & self.negative
+                and (self.test is None or self.test(state)))
+
+    def apply(self, state: int) -> int:
+        """PDDL semantics: every condition and value is read in the old state, deletes happen
+        before adds (so an add wins over a delete of the same fluent)."""
+        add, delete = self.add, self.delete
+        for condition, bit, value in self.dynamic:
+            if holds(condition, state):
+                if holds(value, state):
+                    add |= bit
+                else:
+                    delete |= bit
+        return (state & ~delete) | add
+
+    def instance(self) -> ActionInstance:
+        return ActionInstance(self.action, self.parameters)
+
+    def __str__(self) -> str:
+        return str(self.instance())
+
+
+@dataclass(frozen=True)
+class GroundTask:
+    initial: int
+    goal: Condition | bool
+    actions: tuple[GroundAction, ...]
+    fluents: int
+    read: int | None = None
+    """The bits some precondition, effect condition or the goal reads (None: unknown)."""
+
+    def relevant(self) -> GroundTask:
+        """The task without the fluents nothing reads: they can neither enable an action
+        nor satisfy the goal, so every plan of the task without them is a plan of the task
+        with them, at the same cost, and states differing only in them are one state. In
+        the product of a learned model these are the monotone atoms (Room's
+        ``Visited``), which otherwise multiply the states by up to 2^rooms."""
+        if self.read is None:
+            return self
+        keep = self.read
+        actions = []
+        for action in self.actions:
+            dynamic = tuple(d for d in action.dynamic if d[1] & keep)
+            add, delete = action.add & keep, action.delete & keep
+            if add or delete or dynamic:
+                actions.append(replace(action, add=add, delete=delete, dynamic=dynamic))
+        return replace(self, initial=self.initial & keep, actions=tuple(actions))
+
+
+def holds(condition: Condition | bool, state: int) -> bool:
+    return condition if isinstance(condition, bool) else condition(state)
+
+
+def conjunction(positive: int, negative: int, rest: list[Condition]) -> Condition:
+    def test(s: int) -> bool:
+        return s & positive == positive and not s & negative and all(t(s) for t in rest)
+
+    return test
