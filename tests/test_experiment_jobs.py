@@ -101,3 +101,21 @@ def test_a_ctrl_c_whose_exception_was_swallowed_still_stops_the_sweep(tmp_path: 
     assert received == [signal.SIGINT]
     finished = sorted(p.stem for p in (tmp_path / "jobs").glob("*.csv"))
     assert finished == ["a_seed=0", "a_seed=1"]  # the job it landed in, and no other
+
+
+def test_the_pybullet_subset_is_the_twins_first_tasks_and_seed() -> None:
+    from dataclasses import replace
+
+    from ltl2pddl.app.experiments import sweep
+
+    options = sweep.SweepOptions(seed=4)
+    physical = sweep.physical_baseline_jobs(options)
+    assert {(j.domain, j.task, j.seed, j.physics) for j in physical} == {
+        (d, t, 4, True) for d in ("reacher", "blocks") for t in range(3)}
+    assert len(physical) == 2 * 3 * 3 * 2  # domains, families, tasks, methods
+    assert not {j.key for j in physical} & {j.key for j in sweep.baseline_jobs(options)}
+    assert [(j.domain, j.evaluated) for j in sweep.physical_ours_jobs(options)] == [
+        ("reacher", 3), ("blocks", 3)]
+    assert sweep.physical_domains(replace(options, domains=("room",))) == ()
+    with pytest.raises(InputError, match="--physical-tasks must be between 0 and --tasks"):
+        sweep.check(replace(options, physical_tasks=21))

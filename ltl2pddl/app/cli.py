@@ -1076,6 +1076,10 @@ def _add_experiments_parser(sub: Any) -> None:
                      help="baselines' training operators per task (default 20000)")
     exp.add_argument("--new-steps", type=COUNT, default=None,
                      help="baselines' operators on each unseen task (default 10000)")
+    exp.add_argument("--physical-tasks", type=arguments.int_range(0, 1000), default=None,
+                     help="the PyBullet subset of the Reacher and blocks: the first N tasks "
+                     "per family, one seed, drawn over the twin's curves (default 3; 0: "
+                     "none; --quick: none)")
     exp.add_argument("--workers", type=WORKERS, default=None, help="processes (default 2)")
     exp.add_argument("--out", default=None, help="default: out/experiments")
     _quiet_argument(exp)
@@ -1089,7 +1093,8 @@ def _experiments(args: argparse.Namespace) -> int:
     out = arguments.output_dir(Path(args.out) if args.out else base.out, "--out")
     given = {"domains": tuple(args.domains) if args.domains else None, "tasks": args.tasks,
              "seeds": args.seeds, "train_steps": args.train_steps,
-             "new_steps": args.new_steps, "workers": args.workers}
+             "new_steps": args.new_steps, "workers": args.workers,
+             "physical_tasks": args.physical_tasks}
     options = dataclasses.replace(base, out=out, seed=args.seed, progress=not args.quiet,
                                   **{k: v for k, v in given.items() if v is not None})
     from ltl2pddl.app.experiments.report import write_report

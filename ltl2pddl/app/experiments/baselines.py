@@ -43,11 +43,13 @@ class BaselineJob:
     (``local``, the default: options with initiation sets, the stronger baseline), or
     every grounding (``all``, what our random data collection also draws from, most of
     which fail where the agent is)."""
+    physics: bool = False
+    """Train and evaluate in the domain's PyBullet world (``physical_world``), not its twin."""
 
     @property
     def key(self) -> str:
-        return (f"{self.method}-{self.actions}_{self.domain}_{self.family}_task={self.task}"
-                f"_seed={self.seed}")
+        return (f"{'physical_' if self.physics else ''}{self.method}-{self.actions}_"
+                f"{self.domain}_{self.family}_task={self.task}_seed={self.seed}")
 
 
 def make_learner(method: str, seed: int) -> Any:
@@ -64,10 +66,10 @@ def make_learner(method: str, seed: int) -> Any:
 
 def run_baseline(job: BaselineJob) -> list[dict[str, Any]]:
     """Train on the task, then on the unseen one; a row per checkpoint."""
-    from ltl2pddl.app.experiments.domains import twin_world
+    from ltl2pddl.app.experiments.domains import world_of
 
     rows: list[dict[str, Any]] = []
-    with twin_world(job.domain) as world, twin_world(job.domain) as judge:
+    with world_of(job.domain, job.physics) as world, world_of(job.domain, job.physics) as judge:
         learner = make_learner(job.method, job.seed)
         rows += _phase(job, learner, world, judge, "train", job.train_steps)
         if job.method == "qrm":  # its tables are the old automaton's states

@@ -66,6 +66,11 @@ def physical_world(domain: str) -> SymbolicWorld:
     return bullet_blocks_world(str(BLOCKS))
 
 
+def world_of(domain: str, physics: bool) -> SymbolicWorld:
+    """``physical_world`` or ``twin_world``."""
+    return physical_world(domain) if physics else twin_world(domain)
+
+
 def subgoals(domain: str, world: SymbolicWorld) -> list[Atom]:
     """The non-monotone atoms the domain's tasks are sampled over."""
     from ltl2pddl.ltl.samplers import room_subgoals

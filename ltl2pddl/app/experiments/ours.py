@@ -59,10 +59,15 @@ class OursJob:
     """Evaluation episodes per task and budget."""
     planner: str = "ltl2pddl-vi"
     max_steps: int = 100
+    physics: bool = False
+    """Collect, and follow the tasks, in the domain's PyBullet world, not its twin."""
+    evaluated: int | None = None
+    """Follow only the first this many tasks of each list (None: all ``tasks``)."""
 
     @property
     def key(self) -> str:
-        return f"ours_{self.planner}_{self.domain}_seed={self.seed}"
+        return (f"{'physical_' if self.physics else ''}ours_{self.planner}_{self.domain}_"
+                f"seed={self.seed}")
 
 
 def run_ours(job: OursJob) -> list[dict[str, Any]]:
@@ -70,7 +75,7 @@ def run_ours(job: OursJob) -> list[dict[str, Any]]:
     task)."""
     from learners import learn_model
     from learners.baselines import TaskEnv, reset_undecided
-    from ltl2pddl.app.experiments.domains import subgoals, twin_world
+    from ltl2pddl.app.experiments.domains import subgoals, world_of
     from ltl2pddl.app.experiments.tasks import task_list
     from ltl2pddl.data.collect import collect_dataset
     from ltl2pddl.data.dataset import Dataset
@@ -78,13 +83,13 @@ def run_ours(job: OursJob) -> list[dict[str, Any]]:
     from ltl2pddl.ltl import ltl_to_automaton
 
     rows: list[dict[str, Any]] = []
-    with twin_world(job.domain) as world:
+    with world_of(job.domain, job.physics) as world:
         atoms = subgoals(job.domain, world)
         most = max(job.budgets)
         data = collect_dataset(world, -(-most // job.max_steps), job.max_steps, seed=job.seed)
         tasks = [(family, split, i, task) for family in FAMILIES for split in ("train", "new")
                  for i, task in enumerate(task_list(job.domain, family, split, job.tasks,
-                                                    atoms))]
+                                                    atoms)[:job.evaluated])]
         automata = [ltl_to_automaton(task.formula) for *_, task in tasks]
         for budget in sorted(job.budgets):
             part = Dataset(data.universe, first_operators(data.trajectories, budget))

@@ -117,9 +117,12 @@ def _count(reach: int | None, points: Sequence[Point]) -> str:
 
 
 def plot(ours: Sequence[Mapping[str, str]], baselines: Sequence[Mapping[str, str]],
-         domain: str, path: Path) -> Path:
+         domain: str, path: Path, physical: Sequence[Mapping[str, str]] = ()) -> Path:
     """The paper's layout for one domain: training curves per family (top row) and
-    generalisation curves (bottom row); operators on a log axis, bands shaded."""
+    generalisation curves (bottom row); operators on a log axis, bands shaded. Rows of
+    the PyBullet subset (``physical``) are drawn over the twin's curves, dashed, with
+    hollow markers and no band (three tasks and one seed make no interval worth
+    shading)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -144,6 +147,17 @@ def plot(ours: Sequence[Mapping[str, str]], baselines: Sequence[Mapping[str, str
                         color=_colour(method))
                 ax.fill_between(xs, [p.low for p in points], [p.high for p in points],
                                 color=_colour(method), alpha=0.15)
+            for (d, f, s, method), points in sorted(curves(physical).items()):
+                if (d, f, s) != (domain, family, split):
+                    continue
+                label = f"{method} in PyBullet"
+                if split == "new" and method.startswith("ours"):
+                    ax.axhline(points[-1].mean, ls=(0, (1, 3)), lw=1, color=_colour(method),
+                               label=f"{label}: model reused")
+                    continue
+                ax.plot([max(p.steps, 1) for p in points], [p.mean for p in points],
+                        ls="--", marker="o", mfc="none", ms=4, color=_colour(method),
+                        label=label)
             ax.set_xscale("log")
             ax.set_ylim(-0.02, 1.02)
             ax.axhline(TARGET, color="grey", lw=0.5, ls="--")
@@ -176,6 +190,14 @@ def write_report(out: Path, domains: Sequence[str]) -> tuple[str, list[Path]]:
     table = summary_table(ours, baselines)
     if (out / "counterexample.csv").exists():
         table += "\n\n" + counterexample_table(read_rows(out / "counterexample.csv"))
+    physical: list[dict[str, str]] = []
+    if (out / "physical_ours.csv").exists() and (out / "physical_baselines.csv").exists():
+        physical_ours = read_rows(out / "physical_ours.csv")
+        physical_baselines = read_rows(out / "physical_baselines.csv")
+        physical = physical_ours + physical_baselines
+        table += ("\n\nIn PyBullet (the subset: first tasks of each family, one seed):\n\n"
+                  + summary_table(physical_ours, physical_baselines))
     atomic_write_text(out / "summary.md", table + "\n", overwrite=True)
-    figures = [plot(ours, baselines, domain, out / f"{domain}.png") for domain in domains]
+    figures = [plot(ours, baselines, domain, out / f"{domain}.png", physical)
+               for domain in domains]
     return table, figures

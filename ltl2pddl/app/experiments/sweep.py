@@ -41,14 +41,24 @@ class SweepOptions:
     actions: str = "local"
     counterexample_steps: int = 20_000
     """Training operators of each baseline on the counter-example (0: skip it)."""
+    physical_tasks: int = 3
+    """The PyBullet subset: the first this many tasks of each family's lists, one seed
+    (0: no subset)."""
+    physical_train_steps: int = 2000
+    physical_new_steps: int = 1000
+    physical_episodes: int = 3
     workers: int = 2
     out: Path = Path("out/experiments")
     progress: bool = True
 
 
+PHYSICAL_DOMAINS = ("reacher", "blocks")
+"""The domains whose curves run on a twin, so that a subset runs in PyBullet too (Room's
+curves run in its real world already)."""
+
 QUICK = SweepOptions(domains=("reacher",), tasks=2, seeds=1, train_steps=1000, new_steps=500,
                      every=500, episodes=3, budgets=(10, 100), ours_episodes=1,
-                     counterexample_steps=0)
+                     counterexample_steps=0, physical_tasks=0)
 """A check that every part runs (well under 3 minutes on 2 cores), not a measurement."""
 
 
@@ -60,9 +70,13 @@ def check(options: SweepOptions) -> None:
     bad = [m for m in options.methods if m not in METHODS]
     if bad:
         raise InputError(f"unknown baseline(s) {', '.join(bad)}; use: {', '.join(METHODS)}")
-    for name in ("tasks", "seeds", "every", "episodes", "ours_episodes", "workers"):
+    for name in ("tasks", "seeds", "every", "episodes", "ours_episodes", "workers",
+                 "physical_episodes"):
         if getattr(options, name) < 1:
             raise InputError(f"--{name.replace('_', '-')} must be at least 1")
+    if not 0 <= options.physical_tasks <= options.tasks:
+        raise InputError(f"--physical-tasks must be between 0 and --tasks ({options.tasks}), "
+                         f"got {options.physical_tasks}")
     if not options.budgets or min(options.budgets) < 1:
         raise InputError("--budgets must be positive operator counts")
 
@@ -83,6 +97,28 @@ def ours_jobs(options: SweepOptions) -> list[OursJob]:
             for seed in range(options.seed, options.seed + options.seeds)]
 
 
+def physical_domains(options: SweepOptions) -> tuple[str, ...]:
+    if not options.physical_tasks:
+        return ()
+    return tuple(d for d in options.domains if d in PHYSICAL_DOMAINS)
+
+
+def physical_baseline_jobs(options: SweepOptions) -> list[BaselineJob]:
+    """The subset in PyBullet: the twin's first tasks, its first seed, a shorter budget."""
+    return [BaselineJob(domain, family, task, method, options.seed, options.tasks,
+                        options.physical_train_steps, options.physical_new_steps,
+                        options.every, options.physical_episodes, actions=options.actions,
+                        physics=True)
+            for domain in physical_domains(options) for family in FAMILIES
+            for task in range(options.physical_tasks) for method in options.methods]
+
+
+def physical_ours_jobs(options: SweepOptions) -> list[OursJob]:
+    return [OursJob(domain, options.seed, tuple(sorted(set(options.budgets))), options.tasks,
+                    1, options.planner, physics=True, evaluated=options.physical_tasks)
+            for domain in physical_domains(options)]
+
+
 def counterexample_jobs(options: SweepOptions) -> list[counterexample.CounterexampleJob]:
     if not options.counterexample_steps:
         return []
@@ -93,7 +129,8 @@ def counterexample_jobs(options: SweepOptions) -> list[counterexample.Counterexa
 
 def run(options: SweepOptions) -> tuple[SweepResult, SweepResult]:
     """Our method's jobs first (few, and every curve is drawn against them), then the
-    baselines', then the counter-example's (``counterexample.csv``)."""
+    baselines', then the counter-example's (``counterexample.csv``), then the PyBullet
+    subset's (``physical_ours.csv``, ``physical_baselines.csv``)."""
     check(options)
     ours = run_sweep(ours_jobs(options), run_ours, options.out, combined="ours.csv",
                      workers=options.workers, progress=options.progress,
@@ -106,4 +143,11 @@ def run(options: SweepOptions) -> tuple[SweepResult, SweepResult]:
         run_sweep(jobs, counterexample.run_counterexample, options.out,
                   combined="counterexample.csv", workers=options.workers,
                   progress=options.progress, description="counter-example")
+    if physical_domains(options):
+        run_sweep(physical_ours_jobs(options), run_ours, options.out,
+                  combined="physical_ours.csv", workers=options.workers,
+                  progress=options.progress, description="ours in PyBullet")
+        run_sweep(physical_baseline_jobs(options), run_baseline, options.out,
+                  combined="physical_baselines.csv", workers=options.workers,
+                  progress=options.progress, description="baselines in PyBullet")
     return ours, baselines
