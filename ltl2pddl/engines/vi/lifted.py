@@ -37,6 +37,7 @@ from ltl2pddl.engines.vi.ground import (
     holds,
 )
 from ltl2pddl.engines.vi.mdp import DeadlineReached
+from ltl2pddl.errors import Ltl2pddlError
 
 Binding = tuple[str, ...]
 """Object names, in the order of the action's parameters then of any quantified variables."""
@@ -47,8 +48,9 @@ Template = Callable[[Binding], "Condition | bool"]
 _CHECK_EVERY = 256
 
 
-class Unsupported(Exception):
-    """An expression these templates do not compile; ground with UP's grounder instead."""
+class Unsupported(Ltl2pddlError):
+    """An expression these templates do not compile; ground with UP's grounder instead
+    (the engine catches it: it never reaches a user)."""
 
 
 class _Literal:
