@@ -55,7 +55,10 @@ from ltl2pddl.engines.vi.ground import (
     Condition,
     GroundAction,
     GroundTask,
+    all_of,
+    any_of,
     conjunction,
+    effect_masks,
     holds,
 )
 from ltl2pddl.engines.vi.lifted import Unsupported, ground_lifted
@@ -156,13 +159,7 @@ class _ConditionCompiler:
                 return False
             return conjunction(positive, negative, rest)
         if node.is_or():
-            parts = [self.condition(a) for a in node.args]
-            if any(p is True for p in parts):
-                return True
-            tests = [p for p in parts if not isinstance(p, bool)]
-            if not tests:
-                return False
-            return lambda s: any(t(s) for t in tests)
+            return any_of(self.condition(a) for a in node.args)
         if node.is_implies():
             em = self.env.expression_manager
             return self.condition(em.Or(em.Not(node.arg(0)), node.arg(1)))
@@ -171,14 +168,7 @@ class _ConditionCompiler:
             return lambda s: holds(left, s) == holds(right, s)
         if node.is_exists() or node.is_forall():
             parts = [self.condition(body) for body in self._instances(node)]
-            tests = [p for p in parts if not isinstance(p, bool)]
-            if node.is_exists():
-                if any(p is True for p in parts):
-                    return True
-                return (lambda s: any(t(s) for t in tests)) if tests else False
-            if any(p is False for p in parts):
-                return False
-            return (lambda s: all(t(s) for t in tests)) if tests else True
+            return any_of(parts) if node.is_exists() else all_of(parts)
         if node.is_equals():
             simplified = self.simplifier.simplify(node)
             if simplified.is_bool_constant():
@@ -267,27 +257,18 @@ def _compile_action(
     positive, negative, rest, possible = compiler.literals(em.And(ground.preconditions))
     if not possible:
         return None
-    add = delete = 0
-    dynamic = []
+    effects = []
     for effect in ground.effects:
         if effect.is_forall() or not effect.is_assignment():
             raise UPUnsupportedProblemTypeError(
                 f"{ENGINE_NAME} supports Boolean assignments only, not {effect}")
-        bit = 1 << compiler.index(effect.fluent)
         condition = compiler.condition(effect.condition) if effect.is_conditional() else True
-        value = compiler.condition(effect.value)
-        if condition is False:
-            continue
-        if condition is True and isinstance(value, bool):
-            if value:
-                add |= bit
-            else:
-                delete |= bit
-        else:
-            dynamic.append((condition, bit, value))
+        effects.append((condition, 1 << compiler.index(effect.fluent),
+                        compiler.condition(effect.value)))
+    add, delete, dynamic = effect_masks(effects)
     test = conjunction(0, 0, rest) if rest else None
-    return GroundAction(lifted, parameters, positive, negative, test, add, delete,
-                         tuple(dynamic), cost)
+    return GroundAction(lifted, parameters, positive, negative, test, add, delete, dynamic,
+                        cost)
 
 
 def _cost_function(

@@ -7,7 +7,7 @@ cannot say (disjunctions, conditional effects).
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, replace
 
 from unified_planning.model import FNode, InstantaneousAction
@@ -15,6 +15,8 @@ from unified_planning.plans import ActionInstance
 
 Condition = Callable[[int], bool]
 """A ground condition over a state encoded as an int whose bit ``i`` is ground fluent ``i``."""
+Effect = tuple[Condition | bool, int, Condition | bool]
+"""A ground effect: when the condition holds, set the bit to the value."""
 
 
 @dataclass(frozen=True)
@@ -29,7 +31,7 @@ class GroundAction:
     test: Condition | None
     add: int
     delete: int
-    dynamic: tuple[tuple[Condition | bool, int, Condition | bool], ...]
+    dynamic: tuple[Effect, ...]
     cost: float
 
     def applicable(self, state: int) -> bool:
@@ -91,3 +93,41 @@ def conjunction(positive: int, negative: int, rest: list[Condition]) -> Conditio
         return s & positive == positive and not s & negative and all(t(s) for t in rest)
 
     return test
+
+
+def effect_masks(effects: Iterable[Effect]) -> tuple[int, int, tuple[Effect, ...]]:
+    """Unconditional constant effects as add and delete masks; the rest kept to evaluate."""
+    add = delete = 0
+    dynamic = []
+    for condition, bit, value in effects:
+        if condition is False:
+            continue
+        if condition is True and isinstance(value, bool):
+            if value:
+                add |= bit
+            else:
+                delete |= bit
+        else:
+            dynamic.append((condition, bit, value))
+    return add, delete, tuple(dynamic)
+
+
+def any_of(parts: Iterable[Condition | bool]) -> Condition | bool:
+    return _fold(parts, True, any)
+
+
+def all_of(parts: Iterable[Condition | bool]) -> Condition | bool:
+    return _fold(parts, False, all)
+
+
+def _fold(parts: Iterable[Condition | bool], absorbing: bool,
+          combine: Callable[[Iterable[bool]], bool]) -> Condition | bool:
+    """A disjunction (absorbing True) or conjunction (absorbing False), with constants
+    folded: the absorbing constant decides it, the other drops out."""
+    parts = list(parts)
+    if any(p is absorbing for p in parts):
+        return absorbing
+    tests = [p for p in parts if not isinstance(p, bool)]
+    if not tests:
+        return not absorbing
+    return lambda s: combine(t(s) for t in tests)

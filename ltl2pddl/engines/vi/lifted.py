@@ -31,9 +31,13 @@ from unified_planning.model import (
 
 from ltl2pddl.engines.vi.ground import (
     Condition,
+    Effect,
     GroundAction,
     GroundTask,
+    all_of,
+    any_of,
     conjunction,
+    effect_masks,
     holds,
 )
 from ltl2pddl.engines.vi.mdp import DeadlineReached
@@ -170,7 +174,7 @@ class LiftedGrounder:
             return both
         if node.is_or():
             parts = [self.condition(a, scope) for a in node.args]
-            return lambda binding: _any([p(binding) for p in parts])
+            return lambda binding: any_of([p(binding) for p in parts])
         if node.is_implies():
             em = self.problem.environment.expression_manager
             return self.condition(em.Or(em.Not(node.arg(0)), node.arg(1)), scope)
@@ -208,7 +212,7 @@ class LiftedGrounder:
         def quantified(binding: Binding) -> Condition | bool:
             prefix = binding[:width]
             parts = [body(prefix + combo) for combo in itertools.product(*domains)]
-            return _any(parts) if exists else _all(parts)
+            return any_of(parts) if exists else all_of(parts)
         return quantified
 
     def conjunction(self, parts: Sequence[FNode], scope: dict[str, int]
@@ -296,31 +300,16 @@ class LiftedGrounder:
 
     def _action(self, lifted: InstantaneousAction, binding: Binding, positive: int,
                 negative: int, rest: list[Condition],
-                effects: list[Callable[[Binding], tuple[Condition | bool, int,
-                                                        Condition | bool]]],
-                cost: float) -> GroundAction | None:
-        add = delete = 0
-        dynamic = []
-        for effect in effects:
-            condition, bit, value = effect(binding)
-            if condition is False:
-                continue
-            if condition is True and isinstance(value, bool):
-                if value:
-                    add |= bit
-                else:
-                    delete |= bit
-            else:
-                dynamic.append((condition, bit, value))
+                effects: list[Callable[[Binding], Effect]], cost: float) -> GroundAction | None:
+        add, delete, dynamic = effect_masks(effect(binding) for effect in effects)
         if not add and not delete and not dynamic:
             return None  # no effect: as UP's grounder, which drops it
         parameters = tuple(self._object_nodes[name] for name in binding)
         test = conjunction(0, 0, rest) if rest else None
         return GroundAction(lifted, parameters, positive, negative, test, add, delete,
-                            tuple(dynamic), cost)
+                            dynamic, cost)
 
-    def _effect(self, effect: Any, scope: dict[str, int]
-                ) -> Callable[[Binding], tuple[Condition | bool, int, Condition | bool]]:
+    def _effect(self, effect: Any, scope: dict[str, int]) -> Callable[[Binding], Effect]:
         if effect.is_forall() or not effect.is_assignment():
             raise Unsupported(f"effect {effect}")
         target = _Literal(self, effect.fluent, scope)
@@ -328,7 +317,7 @@ class LiftedGrounder:
         condition = (self.condition(effect.condition, scope) if effect.is_conditional()
                      else None)
 
-        def ground(binding: Binding) -> tuple[Condition | bool, int, Condition | bool]:
+        def ground(binding: Binding) -> Effect:
             bit = 1 << self.index(target.key(binding))
             return (True if condition is None else condition(binding)), bit, value(binding)
         return ground
@@ -379,24 +368,6 @@ def _non_negative(number: float, action: str) -> float:
 
         raise UPUnsupportedProblemTypeError(f"negative cost {number} for {action}")
     return number
-
-
-def _any(parts: list[Condition | bool]) -> Condition | bool:
-    if any(p is True for p in parts):
-        return True
-    tests = [p for p in parts if not isinstance(p, bool)]
-    if not tests:
-        return False
-    return lambda s: any(t(s) for t in tests)
-
-
-def _all(parts: list[Condition | bool]) -> Condition | bool:
-    if any(p is False for p in parts):
-        return False
-    tests = [p for p in parts if not isinstance(p, bool)]
-    if not tests:
-        return True
-    return lambda s: all(t(s) for t in tests)
 
 
 def ground_lifted(problem: Problem, deadline: float | None) -> GroundTask:
