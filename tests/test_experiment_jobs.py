@@ -114,8 +114,10 @@ def test_the_pybullet_subset_is_the_twins_first_tasks_and_seed() -> None:
         (d, t, 4, True) for d in ("reacher", "blocks") for t in range(3)}
     assert len(physical) == 2 * 3 * 3 * 2  # domains, families, tasks, methods
     assert not {j.key for j in physical} & {j.key for j in sweep.baseline_jobs(options)}
-    assert [(j.domain, j.evaluated) for j in sweep.physical_ours_jobs(options)] == [
-        ("reacher", 3), ("blocks", 3)]
+    ours = sweep.physical_ours_jobs(options)
+    assert {(j.domain, j.evaluated, j.physics) for j in ours} == {
+        ("reacher", 3, True), ("blocks", 3, True)}
+    assert sorted(j.budgets[0] for j in ours) == sorted(2 * options.budgets)  # one per job
     assert sweep.physical_domains(replace(options, domains=("room",))) == ()
     with pytest.raises(InputError, match="--physical-tasks must be between 0 and --tasks"):
         sweep.check(replace(options, physical_tasks=21))

@@ -13,7 +13,8 @@ from pathlib import Path
 from ltl2pddl.app.cli import main
 
 SMALL = ["experiments", "--quick", "--tasks", "1", "--quiet"]
-"""The quick sweep on one task per family: 1 job of ours, 6 of the baselines."""
+"""The quick sweep on one task per family: 2 jobs of ours (a data budget each), 6 of the
+baselines."""
 
 
 def test_an_interrupted_sweep_resumes_to_the_uninterrupted_csvs(tmp_path: Path) -> None:
@@ -36,20 +37,20 @@ def test_an_interrupted_sweep_resumes_to_the_uninterrupted_csvs(tmp_path: Path) 
                            text=True)
     jobs = cut / "jobs"
     deadline = time.monotonic() + 120
-    while not (list(jobs.glob("*.csv")) if jobs.exists() else []):  # ours, the longest job
+    while not (list(jobs.glob("*.csv")) if jobs.exists() else []):
         assert run.poll() is None and time.monotonic() < deadline, "finished before Ctrl-C"
         time.sleep(0.05)
     # Frozen, the sweep cannot finish between our count and the Ctrl-C, however loaded
     # the machine is: the signal waits, pending, and lands in the job the sweep is in.
     run.send_signal(signal.SIGSTOP)
     frozen = len(list(jobs.glob("*.csv")))
-    assert 1 <= frozen < 7, "the sweep finished before Ctrl-C"
+    assert 1 <= frozen < 8, "the sweep finished before Ctrl-C"
     run.send_signal(signal.SIGINT)
     run.send_signal(signal.SIGCONT)
     _, err = run.communicate(timeout=60)
     assert run.returncode == 130 and "interrupted by SIGINT" in err
     finished = len(list(jobs.glob("*.csv")))
-    assert frozen <= finished < 7 and not (cut / "baselines.csv").exists()
+    assert frozen <= finished < 8 and not (cut / "baselines.csv").exists()
 
     assert main([*SMALL, "--out", str(cut), "--workers", "2"]) == 0
     for name in ("ours.csv", "baselines.csv"):

@@ -1,6 +1,7 @@
 """Our method in the experiments: random data → learned rules → plan → execute, replan.
 
-One job per (domain, seed). Its x-axis is the operators the random policy executed to
+A job per (domain, seed, data budget): a sweep is then many short jobs, which resume and
+spread over workers well. Its x-axis is the operators the random policy executed to
 collect the data (the cost a user pays); nothing is trained per task. For each data
 budget (the first N operators of one seeded collection of trajectories of at most 100,
 so a larger budget extends a smaller one) the rules are learned once and every task, the
@@ -67,7 +68,7 @@ class OursJob:
     @property
     def key(self) -> str:
         return (f"{'physical_' if self.physics else ''}ours_{self.planner}_{self.domain}_"
-                f"seed={self.seed}")
+                f"seed={self.seed}_budgets={'+'.join(map(str, self.budgets))}")
 
 
 def run_ours(job: OursJob) -> list[dict[str, Any]]:

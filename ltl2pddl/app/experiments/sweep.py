@@ -91,10 +91,11 @@ def baseline_jobs(options: SweepOptions) -> list[BaselineJob]:
 
 
 def ours_jobs(options: SweepOptions) -> list[OursJob]:
-    return [OursJob(domain, seed, tuple(sorted(set(options.budgets))), options.tasks,
-                    options.ours_episodes, options.planner)
+    return [OursJob(domain, seed, (budget,), options.tasks, options.ours_episodes,
+                    options.planner)
             for domain in options.domains
-            for seed in range(options.seed, options.seed + options.seeds)]
+            for seed in range(options.seed, options.seed + options.seeds)
+            for budget in sorted(set(options.budgets))]
 
 
 def physical_domains(options: SweepOptions) -> tuple[str, ...]:
@@ -114,9 +115,9 @@ def physical_baseline_jobs(options: SweepOptions) -> list[BaselineJob]:
 
 
 def physical_ours_jobs(options: SweepOptions) -> list[OursJob]:
-    return [OursJob(domain, options.seed, tuple(sorted(set(options.budgets))), options.tasks,
-                    1, options.planner, physics=True, evaluated=options.physical_tasks)
-            for domain in physical_domains(options)]
+    return [OursJob(domain, options.seed, (budget,), options.tasks, 1, options.planner,
+                    physics=True, evaluated=options.physical_tasks)
+            for domain in physical_domains(options) for budget in sorted(set(options.budgets))]
 
 
 def counterexample_jobs(options: SweepOptions) -> list[counterexample.CounterexampleJob]:
