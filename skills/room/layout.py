@@ -13,6 +13,7 @@ of a shared wall.
 
 from __future__ import annotations
 
+import functools
 from collections import deque
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, replace
@@ -194,15 +195,21 @@ class RoomLayout:
     def n_rooms(self) -> int:
         return self.rows * self.cols
 
-    @property
+    @functools.cached_property
     def room_names(self) -> tuple[str, ...]:
+        """Computed once per layout (a layout is immutable): the labels of every state
+        and every move of a controller ask for them."""
         return tuple(room_name(i) for i in range(self.rows * self.cols))
 
+    @functools.cached_property
+    def _room_indices(self) -> dict[str, int]:
+        return {room: i for i, room in enumerate(self.room_names)}
+
     def room_index(self, room: str) -> int:
-        try:
-            return self.room_names.index(room)
-        except ValueError:
-            raise UnknownName(f"unknown room {room!r}; {self._size_text}") from None
+        index = self._room_indices.get(room)
+        if index is None:
+            raise UnknownName(f"unknown room {room!r}; {self._size_text}")
+        return index
 
     def room_position(self, room: str) -> tuple[int, int]:
         """(row, col) of a room in the room grid."""

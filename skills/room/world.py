@@ -87,6 +87,7 @@ class RoomWorld(WorldBase):
         ]
         self.route: list[Cell] = [self.env.pos]
         self.last_result: SkillResult | None = None
+        self._local: dict[str, list[GroundAction]] = {}
 
     @property
     def controller(self) -> RoomController:
@@ -128,7 +129,11 @@ class RoomWorld(WorldBase):
         Walls are kept so the data shows that ``FromTo`` needs ``Connect``.
         """
         here = self.env.room
-        return [GroundAction(FROM_TO, (here, y)) for y in self.layout.grid_neighbours(here)]
+        actions = self._local.get(here)
+        if actions is None:  # the same objects each time: dict lookups by identity
+            actions = self._local[here] = [GroundAction(FROM_TO, (here, y))
+                                           for y in self.layout.grid_neighbours(here)]
+        return list(actions)
 
     def all_actions(self) -> list[GroundAction]:
         return list(self._all_actions)
