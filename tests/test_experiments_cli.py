@@ -10,6 +10,8 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
+
 from ltl2pddl.app.cli import main
 
 SMALL = ["experiments", "--quick", "--tasks", "1", "--quiet"]
@@ -55,3 +57,22 @@ def test_an_interrupted_sweep_resumes_to_the_uninterrupted_csvs(tmp_path: Path) 
     assert main([*SMALL, "--out", str(cut), "--workers", "2"]) == 0
     for name in ("ours.csv", "baselines.csv"):
         assert (cut / name).read_bytes() == (whole / name).read_bytes(), name
+
+
+def test_one_part_runs_alone_and_the_report_shows_what_there_is(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main([*SMALL, "--out", str(tmp_path), "--workers", "1", "--parts", "ours"]) == 0
+    assert (tmp_path / "ours.csv").exists() and not (tmp_path / "baselines.csv").exists()
+    printed = capsys.readouterr().out
+    assert "ours: 2 jobs run, 0 finished before" in printed and "baselines:" not in printed
+    summary = (tmp_path / "summary.md").read_text().splitlines()
+    assert summary[0] == ("| domain | family | ours-ltl2pddl-vi: data to 90% | "
+                          "ours-ltl2pddl-vi: unseen, final success |")
+    assert (tmp_path / "reacher.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_an_unknown_part_is_refused_with_the_known_ones(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        main([*SMALL, "--out", str(tmp_path), "--parts", "qlearning"])
+    assert "invalid choice: 'qlearning'" in capsys.readouterr().err

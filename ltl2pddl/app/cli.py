@@ -1058,6 +1058,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def _add_experiments_parser(sub: Any) -> None:
     from ltl2pddl.app.experiments.domains import DOMAINS
+    from ltl2pddl.app.experiments.sweep import PART_NAMES
 
     exp = sub.add_parser("experiments", help="the paper's comparison: Q-learning and QRM "
                          "against learned rules + planning, as a resumable sweep of jobs",
@@ -1080,6 +1081,9 @@ def _add_experiments_parser(sub: Any) -> None:
                      help="the PyBullet subset of the Reacher and blocks: the first N tasks "
                      "per family, one seed, drawn over the twin's curves (default 3; 0: "
                      "none; --quick: none)")
+    exp.add_argument("--parts", nargs="+", choices=PART_NAMES, default=None,
+                     help="run only these parts (default: all); the report is drawn from "
+                     "whatever parts --out holds")
     exp.add_argument("--workers", type=WORKERS, default=None, help="processes (default 2)")
     exp.add_argument("--out", default=None, help="default: out/experiments")
     _quiet_argument(exp)
@@ -1094,18 +1098,19 @@ def _experiments(args: argparse.Namespace) -> int:
     given = {"domains": tuple(args.domains) if args.domains else None, "tasks": args.tasks,
              "seeds": args.seeds, "train_steps": args.train_steps,
              "new_steps": args.new_steps, "workers": args.workers,
-             "physical_tasks": args.physical_tasks}
+             "physical_tasks": args.physical_tasks,
+             "parts": tuple(dict.fromkeys(args.parts)) if args.parts else None}
     options = dataclasses.replace(base, out=out, seed=args.seed, progress=not args.quiet,
                                   **{k: v for k, v in given.items() if v is not None})
     from ltl2pddl.app.experiments.report import write_report
 
-    ours, baselines = sweep.run(options)
-    for name, result in (("ours", ours), ("baselines", baselines)):
-        print(f"{name}: {result.ran} jobs run, {result.skipped} finished before; "
-              f"wrote {result.csv}")
+    for name, part in sweep.run(options).items():
+        result = part.sweep
+        print(f"{name}: {result.ran} jobs run, {result.skipped} finished before, "
+              f"{part.seconds:.0f} s; wrote {result.csv}")
     table, figures = write_report(out, options.domains)
     print("\noperators to 90% success (mean over tasks and seeds):\n" + table)
-    print(f"\nwrote {out / 'summary.md'}, " + ", ".join(str(f) for f in figures))
+    print(f"\nwrote {out / 'summary.md'}" + "".join(f", {f}" for f in figures))
     return 0
 
 

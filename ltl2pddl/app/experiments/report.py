@@ -182,22 +182,28 @@ def _colour(method: str) -> str:
 
 
 def write_report(out: Path, domains: Sequence[str]) -> tuple[str, list[Path]]:
-    """``summary.md`` and one ``<domain>.png`` per domain from the sweep's CSVs in ``out``."""
+    """``summary.md`` and one ``<domain>.png`` per domain with rows, from whichever of the
+    sweep's CSVs ``out`` holds (a part not run yet is left out)."""
     from ltl2pddl.app.experiments.jobs import read_rows
     from ltl2pddl.io.files import atomic_write_text
 
-    ours, baselines = read_rows(out / "ours.csv"), read_rows(out / "baselines.csv")
-    table = summary_table(ours, baselines)
+    def rows(name: str) -> list[dict[str, str]]:
+        return read_rows(out / name) if (out / name).exists() else []
+
+    ours, baselines = rows("ours.csv"), rows("baselines.csv")
+    physical_ours, physical_baselines = rows("physical_ours.csv"), rows("physical_baselines.csv")
+    parts = []
+    if ours or baselines:
+        parts.append(summary_table(ours, baselines))
     if (out / "counterexample.csv").exists():
-        table += "\n\n" + counterexample_table(read_rows(out / "counterexample.csv"))
-    physical: list[dict[str, str]] = []
-    if (out / "physical_ours.csv").exists() and (out / "physical_baselines.csv").exists():
-        physical_ours = read_rows(out / "physical_ours.csv")
-        physical_baselines = read_rows(out / "physical_baselines.csv")
-        physical = physical_ours + physical_baselines
-        table += ("\n\nIn PyBullet (the subset: first tasks of each family, one seed):\n\n"
-                  + summary_table(physical_ours, physical_baselines))
+        parts.append(counterexample_table(read_rows(out / "counterexample.csv")))
+    if physical_ours or physical_baselines:
+        parts.append("In PyBullet (the subset: first tasks of each family, one seed):\n\n"
+                     + summary_table(physical_ours, physical_baselines))
+    table = "\n\n".join(parts) if parts else "(no finished part of the sweep in this folder)"
     atomic_write_text(out / "summary.md", table + "\n", overwrite=True)
+    physical = physical_ours + physical_baselines
+    present = {r["domain"] for r in (*ours, *baselines, *physical)}
     figures = [plot(ours, baselines, domain, out / f"{domain}.png", physical)
-               for domain in domains]
+               for domain in domains if domain in present]
     return table, figures

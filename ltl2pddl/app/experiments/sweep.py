@@ -9,8 +9,11 @@ where it stopped; the CSVs come out the same as from an uninterrupted run.
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from ltl2pddl.app.experiments import counterexample
 from ltl2pddl.app.experiments.baselines import METHODS, BaselineJob, run_baseline
@@ -19,6 +22,9 @@ from ltl2pddl.app.experiments.jobs import SweepResult, run_sweep
 from ltl2pddl.app.experiments.ours import OursJob, run_ours
 from ltl2pddl.errors import InputError
 from ltl2pddl.ltl.samplers import FAMILIES
+
+PART_NAMES = ("ours", "baselines", "counterexample", "physical-ours", "physical-baselines")
+"""The sweep's parts, in the order they run (``PARTS``)."""
 
 
 @dataclass(frozen=True)
@@ -47,6 +53,8 @@ class SweepOptions:
     physical_train_steps: int = 2000
     physical_new_steps: int = 1000
     physical_episodes: int = 3
+    parts: tuple[str, ...] = PART_NAMES
+    """Which parts to run."""
     workers: int = 2
     out: Path = Path("out/experiments")
     progress: bool = True
@@ -67,6 +75,10 @@ def check(options: SweepOptions) -> None:
     if unknown:
         raise InputError(f"unknown experiment domain(s) {', '.join(unknown)}; use: "
                          f"{', '.join(DOMAINS)}")
+    unknown_parts = [p for p in options.parts if p not in PART_NAMES]
+    if unknown_parts:
+        raise InputError(f"unknown part(s) {', '.join(unknown_parts)}; use: "
+                         f"{', '.join(PART_NAMES)}")
     bad = [m for m in options.methods if m not in METHODS]
     if bad:
         raise InputError(f"unknown baseline(s) {', '.join(bad)}; use: {', '.join(METHODS)}")
@@ -128,27 +140,46 @@ def counterexample_jobs(options: SweepOptions) -> list[counterexample.Counterexa
             for seed in range(options.seed, options.seed + options.seeds)]
 
 
-def run(options: SweepOptions) -> tuple[SweepResult, SweepResult]:
-    """Our method's jobs first (few, and every curve is drawn against them), then the
-    baselines', then the counter-example's (``counterexample.csv``), then the PyBullet
-    subset's (``physical_ours.csv``, ``physical_baselines.csv``)."""
+@dataclass(frozen=True)
+class Part:
+    """One part of the sweep: its jobs, what runs one, and the CSV that gathers them."""
+
+    name: str
+    jobs: Callable[[SweepOptions], Sequence[Any]]
+    run: Callable[[Any], Sequence[Mapping[str, Any]]]
+    combined: str
+
+
+PARTS = (
+    Part("ours", ours_jobs, run_ours, "ours.csv"),
+    Part("baselines", baseline_jobs, run_baseline, "baselines.csv"),
+    Part("counterexample", counterexample_jobs, counterexample.run_counterexample,
+         "counterexample.csv"),
+    Part("physical-ours", physical_ours_jobs, run_ours, "physical_ours.csv"),
+    Part("physical-baselines", physical_baseline_jobs, run_baseline, "physical_baselines.csv"),
+)
+"""In the order they run: ours first (few jobs, and every curve is drawn against them)."""
+assert tuple(part.name for part in PARTS) == PART_NAMES
+
+
+@dataclass(frozen=True)
+class PartResult:
+    sweep: SweepResult
+    seconds: float
+    """Wall time of this call (jobs finished before cost nothing)."""
+
+
+def run(options: SweepOptions) -> dict[str, PartResult]:
+    """Every part of ``options.parts`` that has jobs, in ``PARTS`` order."""
     check(options)
-    ours = run_sweep(ours_jobs(options), run_ours, options.out, combined="ours.csv",
-                     workers=options.workers, progress=options.progress,
-                     description="ours")
-    baselines = run_sweep(baseline_jobs(options), run_baseline, options.out,
-                          combined="baselines.csv", workers=options.workers,
-                          progress=options.progress, description="baselines")
-    jobs = counterexample_jobs(options)
-    if jobs:
-        run_sweep(jobs, counterexample.run_counterexample, options.out,
-                  combined="counterexample.csv", workers=options.workers,
-                  progress=options.progress, description="counter-example")
-    if physical_domains(options):
-        run_sweep(physical_ours_jobs(options), run_ours, options.out,
-                  combined="physical_ours.csv", workers=options.workers,
-                  progress=options.progress, description="ours in PyBullet")
-        run_sweep(physical_baseline_jobs(options), run_baseline, options.out,
-                  combined="physical_baselines.csv", workers=options.workers,
-                  progress=options.progress, description="baselines in PyBullet")
-    return ours, baselines
+    results = {}
+    for part in PARTS:
+        jobs = part.jobs(options) if part.name in options.parts else []
+        if not jobs:
+            continue
+        started = time.perf_counter()
+        result = run_sweep(jobs, part.run, options.out, combined=part.combined,
+                           workers=options.workers, progress=options.progress,
+                           description=part.name)
+        results[part.name] = PartResult(result, time.perf_counter() - started)
+    return results
