@@ -1109,7 +1109,7 @@ def _experiments(args: argparse.Namespace) -> int:
         print(f"{name}: {result.ran} jobs run, {result.skipped} finished before, "
               f"{part.seconds:.0f} s; wrote {result.csv}")
     table, figures = write_report(out, options.domains)
-    print("\noperators to 90% success (mean over tasks and seeds):\n" + table)
+    print("\nthe summary (operators to 90% success: means over tasks and seeds):\n" + table)
     print(f"\nwrote {out / 'summary.md'}" + "".join(f", {f}" for f in figures))
     return 0
 
