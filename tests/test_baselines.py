@@ -131,8 +131,7 @@ def cell_of(state: State) -> int:
 def entries(learner: TabularLearner, table: str) -> list[tuple[int, int, GroundAction, float]]:
     """``(z, cell, action, value)`` for every entry the table holds."""
     states = learner.state_index.states
-    return [(z, cell_of(states[sid]), a, v)
-            for (z, sid), row in learner.tables[table].rows.items() for a, v in row.items()]
+    return [(z, cell_of(states[sid]), a, v) for z, sid, a, v in learner.tables[table].entries()]
 
 
 EXPLORE = TabularConfig(gamma=GAMMA, learning_rate=0.5, epsilon_start=1.0, epsilon_end=1.0,

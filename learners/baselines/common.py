@@ -202,12 +202,36 @@ class StateIndex:
         return len(self.states)
 
 
+class ActionIndex:
+    """Operators numbered in the order first seen: the tables are keyed by the numbers,
+    whose hashing is a C call, where a ``GroundAction`` hashes in Python on every
+    lookup (a dataclass computes its hash anew each time)."""
+
+    def __init__(self) -> None:
+        self.actions: list[GroundAction] = []
+        self._ids: dict[GroundAction, int] = {}
+
+    def intern(self, action: GroundAction) -> int:
+        aid = self._ids.get(action)
+        if aid is None:
+            aid = self._ids[action] = len(self.actions)
+            self.actions.append(action)
+        return aid
+
+    def ids(self, actions: Sequence[GroundAction]) -> list[int]:
+        return [self.intern(a) for a in actions]
+
+
 class ActionSets:
     """The distinct tuples of choosable operators, numbered (with ``actions="all"`` there
-    is one, shared by every experience)."""
+    is one, shared by every experience), each also as the tuple of its operators'
+    numbers in ``index``."""
 
-    def __init__(self, sets: Iterable[tuple[GroundAction, ...]] = ()) -> None:
+    def __init__(self, sets: Iterable[tuple[GroundAction, ...]] = (),
+                 index: ActionIndex | None = None) -> None:
+        self.index = index if index is not None else ActionIndex()
         self.sets: list[tuple[GroundAction, ...]] = []
+        self.ids: list[tuple[int, ...]] = []
         self._ids: dict[tuple[GroundAction, ...], int] = {}
         self._last: tuple[tuple[GroundAction, ...], int] | None = None
         for actions in sets:
@@ -220,6 +244,7 @@ class ActionSets:
         if aid is None:
             aid = self._ids[actions] = len(self.sets)
             self.sets.append(actions)
+            self.ids.append(tuple(self.index.ids(actions)))
         self._last = (actions, aid)
         return aid
 
@@ -229,43 +254,64 @@ class ActionSets:
 
 
 class QTable:
-    """A sparse table ``(z, state id) -> {operator: value}``; missing entries read
-    ``initial``. Rows are read in the order of the actions asked about, never in the
-    dict's order, so behaviour does not depend on the order entries were made."""
+    """A sparse table ``(z, state id) -> {operator number: value}`` whose missing entries
+    read ``initial``; operators are numbered by ``index`` (shared by a learner's
+    tables). The ``*_id`` methods take the numbers, for the learners' inner loops; the
+    others take operators. Rows are read in the order of the actions asked about, never
+    in the dict's order, so behaviour does not depend on the order entries were made."""
 
-    def __init__(self, initial: float) -> None:
+    def __init__(self, initial: float, index: ActionIndex | None = None) -> None:
         self.initial = initial
-        self.rows: dict[tuple[int, int], dict[GroundAction, float]] = {}
+        self.index = index if index is not None else ActionIndex()
+        self.rows: dict[tuple[int, int], dict[int, float]] = {}
 
     def get(self, z: int, sid: int | None, action: GroundAction) -> float:
-        row = self.rows.get((z, sid)) if sid is not None else None
-        return self.initial if row is None else row.get(action, self.initial)
+        return self.get_id(z, sid, self.index.intern(action))
 
     def values(self, z: int, sid: int | None, actions: Sequence[GroundAction]) -> list[float]:
-        row = self.rows.get((z, sid)) if sid is not None else None
-        if row is None:
-            return [self.initial] * len(actions)
-        initial = self.initial
-        return [row.get(a, initial) for a in actions]
+        return self.values_id(z, sid, self.index.ids(actions))
 
     def max(self, z: int, sid: int, actions: Sequence[GroundAction]) -> float:
         return max(self.values(z, sid, actions))
 
     def update(self, z: int, sid: int, action: GroundAction, target: float, rate: float) -> None:
         """Move the entry a fraction ``rate`` of the way to ``target``."""
+        self.update_id(z, sid, self.index.intern(action), target, rate)
+
+    def get_id(self, z: int, sid: int | None, aid: int) -> float:
+        row = self.rows.get((z, sid)) if sid is not None else None
+        return self.initial if row is None else row.get(aid, self.initial)
+
+    def values_id(self, z: int, sid: int | None, aids: Sequence[int]) -> list[float]:
+        row = self.rows.get((z, sid)) if sid is not None else None
+        if row is None:
+            return [self.initial] * len(aids)
+        initial = self.initial
+        return [row.get(a, initial) for a in aids]
+
+    def max_id(self, z: int, sid: int, aids: Sequence[int]) -> float:
+        return max(self.values_id(z, sid, aids))
+
+    def update_id(self, z: int, sid: int, aid: int, target: float, rate: float) -> None:
         row = self.rows.setdefault((z, sid), {})
-        old = row.get(action, self.initial)
-        row[action] = old + rate * (target - old)
+        old = row.get(aid, self.initial)
+        row[aid] = old + rate * (target - old)
+
+    def entries(self) -> list[tuple[int, int, GroundAction, float]]:
+        """``(z, state id, operator, value)`` of every entry, in the order they were made."""
+        actions = self.index.actions
+        return [(z, sid, actions[a], v) for (z, sid), row in self.rows.items()
+                for a, v in row.items()]
 
     def to_json(self) -> list[list[Any]]:
         """``[z, state id, operator, value]`` entries, sorted: equal tables, equal JSON."""
-        entries = [[z, sid, encode_action(a), v]
-                   for (z, sid), row in self.rows.items() for a, v in row.items()]
+        entries = [[z, sid, encode_action(a), v] for z, sid, a, v in self.entries()]
         return sorted(entries, key=lambda e: (e[0], e[1], e[2]))
 
     @classmethod
-    def from_json(cls, data: Any, initial: float, n_states: int) -> QTable:
-        table = cls(initial)
+    def from_json(cls, data: Any, initial: float, n_states: int,
+                  index: ActionIndex | None = None) -> QTable:
+        table = cls(initial, index)
         if not isinstance(data, list):
             raise InputError(f"a table must be a list of entries, got {type(data).__name__}")
         for entry in data:
@@ -276,7 +322,7 @@ class QTable:
             expect_int(z, "table entry: z", minimum=0)
             expect_int(sid, "table entry: state id", minimum=0, maximum=n_states - 1)
             value = expect_float(value, "table entry: value")
-            table.rows.setdefault((z, sid), {})[decode_action(action)] = value
+            table.rows.setdefault((z, sid), {})[table.index.intern(decode_action(action))] = value
         return table
 
 
@@ -419,9 +465,11 @@ class TabularLearner(ABC):
         """Empty tables and buffer, counters at 0, the generator seeded from the config."""
         self.rng = random.Random(self.config.seed)
         self.state_index = StateIndex()
-        self.action_sets = ActionSets()
+        self.action_index = ActionIndex()
+        self.action_sets = ActionSets(index=self.action_index)
         self.buffer = ReplayBuffer(self.config.buffer_size)
-        self.tables = {name: QTable(self.config.initial_q) for name in self.table_names}
+        self.tables = {name: QTable(self.config.initial_q, self.action_index)
+                       for name in self.table_names}
         self.training_steps = 0
         self.episodes = 0
         self.accepted = 0
@@ -581,8 +629,9 @@ class TabularLearner(ABC):
         version, internal, gauss = data["rng"]
         self.rng.setstate((version, tuple(internal), gauss))
         self.state_index = StateIndex(decode_state(s) for s in data["states"])
-        self.action_sets = ActionSets(tuple(decode_action(a) for a in actions)
-                                      for actions in data["action_sets"])
+        self.action_sets = ActionSets((tuple(decode_action(a) for a in actions)
+                                       for actions in data["action_sets"]),
+                                      index=self.action_index)
         n_states, n_sets = len(self.state_index), len(self.action_sets.sets)
         for item in data["buffer"]["items"]:
             z, sid, action, r, z2, sid2, done, success, actions2 = item
@@ -599,7 +648,8 @@ class TabularLearner(ABC):
         if set(tables) != set(self.table_names):
             raise InputError(f"state has tables {sorted(tables)}, expected "
                              f"{list(self.table_names)}")
-        self.tables = {name: QTable.from_json(tables[name], self.config.initial_q, n_states)
+        self.tables = {name: QTable.from_json(tables[name], self.config.initial_q, n_states,
+                                              self.action_index)
                        for name in self.table_names}
 
     @classmethod
@@ -611,6 +661,7 @@ class TabularLearner(ABC):
 
 
 __all__ = [
+    "ActionIndex",
     "ActionSets",
     "Callback",
     "EvaluationResult",

@@ -41,8 +41,9 @@ class DoubleQLearning(TabularLearner):
     def values(self, z: int, s: State, actions: Sequence[GroundAction]) -> list[float]:
         """``Q_A + Q_B`` for each action: what the greedy policy maximises."""
         sid = self.state_index.find(s)
-        a = self.tables["A"].values(z, sid, actions)
-        b = self.tables["B"].values(z, sid, actions)
+        aids = self.action_index.ids(actions)
+        a = self.tables["A"].values_id(z, sid, aids)
+        b = self.tables["B"].values_id(z, sid, aids)
         return [x + y for x, y in zip(a, b, strict=True)]
 
     def q_value(self, z: int, s: State, action: GroundAction) -> float:
@@ -64,10 +65,11 @@ class DoubleQLearning(TabularLearner):
         e = experience
         target = e.r
         if not e.done:
-            actions = self.action_sets.sets[e.actions2]
-            best = actions[argmax(chosen.values(e.z2, e.sid2, actions))]
-            target += self.config.gamma * other.get(e.z2, e.sid2, best)
-        chosen.update(e.z, e.sid, e.action, target, self.config.learning_rate)
+            aids = self.action_sets.ids[e.actions2]
+            best = aids[argmax(chosen.values_id(e.z2, e.sid2, aids))]
+            target += self.config.gamma * other.get_id(e.z2, e.sid2, best)
+        chosen.update_id(e.z, e.sid, self.action_index.intern(e.action), target,
+                         self.config.learning_rate)
 
 
 __all__ = ["DoubleQLearning", "TableName"]

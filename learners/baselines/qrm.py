@@ -105,13 +105,14 @@ class QRM(TabularLearner):
         machine, table, e = self._machine, self.tables["Q"], experience
         gamma, rate = self.config.gamma, self.config.learning_rate
         s2 = self.state_index.states[e.sid2]
-        actions = self.action_sets.sets[e.actions2]
+        aids = self.action_sets.ids[e.actions2]
+        aid = self.action_index.intern(e.action)
         for z in machine.states:
             z2 = machine.next(z, s2) if e.success else z
             target = machine.reward(z2, e.success)
             if not env.decided(z2):
-                target += gamma * table.max(z2, e.sid2, actions)
-            table.update(z, e.sid, e.action, target, rate)
+                target += gamma * table.max_id(z2, e.sid2, aids)
+            table.update_id(z, e.sid, aid, target, rate)
 
 
 __all__ = ["QRM", "RewardMachine"]
