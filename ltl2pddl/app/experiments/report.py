@@ -111,9 +111,11 @@ def counterexample_table(rows: Sequence[Mapping[str, str]]) -> str:
 
 
 def _count(reach: int | None, points: Sequence[Point]) -> str:
+    """The operators to 90%; where never reached, the budget and the success there."""
     if not points:
         return "–"
-    return f"{reach}" if reach is not None else f"> {points[-1].steps}"
+    last = points[-1]
+    return f"{reach}" if reach is not None else f"> {last.steps} ({100 * last.mean:.0f}% there)"
 
 
 def plot(ours: Sequence[Mapping[str, str]], baselines: Sequence[Mapping[str, str]],

@@ -1,0 +1,33 @@
+"""The experiments' summary: operators to 90% success, censored where never reached."""
+
+from __future__ import annotations
+
+from ltl2pddl.app.experiments.report import curves, steps_to, summary_table
+
+
+def _rows(method: str, split: str, rates: dict[int, list[float]]) -> list[dict[str, str]]:
+    return [{"domain": "room", "family": "sequential", "split": split, "method": method,
+             "steps": str(steps), "success_rate": str(rate)}
+            for steps, values in rates.items() for rate in values]
+
+
+OURS = (_rows("ours-ltl2pddl-vi", "train", {10: [0.0, 0.5], 100: [1.0, 0.8], 200: [1.0, 1.0]})
+        + _rows("ours-ltl2pddl-vi", "new", {10: [0.0, 0.0], 200: [1.0, 0.9]}))
+BASELINES = (_rows("q-learning", "train", {0: [0.0, 0.0], 500: [0.8, 1.0], 1000: [1.0, 1.0]})
+             + _rows("q-learning", "new", {0: [0.0, 0.0], 500: [0.2, 0.4]}))
+
+
+def test_the_first_count_whose_mean_reaches_90_percent() -> None:
+    points = curves(OURS)[("room", "sequential", "train", "ours-ltl2pddl-vi")]
+    assert [(p.steps, p.mean) for p in points] == [(10, 0.25), (100, 0.9), (200, 1.0)]
+    assert steps_to(points) == 100
+    assert points[0].low == 0.0 and points[-1].low == points[-1].high == 1.0
+
+
+def test_the_table_gives_each_baselines_ratio_and_a_lower_bound_where_censored() -> None:
+    lines = summary_table(OURS, BASELINES).splitlines()
+    assert lines[0] == ("| domain | family | ours-ltl2pddl-vi: data to 90% | "
+                        "ours-ltl2pddl-vi: unseen, final success | q-learning: training to 90% "
+                        "| q-learning: unseen, re-training to 90% | q-learning / ours |")
+    # ours: 100 operators, 95% on unseen tasks; Q-learning: 500 (5.0x), never on unseen
+    assert lines[2] == "| room | sequential | 100 | 95% | 500 | > 500 (30% there) | 5.0x |"
