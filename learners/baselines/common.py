@@ -271,9 +271,6 @@ class QTable:
     def values(self, z: int, sid: int | None, actions: Sequence[GroundAction]) -> list[float]:
         return self.values_id(z, sid, self.index.ids(actions))
 
-    def max(self, z: int, sid: int, actions: Sequence[GroundAction]) -> float:
-        return max(self.values(z, sid, actions))
-
     def update(self, z: int, sid: int, action: GroundAction, target: float, rate: float) -> None:
         """Move the entry a fraction ``rate`` of the way to ``target``."""
         self.update_id(z, sid, self.index.intern(action), target, rate)

@@ -130,7 +130,7 @@ class RoomWorld(WorldBase):
         """
         here = self.env.room
         actions = self._local.get(here)
-        if actions is None:  # the same objects each time: dict lookups by identity
+        if actions is None:  # built once per room: labels and learners ask at every step
             actions = self._local[here] = [GroundAction(FROM_TO, (here, y))
                                            for y in self.layout.grid_neighbours(here)]
         return list(actions)
