@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from ltl2pddl.app.experiments.report import curves, steps_to, summary_table
+from ltl2pddl.app.experiments.report import curves, steps_to, summary_table, timeouts_line
 
 
 def _rows(method: str, split: str, rates: dict[int, list[float]]) -> list[dict[str, str]]:
@@ -31,3 +31,11 @@ def test_the_table_gives_each_baselines_ratio_and_a_lower_bound_where_censored()
                         "| q-learning: unseen, re-training to 90% | q-learning / ours |")
     # ours: 100 operators, 95% on unseen tasks; Q-learning: 500 (5.0x), never on unseen
     assert lines[2] == "| room | sequential | 100 | 95% | 500 | > 500 (30% there) | 5.0x |"
+
+
+def test_the_summary_counts_the_episodes_the_planner_ran_out_of_time_in() -> None:
+    """A planner timeout is the one outcome that depends on the machine's load, so the
+    summary says how many episodes it decided; rows from before the column count none."""
+    rows = [{"episodes": "2", "planner_timeouts": "1"}, {"episodes": "2", "planner_timeouts": "0"},
+            {"episodes": "4"}]
+    assert timeouts_line(rows) == "Planner timeouts in our method's episodes: 1 of 8 (12%)."

@@ -351,6 +351,11 @@ def test_solve_runs_value_iteration_in_process_unless_memory_is_limited(
     assert solve(product.problem, "ltl2pddl-vi", timeout=1e-3).status is PlanStatus.TIMEOUT
     limited = solve(product.problem, "ltl2pddl-vi", timeout=60, memory_mb=4096)
     assert limited.solved and started == [1.0]
+    # In process the engine reads the problem itself, not its PDDL text: the same plan,
+    # made of the caller's own actions.
+    assert here.plan is not None and limited.plan is not None
+    assert [str(a) for a in here.plan.actions] == [str(a) for a in limited.plan.actions]
+    assert all(a.action is product.problem.action(a.action.name) for a in here.plan.actions)
     assert [registry.engine(n).in_process for n in registry.names()].count(True) == 1
 
 

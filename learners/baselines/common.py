@@ -324,12 +324,9 @@ class QTable:
 
 
 def argmax(values: Sequence[float]) -> int:
-    """The index of the largest value, the first of equal ones (ties go by action order)."""
-    best = 0
-    for i in range(1, len(values)):
-        if values[i] > values[best]:
-            best = i
-    return best
+    """The index of the largest value, the first of equal ones (ties go by action order):
+    ``max`` keeps the first of equal values and ``index`` finds the first equal to it."""
+    return values.index(max(values))
 
 
 # --------------------------------------------------------------------------------------------

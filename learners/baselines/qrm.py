@@ -41,6 +41,7 @@ class RewardMachine:
         self.states = tuple(q for q in _reachable_after_one_step(env) if not env.decided(q))
         """The automaton states learned, in ascending order."""
         self._next: dict[tuple[int, State], int] = {}
+        self._replays: dict[tuple[int, bool], tuple[tuple[int, int, float, bool], ...]] = {}
 
     def next(self, z: int, s2: State) -> int:
         """``step(z, s2)``, memoised (a frozenset caches its hash, so the key is cheap)."""
@@ -49,6 +50,21 @@ class RewardMachine:
         if z2 is None:
             z2 = self._next[key] = self.automaton.step(z, s2)
         return z2
+
+    def replays(self, sid2: int, s2: State, success: bool
+                ) -> tuple[tuple[int, int, float, bool], ...]:
+        """``(z, z', reward, z' undecided)`` for every learned ``z``, of an experience
+        ending in ``s2`` (state number ``sid2``): all a replay needs of the automaton,
+        memoised, since it depends on nothing else."""
+        key = (sid2, success)
+        found = self._replays.get(key)
+        if found is None:
+            replays = []
+            for z in self.states:
+                z2 = self.next(z, s2) if success else z
+                replays.append((z, z2, self.reward(z2, success), not self.env.decided(z2)))
+            found = self._replays[key] = tuple(replays)
+        return found
 
     def reward(self, z2: int, success: bool) -> float:
         return task_reward(z2 in self.automaton.accepting, success,
@@ -99,20 +115,29 @@ class QRM(TabularLearner):
         self.update(experience, env)
 
     def update(self, experience: Experience, env: TaskEnv) -> None:
-        """Replay ``experience`` for every automaton state (module docstring)."""
+        """Replay ``experience`` for every automaton state (module docstring).
+
+        The inner loop of the whole baseline (a batch of 32 replays per operator, each for
+        every automaton state), so the table's ``max_id``/``update_id`` are inlined here;
+        the arithmetic, and its order, are theirs."""
         self.bind(env)
         assert self._machine is not None
-        machine, table, e = self._machine, self.tables["Q"], experience
+        e = experience
+        rows, initial = self.tables["Q"].rows, self.tables["Q"].initial
         gamma, rate = self.config.gamma, self.config.learning_rate
-        s2 = self.state_index.states[e.sid2]
+        sid, sid2 = e.sid, e.sid2
         aids = self.action_sets.ids[e.actions2]
         aid = self.action_index.intern(e.action)
-        for z in machine.states:
-            z2 = machine.next(z, s2) if e.success else z
-            target = machine.reward(z2, e.success)
-            if not env.decided(z2):
-                target += gamma * table.max_id(z2, e.sid2, aids)
-            table.update_id(z, e.sid, aid, target, rate)
+        for z, z2, reward, live in self._machine.replays(sid2, self.state_index.states[sid2],
+                                                         e.success):
+            target = reward
+            if live:
+                row = rows.get((z2, sid2))
+                target += gamma * max([initial] * len(aids) if row is None
+                                      else [row.get(a, initial) for a in aids])
+            row = rows.setdefault((z, sid), {})
+            old = row.get(aid, initial)
+            row[aid] = old + rate * (target - old)
 
 
 __all__ = ["QRM", "RewardMachine"]

@@ -128,25 +128,26 @@ def solve(
                                 f"to values, or None; got {kind_of(params)}")
     quiet_up()
     spec = require(planner)
-    writer = PDDLWriter(problem)
     request = {
-        "domain": writer.get_domain(),
-        "problem": writer.get_problem(),
         "engine": spec.up_name,
         "timeout": timeout,
         "compilations": list(spec.forced_compilations),
         "params": dict(params) if params is not None else default_params(spec, problem),
     }
     started = time.perf_counter()
+    writer: PDDLWriter | None = None
+    here: SequentialPlan | None = None
     if spec.in_process and memory_mb is None:
-        reply = _run_here(request, timeout)
+        reply, here = _run_here(problem, request, timeout)
     else:
+        writer = PDDLWriter(problem)
+        request.update(domain=writer.get_domain(), problem=writer.get_problem())
         reply = _run_worker(request, timeout, memory_mb, java=spec.java)
     seconds = time.perf_counter() - started
     status = PlanStatus(reply["status"]) if reply.get("status") in _WORDS else PlanStatus.ERROR
     log = reply.get("log", "")
     if status is PlanStatus.SOLVED:
-        plan = _plan_from_reply(writer, reply["plan"])
+        plan = here if writer is None else _plan_from_reply(writer, reply["plan"])
         ok, reason = validate_plan(problem, plan)
         if not ok:
             raise InvalidPlan(f"{planner} returned a plan the validator rejects: {reason}")
@@ -274,16 +275,20 @@ def _run_worker(
         _LIVE_DIRS.discard(workdir)
 
 
-def _run_here(request: dict[str, Any], timeout: float) -> Any:
-    """The worker's own code, in this process (``EngineSpec.in_process``): the same PDDL
-    round trip, compilations and reply, without the process."""
-    from ltl2pddl.engines.worker import run
+def _run_here(problem: Problem, request: dict[str, Any], timeout: float
+              ) -> tuple[dict[str, Any], SequentialPlan | None]:
+    """The worker's own code, in this process (``EngineSpec.in_process``), on the problem
+    itself: the same compilations and reply, without the process or the PDDL round trip.
+    The plan comes back in ``problem``'s actions and objects."""
+    from ltl2pddl.engines.worker import prepare, solve_problem
 
     try:
-        return run(dict(request, deadline=time.time() + timeout))
+        with warnings.catch_warnings():
+            prepare()
+            return solve_problem(problem, dict(request, deadline=time.time() + timeout))
     except Exception as exc:  # noqa: BLE001 - reported as the worker would report it
         return {"status": PlanStatus.ERROR.value, "plan": [],
-                "log": f"{type(exc).__name__}: {exc}"}
+                "log": f"{type(exc).__name__}: {exc}"}, None
 
 
 def _kill_engine_groups(workdir: str) -> None:

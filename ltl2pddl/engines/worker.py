@@ -73,43 +73,64 @@ def _only_integral_costs_missing(problem: Any, engine: Any) -> bool:
 
 
 def run(request: dict[str, Any]) -> dict[str, Any]:
-    from unified_planning.engines import PlanGenerationResultStatus as Status
+    """The worker's answer to ``request``: its PDDL parsed, solved, and the plan written
+    back in the PDDL names of the text."""
     from unified_planning.io import PDDLReader
-    from unified_planning.shortcuts import OneshotPlanner, get_environment
+
+    prepare()
+    problem = PDDLReader().parse_problem_string(request["domain"], request["problem"])
+    reply, plan = solve_problem(problem, request)
+    steps: list[list[Any]] = []
+    if plan is not None:
+        for instance in plan.actions:
+            args = [p.object().name for p in instance.actual_parameters]
+            steps.append([instance.action.name, args])
+    return dict(reply, plan=steps)
+
+
+def prepare() -> None:
+    """Our own engine registered with UP, and UP's credits and warnings silenced."""
+    from unified_planning.shortcuts import get_environment
 
     from ltl2pddl.engines.vi.engine import register
 
     register()
     get_environment().credits_stream = None
     warnings.simplefilter("ignore")
-    problem = PDDLReader().parse_problem_string(request["domain"], request["problem"])
+
+
+def solve_problem(problem: Any, request: dict[str, Any]) -> tuple[dict[str, Any], Any]:
+    """Run the request's engine on a UP ``problem`` (compiled first where it must be):
+    the reply without its plan, and the plan (None unless solved) in ``problem``'s own
+    actions and objects. ``solve`` calls this directly for in-process engines, which so
+    skip the PDDL round trip (on a learned product, writing and re-reading the PDDL
+    cost several times the search)."""
+    from unified_planning.engines import PlanGenerationResultStatus as Status
+    from unified_planning.shortcuts import OneshotPlanner
+
     engine_name = request["engine"]
     compiled, compilations = _compile(problem, engine_name, request.get("compilations", ()))
     timeout = engine_timeout(request)
     if timeout is not None and timeout <= 0:
-        return {"status": PlanStatus.TIMEOUT.value, "plan": [], "engine_status": "TIMEOUT",
-                "log": "the time was up before the engine could start"}
+        return {"status": PlanStatus.TIMEOUT.value, "engine_status": "TIMEOUT",
+                "log": "the time was up before the engine could start"}, None
     with OneshotPlanner(name=engine_name, params=request.get("params") or None) as engine:
         result = engine.solve(compiled, timeout=timeout)
     log = "\n".join(str(m.message) for m in (result.log_messages or []))[-20000:]
     status = PlanStatus.from_up(result.status)
-    steps: list[list[Any]] = []
+    plan = None
     if status is PlanStatus.SOLVED:
         plan = result.plan
         for compilation in reversed(compilations):
             plan = plan.replace_action_instances(compilation.map_back_action_instance)
-        for instance in plan.actions:
-            args = [p.object().name for p in instance.actual_parameters]
-            steps.append([instance.action.name, args])
     return {
         "status": status.value,
         "peak_mb": peak_memory_mb(),
         "engine_status": result.status.name,
         "optimal": result.status == Status.SOLVED_OPTIMALLY,
-        "plan": steps,
         "log": log,
         "compilations": [type(c).__name__ for c in compilations],
-    }
+    }, plan
 
 
 def engine_timeout(request: dict[str, Any]) -> float | None:

@@ -23,6 +23,7 @@ What the export changes, and where it says so:
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 from collections import OrderedDict
@@ -67,34 +68,86 @@ class ExportedAction(NamedTuple):
     arity: int
 
 
-@dataclass(frozen=True)
-class ExportedProblem:
-    """A UP problem made from a model, with the maps needed to read plans back.
+class _Written(NamedTuple):
+    """The writer's text of an export and the PDDL names it chose."""
 
-    ``domain_pddl``/``problem_pddl`` are the writer's text (the domain headed by the
-    ``notes`` as ``;`` comments), produced once so that the PDDL names in
-    ``pddl_actions``/``pddl_objects`` are the ones in the files.
-    Treat ``problem`` as read-only: changing it would not change that text.
-    """
-
-    problem: Problem
-    actions: Mapping[str, ExportedAction]
     notes: tuple[str, ...]
     domain_pddl: str
     problem_pddl: str
     pddl_actions: Mapping[str, str]
     pddl_objects: Mapping[str, str]
+
+
+@dataclass(frozen=True)
+class ExportedProblem:
+    """A UP problem made from a model, with the maps needed to read plans back.
+
+    ``domain_pddl``/``problem_pddl`` are the writer's text (the domain headed by the
+    ``notes`` as ``;`` comments), produced once, on first use, so that the PDDL names in
+    ``pddl_actions``/``pddl_objects`` are the ones in the files. Written on first use
+    because a caller that hands ``problem`` to an in-process planner never needs the text,
+    and on a learned product writing it costs more than the search.
+    Treat ``problem`` as read-only: the text is of the problem as it was first written.
+    """
+
+    problem: Problem
+    actions: Mapping[str, ExportedAction]
     up_objects: Mapping[str, str]
     rules: Mapping[str, Rule] = field(repr=False)
     universe: Universe = field(repr=False)
     bookkeeping: frozenset[str] = frozenset()
     """UP names of actions that are not domain actions (automaton updates); plans
     read back without them."""
+    untyped: bool = field(default=False, repr=False)
+    pending_notes: tuple[tuple[str, str], ...] = field(default=(), repr=False)
+    """(UP action name or "", text): the notes before the writer has named the actions."""
 
     @property
     def object_names(self) -> Mapping[str, str]:
         """Our object name -> UP object name."""
         return {ours: up for up, ours in self.up_objects.items()}
+
+    @functools.cached_property
+    def _written(self) -> _Written:
+        problem = self.problem
+        writer = PDDLWriter(problem)
+        domain_text = writer.get_domain()
+        problem_text = writer.get_problem()
+        if self.untyped:
+            domain_text = _strip_object_typing(domain_text)
+            problem_text = _strip_object_typing(problem_text)
+        pddl_actions = {writer.get_pddl_name(a): a.name for a in problem.actions}
+        pddl_objects = {writer.get_pddl_name(problem.object(up)): ours
+                        for up, ours in self.up_objects.items()}
+        notes = tuple(
+            text + (f" (PDDL action {writer.get_pddl_name(problem.action(a))})" if a else "")
+            for a, text in self.pending_notes
+        )
+        if notes:
+            domain_text = "\n".join([f"; {note}" for note in notes] + [domain_text])
+        return _Written(notes, domain_text, problem_text, pddl_actions, pddl_objects)
+
+    @property
+    def notes(self) -> tuple[str, ...]:
+        return self._written.notes
+
+    @property
+    def domain_pddl(self) -> str:
+        return self._written.domain_pddl
+
+    @property
+    def problem_pddl(self) -> str:
+        return self._written.problem_pddl
+
+    @property
+    def pddl_actions(self) -> Mapping[str, str]:
+        """PDDL action name -> UP action name."""
+        return self._written.pddl_actions
+
+    @property
+    def pddl_objects(self) -> Mapping[str, str]:
+        """PDDL object name -> our object name."""
+        return self._written.pddl_objects
 
 
 # ------------------------------------------------------------------------ names
@@ -338,36 +391,16 @@ def _determinised_note(rule: Rule, outcome: Outcome) -> str:
 
 
 def finish_export(built: ExportBuilder) -> ExportedProblem:
-    """Write the PDDL text once and record the writer's names for plan read-back."""
-    problem, objects, untyped = built.problem, built.objects, built.untyped
-    pending_notes = built.pending_notes
-    writer = PDDLWriter(problem)
-    domain_text = writer.get_domain()
-    problem_text = writer.get_problem()
-    if untyped:
-        domain_text = _strip_object_typing(domain_text)
-        problem_text = _strip_object_typing(problem_text)
-    pddl_actions = {writer.get_pddl_name(a): a.name for a in problem.actions}
-    up_objects = {up.name: ours for ours, up in objects.items()}
-    pddl_objects = {writer.get_pddl_name(up): ours for ours, up in objects.items()}
-    notes = tuple(
-        text + (f" (PDDL action {writer.get_pddl_name(problem.action(a))})" if a else "")
-        for a, text in pending_notes
-    )
-    if notes:
-        domain_text = "\n".join([f"; {note}" for note in notes] + [domain_text])
+    """The export, its text to be written on first use (``ExportedProblem``)."""
     return ExportedProblem(
-        problem=problem,
+        problem=built.problem,
         actions=built.actions,
-        notes=notes,
-        domain_pddl=domain_text,
-        problem_pddl=problem_text,
-        pddl_actions=pddl_actions,
-        pddl_objects=pddl_objects,
-        up_objects=up_objects,
+        up_objects={up.name: ours for ours, up in built.objects.items()},
         rules=built.rules,
         universe=built.universe,
         bookkeeping=frozenset(built.bookkeeping),
+        untyped=built.untyped,
+        pending_notes=tuple(built.pending_notes),
     )
 
 

@@ -80,6 +80,7 @@ def run_ours(job: OursJob) -> list[dict[str, Any]]:
     from ltl2pddl.app.experiments.tasks import task_list
     from ltl2pddl.data.collect import collect_dataset
     from ltl2pddl.data.dataset import Dataset
+    from ltl2pddl.engines.status import PlanStatus
     from ltl2pddl.execution.follow import follow
     from ltl2pddl.ltl import ltl_to_automaton
 
@@ -97,7 +98,7 @@ def run_ours(job: OursJob) -> list[dict[str, Any]]:
             model = learn_model(part, seed=job.seed, progress=False)
             for (family, split, i, task), automaton in zip(tasks, automata, strict=True):
                 env = TaskEnv(world, automaton)
-                successes = operators = 0
+                successes = operators = timeouts = 0
                 for episode in range(job.episodes):
                     *_, start = reset_undecided(
                         env, evaluation_seed(job.seed, family, split, i) + episode)
@@ -105,6 +106,7 @@ def run_ours(job: OursJob) -> list[dict[str, Any]]:
                                     max_replans=3, timeout=30.0)
                     successes += result.accepted
                     operators += result.operators
+                    timeouts += result.planner_status is PlanStatus.TIMEOUT
                 rows.append({
                     "domain": job.domain, "method": f"ours-{job.planner}", "seed": job.seed,
                     "family": family, "split": split, "task": i, "formula": task.text,
@@ -112,5 +114,6 @@ def run_ours(job: OursJob) -> list[dict[str, Any]]:
                     "episodes": job.episodes,
                     "successes": successes, "success_rate": successes / job.episodes,
                     "evaluation_operators": operators, "rules": len(model.rules),
+                    "planner_timeouts": timeouts,
                 })
     return rows

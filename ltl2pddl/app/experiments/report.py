@@ -94,6 +94,15 @@ def summary_table(ours: Sequence[Mapping[str, str]], baselines: Sequence[Mapping
     return "\n".join(lines)
 
 
+def timeouts_line(ours: Sequence[Mapping[str, str]]) -> str:
+    """How many of our episodes failed because the planner ran out of time: the one
+    outcome that depends on the machine's load rather than on the seed."""
+    episodes = sum(int(r["episodes"]) for r in ours)
+    timeouts = sum(int(r.get("planner_timeouts") or 0) for r in ours)
+    return (f"Planner timeouts in our method's episodes: {timeouts} of {episodes} "
+            f"({100 * timeouts / max(episodes, 1):.2g}%).")
+
+
 def counterexample_table(rows: Sequence[Mapping[str, str]]) -> str:
     """Markdown: per method, how many seeds' greedy behaviour satisfied the counter-example
     and in how many operators, against the optimum (BFS over the explicit product)."""
@@ -197,6 +206,8 @@ def write_report(out: Path, domains: Sequence[str]) -> tuple[str, list[Path]]:
     parts = []
     if ours or baselines:
         parts.append(summary_table(ours, baselines))
+    if ours or physical_ours:
+        parts.append(timeouts_line(ours + physical_ours))
     if (out / "counterexample.csv").exists():
         parts.append(counterexample_table(read_rows(out / "counterexample.csv")))
     if physical_ours or physical_baselines:
