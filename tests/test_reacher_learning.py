@@ -183,3 +183,22 @@ def test_a_short_pybullet_run_learns_the_papers_rules(
     assert "| yes |" in table
     with pytest.raises(RefusingToOverwrite):
         reacher_learning.run(options)
+
+
+def test_a_rule_that_fits_better_than_every_restart_of_the_network_is_kept() -> None:
+    """On the first 100 operators the experiments' twin collects with seed 1, the
+    network's three restarts all settle on ``GoToGreen ← GreenVisited``, which misses the
+    first visit to green; a planner that believes it followed 22 of 240 tasks. The
+    conjunction grown from the literals true at every success, ``RedVisited``, makes fewer
+    errors, so it replaces it."""
+    from ltl2pddl.app.experiments.domains import world_of
+    from ltl2pddl.app.experiments.ours import first_operators
+    from ltl2pddl.data.collect import collect_dataset
+
+    with world_of("reacher", False) as world:
+        data = collect_dataset(world, 1, 100, seed=1)
+    model = learn_model(Dataset(data.universe, first_operators(data.trajectories, 100)),
+                        seed=1, progress=False)
+    (green,) = [r for r in model.rules if r.operator == "GoToGreen"]
+    assert [(lit.atom.predicate, lit.positive) for lit in green.precondition] == [
+        ("RedVisited", True)]

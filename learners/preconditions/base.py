@@ -100,6 +100,38 @@ def prune_for_noise(examples: ExampleSet, dnf: DNF, space: FeatureSpace) -> DNF:
     return current
 
 
+def greedy_conjunction(examples: ExampleSet, space: FeatureSpace) -> DNF:
+    """One conjunction of literals that hold in every positive example, grown a literal
+    at a time, each the one that excludes most negatives (counted by multiplicity), while
+    some literal excludes any.
+
+    A deterministic second opinion for when no restart of the network fits the data: on
+    the Reacher's data the network can settle on ``GreenVisited()`` for ``GoToGreen``,
+    which misses the first visit to green, where ``RedVisited()`` holds at every success.
+    Only literals true at every success are candidates: the world's own precondition held
+    wherever the effect happened, and a random skill failure cannot be fitted by giving
+    up successes. Ties go to plain literals, then positive ones, then the lower index, so
+    the same data always grows the same rule.
+    """
+    width = len(space)
+    literals = np.concatenate([examples.features, 1.0 - examples.features], axis=1) > 0.5
+    positive = examples.labels == 1
+    candidates = [i for i in sorted(range(2 * width), key=lambda i: (
+        space.literals[i % width].exists, i >= width, i)) if literals[positive, i].all()]
+    negative_counts = np.where(positive, 0, examples.counts)
+    fires = np.ones(len(examples), dtype=bool)
+    conj: list[int] = []
+    while True:
+        left = [(int(negative_counts[fires & ~literals[:, i]].sum()), i)
+                for i in candidates if i not in conj]
+        excluded, lit = max(left, key=lambda pair: pair[0], default=(0, -1))
+        if excluded == 0:
+            break
+        conj.append(lit)
+        fires &= literals[:, lit]
+    return [sorted(conj)]
+
+
 def _plain_instead(examples: ExampleSet, literals: np.ndarray, conj: list[int],
                    before: DNF, after: DNF, baseline: tuple[int, int], space: FeatureSpace
                    ) -> list[int]:

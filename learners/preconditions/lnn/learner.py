@@ -9,7 +9,7 @@ import numpy as np
 from learners.config import LNNConfig
 from learners.features import FeatureSpace
 from learners.labels import ExampleSet, dnf_errors
-from learners.preconditions.base import DNF, prune_for_noise, simplify
+from learners.preconditions.base import DNF, greedy_conjunction, prune_for_noise, simplify
 
 
 @dataclass(frozen=True)
@@ -22,7 +22,9 @@ class LogicNetworkLearner:
     restart fits the data exactly (noise: a skill that failed where the rule holds), a
     literal is also dropped when the rule then makes fewer errors on the transitions
     (``prune_for_noise``): the balanced training weights would otherwise let one noisy
-    failure outweigh every success.
+    failure outweigh every success. Before that, a conjunction grown greedily
+    (``greedy_conjunction``) replaces the network's rule when it makes fewer errors: the
+    network's restarts can all miss a rule that fits.
     """
 
     config: LNNConfig = field(default_factory=LNNConfig)
@@ -59,4 +61,10 @@ class LogicNetworkLearner:
         assert best is not None
         if best[0][0] == 0:
             return best[1]
+        grown = simplify(examples, greedy_conjunction(examples, space), space)
+        errors = dnf_errors(examples, grown)
+        if errors[0] + errors[1] < best[0][0]:
+            best = ((errors[0] + errors[1], sum(len(c) for c in grown)), grown)
+            if best[0][0] == 0:
+                return best[1]
         return prune_for_noise(examples, best[1], space)
