@@ -29,8 +29,9 @@ def test_an_interrupted_sweep_resumes_to_the_uninterrupted_csvs(tmp_path: Path) 
     assert {line.split(",")[1] for line in baselines[1:]} == {"q-learning", "qrm"}
     summary = (whole / "summary.md").read_text().splitlines()
     assert summary[0].startswith("| domain | family | ours-ltl2pddl-vi: data to 90% |")
-    assert [row.split(" | ")[1] for row in summary[2:]] == [
-        "or_sequential", "recursive", "sequential"]
+    table = [row for row in summary[2:] if row.startswith("|")]
+    assert [row.split(" | ")[1] for row in table] == ["or_sequential", "recursive", "sequential"]
+    assert "Planner timeouts in our method's episodes: 0 of 12 (0%)." in summary
     assert (whole / "reacher.png").read_bytes()[:4] == b"\x89PNG"
 
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parent.parent))
