@@ -83,11 +83,11 @@ class ExportedProblem:
     """A UP problem made from a model, with the maps needed to read plans back.
 
     ``domain_pddl``/``problem_pddl`` are the writer's text (the domain headed by the
-    ``notes`` as ``;`` comments), produced once, on first use, so that the PDDL names in
-    ``pddl_actions``/``pddl_objects`` are the ones in the files. Written on first use
-    because a caller that hands ``problem`` to an in-process planner never needs the text,
-    and on a learned product writing it costs more than the search.
-    Treat ``problem`` as read-only: the text is of the problem as it was first written.
+    ``notes`` as ``;`` comments), produced once so that the PDDL names in
+    ``pddl_actions``/``pddl_objects`` are the ones in the files. It is written on first
+    use: a caller that hands ``problem`` to an in-process planner never needs it, and on
+    a learned product writing it costs more than the search.
+    Treat ``problem`` as read-only: the text is of the problem as it was when first read.
     """
 
     problem: Problem
