@@ -121,3 +121,43 @@ def test_the_pybullet_subset_is_the_twins_first_tasks_and_seed() -> None:
     assert sweep.physical_domains(replace(options, domains=("room",))) == ()
     with pytest.raises(InputError, match="--physical-tasks must be between 0 and --tasks"):
         sweep.check(replace(options, physical_tasks=21))
+
+
+@dataclass(frozen=True)
+class Sized:
+    """A toy job whose key leaves out one of its parameters, as the sweep's keys leave out
+    the training budget."""
+
+    seed: int
+    steps: int
+
+    @property
+    def key(self) -> str:
+        return f"sized_seed={self.seed}"
+
+
+def sized(job: Sized) -> list[dict[str, object]]:
+    return [{"seed": job.seed, "steps": job.steps}]
+
+
+def test_a_job_file_of_a_sweep_with_other_parameters_is_refused_not_reused(
+        tmp_path: Path) -> None:
+    """``--quick`` into the full sweep's folder, or another ``--train-steps``, would
+    otherwise pass the old rows off as the new sweep's."""
+    assert run_sweep([Sized(0, 1000)], sized, tmp_path, workers=1, progress=False).ran == 1
+    again = run_sweep([Sized(0, 1000)], sized, tmp_path, workers=1, progress=False)
+    assert (again.ran, again.skipped) == (0, 1)
+    with pytest.raises(InputError, match=r"steps 1000 then, 20000 now.*another --out"):
+        run_sweep([Sized(0, 20000)], sized, tmp_path, workers=1, progress=False)
+    assert (tmp_path / "jobs" / "sized_seed=0.csv").read_text().splitlines()[1] == "0,1000"
+    # A job file from before parameters were recorded still counts as finished.
+    (tmp_path / "jobs" / "sized_seed=0.json").unlink()
+    assert run_sweep([Sized(0, 20000)], sized, tmp_path, workers=1, progress=False).ran == 0
+
+
+def test_a_recorded_ctrl_c_does_not_stop_the_work_after_its_command(tmp_path: Path) -> None:
+    """The record of a swallowed signal belongs to its command: a sweep started after
+    an interrupted one, in the same Python process, runs."""
+    with signals_as_exceptions(), pytest.raises(KeyboardInterrupt):
+        run_sweep(JOBS, swallowing, tmp_path / "first", workers=1, progress=False)
+    assert run_sweep(JOBS, draws, tmp_path / "then", workers=1, progress=False).ran == len(JOBS)

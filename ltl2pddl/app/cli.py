@@ -1085,7 +1085,8 @@ def _add_experiments_parser(sub: Any) -> None:
                      help="run only these parts (default: all); the report is drawn from "
                      "whatever parts --out holds")
     exp.add_argument("--workers", type=WORKERS, default=None, help="processes (default 2)")
-    exp.add_argument("--out", default=None, help="default: out/experiments")
+    exp.add_argument("--out", default=None,
+                     help="default: out/experiments (with --quick: out/experiments_quick)")
     _quiet_argument(exp)
     exp.set_defaults(func=_experiments)
 

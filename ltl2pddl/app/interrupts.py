@@ -20,7 +20,9 @@ from collections.abc import Iterator
 from typing import Any
 
 _RECEIVED: list[signal.Signals] = []
-"""The signals received while ``signals_as_exceptions`` is active, first first."""
+"""The signals received while the innermost ``signals_as_exceptions`` is active, first
+first. Each context has a list of its own, so a signal recorded in one (a command run
+from Python and interrupted) does not stop the work that follows it."""
 
 
 @contextlib.contextmanager
@@ -34,17 +36,21 @@ def signals_as_exceptions() -> Iterator[list[signal.Signals]]:
         yield []
         return
 
+    global _RECEIVED
+    received: list[signal.Signals] = []
+
     def interrupt(signum: int, frame: Any) -> None:
-        _RECEIVED.append(signal.Signals(signum))
+        received.append(signal.Signals(signum))
         raise KeyboardInterrupt
 
-    _RECEIVED.clear()
+    outer, _RECEIVED = _RECEIVED, received
     previous = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        yield _RECEIVED
+        yield received
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)
+        _RECEIVED = outer
 
 
 def raise_if_interrupted() -> None:

@@ -3,7 +3,9 @@ result written once, atomically, so an interrupted sweep resumes where it stoppe
 
 A job's result is a list of CSV rows in ``<out>/jobs/<key>.csv``, and its wall time goes
 beside it (``<key>.seconds``, gathered into ``<out>/timings.csv``): rows hold no clock
-readings, so that they are a pure function of the job. A job whose file exists
+readings, so that they are a pure function of the job. Its parameters go beside it too
+(``<key>.json``): a later sweep into the same folder with other parameters under the same
+key is refused instead of reusing the file. A job whose file exists
 is finished and is not run again; a job killed half-way leaves no file (the write is
 atomic), so it runs again from its start, and since it is a pure function of its
 parameters the rows it then writes are those it would have written the first time. The
@@ -17,7 +19,9 @@ Jobs run in spawned worker processes (physics engines and torch do not survive a
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
+import json
 import multiprocessing
 import re
 import signal
@@ -62,6 +66,44 @@ def job_file(out: Path, job: Job) -> Path:
     return out / "jobs" / f"{key}.csv"
 
 
+def parameters_file(out: Path, job: Job) -> Path:
+    return job_file(out, job).with_suffix(".json")
+
+
+def parameters_text(job: Job) -> str:
+    """The job's parameters as JSON: what its rows are a function of."""
+    fields: dict[str, Any] = {}
+    if dataclasses.is_dataclass(job) and not isinstance(job, type):
+        fields = dataclasses.asdict(job)
+    return json.dumps({"key": job.key, **fields}, sort_keys=True, indent=1) + "\n"
+
+
+def finished(out: Path, job: Job) -> bool:
+    """Has ``job`` written its rows into ``out``? A job file written with other parameters
+    under the same key (``--quick`` into the full sweep's folder, another
+    ``--train-steps``) is refused, naming what differs: reusing it would mix two sweeps
+    silently. A job file without a parameters file is from before they were recorded,
+    and counts as finished."""
+    if not job_file(out, job).exists():
+        return False
+    recorded = parameters_file(out, job)
+    if not recorded.exists():
+        return True
+    try:
+        then = json.loads(recorded.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise InputError(f"{recorded} is unreadable ({exc}); delete it and "
+                         f"{job_file(out, job).name} to run the job again") from None
+    now = json.loads(parameters_text(job))
+    differ = sorted(k for k in set(then) | set(now) if then.get(k) != now.get(k))
+    if differ:
+        changes = ", ".join(f"{k} {then.get(k)!r} then, {now.get(k)!r} now" for k in differ)
+        raise InputError(
+            f"{job_file(out, job)} was written by a sweep with other parameters ({changes}); "
+            f"use another --out for this sweep, or delete {out / 'jobs'} to start over")
+    return True
+
+
 def rows_to_csv(rows: Sequence[Row], columns: Sequence[str] | None = None) -> str:
     """CSV text with a header; columns in first-seen order unless given."""
     names = list(columns) if columns is not None else list(dict.fromkeys(
@@ -94,13 +136,14 @@ def run_sweep(jobs: Sequence[Job], run: Callable[[Any], Sequence[Row]], out: Pat
     if len(set(keys)) != len(keys):
         duplicate = next(k for k in keys if keys.count(k) > 1)
         raise InputError(f"two jobs share the key {duplicate!r}")
-    todo = [job for job in jobs if not job_file(out, job).exists()]
+    todo = [job for job in jobs if not finished(out, job)]
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc=description,
                disable=not progress, unit="job")
     try:
         for job, rows, seconds in _results(todo, run, workers):
             path = job_file(out, job)
             atomic_write_text(path.with_suffix(".seconds"), f"{seconds:.2f}\n", overwrite=True)
+            atomic_write_text(parameters_file(out, job), parameters_text(job), overwrite=True)
             atomic_write_text(path, rows_to_csv(rows), overwrite=True)  # last: "finished"
             bar.update()
             raise_if_interrupted()

@@ -66,7 +66,8 @@ curves run in its real world already)."""
 
 QUICK = SweepOptions(domains=("reacher",), tasks=2, seeds=1, train_steps=1000, new_steps=500,
                      every=500, episodes=3, budgets=(10, 100), ours_episodes=1,
-                     counterexample_steps=0, physical_tasks=0)
+                     counterexample_steps=0, physical_tasks=0,
+                     out=Path("out/experiments_quick"))
 """A check that every part runs (well under 3 minutes on 2 cores), not a measurement."""
 
 
