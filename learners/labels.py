@@ -86,8 +86,14 @@ def dnf_errors(examples: ExampleSet, dnf: Sequence[Sequence[int]]) -> tuple[int,
     return fn, fp
 
 
+def literal_values(features: np.ndarray) -> np.ndarray:
+    """Each example's truth value of every literal: column ``i < F`` feature ``i``,
+    column ``F + i`` its negation."""
+    return np.concatenate([features, 1.0 - features], axis=1) > 0.5
+
+
 def dnf_fires(features: np.ndarray, dnf: Sequence[Sequence[int]]) -> np.ndarray:
-    literals = np.concatenate([features, 1.0 - features], axis=1) > 0.5
+    literals = literal_values(features)
     fire = np.zeros(features.shape[0], dtype=bool)
     for conj in dnf:
         cols = list(conj)

@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
-from ltl2pddl.app.experiments.report import curves, steps_to, summary_table, timeouts_line
+from ltl2pddl.app.experiments.report import (
+    curves,
+    steps_to,
+    summary_table,
+    timeouts_line,
+    twin_agreement,
+)
 
 
 def _rows(method: str, split: str, rates: dict[int, list[float]]) -> list[dict[str, str]]:
@@ -39,3 +45,23 @@ def test_the_summary_counts_the_episodes_the_planner_ran_out_of_time_in() -> Non
     rows = [{"episodes": "2", "planner_timeouts": "1"}, {"episodes": "2", "planner_timeouts": "0"},
             {"episodes": "4"}]
     assert timeouts_line(rows) == "Planner timeouts in our method's episodes: 1 of 8 (12%)."
+
+
+def test_pybullet_rows_are_compared_with_the_twins_where_both_ran_the_same() -> None:
+    """The twin stands for PyBullet only if their checkpoints agree; a disagreement is
+    named. Q-learning's re-training starts from a different training length in the two,
+    so it is not compared, whatever it says."""
+    def row(method: str, split: str, steps: int, successes: int, episodes: int
+            ) -> dict[str, str]:
+        return {"domain": "blocks", "family": "sequential", "task": "2", "method": method,
+                "seed": "0", "split": split, "steps": str(steps),
+                "successes": str(successes), "episodes": str(episodes),
+                "success_rate": str(successes / episodes)}
+
+    physical = [row("qrm", "train", 500, 3, 3), row("qrm", "train", 2000, 0, 3),
+                row("qrm", "new", 500, 3, 3), row("q-learning", "new", 500, 0, 3)]
+    twin = [row("qrm", "train", 500, 5, 5), row("qrm", "train", 2000, 1, 5),
+            row("qrm", "new", 500, 5, 5), row("q-learning", "new", 500, 5, 5)]
+    assert twin_agreement(physical, twin).splitlines()[1:] == [
+        "- blocks: 2 of 3 comparable checkpoints at the twin's success rate (not: qrm "
+        "sequential task 2 train at 2000: 0/3 in PyBullet, 1/5 on the twin)"]

@@ -286,9 +286,6 @@ class QTable:
         initial = self.initial
         return [row.get(a, initial) for a in aids]
 
-    def max_id(self, z: int, sid: int, aids: Sequence[int]) -> float:
-        return max(self.values_id(z, sid, aids))
-
     def update_id(self, z: int, sid: int, aid: int, target: float, rate: float) -> None:
         row = self.rows.setdefault((z, sid), {})
         old = row.get(aid, self.initial)

@@ -32,24 +32,15 @@ from ltl2pddl.core.symbols import GroundAction, State
 
 
 class RewardMachine:
-    """A task's automaton as QRM replays it: the states to learn, the successor of a
-    state on a label (memoised) and the task's reward."""
+    """A task's automaton as QRM replays it: the states to learn and, for an experience's
+    next state, each one's successor and reward (memoised)."""
 
     def __init__(self, env: TaskEnv) -> None:
         self.env = env
         self.automaton = env.automaton
         self.states = tuple(q for q in _reachable_after_one_step(env) if not env.decided(q))
         """The automaton states learned, in ascending order."""
-        self._next: dict[tuple[int, State], int] = {}
         self._replays: dict[tuple[int, bool], tuple[tuple[int, int, float, bool], ...]] = {}
-
-    def next(self, z: int, s2: State) -> int:
-        """``step(z, s2)``, memoised (a frozenset caches its hash, so the key is cheap)."""
-        key = (z, s2)
-        z2 = self._next.get(key)
-        if z2 is None:
-            z2 = self._next[key] = self.automaton.step(z, s2)
-        return z2
 
     def replays(self, sid2: int, s2: State, success: bool
                 ) -> tuple[tuple[int, int, float, bool], ...]:
@@ -59,16 +50,14 @@ class RewardMachine:
         key = (sid2, success)
         found = self._replays.get(key)
         if found is None:
-            replays = []
+            env, replays = self.env, []
             for z in self.states:
-                z2 = self.next(z, s2) if success else z
-                replays.append((z, z2, self.reward(z2, success), not self.env.decided(z2)))
+                z2 = self.automaton.step(z, s2) if success else z
+                reward = task_reward(z2 in self.automaton.accepting, success,
+                                     env.goal_reward, env.fail_reward)
+                replays.append((z, z2, reward, not env.decided(z2)))
             found = self._replays[key] = tuple(replays)
         return found
-
-    def reward(self, z2: int, success: bool) -> float:
-        return task_reward(z2 in self.automaton.accepting, success,
-                           self.env.goal_reward, self.env.fail_reward)
 
 
 def _reachable_after_one_step(env: TaskEnv) -> list[int]:
@@ -118,8 +107,8 @@ class QRM(TabularLearner):
         """Replay ``experience`` for every automaton state (module docstring).
 
         The inner loop of the whole baseline (a batch of 32 replays per operator, each for
-        every automaton state), so the table's ``max_id``/``update_id`` are inlined here;
-        the arithmetic, and its order, are theirs."""
+        every automaton state), so ``QTable.values_id``/``update_id`` are inlined here; the
+        arithmetic, and its order, are theirs."""
         self.bind(env)
         assert self._machine is not None
         e = experience

@@ -12,7 +12,7 @@ from typing import Protocol
 import numpy as np
 
 from learners.features import FeatureSpace
-from learners.labels import ExampleSet, dnf_errors, dnf_fires
+from learners.labels import ExampleSet, dnf_errors, dnf_fires, literal_values
 
 DNF = list[list[int]]
 
@@ -114,7 +114,7 @@ def greedy_conjunction(examples: ExampleSet, space: FeatureSpace) -> DNF:
     the same data always grows the same rule.
     """
     width = len(space)
-    literals = np.concatenate([examples.features, 1.0 - examples.features], axis=1) > 0.5
+    literals = literal_values(examples.features)
     positive = examples.labels == 1
     candidates = [i for i in sorted(range(2 * width), key=lambda i: (
         space.literals[i % width].exists, i >= width, i)) if literals[positive, i].all()]

@@ -52,19 +52,23 @@ class LogicNetworkLearner:
             net = train_network(examples.features, examples.labels, weights, self.config,
                                 seed=self.seed * 1009 + attempt, done=exact)
             dnf = simplify(examples, crisp_dnf(net), space)
-            score = dnf_errors(examples, dnf)
-            key = (score[0] + score[1], sum(len(c) for c in dnf))
+            key = _rank(examples, dnf)
             if best is None or key < best[0]:
                 best = (key, dnf)
-            if score == (0, 0):
+            if key[0] == 0:
                 break
         assert best is not None
+        if best[0][0] > 0:
+            grown = simplify(examples, greedy_conjunction(examples, space), space)
+            key = _rank(examples, grown)
+            if key[0] < best[0][0]:
+                best = (key, grown)
         if best[0][0] == 0:
             return best[1]
-        grown = simplify(examples, greedy_conjunction(examples, space), space)
-        errors = dnf_errors(examples, grown)
-        if errors[0] + errors[1] < best[0][0]:
-            best = ((errors[0] + errors[1], sum(len(c) for c in grown)), grown)
-            if best[0][0] == 0:
-                return best[1]
         return prune_for_noise(examples, best[1], space)
+
+
+def _rank(examples: ExampleSet, dnf: DNF) -> tuple[int, int]:
+    """(errors on the data, literals): the lower, the better the rule."""
+    fn, fp = dnf_errors(examples, dnf)
+    return fn + fp, sum(len(c) for c in dnf)

@@ -103,6 +103,39 @@ def timeouts_line(ours: Sequence[Mapping[str, str]]) -> str:
             f"({100 * timeouts / max(episodes, 1):.2g}%).")
 
 
+def twin_agreement(physical: Sequence[Mapping[str, str]],
+                   twin: Sequence[Mapping[str, str]]) -> str:
+    """Per domain, how many of the PyBullet subset's checkpoints have the twin's success
+    rate on the same task, method and seed, and which do not.
+
+    Comparable are the training checkpoints (the same operators from the same seed) and
+    QRM's re-training, which starts from scratch in both. Q-learning re-trains warm, from
+    a shorter training in PyBullet than on the twin, so its re-training is left out. The
+    twin evaluates more episodes per checkpoint, from the same first starts."""
+    rates = {(r["domain"], r["family"], r["task"], r["method"], r["seed"], r["split"],
+              r["steps"]): r for r in twin}
+    lines = []
+    for domain in dict.fromkeys(r["domain"] for r in physical):
+        same, differ = 0, []
+        for r in physical:
+            if r["domain"] != domain or not (r["split"] == "train" or r["method"] == "qrm"):
+                continue
+            other = rates.get((domain, r["family"], r["task"], r["method"], r["seed"],
+                               r["split"], r["steps"]))
+            if other is None:
+                continue
+            if float(r["success_rate"]) == float(other["success_rate"]):
+                same += 1
+            else:
+                differ.append(f"{r['method']} {r['family']} task {r['task']} {r['split']} at "
+                              f"{r['steps']}: {r['successes']}/{r['episodes']} in PyBullet, "
+                              f"{other['successes']}/{other['episodes']} on the twin")
+        line = (f"- {domain}: {same} of {same + len(differ)} comparable checkpoints at the "
+                f"twin's success rate")
+        lines.append(line + (f" (not: {'; '.join(differ)})" if differ else ""))
+    return "PyBullet against the twin, same tasks, methods and seed:\n" + "\n".join(lines)
+
+
 def counterexample_table(rows: Sequence[Mapping[str, str]]) -> str:
     """Markdown: per method, how many seeds' greedy behaviour satisfied the counter-example
     and in how many operators, against the optimum (BFS over the explicit product)."""
@@ -213,6 +246,8 @@ def write_report(out: Path, domains: Sequence[str]) -> tuple[str, list[Path]]:
     if physical_ours or physical_baselines:
         parts.append("In PyBullet (the subset: first tasks of each family, one seed):\n\n"
                      + summary_table(physical_ours, physical_baselines))
+    if physical_baselines and baselines:
+        parts.append(twin_agreement(physical_baselines, baselines))
     table = "\n\n".join(parts) if parts else "(no finished part of the sweep in this folder)"
     atomic_write_text(out / "summary.md", table + "\n", overwrite=True)
     physical = physical_ours + physical_baselines
