@@ -1,7 +1,8 @@
 """Shared fixtures (models learned once per session, the tests' own PDDL files) and the
 test tiers.
 
-Tiers: a test that starts planning-engine processes is marked ``engines``, one that
+Tiers: a test that starts planning-engine processes (or a planner call's forked child)
+is marked ``engines``, one that
 drives PyBullet ``pybullet``, one that runs MONA ``mona`` (in the module's
 ``pytestmark`` or on the test). ``make test-fast`` leaves those out, and the longer
 end-to-end checks marked ``slow``. So that the fast tier cannot quietly start doing
@@ -23,11 +24,12 @@ from learners import learn_model
 from ltl2pddl.app import domains
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.data.collect import collect_dataset
+from ltl2pddl.engines import forked
 from tests.pddl_problems import ProblemFiles
 
-#: What an engine or MONA process's command line contains: our planning worker, the UP
-#: engines' own launchers (Fast Downward, SymK, ENHSP on Java, pyperplan) and MONA.
-ENGINE_COMMANDS = ("ltl2pddl.engines.worker", "downward", "symk", "enhsp", "pyperplan")
+#: What an engine or MONA process's command line contains: the UP engines' own launchers
+#: (Fast Downward, SymK, ENHSP on Java, pyperplan) and MONA.
+ENGINE_COMMANDS = ("downward", "symk", "enhsp", "pyperplan")
 ENGINE_PROGRAMS = ("mona", "java")
 
 
@@ -56,6 +58,13 @@ def _tier_matches_what_the_test_does(
             original(self, args, *rest, **kw)
 
         monkeypatch.setattr(subprocess.Popen, "__init__", guarded)
+
+        def forks(*_: Any, **__: Any) -> None:
+            pytest.fail(f"{request.node.nodeid} runs a planner in a process of its own; "
+                        f"mark it `engines` so that `make test-fast` leaves it out",
+                        pytrace=False)
+
+        monkeypatch.setattr(forked, "run", forks)
     if "pybullet" in marks:
         yield
         return

@@ -6,10 +6,8 @@ from __future__ import annotations
 import pytest
 
 from ltl2pddl.engines import registry
-from ltl2pddl.engines import solve as planning
 from ltl2pddl.engines.registry import EngineSpec, PlannerNotAvailable
 from ltl2pddl.engines.status import PlanStatus
-from tests.pddl_problems import ProblemFiles
 
 
 def test_missing_engine_names_its_pip_package(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -47,17 +45,3 @@ def test_statuses_are_plain_words() -> None:
     assert PlanStatus.SOLVED == "solved" and str(PlanStatus.INVALID) == "invalid"
     with pytest.raises(KeyError, match="unknown plan status 'done'"):
         PlanStatus.parse("done")
-
-
-@pytest.mark.engines
-def test_worker_is_killed_at_the_process_level_limit(
-    monkeypatch: pytest.MonkeyPatch, pddl_files: ProblemFiles
-) -> None:
-    """An engine that ignores UP's timeout is stopped by killing its process group;
-    here the limit (timeout plus the start-up grace) is shorter than the worker's
-    start-up, so it must be killed, and ``solve`` says it ran out of time."""
-    monkeypatch.setattr(planning, "WORKER_GRACE_SECONDS", 0.05)
-    result = planning.solve(pddl_files.read("blocks"), "pyperplan", timeout=0.001)
-    assert result.status == PlanStatus.TIMEOUT and result.plan is None
-    assert result.message == "no plan within 0.001 s"
-    assert "killed" in result.log

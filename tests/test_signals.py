@@ -1,9 +1,10 @@
 """Signals, the hard timeout and exit codes: what a script or a user pressing Ctrl-C relies on.
 
-A planner worker leads its own session, so nothing stops it when ``ltl2pddl`` dies: these
-tests check that SIGTERM and SIGINT kill every planner process group and remove the
-engine folders, exit 143 / 130 with one line, that ``--timeout`` stops an engine within
-its margin, and that ``solve`` answers in the README's exit codes.
+A planner call runs in a forked child that leads its own session, so nothing stops it
+when ``ltl2pddl`` dies: these tests check that SIGTERM and SIGINT kill every planner
+process group and remove the engine folders, exit 143 / 130 with one line, that
+``--timeout`` stops an engine within its margin, and that ``solve`` answers in the
+README's exit codes.
 
 Processes are found by scanning ``/proc`` (psutil is not a dependency), and only those
 of the command under test (its children and their process groups), since other planner
@@ -25,21 +26,32 @@ import pytest
 
 from ltl2pddl.app import cli
 from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.engines import forked
 from ltl2pddl.engines import solve as planning
 from ltl2pddl.engines.worker import engine_timeout
+from tests.processes import Recorded, blocked, engine_folder, in_group, processes
 
-WORKER = "ltl2pddl.engines.worker"
-
-#: Visit all 16 rooms of the default layout in a zig-zag order: the product has 17
-#: automaton states, and both optimal Fast Downward and pyperplan need a few seconds.
+#: Long tasks for the engines under test (a few seconds each, now that a call costs no
+#: start-up), as ``ltl2pddl solve`` arguments. Optimal Fast Downward: a 7-block tower
+#: built top first, which makes it unstack again and again (about 7 s here). pyperplan:
+#: all 16 rooms of the default layout in a zig-zag order and back (over 5 s).
 ZIGZAG = (16, 1, 13, 4, 11, 6, 15, 2, 9, 8, 3, 14, 5, 12, 7, 10)
+TOWER = ("red", "blue", "green", "yellow", "purple", "orange", "cyan")
+
+
+def sequence(atoms: list[str]) -> str:
+    formula = atoms[-1]
+    for atom in reversed(atoms[:-1]):
+        formula = f"{atom} & F({formula})"
+    return f"F({formula})"
 
 
 def zigzag_formula() -> str:
-    formula = f"At(r{ZIGZAG[-1]})"
-    for room in reversed(ZIGZAG[:-1]):
-        formula = f"At(r{room}) & F({formula})"
-    return f"F({formula})"
+    return sequence([f"At(r{room})" for room in ZIGZAG + tuple(reversed(ZIGZAG))[1:]])
+
+
+def tower_formula() -> str:
+    return sequence([f"On({a},{b})" for a, b in zip(TOWER, TOWER[1:], strict=False)])
 
 
 @pytest.fixture(scope="module")
@@ -47,63 +59,43 @@ def model_file(room_model: LearnedModel, tmp_path_factory: pytest.TempPathFactor
     return room_model.save(tmp_path_factory.mktemp("signals") / "model.json")
 
 
-def processes() -> dict[int, tuple[int, int, str]]:
-    """Every live process now (not the zombies, which have ended): pid -> (parent pid,
-    process group, command line)."""
-    table = {}
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            stat = (entry / "stat").read_text()
-            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
-        except OSError:  # it ended while we looked
-            continue
-        fields = stat[stat.rindex(")") + 2:].split()  # the name may hold spaces
-        if fields[0] != "Z":
-            table[int(entry.name)] = (int(fields[1]), int(fields[2]), cmdline)
-    return table
+@pytest.fixture(scope="module")
+def blocks_model_file(blocks_model: LearnedModel,
+                      tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return blocks_model.save(tmp_path_factory.mktemp("signals") / "blocks.json")
 
 
-def in_group(group: int) -> list[str]:
-    """The live processes of a process group, as command lines."""
-    return [cmd for _, pgrp, cmd in processes().values() if pgrp == group]
-
-
-def blocked(pid: int) -> set[signal.Signals]:
-    """The signals a process blocks (``SigBlk`` in its status)."""
-    for line in Path(f"/proc/{pid}/status").read_text().splitlines():
-        if line.startswith("SigBlk:"):
-            mask = int(line.split()[1], 16)
-            return {s for s in signal.Signals if mask >> (s - 1) & 1}
-    raise AssertionError(f"no SigBlk line for process {pid}")
+def long_task(planner: str, room: Path, blocks: Path) -> list[str]:
+    if planner == "pyperplan":
+        return ["--model", str(room), "--formula", zigzag_formula()]
+    return ["--model", str(blocks), "--domain", "blocks", "--layout", str(len(TOWER)),
+            "--formula", tower_formula()]
 
 
 def wait_for_worker(parent: int, seconds: float = 120.0) -> int:
-    """The pid of the planning worker that ``parent`` started, once it runs."""
+    """The pid of the planner call's child that ``parent`` forked, once it runs in its
+    own session and folder."""
     deadline = time.monotonic() + seconds
     while time.monotonic() < deadline:
-        for pid, (ppid, _, cmd) in processes().items():
-            if ppid == parent and WORKER in cmd:
+        for pid, (ppid, pgrp, _) in processes().items():
+            if ppid == parent and pgrp == pid and engine_folder(pid) is not None:
                 return pid
         time.sleep(0.2)
-    raise AssertionError(f"no planning worker started within {seconds} s")
+    raise AssertionError(f"no planner process started within {seconds} s")
 
 
-def interrupt_solve(model_file: Path, planner: str, signum: signal.Signals
+def interrupt_solve(task: list[str], planner: str, signum: signal.Signals
                     ) -> tuple[subprocess.CompletedProcess[str], int, Path]:
     """Start ``ltl2pddl solve`` on a long task (its worker runs for three seconds or
     more), send ``signum`` one second into the worker's run, and return the finished command, the
     worker's process group and its folder."""
-    command = [sys.executable, "-m", "ltl2pddl.app.cli", "solve", "--model", str(model_file),
-               "--formula", zigzag_formula(), "--planner", planner, "--timeout", "120"]
+    command = [sys.executable, "-m", "ltl2pddl.app.cli", "solve", *task,
+               "--planner", planner, "--timeout", "120"]
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         worker = wait_for_worker(proc.pid)
-        folder = Path(os.readlink(f"/proc/{worker}/cwd"))
-        environment = Path(f"/proc/{worker}/environ").read_bytes().split(b"\0")
-        assert f"TMPDIR={folder}".encode() in environment, "the engine's own temporary " \
-            "files (UP's) must go under the folder that is removed, or a kill leaves them"
+        folder = engine_folder(worker)
+        assert folder is not None
         time.sleep(1.0)
         assert proc.poll() is None and in_group(worker), "planned before the signal: " \
             "find a longer task"
@@ -128,52 +120,26 @@ def interrupt_solve(model_file: Path, planner: str, signum: signal.Signals
     ("pyperplan", signal.SIGINT, 130),
 ])
 def test_a_signal_stops_every_planner_process_and_exits_with_its_code(
-    model_file: Path, planner: str, signum: signal.Signals, code: int
+    model_file: Path, blocks_model_file: Path, planner: str, signum: signal.Signals, code: int
 ) -> None:
-    done, worker, folder = interrupt_solve(model_file, planner, signum)
+    task = long_task(planner, model_file, blocks_model_file)
+    done, worker, folder = interrupt_solve(task, planner, signum)
     assert done.returncode == code, done.stderr
     assert done.stderr.splitlines() == [f"ltl2pddl: interrupted by {signum.name}"]
     assert in_group(worker) == [], "planner processes outlived the command"
     assert not folder.exists(), f"the engine folder {folder} was left behind"
 
 
-class Recorded:
-    """The process groups and folders ``solve`` creates, recorded as they are made."""
-
-    def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
-        self.groups: list[int] = []
-        self.folders: list[str] = []
-        popen, mkdtemp = planning.subprocess.Popen, planning.tempfile.mkdtemp
-        recorded = self
-
-        class Popen(popen):  # type: ignore[valid-type,misc]
-            def __init__(self, *args: Any, **kwargs: Any) -> None:
-                super().__init__(*args, **kwargs)
-                if WORKER in " ".join(map(str, args[0])):  # not Spot's or others' processes
-                    recorded.groups.append(self.pid)
-
-        def make_folder(*args: Any, **kwargs: Any) -> str:
-            folder = mkdtemp(*args, **kwargs)
-            recorded.folders.append(folder)
-            return folder
-
-        monkeypatch.setattr(planning.subprocess, "Popen", Popen)
-        monkeypatch.setattr(planning.tempfile, "mkdtemp", make_folder)
-
-    def left_behind(self) -> list[str]:
-        left = [cmd for group in self.groups for cmd in in_group(group)]
-        return left + [f for f in self.folders if Path(f).exists()]
-
-
 @pytest.mark.engines
 def test_timeout_is_a_hard_limit_that_leaves_nothing_behind(
-    model_file: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+    blocks_model_file: Path, monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str]
 ) -> None:
     """Optimal Fast Downward needs seconds on this task; with ``--timeout 1`` the call is
-    stopped at the deadline (plus ``WORKER_GRACE_SECONDS``, not the 15 s it once added),
+    stopped at the deadline (plus ``forked.GRACE_SECONDS``, not the 15 s it once added),
     ``solve`` exits 3 and no engine process or folder remains."""
     recorded = Recorded(monkeypatch)
-    code = cli.main(["solve", "--model", str(model_file), "--formula", zigzag_formula(),
+    code = cli.main(["solve", *long_task("fast-downward-opt", Path(), blocks_model_file),
                      "--planner", "fast-downward-opt", "--timeout", "1"])
     out = capsys.readouterr().out
     assert code == 3, out
@@ -229,16 +195,16 @@ def test_main_turns_ctrl_c_into_one_line_and_exit_130(
 
 @pytest.fixture
 def sleeper(tmp_path: Path) -> Iterator[subprocess.Popen[bytes]]:
-    """A process in its own session, as a worker is, registered like one."""
+    """A process in its own session, as a planner call's child is, registered like one."""
     proc = subprocess.Popen(["sleep", "60"], start_new_session=True)
-    planning._LIVE_GROUPS.add(proc.pid)
-    planning._LIVE_DIRS.add(str(tmp_path / "engine"))
+    forked._LIVE_GROUPS.add(proc.pid)
+    forked._LIVE_DIRS.add(str(tmp_path / "engine"))
     (tmp_path / "engine").mkdir()
     yield proc
     proc.kill()
     proc.wait()
-    planning._LIVE_GROUPS.discard(proc.pid)
-    planning._LIVE_DIRS.discard(str(tmp_path / "engine"))
+    forked._LIVE_GROUPS.discard(proc.pid)
+    forked._LIVE_DIRS.discard(str(tmp_path / "engine"))
 
 
 def test_stop_workers_kills_the_live_groups_and_removes_their_folders(
@@ -247,7 +213,7 @@ def test_stop_workers_kills_the_live_groups_and_removes_their_folders(
     planning.stop_workers()
     assert sleeper.wait(timeout=5) == -signal.SIGKILL
     assert not (tmp_path / "engine").exists()
-    assert not planning._LIVE_GROUPS and not planning._LIVE_DIRS
+    assert not forked._LIVE_GROUPS and not forked._LIVE_DIRS
 
 
 def test_the_engine_gets_what_is_left_until_the_deadline() -> None:

@@ -314,48 +314,50 @@ def test_engine_minimises_the_products_cost_functions(room_model: LearnedModel) 
     assert [a.args for a in plan] == [("r6", "r9"), ("r9", "r8"), ("r8", "r5"), ("r5", "r2")]
 
 
-def test_engine_runs_in_the_planning_worker(room_model: LearnedModel) -> None:
-    """``worker.run`` answers for our engine once it is registered in its process, which is
-    all ``solve`` needs besides the registry's row."""
-    from ltl2pddl.engines.worker import run
+@pytest.mark.engines  # forks a planner call
+def test_engine_runs_in_a_planner_call_of_its_own(room_model: LearnedModel) -> None:
+    """``forked.run`` answers for our engine once it is registered, which is all ``solve``
+    needs besides the registry's row; the plan comes back in the problem's own names."""
+    from ltl2pddl.engines import forked
 
     world, init = counterexample()
     product = compile_product(room_model, world.universe, init, automaton_for(COUNTER, world))
-    writer = PDDLWriter(product.problem)
-    reply = run({"domain": writer.get_domain(), "problem": writer.get_problem(),
-                 "engine": "ltl2pddl-vi", "timeout": 30})
+    reply = forked.run(product.problem, {"engine": "ltl2pddl-vi", "timeout": 30}, 30, None)
     assert reply["status"] == PlanStatus.SOLVED and reply["optimal"]
     assert reply["compilations"] == []
     assert len(reply["plan"]) == 16
+    names = {a.name for a in product.problem.actions}
+    assert {name for name, _ in reply["plan"]} <= names
 
 
-@pytest.mark.engines  # the memory-limited call starts a worker
+@pytest.mark.engines  # the memory-limited call forks
 def test_solve_runs_value_iteration_in_process_unless_memory_is_limited(
         room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch) -> None:
     """Value iteration keeps its own limits (a deadline, a state limit), so ``solve`` runs
-    it here, without a worker's start-up; a memory limit needs the worker's rlimit."""
-    import ltl2pddl.engines.solve as solving
+    it here, without a process of its own; a memory limit needs the child's rlimit."""
+    from ltl2pddl.engines import forked
 
     world, init = counterexample()
     product = compile_product(room_model, world.universe, init, automaton_for(COUNTER, world))
     started: list[float] = []
-    real_worker = solving._run_worker
+    real_run = forked.run
 
     def counting(*args: object, **kwargs: object) -> object:
         started.append(1.0)
-        return real_worker(*args, **kwargs)  # type: ignore[arg-type]
+        return real_run(*args, **kwargs)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(solving, "_run_worker", counting)
+    monkeypatch.setattr(forked, "run", counting)
     here = solve(product.problem, "ltl2pddl-vi", timeout=60)
     assert here.solved and len(here.plan.actions) == 16 and not started  # type: ignore[union-attr]
     assert solve(product.problem, "ltl2pddl-vi", timeout=1e-3).status is PlanStatus.TIMEOUT
     limited = solve(product.problem, "ltl2pddl-vi", timeout=60, memory_mb=4096)
     assert limited.solved and started == [1.0]
-    # In process the engine reads the problem itself, not its PDDL text: the same plan,
-    # made of the caller's own actions.
+    # Both routes read the problem itself, not its PDDL text: the same plan, made of the
+    # caller's own actions.
     assert here.plan is not None and limited.plan is not None
     assert [str(a) for a in here.plan.actions] == [str(a) for a in limited.plan.actions]
-    assert all(a.action is product.problem.action(a.action.name) for a in here.plan.actions)
+    for plan in (here.plan, limited.plan):
+        assert all(a.action is product.problem.action(a.action.name) for a in plan.actions)
     assert [registry.engine(n).in_process for n in registry.names()].count(True) == 1
 
 

@@ -810,6 +810,31 @@ def _bench_routes(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench_overhead(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.bench import overhead
+    from ltl2pddl.app.domains import room_model
+
+    out = arguments.output_dir(args.out or BENCH_OUT, "--out")
+    _refuse_existing(out, ("overhead.md",), args.force)
+    _check_engine_names(args.engines)
+    engines = args.engines or [n for n in registry.names() if registry.installed(n)]
+    sizes = (3, 4) if args.quick else overhead.SIZES
+    repeat = args.repeat or (2 if args.quick else 5)
+    print(f"{len(engines)} engines x {len(sizes)} Room products, {repeat} calls each way; "
+          "learning the Room rules once")
+
+    def show(r: overhead.OverheadRecord) -> None:
+        print(f"  {r.engine:<18} {r.instance:<24} UP {overhead._s(r.up_seconds)} s, solve "
+              f"first {r.first_seconds:.3f} s, later {r.later_seconds:.3f} s", flush=True)
+
+    records = overhead.run(room_model(args.seed), engines, sizes, repeat,
+                           _bench_timeout(args), args.seed, show)
+    text = overhead.table(records) + "\n\n" + overhead.summary(records)
+    atomic_write_text(out / "overhead.md", text + "\n", overwrite=True)
+    print("\n" + text + f"\n\nwrote {out / 'overhead.md'}")
+    return 0
+
+
 BENCH_OUT = "out/bench"
 
 
@@ -829,6 +854,7 @@ def _bench_parser(sub: Any) -> None:
     what = bench.add_subparsers(dest="what", required=True, metavar="what")
     _add_bench_planners(what)
     _add_bench_routes(what)
+    _add_bench_overhead(what)
     _add_bench_learning(what)
     _add_bench_skills(what)
     _add_bench_blocks_learning(what)
@@ -880,6 +906,18 @@ def _add_bench_routes(what: Any) -> None:
                             "constraints: routes.md", _bench_routes)
     _engines_argument(routes, "the first is used (default: fast-downward-opt)")
     _planner_limits(routes)
+
+
+def _add_bench_overhead(what: Any) -> None:
+    overhead = _bench_command(what, "overhead", "what a planner call costs besides planning: "
+                              "solve against the engine called in-process through UP, on "
+                              "Room products of growing size: overhead.md", _bench_overhead)
+    _engines_argument(overhead, "default: every installed one of " + ", ".join(registry.names()))
+    overhead.add_argument("--repeat", type=arguments.int_range(1, 100), default=None,
+                          help="calls each way per cell (default 5, quick 2)")
+    overhead.add_argument("--timeout", type=arguments.positive_seconds, default=None,
+                          help=f"seconds per planner call (default {BENCH_TIMEOUT:g}, "
+                          f"quick {QUICK_TIMEOUT:g})")
 
 
 def _add_bench_learning(what: Any) -> None:

@@ -174,6 +174,11 @@ def cost_engines() -> tuple[str, ...]:
     return tuple(n for n in ENGINES if _installed(n) and takes_action_costs(n))
 
 
+def installed(name: str) -> bool:
+    """The engine's package is installed (``name`` must be known)."""
+    return _installed(name)
+
+
 def _installed(name: str) -> bool:
     try:
         engine_class(name)

@@ -1,9 +1,10 @@
-"""Runs one unified-planning engine on PDDL text, in its own process.
+"""What one planner call runs: a unified-planning engine on a UP problem, compiled first
+where the engine needs it.
 
-``ltl2pddl.engines.solve.solve`` starts this as ``python -m ltl2pddl.engines.worker`` and
-kills the whole process group when its time is up, because some engines ignore
-UP's ``timeout`` (pyperplan, tamer) and others spawn children. Input and output
-are JSON on stdin/stdout; the plan comes back in the PDDL names of the input.
+``ltl2pddl.engines.solve.solve`` runs this in a forked child of the caller
+(``forked.run``), whose process group is killed when its time is up, because some
+engines ignore UP's ``timeout`` (pyperplan, tamer) and others spawn children; and, for
+engines that keep their own limits (value iteration), in the caller itself.
 
 Engines that cannot read a feature get UP's compilers first. The quantifier
 remover runs alone (chained with others in one call it fails on existential
@@ -14,13 +15,9 @@ existential preconditions into axioms, which its admissible heuristics refuse.
 
 from __future__ import annotations
 
-import json
-import signal
-import sys
 import time
 import warnings
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 from ltl2pddl.engines.status import PlanStatus
@@ -72,22 +69,6 @@ def _only_integral_costs_missing(problem: Any, engine: Any) -> bool:
     return True
 
 
-def run(request: dict[str, Any]) -> dict[str, Any]:
-    """The worker's answer to ``request``: its PDDL parsed, solved, and the plan written
-    back in the PDDL names of the text."""
-    from unified_planning.io import PDDLReader
-
-    prepare()
-    problem = PDDLReader().parse_problem_string(request["domain"], request["problem"])
-    reply, plan = solve_problem(problem, request)
-    steps: list[list[Any]] = []
-    if plan is not None:
-        for instance in plan.actions:
-            args = [p.object().name for p in instance.actual_parameters]
-            steps.append([instance.action.name, args])
-    return dict(reply, plan=steps)
-
-
 def prepare() -> None:
     """Our own engine registered with UP, and UP's credits and warnings silenced."""
     from unified_planning.shortcuts import get_environment
@@ -102,9 +83,9 @@ def prepare() -> None:
 def solve_problem(problem: Any, request: dict[str, Any]) -> tuple[dict[str, Any], Any]:
     """Run the request's engine on a UP ``problem`` (compiled first where it must be):
     the reply without its plan, and the plan (None unless solved) in ``problem``'s own
-    actions and objects. ``solve`` calls this directly for in-process engines, which so
-    skip the PDDL round trip (on a learned product, writing and re-reading the PDDL
-    cost several times the search)."""
+    actions and objects. Both routes of ``solve`` hand it the caller's problem itself,
+    not its PDDL text: on a learned product, writing and re-reading the PDDL cost
+    several times the search."""
     from unified_planning.engines import PlanGenerationResultStatus as Status
     from unified_planning.shortcuts import OneshotPlanner
 
@@ -115,7 +96,9 @@ def solve_problem(problem: Any, request: dict[str, Any]) -> tuple[dict[str, Any]
         return {"status": PlanStatus.TIMEOUT.value, "engine_status": "TIMEOUT",
                 "log": "the time was up before the engine could start"}, None
     with OneshotPlanner(name=engine_name, params=request.get("params") or None) as engine:
+        started = time.perf_counter()
         result = engine.solve(compiled, timeout=timeout)
+        engine_seconds = time.perf_counter() - started
     log = "\n".join(str(m.message) for m in (result.log_messages or []))[-20000:]
     status = PlanStatus.from_up(result.status)
     plan = None
@@ -128,6 +111,7 @@ def solve_problem(problem: Any, request: dict[str, Any]) -> tuple[dict[str, Any]
         "peak_mb": peak_memory_mb(),
         "engine_status": result.status.name,
         "optimal": result.status == Status.SOLVED_OPTIMALLY,
+        "engine_seconds": round(engine_seconds, 4),
         "log": log,
         "compilations": [type(c).__name__ for c in compilations],
     }, plan
@@ -135,9 +119,9 @@ def solve_problem(problem: Any, request: dict[str, Any]) -> tuple[dict[str, Any]
 
 def engine_timeout(request: dict[str, Any]) -> float | None:
     """The seconds the engine may take: what is left until the request's ``deadline``
-    (wall-clock time, set by the parent when it started this process), so that start-up,
-    parsing and compilation count against the user's ``--timeout`` instead of adding to it.
-    The parent kills the process group shortly after the deadline in any case."""
+    (wall-clock time, set by the caller when it started the call), so that compilation
+    counts against the user's ``--timeout`` instead of adding to it. The caller kills
+    the call's process group shortly after the deadline in any case."""
     timeout = request.get("timeout")
     deadline = request.get("deadline")
     if deadline is None:
@@ -153,45 +137,3 @@ def peak_memory_mb() -> float:
     own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     children = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
     return round(max(own, children) / 1024.0, 1)  # Linux reports kilobytes
-
-
-ENGINE_PROCESSES = "engine-processes"
-"""File in the worker's folder listing the pid of every process the engine starts."""
-
-
-def _record_engine_processes() -> None:
-    """Note every process this worker starts in ``ENGINE_PROCESSES``.
-
-    UP starts planners in sessions of their own (``start_new_session=True``), so killing
-    this worker's process group does not reach them; the parent reads the list and kills
-    each of those groups too (``solve._kill_engine_groups``)."""
-    import subprocess
-
-    listing = Path.cwd() / ENGINE_PROCESSES
-    original = subprocess.Popen.__init__
-
-    def init(self: subprocess.Popen[Any], *args: Any, **kwargs: Any) -> None:
-        original(self, *args, **kwargs)
-        with listing.open("a", encoding="utf-8") as out:
-            out.write(f"{self.pid}\n")
-
-    subprocess.Popen.__init__ = init  # type: ignore[method-assign]
-
-
-def main() -> int:
-    # The parent blocks SIGINT and SIGTERM while it starts this process, and a blocked
-    # mask survives exec; engines this process starts should get them as usual.
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT, signal.SIGTERM})
-    _record_engine_processes()
-    request = json.load(sys.stdin)
-    try:
-        reply = run(request)
-    except Exception as exc:  # noqa: BLE001 - reported to the parent, which raises
-        reply = {"status": PlanStatus.ERROR.value, "plan": [],
-                 "log": f"{type(exc).__name__}: {exc}"}
-    json.dump(reply, sys.stdout)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import contextlib
 import os
-import select
 import signal
 import time
 from typing import Any
 
 from ltl2pddl.errors import EngineError, InputError
+from ltl2pddl.io.pipes import read_until
 from ltl2pddl.ltl.formula import Semantics, _spot
 
 MAX_AUTOMATON_STATES = 2000
@@ -52,18 +52,19 @@ def translate(text: str, semantics: Semantics, *, max_states: int = MAX_AUTOMATO
             os._exit(status)
     os.close(writer)
     try:
-        answer = _read_until(reader, time.monotonic() + seconds)
+        answered = read_until(reader, time.monotonic() + seconds)
     finally:
         os.close(reader)
         with contextlib.suppress(ProcessLookupError):
             os.kill(pid, signal.SIGKILL)
         with contextlib.suppress(ChildProcessError):
             os.waitpid(pid, 0)
-    if answer is None:
+    if answered is None:
         raise AutomatonTooLarge(
             f"Spot did not finish translating {text!r} within {seconds:g} s: its deterministic "
             f"automaton is too large to plan with (a conjunction of n eventualities needs 2^n "
             f"states); split the instruction into smaller ones")
+    answer = answered.decode()
     if answer.startswith("states "):
         raise AutomatonTooLarge(
             f"the automaton of {text!r} has {answer.split()[1]} states, more than "
@@ -86,19 +87,3 @@ def _checked(aut: Any, text: str, max_states: int) -> Any:
             f"the automaton of {text!r} has {aut.num_states()} states, more than {max_states}; "
             f"split the instruction into smaller ones")
     return aut
-
-
-def _read_until(fd: int, deadline: float) -> str | None:
-    """All the child writes before it closes the pipe; None if that is not by ``deadline``."""
-    chunks: list[bytes] = []
-    while True:
-        left = deadline - time.monotonic()
-        if left <= 0:
-            return None
-        ready, _, _ = select.select([fd], [], [], left)
-        if not ready:
-            return None
-        chunk = os.read(fd, 1 << 16)
-        if not chunk:
-            return b"".join(chunks).decode()
-        chunks.append(chunk)

@@ -1,0 +1,214 @@
+"""A planner call's process: a forked child of the caller, with the hard limits a user
+relies on (the timeout, the memory limit, nothing left behind), reused call after call.
+
+These run real engines on Room products, so they are in the ``engines`` tier.
+"""
+
+from __future__ import annotations
+
+import ast
+import os
+import random
+import signal
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from ltl2pddl.compile.product import compile_product
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.engines import forked, registry, worker
+from ltl2pddl.engines.bfs import shortest_plan
+from ltl2pddl.engines.solve import quiet_up, solve
+from ltl2pddl.engines.status import PlanStatus
+from ltl2pddl.execution.replay import replay
+from ltl2pddl.io.plans import plan_to_ground_actions
+from ltl2pddl.ltl import ltl_to_automaton, parse_formula
+from skills.room import RoomLayout, RoomWorld
+from tests.processes import Recorded, processes
+
+pytestmark = pytest.mark.engines
+
+#: All 16 rooms of the default layout in a zig-zag order.
+ZIGZAG = (16, 1, 13, 4, 11, 6, 15, 2, 9, 8, 3, 14, 5, 12, 7, 10)
+
+
+def ordered(rooms: tuple[int, ...]) -> str:
+    formula = f"At(r{rooms[-1]})"
+    for room in reversed(rooms[:-1]):
+        formula = f"At(r{room}) & F({formula})"
+    return f"F({formula})"
+
+
+def product_for(model: LearnedModel, formula: str, seed: int = 0) -> Any:
+    world = RoomWorld(RoomLayout.named("default"))
+    init = world.reset(seed=seed)
+    automaton = ltl_to_automaton(parse_formula(formula, world.universe))
+    return compile_product(model, world.universe, init, automaton), world, init, automaton
+
+
+def own_children() -> list[int]:
+    """The live (not zombie) processes this test process started and has not reaped."""
+    me = os.getpid()
+    return [pid for pid, (ppid, _, _) in processes().items() if ppid == me]
+
+
+def open_descriptors() -> int:
+    return len(os.listdir("/proc/self/fd"))
+
+
+def test_fifty_calls_in_a_row_stay_correct_and_leave_nothing_behind(
+        room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every engine, one call after another on varied products: each plan is validated
+    (``solve`` does), replays through the model and the automaton, and an optimal
+    engine's is as short as BFS over the explicit product; afterwards no process,
+    folder or file descriptor of theirs remains."""
+    quiet_up()
+    recorded = Recorded(monkeypatch)
+    rng = random.Random(14)
+    calls = [("fast-downward", None), ("fast-downward-opt", None), ("symk-opt", None),
+             ("pyperplan", None), ("ltl2pddl-vi", 2048), ("enhsp", 2048),
+             ("fast-downward", 4096)]
+    descriptors = open_descriptors()
+    for index in range(50):
+        planner, memory_mb = calls[index % len(calls)]
+        rooms = tuple(rng.sample(range(1, 17), rng.choice((1, 2, 3))))
+        product, world, init, automaton = product_for(room_model, ordered(rooms),
+                                                      seed=index)
+        result = solve(product.problem, planner, timeout=60, memory_mb=memory_mb)
+        assert result.solved, f"call {index} ({planner}): {result.message}"
+        actions = plan_to_ground_actions(product.exported, result.plan)
+        assert replay(room_model, world.universe, init, automaton, actions).accepted
+        if registry.optimal(planner):
+            bfs = shortest_plan(room_model, world.universe, init, automaton)
+            assert bfs.plan is not None and len(actions) == len(bfs.plan), (index, planner)
+        assert result.engine_seconds is not None and result.engine_seconds <= result.seconds
+    assert len(recorded.groups) == 50  # every call in a child (value iteration: limited)
+    assert recorded.left_behind() == []
+    assert own_children() == []
+    assert not forked._LIVE_GROUPS and not forked._LIVE_DIRS
+    assert open_descriptors() == descriptors
+
+
+def test_an_engine_that_ignores_the_timeout_is_killed_at_it(
+        room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An engine that never looks at its deadline (one that sleeps, here) is killed at
+    the timeout plus the grace, and the process table holds nothing of it."""
+    recorded = Recorded(monkeypatch)
+    product, *_ = product_for(room_model, ordered((3,)))
+
+    def deaf(problem: Any, request: dict[str, Any]) -> Any:
+        time.sleep(60)
+
+    monkeypatch.setattr(worker, "solve_problem", deaf)
+    started = time.monotonic()
+    result = solve(product.problem, "pyperplan", timeout=0.5)
+    took = time.monotonic() - started
+    assert result.status is PlanStatus.TIMEOUT and "killed" in result.log
+    assert 0.5 <= took < 0.5 + forked.GRACE_SECONDS + 0.5, took
+    assert len(recorded.groups) == 1 and recorded.left_behind() == []
+    assert own_children() == []
+
+
+def test_pyperplan_which_ignores_the_timeout_is_stopped_at_it(
+        room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The real case: pyperplan needs over 2 s on this product and ignores UP's timeout."""
+    quiet_up()
+    recorded = Recorded(monkeypatch)
+    product, *_ = product_for(room_model, ordered(ZIGZAG + tuple(reversed(ZIGZAG))[1:7]))
+    started = time.monotonic()
+    result = solve(product.problem, "pyperplan", timeout=1.0)
+    took = time.monotonic() - started
+    assert result.status is PlanStatus.TIMEOUT and result.plan is None
+    assert result.message == "no plan within 1 s" and "killed" in result.log, result.log
+    assert took < 1.0 + forked.GRACE_SECONDS + 0.5, took
+    assert len(recorded.groups) == 1 and recorded.left_behind() == []
+    assert own_children() == []
+
+
+def test_the_memory_limit_stops_an_engine_process(room_model: LearnedModel) -> None:
+    """The limit holds for the processes an engine starts (here Fast Downward's Python
+    driver cannot even start in 16 MB), and UP's verdict on the crash ("unsolvable", from
+    the exit code) is not what the user reads."""
+    quiet_up()
+    product, *_ = product_for(room_model, ordered((3, 5)))
+    result = solve(product.problem, "fast-downward", timeout=60, memory_mb=16)
+    assert result.status is PlanStatus.MEMOUT, (result.message, result.log)
+    assert result.message == "out of memory (16 MB)"
+    assert solve(product.problem, "fast-downward", timeout=60, memory_mb=4096).solved
+    assert own_children() == []
+
+
+def test_the_memory_limit_stops_an_engine_that_runs_in_the_child(
+        room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An engine running in the child itself (pyperplan, value iteration, UP's compilers)
+    may grow it by the limit and no more, whatever the caller's own size."""
+    product, *_ = product_for(room_model, ordered((3,)))
+
+    def greedy(problem: Any, request: dict[str, Any]) -> tuple[dict[str, Any], None]:
+        hoard = bytearray(int(request["want_mb"]) << 20)
+        return {"status": PlanStatus.UNSOLVABLE.value, "log": f"held {len(hoard)}"}, None
+
+    monkeypatch.setattr(worker, "solve_problem", greedy)
+    request = {"engine": "pyperplan", "want_mb": 256}
+    assert forked.run(product.problem, request, 30, 64)["status"] == PlanStatus.MEMOUT
+    assert forked.run(product.problem, request, 30, 512)["status"] == PlanStatus.UNSOLVABLE
+
+
+def test_the_child_runs_in_its_own_session_folder_and_streams(
+        room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch,
+        capfd: pytest.CaptureFixture[str]) -> None:
+    """What the engine sees: a session of its own (killed as a group), the call's folder as
+    its working and temporary folder (so a kill leaves no file of UP's, and Fast
+    Downward's fixed file names cannot collide), SIGINT and SIGTERM neither blocked nor
+    raising into the caller's handlers, and its output kept out of the caller's."""
+    product, *_ = product_for(room_model, ordered((3,)))
+
+    def report(problem: Any, request: dict[str, Any]) -> tuple[dict[str, Any], None]:
+        print("this line must not reach the caller's output")
+        seen = {
+            "session": os.getsid(0) == os.getpid(),
+            "cwd": os.getcwd(),
+            "tmp": [tempfile.gettempdir(), os.environ["TMPDIR"]],
+            "blocked": sorted(int(s) for s in signal.pthread_sigmask(signal.SIG_BLOCK, [])
+                              if s in (signal.SIGINT, signal.SIGTERM)),
+            "handlers": [signal.getsignal(signal.SIGINT) == signal.SIG_DFL,
+                         signal.getsignal(signal.SIGTERM) == signal.SIG_DFL],
+            "actions": len(problem.actions),
+        }
+        return {"status": PlanStatus.UNSOLVABLE.value, "log": repr(seen)}, None
+
+    monkeypatch.setattr(worker, "solve_problem", report)
+    previous = signal.signal(signal.SIGTERM, lambda *_: None)
+    try:
+        reply = forked.run(product.problem, {"engine": "fast-downward"}, 30, None)
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+    seen = ast.literal_eval(reply["log"])
+    folder = seen["cwd"]
+    assert Path(folder).name.startswith("ltl2pddl-engine-") and not Path(folder).exists()
+    assert seen["session"] and seen["tmp"] == [folder, folder]
+    assert seen["blocked"] == [] and seen["handlers"] == [True, True]
+    assert seen["actions"] == len(product.problem.actions)
+    assert "must not reach" not in capfd.readouterr().out
+
+
+def test_a_child_that_dies_is_reported_and_reaped(
+        room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch,
+        capfd: pytest.CaptureFixture[str]) -> None:
+    """A planner process that dies without answering (a crash in an engine's C code, say)
+    gives an error naming its last words, and leaves nothing."""
+    product, *_ = product_for(room_model, ordered((3,)))
+
+    def crash(problem: Any, request: dict[str, Any]) -> Any:
+        print("segmentation fault in the engine", flush=True)
+        os._exit(139)
+
+    monkeypatch.setattr(worker, "solve_problem", crash)
+    result = solve(product.problem, "fast-downward", timeout=30)
+    assert result.status is PlanStatus.ERROR
+    assert "engine process died: segmentation fault in the engine" in result.message
+    assert "segmentation fault" not in capfd.readouterr().out
+    assert own_children() == [] and not forked._LIVE_DIRS
