@@ -58,7 +58,7 @@ def _one_line_error(capsys: pytest.CaptureFixture[str], *words: str) -> None:
 def test_every_benchmark_takes_quick_out_seed_and_force() -> None:
     parser = build_parser()
     for what in ("planners", "routes", "learning", "skills", "blocks-learning",
-                 "blocks-tasks", "reacher-learning", "reacher-tasks", "engines"):
+                 "blocks-tasks", "reacher-learning", "reacher-tasks", "engines", "overhead"):
         args = parser.parse_args(["bench", what, "--quick", "--out", "x", "--seed", "3",
                                   "--force"])
         assert (args.quick, args.out, args.seed, args.force) == (True, "x", 3, True)
@@ -126,3 +126,23 @@ def test_blocks_tasks_without_a_model_says_how_to_make_one(
                  str(model), "--out", str(tmp_path / "out")]) == 2  # before learning one
     _one_line_error(capsys, "pyperplan", "--costs unit")
     assert not model.exists() and not (tmp_path / "out").exists()
+
+
+@pytest.mark.engines  # Fast Downward in forked calls
+def test_overhead_prints_a_row_per_engine_and_size_and_keeps_what_it_wrote(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "bench"
+    argv = ["bench", "overhead", "--quick", "--repeat", "1", "--out", str(out),
+            "--engines", "fast-downward", "ltl2pddl-vi"]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    rows = [line for line in (out / "overhead.md").read_text().splitlines()
+            if line.startswith(("| fast-downward |", "| ltl2pddl-vi |"))]
+    assert [row.split(" | ")[:2] for row in rows] == [
+        ["| fast-downward", "room 3x3, 1 lock(s)"], ["| fast-downward", "room 4x4, 2 lock(s)"],
+        ["| ltl2pddl-vi", "room 3x3, 1 lock(s)"], ["| ltl2pddl-vi", "room 4x4, 2 lock(s)"]]
+    assert all("– (" not in row for row in rows), rows  # every cell solved both ways
+    assert "of 4 cells" in printed
+    assert main(argv) == 2  # not overwritten without --force
+    assert "--force" in capsys.readouterr().err
+

@@ -15,6 +15,7 @@ import os
 import re
 import signal
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
@@ -170,12 +171,14 @@ def _check_vocabulary(model: LearnedModel, world: SymbolicWorld, path: str | Pat
         )
 
 
-def _instruction(args: argparse.Namespace, world: SymbolicWorld) -> tuple[Formula, Automaton]:
-    """The user's formula, checked against the world's atoms, and its automaton."""
+def _instruction(args: argparse.Namespace, world: SymbolicWorld,
+                 seconds: float | None = None) -> tuple[Formula, Automaton]:
+    """The user's formula, checked against the world's atoms, and its automaton (Spot's
+    translation given ``seconds`` at most)."""
     from ltl2pddl.ltl import ltl_to_automaton, parse_formula
 
     formula = parse_formula(args.formula, world.universe, semantics=args.semantics)
-    return formula, ltl_to_automaton(formula, semantics=args.semantics)
+    return formula, ltl_to_automaton(formula, semantics=args.semantics, seconds=seconds)
 
 
 def _warn_order(formula: Formula, model: LearnedModel) -> None:
@@ -190,7 +193,7 @@ def _solve(args: argparse.Namespace) -> int:
     """Plan for an instruction on a learned model: compile the product, solve, check both
     ways, print the plan with the automaton's states, optionally execute it."""
     from ltl2pddl.app.domains import domain
-    from ltl2pddl.compile.product import compile_product
+    from ltl2pddl.compile.product import ProductTimeout, compile_product
     from ltl2pddl.core.model import LearnedModel
     from ltl2pddl.engines.status import PlanStatus
     from ltl2pddl.execution.plan import plan_task
@@ -207,16 +210,36 @@ def _solve(args: argparse.Namespace) -> int:
     with contextlib.closing(_world_factory(spec, args)()) as world:
         _check_vocabulary(model, world, args.model, domain_name)
         init = world.reset(seed=args.seed)
-        formula, automaton = _instruction(args, world)
-        product = compile_product(model, world.universe, init, automaton,
-                                  name=f"{domain_name}-ltl")
+        # --timeout bounds the whole task: Spot's translation, the product's compilation
+        # and the planner each get what is left of it.
+        started = time.monotonic()
+        deadline = started + args.timeout
+        formula, automaton = _instruction(args, world, seconds=args.timeout)
+        if time.monotonic() > deadline:  # Spot kept to it; our minimisation may not have
+            print(f"{args.planner}: timeout after {time.monotonic() - started:.1f} s (the "
+                  f"time was up while building the automaton: {len(automaton.states)} "
+                  f"states; an instruction whose automaton is this large is better split "
+                  f"into smaller ones)")
+            return 3
+        try:
+            product = compile_product(model, world.universe, init, automaton,
+                                      name=f"{domain_name}-ltl", deadline=deadline)
+        except ProductTimeout as stop:
+            print(f"{args.planner}: timeout after {time.monotonic() - started:.1f} s ({stop})")
+            return 3
         print(f"formula ({args.semantics}): {formula}")
         _warn_order(formula, model)
         print(f"automaton: {len(automaton.states)} states, product adds "
               f"{product.sync_actions} sync actions")
         if out is not None:
             _write_product(product, formula, out, args.force)
-        task = plan_task(model, product, args.planner, timeout=args.timeout)
+        left = deadline - time.monotonic()
+        if left <= 0:
+            print(f"{args.planner}: timeout after {time.monotonic() - started:.1f} s (the time "
+                  f"was up before planning: --timeout {args.timeout:g} s covers the automaton, "
+                  f"the product and the planner)")
+            return 3
+        task = plan_task(model, product, args.planner, timeout=left)
         if not task.solved:
             print(f"{args.planner}: {task.status} after {task.seconds:.1f} s ({task.message})")
             # 1: the task has no plan; 3: the engine failed or ran out of time or memory
@@ -1199,7 +1222,8 @@ def _add_solve_parser(sub: Any) -> None:
     solve.add_argument("--layout", default=None, help="layout (default: the model's)")
     solve.add_argument("--seed", type=arguments.seed, default=0, help="seed of the start state")
     solve.add_argument("--timeout", type=arguments.positive_seconds, default=60.0,
-                       help="seconds (hard limit)")
+                       help="seconds for the whole task, a hard limit: Spot's translation, "
+                       "the product's compilation and the planner")
     solve.add_argument("--out", default=None, help="write the product PDDL and the plan here")
     solve.add_argument("--force", action="store_true", help="replace existing outputs")
     solve.add_argument("--execute", action="store_true",

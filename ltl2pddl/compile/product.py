@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import time
 from collections import OrderedDict
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
@@ -43,7 +44,14 @@ from unified_planning.shortcuts import (
 
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom, GroundAction, State, Universe
-from ltl2pddl.errors import ArgumentTypeError, InputError, expect_type, kind_of
+from ltl2pddl.errors import (
+    ArgumentTypeError,
+    EngineError,
+    InputError,
+    expect_float,
+    expect_type,
+    kind_of,
+)
 from ltl2pddl.io.atoms import AtomError, check_atom
 from ltl2pddl.io.pddl_writer import (
     ExportBuilder,
@@ -79,6 +87,7 @@ def compile_product(
     name: str = "ltl-task",
     start: int | None = None,
     costs: Callable[[GroundAction], float] | None = None,
+    deadline: float | None = None,
 ) -> ProductProblem:
     """Build the product problem; see the module docstring for the encoding.
 
@@ -87,12 +96,18 @@ def compile_product(
     ``costs`` prices each grounded operator (e.g. the skills' critic): the problem then
     minimises the total cost, through one static integer function per operator
     (``cost-Pick(?x)``) as PDDL's action costs require; sync actions cost nothing.
+    ``deadline`` (``time.monotonic()``) stops a compilation that runs past it with
+    ``ProductTimeout``: an automaton of thousands of edges takes minutes to write, and a
+    caller with a time limit for the whole task (``ltl2pddl solve --timeout``) must not
+    wait for it.
 
     Every argument is checked first (see ``_check_arguments``): a wrong one is refused by
     name rather than failing inside unified-planning, or being compiled into a task that
     answers another question.
     """
     init = _check_arguments(model, universe, init, automaton, name, start, costs)
+    if deadline is not None:
+        deadline = expect_float(deadline, "compile_product: deadline")
     built = build_export(model, universe, init, goal=None, name=name)
     domain_actions = list(built.problem.actions)
     live = live_states(automaton)
@@ -104,7 +119,7 @@ def compile_product(
     if q_init in live:
         built.problem.set_initial_value(fluents.states[q_init](), True)
         built.problem.set_initial_value(fluents.accepting(), q_init in automaton.accepting)
-    syncs = _add_sync_actions(built, automaton, live, fluents)
+    syncs = _add_sync_actions(built, automaton, live, fluents, deadline)
     if costs is not None:
         _add_action_costs(built, model, universe, costs)
     built.problem.add_goal(And(fluents.accepting(), Not(fluents.pending())))
@@ -137,11 +152,13 @@ def _check_arguments(
         raise ArgumentTypeError(f"{where}: automaton must be an Automaton (what "
                                 f"ltl_to_automaton returns), got {kind_of(automaton)}")
     states = set(getattr(automaton, "states", ())) | {automaton.initial}
+    guard_atoms = set()
     for src, guard, dst in automaton.edges:
         states.update((src, dst))
         for conjunction in guard:
-            for atom, _ in conjunction:
-                _check_atom(atom, universe, f"{where}: automaton")
+            guard_atoms.update(atom for atom, _ in conjunction)
+    for atom in guard_atoms:  # once each: a large automaton repeats its few atoms a lot
+        _check_atom(atom, universe, f"{where}: automaton")
     expect_type(name, str, f"{where}: name")
     if start is not None:
         expect_type(start, int, f"{where}: start", "an int (a state of the automaton) or None")
@@ -187,13 +204,23 @@ def _add_automaton_fluents(built: ExportBuilder, live: frozenset[int]) -> _Autom
     return _AutomatonFluents(pending, accepting, states)
 
 
+class ProductTimeout(EngineError):
+    """Compiling the product ran past the caller's deadline."""
+
+
 def _add_sync_actions(
     built: ExportBuilder, automaton: AutomatonLike, live: frozenset[int],
-    fluents: _AutomatonFluents,
+    fluents: _AutomatonFluents, deadline: float | None = None,
 ) -> int:
     """One sync action per edge between live states and guard conjunction; returns how many."""
     syncs = 0
-    for src, guard, dst in automaton.edges:
+    edges = list(automaton.edges)
+    for done, (src, guard, dst) in enumerate(edges):
+        if deadline is not None and time.monotonic() > deadline:
+            raise ProductTimeout(
+                f"the time was up while compiling the product, after {done} of the "
+                f"automaton's {len(edges)} edges ({len(live)} live states); an instruction "
+                f"whose automaton is this large is better split into smaller ones")
         if src not in live or dst not in live:
             continue
         for k, conjunction in enumerate(guard):

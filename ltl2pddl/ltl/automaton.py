@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 from ltl2pddl.core.symbols import Atom, Universe
-from ltl2pddl.errors import EngineError, InputError, expect_type
+from ltl2pddl.errors import EngineError, InputError, expect_float, expect_type
 from ltl2pddl.io.atoms import AtomError, check_atom
 from ltl2pddl.ltl.formula import (
     Formula,
@@ -47,7 +47,7 @@ from ltl2pddl.ltl.formula import (
     check_tree,
     parse_formula,
 )
-from ltl2pddl.ltl.spot_translate import translate
+from ltl2pddl.ltl.spot_translate import TRANSLATE_SECONDS, translate
 
 Conjunction = tuple[tuple[Atom, bool], ...]
 Guard = tuple[Conjunction, ...]
@@ -213,6 +213,7 @@ def ltl_to_automaton(
     formula: Formula | str,
     semantics: Semantics = "cosafe",
     universe: Universe | None = None,
+    seconds: float | None = None,
 ) -> Automaton:
     """The minimal deterministic complete automaton of ``formula`` under ``semantics``.
 
@@ -220,7 +221,9 @@ def ltl_to_automaton(
     whose automaton is too large to plan with raises ``spot_translate.AutomatonTooLarge``.
     With a ``universe`` the formula's atoms are checked against it, whether it comes as
     text or as a :class:`Formula` built in code (which is also checked for the depth the
-    parser would have refused, see ``check_tree``).
+    parser would have refused, see ``check_tree``). ``seconds`` bounds Spot's translation
+    (at most ``spot_translate.TRANSLATE_SECONDS``, the default): a caller with a deadline
+    for the whole task (``ltl2pddl solve --timeout``) passes what is left of it.
     """
     expect_type(formula, (Formula, str), "ltl_to_automaton: formula", "a Formula or a str")
     semantics = check_semantics(semantics, "ltl_to_automaton: semantics")
@@ -241,7 +244,9 @@ def ltl_to_automaton(
     spot = _spot()
     names = formula.propositions()
     text = formula.to_spot_string()
-    aut = translate(text, semantics)
+    limit = TRANSLATE_SECONDS if seconds is None else min(
+        TRANSLATE_SECONDS, expect_float(seconds, "ltl_to_automaton: seconds", above=0))
+    aut = translate(text, semantics, seconds=limit)
     if not spot.is_deterministic(aut):
         raise EngineError(f"Spot gave a nondeterministic automaton for {text!r}")
     if not (aut.acc().is_buchi() and aut.prop_state_acc().is_true()):

@@ -380,8 +380,11 @@ def _search(
     deadline: float | None,
 ) -> _Search:
     task = _ground(problem, deadline).relevant()
+    started = time.monotonic()
     mdp = _explore(task, state_limit, deadline)
     reachable = mdp.n_states
+    explored = time.monotonic() - started
+    rate = f", explored in {explored:.2f} s ({reachable / max(explored, 1e-6):,.0f} states/s)"
     solution = solve_mdp(mdp, epsilon=epsilon, max_iterations=max_iterations, deadline=deadline)
     if solution.timed_out:
         raise DeadlineReached(f"the timeout passed during value iteration over {reachable} "
@@ -395,7 +398,8 @@ def _search(
               else PlanGenerationResultStatus.SOLVED_SATISFICING)
     cost = float(solution.value[0])
     return _Search(status, SequentialPlan(steps), f"plan of {len(steps)} actions, cost {cost:g}, "
-                   f"over {reachable} reachable states with {task.fluents} ground fluents",
+                   f"over {reachable} reachable states with {task.fluents} ground fluents"
+                   f"{rate}",
                    reachable, cost)
 
 

@@ -1,0 +1,60 @@
+"""``ltl2pddl solve --timeout`` bounds the whole task, not only the planner: Spot's
+translation and the product's compilation count against it, and each stops with a
+message saying where the time went."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import pytest
+
+from ltl2pddl.app import cli
+from ltl2pddl.compile.product import ProductTimeout, compile_product
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.ltl import ltl_to_automaton, parse_formula
+from ltl2pddl.ltl.spot_translate import AutomatonTooLarge
+from skills.room import RoomWorld
+
+
+def conjunction(n: int) -> str:
+    """``F At(r1) & ... & F At(rn)``: a deterministic automaton of 2^n states."""
+    return " & ".join(f"F At(r{i})" for i in range(1, n + 1))
+
+
+def test_a_product_compilation_past_its_deadline_stops_and_says_how_far_it_got(
+        room_model: LearnedModel) -> None:
+    world = RoomWorld()
+    init = world.reset(seed=0)
+    automaton = ltl_to_automaton(parse_formula(conjunction(3), world.universe))
+    with pytest.raises(ProductTimeout, match=r"after 0 of the automaton's \d+ edges "
+                       r"\(8 live states\)"):
+        compile_product(room_model, world.universe, init, automaton,
+                        deadline=time.monotonic() - 1)
+    product = compile_product(room_model, world.universe, init, automaton,
+                              deadline=time.monotonic() + 600)
+    assert product.sync_actions == 27  # a deadline not reached changes nothing
+
+
+def test_spot_gets_the_seconds_it_is_given() -> None:
+    world = RoomWorld()
+    formula = parse_formula(conjunction(12), world.universe)
+    with pytest.raises(AutomatonTooLarge, match=r"within 0\.05 s"):
+        ltl_to_automaton(formula, seconds=0.05)
+
+
+def test_solve_timeout_covers_the_compilation_of_an_exploding_product(
+        room_model: LearnedModel, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """Nine conjuncts: 512 automaton states and 19,683 edges. The automaton takes about
+    3 s to build, the product far longer than the 6 s given; the command stops at the
+    limit with exit code 3."""
+    model = room_model.save(tmp_path / "model.json")
+    started = time.monotonic()
+    code = cli.main(["solve", "--model", str(model), "--formula", conjunction(9),
+                     "--timeout", "6"])
+    took = time.monotonic() - started
+    out = capsys.readouterr().out.strip().splitlines()
+    assert code == 3, out
+    assert out[-1].startswith("fast-downward: timeout after 6.") and \
+        "while compiling the product" in out[-1], out[-1]
+    assert took < 6 + 1.5, took
