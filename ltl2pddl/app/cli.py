@@ -172,13 +172,29 @@ def _check_vocabulary(model: LearnedModel, world: SymbolicWorld, path: str | Pat
 
 
 def _instruction(args: argparse.Namespace, world: SymbolicWorld,
-                 seconds: float | None = None) -> tuple[Formula, Automaton]:
+                 seconds: float | None = None) -> tuple[Formula, Any]:
     """The user's formula, checked against the world's atoms, and its automaton (Spot's
     translation given ``seconds`` at most)."""
-    from ltl2pddl.ltl import ltl_to_automaton, parse_formula
+    from ltl2pddl.ltl import parse_formula
+    from ltl2pddl.ltl.conjunction import instruction_automaton
 
     formula = parse_formula(args.formula, world.universe, semantics=args.semantics)
-    return formula, ltl_to_automaton(formula, semantics=args.semantics, seconds=seconds)
+    return formula, instruction_automaton(formula, args.semantics, args.encoding, seconds)
+
+
+def _state_name(automaton: Any, q: int) -> str:
+    """An automaton state for people: ``q3``, or ``(q0,q2)`` for conjuncts side by side."""
+    describe = getattr(automaton, "describe", None)
+    return describe(q) if describe is not None else f"q{q}"
+
+
+def _automaton_line(automaton: Any) -> str:
+    components = getattr(automaton, "components", None)
+    if components is None:
+        return f"automaton: {len(automaton.states)} states"
+    sizes = "+".join(str(len(a.states)) for a in components)
+    return (f"automata: {len(components)} conjuncts side by side ({sizes} states, against up "
+            f"to {automaton.size} for one automaton)")
 
 
 def _warn_order(formula: Formula, model: LearnedModel) -> None:
@@ -229,8 +245,8 @@ def _solve(args: argparse.Namespace) -> int:
             return 3
         print(f"formula ({args.semantics}): {formula}")
         _warn_order(formula, model)
-        print(f"automaton: {len(automaton.states)} states, product adds "
-              f"{product.sync_actions} sync actions")
+        print(f"{_automaton_line(automaton)}, product adds {product.sync_actions} sync "
+              f"actions")
         if out is not None:
             _write_product(product, formula, out, args.force)
         left = deadline - time.monotonic()
@@ -272,10 +288,10 @@ def _print_plan(task: PlannedTask, automaton: Automaton) -> None:
     states = task.replay.automaton_states
     print(f"{task.planner}: plan of {len(task.actions)} operators in {task.seconds:.1f} s, "
           f"validated by UP's PlanValidator and by replay through the automaton")
-    print(f"   {'start':<20} automaton q{states[0]}")
+    print(f"   {'start':<20} automaton {_state_name(automaton, states[0])}")
     for step, (action, q) in enumerate(zip(task.actions, states[1:], strict=True), 1):
         accept = "  (accepting)" if q in automaton.accepting else ""
-        print(f"{step:3d}. {str(action):<20} automaton q{q}{accept}")
+        print(f"{step:3d}. {str(action):<20} automaton {_state_name(automaton, q)}{accept}")
 
 
 def _execute_plan(world: SymbolicWorld, automaton: Automaton,
@@ -320,8 +336,11 @@ def _run(args: argparse.Namespace) -> int:
         model = _run_model(spec, args, make_world, world)
         print(f"formula ({args.semantics}): {formula}")
         _warn_order(formula, model)
-        print(f"automaton: {len(automaton.states)} states, accepting "
-              f"{', '.join(f'q{q}' for q in sorted(automaton.accepting))}")
+        if getattr(automaton, "components", None) is None:
+            print(f"automaton: {len(automaton.states)} states, accepting "
+                  f"{', '.join(f'q{q}' for q in sorted(automaton.accepting))}")
+        else:
+            print(f"{_automaton_line(automaton)}, accepting when every one accepts")
         recorder = _recorder(world, spec, gif, frames)
         if recorder is not None:
             recorder.caption = f"{formula}"
@@ -408,7 +427,8 @@ def _run_observer(planner: str, automaton: Automaton, recorder: FrameRecorder | 
         accept = "  accepting" if step.automaton_state in automaton.accepting else ""
         verdict = "ok" if not step.surprise else (
             "SKILL FAILED, world restored" if not step.success else "UNEXPECTED OUTCOME")
-        print(f"  {str(step.action):<22} {verdict:<28} automaton q{step.automaton_state}"
+        print(f"  {str(step.action):<22} {verdict:<28} automaton "
+              f"{_state_name(automaton, step.automaton_state)}"
               f"{accept}  ({step.seconds:.2f} s)", flush=True)
         if step.surprise and step.success:
             gained = sorted(map(str, step.observed - step.expected))
@@ -416,11 +436,12 @@ def _run_observer(planner: str, automaton: Automaton, recorder: FrameRecorder | 
             print("      the model expected otherwise: "
                   + ", ".join([f"+{a}" for a in gained] + [f"-{a}" for a in lost]))
         if recorder is not None:
-            recorder.caption = f"after {step.action}: automaton q{step.automaton_state}{accept}"
+            recorder.caption = (f"after {step.action}: automaton "
+                                f"{_state_name(automaton, step.automaton_state)}{accept}")
 
     def starting(action: GroundAction, q: int) -> None:
         if recorder is not None:
-            recorder.caption = f"{action}   (automaton q{q})"
+            recorder.caption = f"{action}   (automaton {_state_name(automaton, q)})"
 
     return Observer(planned=planned, starting=starting, executed=executed)
 
@@ -900,6 +921,15 @@ def _bench_command(what: Any, name: str, help: str, func: Callable[[argparse.Nam
     return p
 
 
+def _encoding_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--encoding", choices=("auto", "single", "parallel"), default="auto",
+                        help="how the instruction's automaton goes into the product: one "
+                        "minimal automaton (single), or one per top-level conjunct run side "
+                        "by side (parallel: linear in the conjuncts where one automaton needs "
+                        "2^n states); auto (default) runs co-safe conjunctions side by side "
+                        "once one automaton could reach 32 states")
+
+
 def _quiet_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
 
@@ -1218,6 +1248,7 @@ def _add_solve_parser(sub: Any) -> None:
     solve.add_argument("--semantics", choices=("cosafe", "ltlf"), default="cosafe",
                        help="co-safe LTL (default: a satisfying finite prefix) or LTLf "
                        "(finite traces, so G constraints hold along the whole plan)")
+    _encoding_argument(solve)
     solve.add_argument("--domain", default=None, help="world (default: the model's)")
     solve.add_argument("--layout", default=None, help="layout (default: the model's)")
     solve.add_argument("--seed", type=arguments.seed, default=0, help="seed of the start state")
@@ -1252,6 +1283,7 @@ def _add_run_parser(sub: Any) -> None:
                      help="any engine `solve` takes (default: fast-downward; reacher: "
                      "fast-downward-opt, whose search is instant on its small products)")
     run.add_argument("--semantics", choices=("cosafe", "ltlf"), default="cosafe")
+    _encoding_argument(run)
     run.add_argument("--timeout", type=arguments.positive_seconds, default=60.0,
                      help="seconds per planner call")
     run.add_argument("--max-replans", type=arguments.int_range(0, 1000), default=10)

@@ -27,7 +27,7 @@ import math
 import numbers
 import time
 from collections import OrderedDict
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Set
 from dataclasses import dataclass
 from typing import Any
 
@@ -60,6 +60,7 @@ from ltl2pddl.io.pddl_writer import (
     declared_type,
     finish_export,
 )
+from ltl2pddl.ltl.conjunction import ConjunctionAutomaton
 from ltl2pddl.ltl.liveness import AutomatonLike, live_states
 
 
@@ -71,7 +72,7 @@ class ProductProblem:
     automaton: AutomatonLike
     initial_state: State
     initial_automaton_state: int
-    live_states: frozenset[int]
+    live_states: Set[int]
     sync_actions: int
 
     @property
@@ -110,24 +111,45 @@ def compile_product(
         deadline = expect_float(deadline, "compile_product: deadline")
     built = build_export(model, universe, init, goal=None, name=name)
     domain_actions = list(built.problem.actions)
-    live = live_states(automaton)
-    fluents = _add_automaton_fluents(built, live)
-    for action in domain_actions:
-        action.add_precondition(Not(fluents.pending()))
-        action.add_effect(fluents.pending(), True)
     q_init = automaton.step(automaton.initial, frozenset(init)) if start is None else start
-    if q_init in live:
-        built.problem.set_initial_value(fluents.states[q_init](), True)
-        built.problem.set_initial_value(fluents.accepting(), q_init in automaton.accepting)
-    syncs = _add_sync_actions(built, automaton, live, fluents, deadline)
+    if isinstance(automaton, ConjunctionAutomaton):
+        components: tuple[AutomatonLike, ...] = automaton.components
+        starts = automaton.decode(q_init)
+        tags = [str(i) for i in range(1, len(components) + 1)]
+    else:
+        components, starts, tags = (automaton,), (q_init,), [""]
+    trackers = []
+    for component, tag in zip(components, tags, strict=True):
+        component_live = live_states(component)
+        trackers.append((component, component_live,
+                         _add_automaton_fluents(built, component_live, tag)))
+    for action in domain_actions:
+        for _, _, fluents in trackers:
+            action.add_precondition(Not(fluents.pending()))
+        action.add_effect(trackers[0][2].pending(), True)  # the first component syncs first
+    for (component, component_live, fluents), q in zip(trackers, starts, strict=True):
+        if q in component_live:
+            built.problem.set_initial_value(fluents.states[q](), True)
+            built.problem.set_initial_value(fluents.accepting(), q in component.accepting)
+    syncs = 0
+    for i, (component, component_live, fluents) in enumerate(trackers):
+        after = trackers[i + 1][2] if i + 1 < len(trackers) else None
+        syncs += _add_sync_actions(built, component, component_live, fluents, deadline, after)
     if costs is not None:
         _add_action_costs(built, model, universe, costs)
-    built.problem.add_goal(And(fluents.accepting(), Not(fluents.pending())))
-    built.pending_notes.append(
-        ("", f"product with an automaton of {len(live)} live states: "
-             f"sync-* actions track it after every domain action")
-    )
-    return ProductProblem(finish_export(built), automaton, init, q_init, live, syncs)
+    built.problem.add_goal(And(*(f.accepting() for _, _, f in trackers),
+                               *(Not(f.pending()) for _, _, f in trackers)))
+    if len(trackers) == 1:
+        note = (f"product with an automaton of {len(trackers[0][1])} live states: "
+                f"sync-* actions track it after every domain action")
+    else:
+        sizes = ", ".join(str(len(live)) for _, live, _ in trackers)
+        note = (f"product with {len(trackers)} automata run side by side, one per conjunct "
+                f"of the instruction ({sizes} live states): after every domain action "
+                f"sync1-* tracks the first, then sync2-* the second, and so on")
+    built.pending_notes.append(("", note))
+    return ProductProblem(finish_export(built), automaton, init, q_init,
+                          live_states(automaton), syncs)
 
 
 _AUTOMATON_MEMBERS = ("initial", "accepting", "edges", "step")
@@ -148,22 +170,31 @@ def _check_arguments(
     expect_type(init, (frozenset, set), f"{where}: init", "a frozenset of Atoms (a State)")
     for atom in init:
         _check_atom(atom, universe, f"{where}: init")
-    if not all(hasattr(automaton, member) for member in _AUTOMATON_MEMBERS):
+    if not isinstance(automaton, ConjunctionAutomaton) and not all(
+            hasattr(automaton, member) for member in _AUTOMATON_MEMBERS):  # (edges: listed)
         raise ArgumentTypeError(f"{where}: automaton must be an Automaton (what "
                                 f"ltl_to_automaton returns), got {kind_of(automaton)}")
-    states = set(getattr(automaton, "states", ())) | {automaton.initial}
-    guard_atoms = set()
-    for src, guard, dst in automaton.edges:
-        states.update((src, dst))
-        for conjunction in guard:
-            guard_atoms.update(atom for atom, _ in conjunction)
+    guard_atoms: set[Atom] = set()
+    if isinstance(automaton, ConjunctionAutomaton):  # its own edges are never listed
+        states: Set[int] | range = automaton.states
+        for component in automaton.components:
+            for _, component_guard, _ in component.edges:
+                guard_atoms.update(atom for conjunction in component_guard
+                                   for atom, _ in conjunction)
+    else:
+        states = set(getattr(automaton, "states", ())) | {automaton.initial}
+        for src, guard, dst in automaton.edges:
+            states.update((src, dst))
+            for conjunction in guard:
+                guard_atoms.update(atom for atom, _ in conjunction)
     for atom in guard_atoms:  # once each: a large automaton repeats its few atoms a lot
         _check_atom(atom, universe, f"{where}: automaton")
     expect_type(name, str, f"{where}: name")
     if start is not None:
         expect_type(start, int, f"{where}: start", "an int (a state of the automaton) or None")
         if start not in states:
-            known = ", ".join(map(str, sorted(states)))
+            known = (f"0..{len(states) - 1}" if isinstance(states, range)
+                     else ", ".join(map(str, sorted(states))))
             raise InputError(f"{where}: start {start} is not a state of the automaton; its "
                              f"states are {known}")
     if costs is not None and not callable(costs):
@@ -188,20 +219,26 @@ class _AutomatonFluents:
     pending: Any
     accepting: Any
     states: dict[int, Any]
+    tag: str = ""
+    """Which conjunct's automaton ("" when there is one automaton)."""
 
 
-def _add_automaton_fluents(built: ExportBuilder, live: frozenset[int]) -> _AutomatonFluents:
-    """Declare ``sync-pending``, ``accepting`` and one ``aut-qN`` per live state, all false."""
+def _add_automaton_fluents(built: ExportBuilder, live: Set[int], tag: str = ""
+                           ) -> _AutomatonFluents:
+    """Declare ``sync-pending``, ``accepting`` and one ``aut-qN`` per live state, all false
+    (with ``tag``, the automaton of one conjunct: ``sync-pending-2``, ``accepting-2``,
+    ``aut2-qN``)."""
     problem = built.problem
-    pending = Fluent(built.fresh_name("sync-pending"), BoolType())
-    accepting = Fluent(built.fresh_name("accepting"), BoolType())
+    suffix = f"-{tag}" if tag else ""
+    pending = Fluent(built.fresh_name(f"sync-pending{suffix}"), BoolType())
+    accepting = Fluent(built.fresh_name(f"accepting{suffix}"), BoolType())
     problem.add_fluent(pending, default_initial_value=False)
     problem.add_fluent(accepting, default_initial_value=False)
     states = {}
     for q in sorted(live):
-        states[q] = Fluent(built.fresh_name(f"aut-q{q}"), BoolType())
+        states[q] = Fluent(built.fresh_name(f"aut{tag}-q{q}"), BoolType())
         problem.add_fluent(states[q], default_initial_value=False)
-    return _AutomatonFluents(pending, accepting, states)
+    return _AutomatonFluents(pending, accepting, states, tag)
 
 
 class ProductTimeout(EngineError):
@@ -209,10 +246,12 @@ class ProductTimeout(EngineError):
 
 
 def _add_sync_actions(
-    built: ExportBuilder, automaton: AutomatonLike, live: frozenset[int],
+    built: ExportBuilder, automaton: AutomatonLike, live: Set[int],
     fluents: _AutomatonFluents, deadline: float | None = None,
+    after: _AutomatonFluents | None = None,
 ) -> int:
-    """One sync action per edge between live states and guard conjunction; returns how many."""
+    """One sync action per edge between live states and guard conjunction; returns how many.
+    With ``after``, each hands on to that automaton's sync (the next conjunct's)."""
     syncs = 0
     edges = list(automaton.edges)
     for done, (src, guard, dst) in enumerate(edges):
@@ -224,7 +263,7 @@ def _add_sync_actions(
         if src not in live or dst not in live:
             continue
         for k, conjunction in enumerate(guard):
-            act = _sync_action(built, automaton, fluents, src, dst, k, conjunction)
+            act = _sync_action(built, automaton, fluents, src, dst, k, conjunction, after)
             built.problem.add_action(act)
             built.bookkeeping.add(act.name)
             syncs += 1
@@ -239,16 +278,19 @@ def _sync_action(
     dst: int,
     k: int,
     conjunction: Iterable[tuple[Atom, bool]],
+    after: _AutomatonFluents | None = None,
 ) -> InstantaneousAction:
     """Move the automaton from ``src`` to ``dst`` when the state just produced satisfies the
-    guard's ``k``-th conjunction, and clear ``sync-pending``."""
-    act = InstantaneousAction(built.fresh_name(f"sync-q{src}-q{dst}-{k}"))
+    guard's ``k``-th conjunction, and clear ``sync-pending`` (setting ``after``'s)."""
+    act = InstantaneousAction(built.fresh_name(f"sync{fluents.tag}-q{src}-q{dst}-{k}"))
     act.add_precondition(fluents.pending())
     act.add_precondition(fluents.states[src]())
     for atom, positive in conjunction:
         expr = built.ground(atom, f"automaton edge q{src}->q{dst}")
         act.add_precondition(expr if positive else Not(expr))
     act.add_effect(fluents.pending(), False)
+    if after is not None:
+        act.add_effect(after.pending(), True)
     if src != dst:
         act.add_effect(fluents.states[src](), False)
         act.add_effect(fluents.states[dst](), True)

@@ -14,7 +14,7 @@ is violated for good), or when planning fails.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence, Set
 from dataclasses import dataclass
 
 from ltl2pddl.compile.product import compile_product
@@ -132,7 +132,7 @@ class _Run:
     model: LearnedModel
     automaton: AutomatonLike
     universe: Universe
-    live: frozenset[int]
+    live: Set[int]
     watch: Observer
 
 

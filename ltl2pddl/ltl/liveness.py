@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Sequence, Set
 from typing import Protocol
 
 from ltl2pddl.core.symbols import Atom
@@ -17,7 +17,7 @@ class AutomatonLike(Protocol):
     def initial(self) -> int: ...
 
     @property
-    def accepting(self) -> frozenset[int]: ...
+    def accepting(self) -> Set[int]: ...
 
     @property
     def edges(self) -> Sequence[tuple[int, Guard, int]]: ...
@@ -25,8 +25,12 @@ class AutomatonLike(Protocol):
     def step(self, state: int, labels: frozenset[Atom]) -> int: ...
 
 
-def live_states(automaton: AutomatonLike) -> frozenset[int]:
-    """States from which an accepting state is reachable in the automaton's graph."""
+def live_states(automaton: AutomatonLike) -> Set[int]:
+    """States from which an accepting state is reachable in the automaton's graph. An
+    automaton that knows them without listing its edges (``ConjunctionAutomaton``) says."""
+    known: Set[int] | None = getattr(automaton, "live", None)
+    if known is not None:
+        return known
     backward: dict[int, set[int]] = {}
     for src, guard, dst in automaton.edges:
         if guard:

@@ -71,13 +71,21 @@ def check_tasks(
     tasks: Iterable[Task],
     engines: Sequence[str] = ALL_ENGINES,
     timeout: float = 60.0,
+    encoding: str = "single",
 ) -> list[EngineOutcome]:
+    """Every engine on every task, against BFS over the explicit product of the model and
+    the task's single minimal automaton. ``encoding`` is how the product the engines read
+    is compiled (``conjunction.ENCODINGS``), so that both encodings face the same
+    reference; a plan is also replayed through the automaton it was compiled with."""
+    from ltl2pddl.ltl.conjunction import instruction_automaton
+
     outcomes = []
     for task in tasks:
         automaton = ltl_to_automaton(task.formula)
         bfs = shortest_plan(model, universe, init, automaton)
         bfs_length = len(bfs.plan) if bfs.plan is not None else None
-        product = compile_product(model, universe, init, automaton)
+        compiled = instruction_automaton(task.formula, "cosafe", encoding)
+        product = compile_product(model, universe, init, compiled)
         for engine in engines:
             answer = solve_and_check(product, model, engine, timeout)
             problem = "" if answer.status.decided else answer.message

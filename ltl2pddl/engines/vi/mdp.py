@@ -28,7 +28,7 @@ import dataclasses
 import math
 import time
 from collections import deque
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence, Set
 from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
 
@@ -527,7 +527,7 @@ _Outcome = tuple[PlanStatus, str, dict[str, Any]]
 """A status, its message and the ``VIResult`` fields that differ from an empty answer."""
 
 
-def _decided_at_start(automaton: AutomatonLike, live: frozenset[int], q0: int) -> _Outcome | None:
+def _decided_at_start(automaton: AutomatonLike, live: Set[int], q0: int) -> _Outcome | None:
     """The answer when the initial label alone settles the task, else None."""
     if q0 not in live:
         return (PlanStatus.UNSOLVABLE,
@@ -547,7 +547,7 @@ class _ProductTask:
     universe: Universe
     start: ProductState
     automaton: AutomatonLike
-    live: frozenset[int]
+    live: Set[int]
     costs: CostFunction | None
     state_limit: int
 
@@ -643,7 +643,7 @@ class _ProductStates:
     """The product states ``_explore_product`` has found, numbered in discovery order (which
     is also the builder's state order), and the queue of those still to expand."""
 
-    def __init__(self, start: ProductState, automaton: AutomatonLike, live: frozenset[int],
+    def __init__(self, start: ProductState, automaton: AutomatonLike, live: Set[int],
                  state_limit: int) -> None:
         self.automaton = automaton
         self.live = live

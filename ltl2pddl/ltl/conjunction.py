@@ -1,0 +1,196 @@
+"""A conjunction of co-safe instructions as automata run side by side.
+
+The deterministic automaton of ``F p1 & ... & F pn`` has ``2^n`` states: it remembers
+which eventualities have happened. Run one small automaton per top-level conjunct
+instead, all reading the same labels, and accept when all of them accept: the
+compiled product then grows with the sum of their sizes, not the product
+(``compile_product`` writes one set of automaton fluents and sync actions per
+conjunct). This is exact for co-safe conjunctions: their accepting states are
+absorbing, so a prefix that has satisfied one conjunct keeps it satisfied while the
+others catch up, and a state of the joint run can still accept iff each component's
+state can.
+
+``ConjunctionAutomaton`` offers what the rest of the pipeline asks of an automaton
+(``initial``, ``accepting``, ``step``; replay, BFS, value iteration and replanning use
+only those and ``live_states``) over joint states coded as ints, mixed radix over the
+components' states. Its ``accepting`` and ``live`` sets are computed from the
+components on demand, never listed.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Iterator, Sequence, Set
+from dataclasses import dataclass, field
+
+from ltl2pddl.core.symbols import Atom
+from ltl2pddl.errors import InputError
+from ltl2pddl.ltl.automaton import Automaton, Guard, ltl_to_automaton
+from ltl2pddl.ltl.formula import And, Formula, Semantics
+
+ENCODINGS = ("auto", "single", "parallel")
+"""How an instruction's automaton goes into the product: ``single`` (one deterministic
+automaton, minimal), ``parallel`` (one per top-level conjunct, run side by side) or
+``auto`` (parallel where the single automaton could be large, see ``PARALLEL_FROM``)."""
+
+PARALLEL_FROM = 32
+"""``auto`` runs the conjuncts side by side when the product of their automata's sizes,
+the most the single automaton could have, reaches this: below it the single automaton
+is small anyway, and minimal."""
+
+
+class _JointStates(Set[int]):
+    """Joint states whose every component lies in its own set: a set computed from the
+    components, so that membership costs one decode and nothing is enumerated unless
+    iterated."""
+
+    def __init__(self, automaton: ConjunctionAutomaton, parts: Sequence[Set[int]]):
+        self._automaton = automaton
+        self._parts = tuple(parts)
+
+    def __contains__(self, state: object) -> bool:
+        if not isinstance(state, int) or not 0 <= state < self._automaton.size:
+            return False
+        return all(q in part for q, part in zip(self._automaton.decode(state), self._parts,
+                                               strict=True))
+
+    def __iter__(self) -> Iterator[int]:
+        for combination in itertools.product(*(sorted(p) for p in self._parts)):
+            yield self._automaton.encode(combination)
+
+    def __len__(self) -> int:
+        return math.prod(len(p) for p in self._parts)
+
+
+@dataclass(frozen=True)
+class ConjunctionAutomaton:
+    """Co-safe automata, one per conjunct, reading the same labels; see the module doc."""
+
+    components: tuple[Automaton, ...]
+    formula: str = ""
+    _radices: tuple[int, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if len(self.components) < 2:
+            raise InputError("a conjunction of automata needs at least two components")
+        for automaton in self.components:
+            if automaton.semantics != "cosafe":
+                raise InputError("automata run side by side must be co-safe: only there "
+                                 "are accepting states absorbing")
+            if tuple(automaton.states) != tuple(range(len(automaton.states))):
+                raise InputError("component automata must number their states 0..n-1")
+        object.__setattr__(self, "_radices", tuple(len(a.states) for a in self.components))
+
+    @property
+    def size(self) -> int:
+        """Joint states: the product of the components' sizes."""
+        return math.prod(self._radices)
+
+    @property
+    def states(self) -> range:
+        return range(self.size)
+
+    @property
+    def semantics(self) -> Semantics:
+        return "cosafe"
+
+    def encode(self, states: Sequence[int]) -> int:
+        code = 0
+        for q, radix in zip(states, self._radices, strict=True):
+            code = code * radix + q
+        return code
+
+    def decode(self, state: int) -> tuple[int, ...]:
+        out = []
+        for radix in reversed(self._radices):
+            state, q = divmod(state, radix)
+            out.append(q)
+        return tuple(reversed(out))
+
+    @property
+    def initial(self) -> int:
+        return self.encode([a.initial for a in self.components])
+
+    @property
+    def accepting(self) -> Set[int]:
+        return _JointStates(self, [a.accepting for a in self.components])
+
+    @property
+    def live(self) -> Set[int]:
+        """Joint states from which all components can still accept (each one can: see
+        the module doc)."""
+        from ltl2pddl.ltl.liveness import live_states
+
+        return _JointStates(self, [live_states(a) for a in self.components])
+
+    def step(self, state: int, label: frozenset[Atom]) -> int:
+        return self.encode([a.step(q, label)
+                            for a, q in zip(self.components, self.decode(state), strict=True)])
+
+    @property
+    def edges(self) -> tuple[tuple[int, Guard, int], ...]:
+        """The joint automaton's edges, enumerated: as many as the single automaton's, so
+        only for small conjunctions (checks and tests); planning never lists them."""
+        out = []
+        for states in itertools.product(*(a.states for a in self.components)):
+            choices = [[(guard, dst) for s, guard, dst in a.edges if s == q]
+                       for a, q in zip(self.components, states, strict=True)]
+            for picked in itertools.product(*choices):
+                guard = _conjoin([g for g, _ in picked])
+                if guard:
+                    out.append((self.encode(states), guard, self.encode([d for _, d in picked])))
+        return tuple(out)
+
+    def describe(self, state: int) -> str:
+        """A joint state for people: the components' states, ``(q0,q2,q1)``."""
+        return "(" + ",".join(f"q{q}" for q in self.decode(state)) + ")"
+
+
+def _conjoin(guards: Sequence[Guard]) -> Guard:
+    """The DNF of the guards' conjunction, without contradictory terms."""
+    terms: list[tuple[tuple[Atom, bool], ...]] = []
+    for combination in itertools.product(*guards):
+        literals: dict[Atom, bool] = {}
+        consistent = True
+        for term in combination:
+            for atom, positive in term:
+                if literals.setdefault(atom, positive) != positive:
+                    consistent = False
+        if consistent:
+            terms.append(tuple(sorted(literals.items(), key=lambda lit: (str(lit[0]), lit[1]))))
+    return tuple(terms)
+
+
+def conjuncts(formula: Formula) -> tuple[Formula, ...]:
+    """The top-level conjuncts of ``formula`` (itself alone if it is no conjunction)."""
+    if isinstance(formula, And):
+        return tuple(part for operand in formula.operands for part in conjuncts(operand))
+    return (formula,)
+
+
+def instruction_automaton(
+    formula: Formula, semantics: Semantics = "cosafe", encoding: str = "auto",
+    seconds: float | None = None,
+) -> Automaton | ConjunctionAutomaton:
+    """The automaton an instruction is compiled with, by ``encoding`` (see ``ENCODINGS``).
+
+    ``parallel`` needs a co-safe conjunction; ``auto`` picks it for a co-safe conjunction
+    whose components' sizes multiply to ``PARALLEL_FROM`` or more, and the single minimal
+    automaton otherwise. ``seconds`` bounds each of Spot's translations."""
+    if encoding not in ENCODINGS:
+        raise InputError(f"unknown encoding {encoding!r}; use one of {', '.join(ENCODINGS)}")
+    parts = conjuncts(formula)
+    if encoding == "single" or (encoding == "auto" and (semantics != "cosafe"
+                                                          or len(parts) < 2)):
+        return ltl_to_automaton(formula, semantics=semantics, seconds=seconds)
+    if semantics != "cosafe" or len(parts) < 2:
+        raise InputError(
+            f"the parallel encoding runs the top-level conjuncts of a co-safe formula side "
+            f"by side; {formula} is {'not co-safe' if semantics != 'cosafe' else 'no conjunction'}"
+            f": use --encoding single")
+    components = tuple(ltl_to_automaton(part, semantics="cosafe", seconds=seconds)
+                       for part in parts)
+    if encoding == "auto" and math.prod(len(a.states) for a in components) < PARALLEL_FROM:
+        return ltl_to_automaton(formula, semantics=semantics, seconds=seconds)
+    return ConjunctionAutomaton(components, str(formula))
