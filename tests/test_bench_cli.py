@@ -58,7 +58,8 @@ def _one_line_error(capsys: pytest.CaptureFixture[str], *words: str) -> None:
 def test_every_benchmark_takes_quick_out_seed_and_force() -> None:
     parser = build_parser()
     for what in ("planners", "routes", "learning", "skills", "blocks-learning",
-                 "blocks-tasks", "reacher-learning", "reacher-tasks", "engines", "overhead"):
+                 "blocks-tasks", "reacher-learning", "reacher-tasks", "engines", "overhead",
+                 "conjunctions"):
         args = parser.parse_args(["bench", what, "--quick", "--out", "x", "--seed", "3",
                                   "--force"])
         assert (args.quick, args.out, args.seed, args.force) == (True, "x", 3, True)
@@ -145,4 +146,18 @@ def test_overhead_prints_a_row_per_engine_and_size_and_keeps_what_it_wrote(
     assert "of 4 cells" in printed
     assert main(argv) == 2  # not overwritten without --force
     assert "--force" in capsys.readouterr().err
+
+
+@pytest.mark.engines  # Fast Downward
+def test_conjunctions_solves_every_size_side_by_side_where_one_automaton_is_refused(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "conjunctions", "--quick", "--out", str(tmp_path)]) == 0
+    rows = [line.split(" | ") for line in (tmp_path / "conjunctions.md").read_text()
+            .splitlines() if line.startswith("| ") and line[2].isdigit()]
+    by = {(int(r[0][2:]), r[1]): r for r in rows}
+    assert sorted(by) == [(n, e) for n in (2, 6, 12) for e in ("parallel", "single")]
+    for n in (2, 6, 12):
+        assert by[n, "parallel"][6] == "solved" and by[n, "parallel"][3] == str(3 * n)
+    assert by[2, "single"][6] == by[6, "single"][6] == "solved"
+    assert by[12, "single"][6].startswith("refused: over 2000")
 

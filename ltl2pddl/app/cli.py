@@ -879,6 +879,29 @@ def _bench_overhead(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench_conjunctions(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.bench import conjunctions
+    from ltl2pddl.app.domains import room_model
+
+    out = arguments.output_dir(args.out or BENCH_OUT, "--out")
+    _refuse_existing(out, ("conjunctions.md",), args.force)
+    registry.require(args.planner)
+    counts = (2, 6, 12) if args.quick else conjunctions.COUNTS
+    timeout = _bench_timeout(args)
+    print(f"F At(r1) & ... & F At(rn) for n in {', '.join(map(str, counts))}, both encodings, "
+          f"{timeout:g} s each for the whole task; learning the Room rules once")
+
+    def show(r: conjunctions.ConjunctionRecord) -> None:
+        print(f"  n={r.conjuncts:<3} {r.encoding:<9} {r.status:<22} built in "
+              f"{r.build_seconds:.2f} s", flush=True)
+
+    records = conjunctions.run(room_model(args.seed), counts, args.planner, timeout, show)
+    text = conjunctions.table(records)
+    atomic_write_text(out / "conjunctions.md", text + "\n", overwrite=True)
+    print("\n" + text + f"\n\nwrote {out / 'conjunctions.md'}")
+    return 0
+
+
 BENCH_OUT = "out/bench"
 
 
@@ -899,6 +922,7 @@ def _bench_parser(sub: Any) -> None:
     _add_bench_planners(what)
     _add_bench_routes(what)
     _add_bench_overhead(what)
+    _add_bench_conjunctions(what)
     _add_bench_learning(what)
     _add_bench_skills(what)
     _add_bench_blocks_learning(what)
@@ -971,6 +995,16 @@ def _add_bench_overhead(what: Any) -> None:
     overhead.add_argument("--timeout", type=arguments.positive_seconds, default=None,
                           help=f"seconds per planner call (default {BENCH_TIMEOUT:g}, "
                           f"quick {QUICK_TIMEOUT:g})")
+
+
+def _add_bench_conjunctions(what: Any) -> None:
+    conj = _bench_command(what, "conjunctions", "instructions whose automaton explodes (n "
+                          "eventualities: 2^n states), with one automaton and with one per "
+                          "conjunct side by side: conjunctions.md", _bench_conjunctions)
+    conj.add_argument("--planner", default="fast-downward", help="default: %(default)s")
+    conj.add_argument("--timeout", type=arguments.positive_seconds, default=None,
+                      help=f"seconds per task, translation and compilation included "
+                      f"(default {BENCH_TIMEOUT:g}, quick {QUICK_TIMEOUT:g})")
 
 
 def _add_bench_learning(what: Any) -> None:
