@@ -212,3 +212,28 @@ def test_a_child_that_dies_is_reported_and_reaped(
     assert "engine process died: segmentation fault in the engine" in result.message
     assert "segmentation fault" not in capfd.readouterr().out
     assert own_children() == [] and not forked._LIVE_DIRS
+
+
+def test_priced_products_are_solved_in_memory_by_every_engine_that_takes_costs(
+        room_model: LearnedModel) -> None:
+    """The child reads the problem itself, not PDDL text, so whatever kind the product
+    has in memory is what the engine's UP class judges (its cost functions once made
+    Fast Downward refuse it, and UP's compilers then dropped the costs). The optimal
+    engines agree on the cheapest plan's cost."""
+    quiet_up()
+    world = RoomWorld(RoomLayout.named("default"))
+    init = world.reset(seed=0)
+    automaton = ltl_to_automaton(parse_formula(ordered((3, 5)), world.universe))
+
+    def price(action: Any) -> float:
+        return 1 + sum(ord(c) for c in "".join(action.args)) % 4
+
+    product = compile_product(room_model, world.universe, init, automaton, costs=price)
+    optimal_costs = set()
+    for planner in registry.cost_engines():
+        result = solve(product.problem, planner, timeout=60)
+        assert result.solved, (planner, result.message)
+        actions = plan_to_ground_actions(product.exported, result.plan)
+        if registry.optimal(planner):
+            optimal_costs.add(sum(price(a) for a in actions))
+    assert len(optimal_costs) == 1, optimal_costs

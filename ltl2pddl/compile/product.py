@@ -306,7 +306,10 @@ def _add_action_costs(built: ExportBuilder, model: LearnedModel, universe: Unive
     for op in model.signature.operators:
         params = OrderedDict((f"x{i}", built.types[declared_type(t, built.types)])
                              for i, (_, t) in enumerate(op.parameters, 1))
-        fluent = Fluent(built.fresh_name(f"cost-{op.name}"), IntType(0, None), params)
+        # Unbounded: a bound (>= 0, which _cost checks) would make the problem's kind
+        # "bounded types", which the PDDL planners' UP classes refuse although PDDL has no
+        # bounds to write, and UP's compilers then drop the action costs.
+        fluent = Fluent(built.fresh_name(f"cost-{op.name}"), IntType(), params)
         problem.add_fluent(fluent, default_initial_value=0)
         cost_fluents[op.name] = fluent
         for grounding in universe.groundings(op):

@@ -47,9 +47,24 @@ def _compile(problem: Any, engine_name: str, forced: Sequence[str] = ()
                 result = compiler.compile(problem, kind)
         except Exception:  # noqa: BLE001 - a compiler that does not apply is skipped
             continue
+        _check_costs_kept(result.problem, kind_name)
         problem = result.problem
         results.append(result)
     return problem, results
+
+
+def _check_costs_kept(problem: Any, compilation: str) -> None:
+    """UP 1.3's negative-conditions remover rebuilds the cost metric without a default, so
+    an action it did not map loses its cost, and the PDDL writer then fails on ``None``;
+    planning on such a problem would optimise something else. Say so instead."""
+    for metric in problem.quality_metrics:
+        if metric.is_minimize_action_costs():
+            lost = [a.name for a in problem.actions if metric.get_action_cost(a) is None]
+            if lost:
+                raise RuntimeError(
+                    f"UP's {compilation} compiler dropped the action costs of "
+                    f"{', '.join(lost[:3])}{' and others' if len(lost) > 3 else ''}; this "
+                    f"engine cannot plan with these costs")
 
 
 def _only_integral_costs_missing(problem: Any, engine: Any) -> bool:

@@ -489,7 +489,7 @@ class ValueIterationPlanner(Engine, OneshotPlannerMixin):
         kind.set_actions_cost_kind("INT_NUMBERS_IN_ACTIONS_COST")
         kind.set_actions_cost_kind("REAL_NUMBERS_IN_ACTIONS_COST")
         kind.set_actions_cost_kind("STATIC_FLUENTS_IN_ACTIONS_COST")
-        kind.set_numbers("BOUNDED_TYPES")  # compile_product's cost functions are IntType(0, None)
+        kind.set_numbers("BOUNDED_TYPES")  # cost functions of problems from other sources
         return kind
 
     @staticmethod
