@@ -122,8 +122,10 @@ def test_shipped_policy_is_safe_small_and_answers_as_the_zip_did() -> None:
     assert tensors and all(isinstance(t, torch.Tensor) for t in tensors.values())
     controller = PolicyController.load()
     assert float(controller.policy.gamma) == 0.95
+    # float32 arithmetic: a few ulps apart on another BLAS path (costs are about 20)
     np.testing.assert_allclose(_actions(controller), ZIP_ACTIONS, atol=1e-6)
-    np.testing.assert_allclose(controller.cost_to_go(STARTS, GOALS), ZIP_COSTS, atol=1e-6)
+    np.testing.assert_allclose(controller.cost_to_go(STARTS, GOALS), ZIP_COSTS, rtol=1e-6,
+                               atol=1e-5)
     _, skill = load_policy(DEFAULT_POLICY)
     assert skill["threshold"] == 0.005
 

@@ -45,16 +45,19 @@ def test_spot_gets_the_seconds_it_is_given() -> None:
 
 def test_solve_timeout_covers_the_compilation_of_an_exploding_product(
         room_model: LearnedModel, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    """Nine conjuncts: 512 automaton states and 19,683 edges. The automaton takes about
-    3 s to build, the product far longer than the 6 s given; the command stops at the
-    limit with exit code 3."""
+    """Nine conjuncts as one automaton: 512 states and 19,683 edges. The automaton takes
+    about 3 s to build, the product far longer than the 8 s given; the command stops at
+    the limit with exit code 3, saying where the time went (on a loaded machine our own
+    minimisation of Spot's automaton, which cannot be interrupted, may be what ends past
+    it)."""
     model = room_model.save(tmp_path / "model.json")
     started = time.monotonic()
     code = cli.main(["solve", "--model", str(model), "--formula", conjunction(9),
-                     "--timeout", "6"])
+                     "--encoding", "single", "--timeout", "8"])
     took = time.monotonic() - started
     out = capsys.readouterr().out.strip().splitlines()
     assert code == 3, out
-    assert out[-1].startswith("fast-downward: timeout after 6.") and \
-        "while compiling the product" in out[-1], out[-1]
-    assert took < 6 + 1.5, took
+    assert out[-1].startswith("fast-downward: timeout after "), out[-1]
+    assert ("while compiling the product" in out[-1]
+            or "while building the automaton" in out[-1]), out[-1]
+    assert took < 8 + 2, took

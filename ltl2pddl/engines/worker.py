@@ -21,6 +21,7 @@ from collections.abc import Sequence
 from typing import Any
 
 from ltl2pddl.engines.status import PlanStatus
+from ltl2pddl.errors import EngineError
 
 FALLBACK_COMPILATIONS = (
     "QUANTIFIERS_REMOVING",
@@ -61,7 +62,7 @@ def _check_costs_kept(problem: Any, compilation: str) -> None:
         if metric.is_minimize_action_costs():
             lost = [a.name for a in problem.actions if metric.get_action_cost(a) is None]
             if lost:
-                raise RuntimeError(
+                raise EngineError(
                     f"UP's {compilation} compiler dropped the action costs of "
                     f"{', '.join(lost[:3])}{' and others' if len(lost) > 3 else ''}; this "
                     f"engine cannot plan with these costs")
