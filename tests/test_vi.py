@@ -448,3 +448,42 @@ def test_costs_the_templates_do_not_compile_fall_back_to_ups_grounder() -> None:
     assert result.status == Status.SOLVED_OPTIMALLY
     assert result.metrics["plan_cost"] == "8"
     assert [str(a) for a in result.plan.actions] == ["walk(n1, n3)"]
+
+
+def test_the_reduction_keeps_the_optimal_value_on_fifty_random_tasks(
+        room_model: LearnedModel, blocks_model: LearnedModel) -> None:
+    """25 Room tasks over ``At`` and ``Visited`` atoms (the counter-example layout) and 25
+    blocks tasks over ``On`` (3 and 4 blocks), sampled from the paper's families: the
+    product explored with every fluent and with those nothing reads give the same optimal
+    cost, or both no plan."""
+    from ltl2pddl.engines.vi.engine import _explore
+    from ltl2pddl.engines.vi.lifted import ground_lifted
+    from ltl2pddl.engines.vi.mdp import solve_mdp
+    from skills.blocks import BlocksWorld
+
+    world, init = counterexample()
+    rooms = [Atom(p, (f"r{i}",)) for i in range(1, 10) for p in ("At", "Visited")]
+    cases: list[tuple[LearnedModel, Any, State, Any]] = []
+    for k, family in enumerate(("sequential", "or_sequential", "recursive") * 9):
+        if len(cases) == 25:
+            break
+        task = sample_tasks(family, rooms, 1, seed=100 + k)[0]
+        cases.append((room_model, world.universe, init, task.formula))
+    for k in range(25):
+        blocks = BlocksWorld(3 + k % 2)
+        start = blocks.reset(seed=k)
+        on = [Atom("On", (a, b)) for a in blocks.names for b in blocks.names if a != b]
+        task = sample_tasks(("sequential", "or_sequential", "recursive")[k % 3], on, 1,
+                            seed=200 + k)[0]
+        cases.append((blocks_model, blocks.universe, start, task.formula))
+    reduced = 0
+    for model, universe, start, formula in cases:
+        product = compile_product(model, universe, start, ltl_to_automaton(formula))
+        full = ground_lifted(product.problem, None)
+        whole, merged = _explore(full, 10**6, None), _explore(full.relevant(), 10**6, None)
+        assert merged.n_states <= whole.n_states
+        reduced += merged.n_states < whole.n_states
+        values = solve_mdp(whole).value[0], solve_mdp(merged).value[0]
+        assert values[0] == values[1] or (math.isinf(values[0]) and math.isinf(values[1])), \
+            (formula, values)
+    assert reduced >= 20  # Room: the Visited atoms no task names; blocks: every fluent is read
