@@ -454,8 +454,9 @@ def test_the_reduction_keeps_the_optimal_value_on_fifty_random_tasks(
         room_model: LearnedModel, blocks_model: LearnedModel) -> None:
     """25 Room tasks over ``At`` and ``Visited`` atoms (the counter-example layout) and 25
     blocks tasks over ``On`` (3 and 4 blocks), sampled from the paper's families: the
-    product explored with every fluent and with those nothing reads give the same optimal
-    cost, or both no plan."""
+    product explored with every fluent, with those nothing reads projected away, and also
+    without the actions static facts rule out, give the same optimal cost, or all no
+    plan."""
     from ltl2pddl.engines.vi.engine import _explore
     from ltl2pddl.engines.vi.lifted import ground_lifted
     from ltl2pddl.engines.vi.mdp import solve_mdp
@@ -480,10 +481,13 @@ def test_the_reduction_keeps_the_optimal_value_on_fifty_random_tasks(
     for model, universe, start, formula in cases:
         product = compile_product(model, universe, start, ltl_to_automaton(formula))
         full = ground_lifted(product.problem, None)
+        possible = full.relevant().possible()
+        assert len(possible.actions) <= len(full.actions)  # Room: most lock moves go
         whole, merged = _explore(full, 10**6, None), _explore(full.relevant(), 10**6, None)
         assert merged.n_states <= whole.n_states
+        assert _explore(possible, 10**6, None).n_states == merged.n_states
         reduced += merged.n_states < whole.n_states
-        values = solve_mdp(whole).value[0], solve_mdp(merged).value[0]
-        assert values[0] == values[1] or (math.isinf(values[0]) and math.isinf(values[1])), \
-            (formula, values)
+        values = (solve_mdp(whole).value[0], solve_mdp(merged).value[0],
+                  solve_mdp(_explore(possible, 10**6, None)).value[0])
+        assert len(set(values)) == 1 or all(math.isinf(v) for v in values), (formula, values)
     assert reduced >= 20  # Room: the Visited atoms no task names; blocks: every fluent is read

@@ -379,7 +379,7 @@ def _search(
     problem: Problem, state_limit: int, epsilon: float, max_iterations: int,
     deadline: float | None,
 ) -> _Search:
-    task = _ground(problem, deadline).relevant()
+    task = _ground(problem, deadline).relevant().possible()
     started = time.monotonic()
     mdp = _explore(task, state_limit, deadline)
     reachable = mdp.n_states

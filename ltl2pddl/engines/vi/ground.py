@@ -84,6 +84,32 @@ class GroundTask:
         return replace(self, initial=self.initial & keep, actions=tuple(actions))
 
 
+    def possible(self) -> GroundTask:
+        """The task without the actions that can never apply: a fluent of their positive
+        precondition is false at the start and no action makes it true, or one of their
+        negative precondition is true and no action makes it false (static facts, such
+        as ``Lock(X,Y,C)`` for the pairs of rooms without a lock; to a fixpoint, since
+        an action removed may have been the only one adding a fluent). Grounding keeps
+        them, and filed under a fluent that does become true (``HasKey(red)``) they would
+        be tested in every state that has it."""
+        actions = self.actions
+        while True:
+            addable = deletable = 0
+            for action in actions:
+                changed = 0
+                for _, bit, _ in action.dynamic:
+                    changed |= bit
+                addable |= action.add | changed
+                deletable |= action.delete | changed
+            never_true = ~self.initial & ~addable
+            never_false = self.initial & ~deletable
+            kept = tuple(a for a in actions
+                         if not a.positive & never_true and not a.negative & never_false)
+            if len(kept) == len(actions):
+                return replace(self, actions=kept)
+            actions = kept
+
+
 def holds(condition: Condition | bool, state: int) -> bool:
     return condition if isinstance(condition, bool) else condition(state)
 
