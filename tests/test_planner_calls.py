@@ -49,10 +49,17 @@ def product_for(model: LearnedModel, formula: str, seed: int = 0) -> Any:
     return compile_product(model, world.universe, init, automaton), world, init, automaton
 
 
-def own_children() -> list[int]:
+def own_children() -> set[int]:
     """The live (not zombie) processes this test process started and has not reaped."""
     me = os.getpid()
-    return [pid for pid, (ppid, _, _) in processes().items() if ppid == me]
+    return {pid for pid, (ppid, _, _) in processes().items() if ppid == me}
+
+
+@pytest.fixture
+def children() -> set[int]:
+    """This process's children before the test (earlier tests may have left a server or a
+    resource tracker running): a test's calls must add none."""
+    return own_children()
 
 
 def open_descriptors() -> int:
@@ -60,7 +67,7 @@ def open_descriptors() -> int:
 
 
 def test_fifty_calls_in_a_row_stay_correct_and_leave_nothing_behind(
-        room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch) -> None:
+        room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch, children: set[int]) -> None:
     """Every engine, one call after another on varied products: each plan is validated
     (``solve`` does), replays through the model and the automaton, and an optimal
     engine's is as short as BFS over the explicit product; afterwards no process,
@@ -87,13 +94,13 @@ def test_fifty_calls_in_a_row_stay_correct_and_leave_nothing_behind(
         assert result.engine_seconds is not None and result.engine_seconds <= result.seconds
     assert len(recorded.groups) == 50  # every call in a child (value iteration: limited)
     assert recorded.left_behind() == []
-    assert own_children() == []
+    assert own_children() <= children
     assert not forked._LIVE_GROUPS and not forked._LIVE_DIRS
     assert open_descriptors() == descriptors
 
 
 def test_an_engine_that_ignores_the_timeout_is_killed_at_it(
-        room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch) -> None:
+        room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch, children: set[int]) -> None:
     """An engine that never looks at its deadline (one that sleeps, here) is killed at
     the timeout plus the grace, and the process table holds nothing of it."""
     recorded = Recorded(monkeypatch)
@@ -109,11 +116,11 @@ def test_an_engine_that_ignores_the_timeout_is_killed_at_it(
     assert result.status is PlanStatus.TIMEOUT and "killed" in result.log
     assert 0.5 <= took < 0.5 + forked.GRACE_SECONDS + 0.5, took
     assert len(recorded.groups) == 1 and recorded.left_behind() == []
-    assert own_children() == []
+    assert own_children() <= children
 
 
 def test_pyperplan_which_ignores_the_timeout_is_stopped_at_it(
-        room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch) -> None:
+        room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch, children: set[int]) -> None:
     """The real case: pyperplan needs over 2 s on this product and ignores UP's timeout."""
     quiet_up()
     recorded = Recorded(monkeypatch)
@@ -125,10 +132,11 @@ def test_pyperplan_which_ignores_the_timeout_is_stopped_at_it(
     assert result.message == "no plan within 1 s" and "killed" in result.log, result.log
     assert took < 1.0 + forked.GRACE_SECONDS + 0.5, took
     assert len(recorded.groups) == 1 and recorded.left_behind() == []
-    assert own_children() == []
+    assert own_children() <= children
 
 
-def test_the_memory_limit_stops_an_engine_process(room_model: LearnedModel) -> None:
+def test_the_memory_limit_stops_an_engine_process(
+        room_model: LearnedModel, children: set[int]) -> None:
     """The limit holds for the processes an engine starts (here Fast Downward's Python
     driver cannot even start in 16 MB), and UP's verdict on the crash ("unsolvable", from
     the exit code) is not what the user reads."""
@@ -138,7 +146,7 @@ def test_the_memory_limit_stops_an_engine_process(room_model: LearnedModel) -> N
     assert result.status is PlanStatus.MEMOUT, (result.message, result.log)
     assert result.message == "out of memory (16 MB)"
     assert solve(product.problem, "fast-downward", timeout=60, memory_mb=4096).solved
-    assert own_children() == []
+    assert own_children() <= children
 
 
 def test_the_memory_limit_stops_an_engine_that_runs_in_the_child(
@@ -197,7 +205,7 @@ def test_the_child_runs_in_its_own_session_folder_and_streams(
 
 def test_a_child_that_dies_is_reported_and_reaped(
         room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch,
-        capfd: pytest.CaptureFixture[str]) -> None:
+        capfd: pytest.CaptureFixture[str], children: set[int]) -> None:
     """A planner process that dies without answering (a crash in an engine's C code, say)
     gives an error naming its last words, and leaves nothing."""
     product, *_ = product_for(room_model, ordered((3,)))
@@ -211,7 +219,7 @@ def test_a_child_that_dies_is_reported_and_reaped(
     assert result.status is PlanStatus.ERROR
     assert "engine process died: segmentation fault in the engine" in result.message
     assert "segmentation fault" not in capfd.readouterr().out
-    assert own_children() == [] and not forked._LIVE_DIRS
+    assert own_children() <= children and not forked._LIVE_DIRS
 
 
 def test_priced_products_are_solved_in_memory_by_every_engine_that_takes_costs(

@@ -106,6 +106,9 @@ def solve_problem(problem: Any, request: dict[str, Any]) -> tuple[dict[str, Any]
     from unified_planning.shortcuts import OneshotPlanner
 
     engine_name = request["engine"]
+    writer = None
+    if _undefined_initial_values(problem, engine_name):
+        problem, writer = _through_pddl(problem)
     compiled, compilations = _compile(problem, engine_name, request.get("compilations", ()))
     timeout = engine_timeout(request)
     if timeout is not None and timeout <= 0:
@@ -122,6 +125,8 @@ def solve_problem(problem: Any, request: dict[str, Any]) -> tuple[dict[str, Any]
         plan = result.plan
         for compilation in reversed(compilations):
             plan = plan.replace_action_instances(compilation.map_back_action_instance)
+        if writer is not None:
+            plan = _plan_of(writer, plan)
     return {
         "status": status.value,
         "peak_mb": peak_memory_mb(),
@@ -131,6 +136,42 @@ def solve_problem(problem: Any, request: dict[str, Any]) -> tuple[dict[str, Any]
         "log": log,
         "compilations": [type(c).__name__ for c in compilations],
     }, plan
+
+
+_UNDEFINED = frozenset({"UNDEFINED_INITIAL_SYMBOLIC", "UNDEFINED_INITIAL_NUMERIC"})
+
+
+def _undefined_initial_values(problem: Any, engine_name: str) -> bool:
+    """Fluents without an initial value, which an engine refuses: UP's own compilers make
+    such problems (its PDDL3 route). In PDDL text they read as false (the closed world),
+    which is what the engine should see."""
+    from unified_planning.shortcuts import OneshotPlanner
+
+    undefined = _UNDEFINED & set(problem.kind.features)
+    if not undefined:
+        return False
+    with OneshotPlanner(name=engine_name) as probe:
+        return not undefined <= set(probe.supported_kind().features)
+
+
+def _through_pddl(problem: Any) -> tuple[Any, Any]:
+    """``problem`` written as PDDL and read back (unset fluents false), with the writer
+    that maps its names back."""
+    from unified_planning.io import PDDLReader, PDDLWriter
+
+    writer = PDDLWriter(problem)
+    return PDDLReader().parse_problem_string(writer.get_domain(), writer.get_problem()), writer
+
+
+def _plan_of(writer: Any, plan: Any) -> Any:
+    """A plan of the problem read back from PDDL, in the written problem's own actions and
+    objects (the writer's items)."""
+    from unified_planning.plans import ActionInstance, SequentialPlan
+
+    return SequentialPlan([
+        ActionInstance(writer.get_item_named(a.action.name),
+                       [writer.get_item_named(p.object().name) for p in a.actual_parameters])
+        for a in plan.actions])
 
 
 def engine_timeout(request: dict[str, Any]) -> float | None:
