@@ -962,11 +962,15 @@ def _engines_argument(parser: argparse.ArgumentParser, help: str | None = None) 
     parser.add_argument("--engines", nargs="*", default=None, help=help)
 
 
+def _bench_timeout_argument(parser: argparse.ArgumentParser, what: str) -> None:
+    """``--timeout`` of a planner benchmark (``None``: the full or quick default)."""
+    parser.add_argument("--timeout", type=arguments.positive_seconds, default=None,
+                        help=f"{what} (default {BENCH_TIMEOUT:g}, quick {QUICK_TIMEOUT:g})")
+
+
 def _planner_limits(parser: argparse.ArgumentParser) -> None:
     """The planner comparisons' limits per call (``None``: the full or quick default)."""
-    parser.add_argument("--timeout", type=arguments.positive_seconds, default=None,
-                        help=f"seconds per planner call (default {BENCH_TIMEOUT:g}, "
-                        f"quick {QUICK_TIMEOUT:g})")
+    _bench_timeout_argument(parser, "seconds per planner call")
     parser.add_argument("--memory-mb", type=arguments.int_range(64, 1 << 20), default=4096,
                         help="memory per planner call, 64..1048576 MB")
 
@@ -992,9 +996,7 @@ def _add_bench_overhead(what: Any) -> None:
     _engines_argument(overhead, "default: every installed one of " + ", ".join(registry.names()))
     overhead.add_argument("--repeat", type=arguments.int_range(1, 100), default=None,
                           help="calls each way per cell (default 5, quick 2)")
-    overhead.add_argument("--timeout", type=arguments.positive_seconds, default=None,
-                          help=f"seconds per planner call (default {BENCH_TIMEOUT:g}, "
-                          f"quick {QUICK_TIMEOUT:g})")
+    _bench_timeout_argument(overhead, "seconds per planner call")
 
 
 def _add_bench_conjunctions(what: Any) -> None:
@@ -1002,9 +1004,7 @@ def _add_bench_conjunctions(what: Any) -> None:
                           "eventualities: 2^n states), with one automaton and with one per "
                           "conjunct side by side: conjunctions.md", _bench_conjunctions)
     conj.add_argument("--planner", default="fast-downward", help="default: %(default)s")
-    conj.add_argument("--timeout", type=arguments.positive_seconds, default=None,
-                      help=f"seconds per task, translation and compilation included "
-                      f"(default {BENCH_TIMEOUT:g}, quick {QUICK_TIMEOUT:g})")
+    _bench_timeout_argument(conj, "seconds per task, translation and compilation included")
 
 
 def _add_bench_learning(what: Any) -> None:
