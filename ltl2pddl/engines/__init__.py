@@ -1,1 +1,1 @@
-"""Planners: the engine registry, solve and validate in a worker, BFS, value iteration."""
+"""Planners: the engine registry, solve and validate in a forked child, BFS, value iteration."""

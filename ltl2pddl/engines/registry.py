@@ -45,7 +45,7 @@ class EngineSpec:
     summary: str
     java: bool = False
     """A JVM program: its memory limit is a heap limit, since the JVM reserves far more
-    address space than it uses (see ``solve._run_worker``)."""
+    address space than it uses (see ``forked.java_heap_option``)."""
     forced_compilations: tuple[str, ...] = ()
     """UP ``CompilationKind`` names applied even when the engine claims to support the
     problem; see ``worker`` for why optimal Fast Downward needs the quantifier remover."""
@@ -54,9 +54,9 @@ class EngineSpec:
     ``¬∃C RoomHasKey(X,C)``); see ``LAMA_APPROXIMATE_NEGATIVE_AXIOMS``."""
     in_process: bool = False
     """The engine honours UP's timeout and bounds its own memory (a state limit), so
-    ``solve`` runs it in the caller's process when no memory limit is asked for: a call
-    then costs no worker start-up (about 2 s here, more than the search on small
-    products). Engines that may ignore the timeout or spawn processes never do."""
+    ``solve`` runs it in the caller's process when no memory limit is asked for, without
+    even the fork of a call (``forked.run``). Engines that may ignore the timeout or spawn
+    processes never do."""
 
 
 LAMA_APPROXIMATE_NEGATIVE_AXIOMS = (
