@@ -59,6 +59,11 @@ class PlannedTask:
         return None if self.result is None else self.result.peak_mb
 
     @property
+    def engine_seconds(self) -> float | None:
+        """The engine's own run within ``seconds`` (see ``PlanResult.engine_seconds``)."""
+        return None if self.result is None else self.result.engine_seconds
+
+    @property
     def actions(self) -> tuple[GroundAction, ...]:
         """The checked plan, or an EngineError that says why the planner gave none (callers
         that branch on ``solved`` first never see it)."""

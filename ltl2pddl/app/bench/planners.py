@@ -59,6 +59,9 @@ class Record:
     cost: float | None
     valid: bool | None
     message: str = ""
+    engine_seconds: float | None = None
+    """The engine's own run within ``seconds``: the rest is compiling for it, the process
+    around it and validating its plan."""
 
 
 def _sequence(atoms: Sequence[Atom]) -> str:
@@ -161,6 +164,7 @@ def run_instance(instance: Instance, engines: Sequence[str], timeout: float,
         yield Record(
             family=instance.family, size=instance.size, instance=instance.label, engine=engine,
             status=answer.status, seconds=answer.seconds, peak_mb=answer.peak_mb,
+            engine_seconds=answer.engine_seconds,
             length=length, cost=None if length is None else float(length), valid=answer.valid,
             message=answer.message,
         )
@@ -213,7 +217,8 @@ def _cell(r: Record) -> str:
     if r.status == "solved":
         mark = "" if r.valid else " INVALID"
         mem = f", {r.peak_mb:.0f} MB" if r.peak_mb else ""
-        return f"{r.seconds:.1f} s, len {r.length}{mem}{mark}"
+        own = f" (engine {r.engine_seconds:.1f} s)" if r.engine_seconds is not None else ""
+        return f"{r.seconds:.1f} s{own}, len {r.length}{mem}{mark}"
     return r.status
 
 
