@@ -126,12 +126,7 @@ def solve(
                                 f"to values, or None; got {kind_of(params)}")
     quiet_up()
     spec = require(planner)
-    request = {
-        "engine": spec.up_name,
-        "timeout": timeout,
-        "compilations": list(spec.forced_compilations),
-        "params": dict(params) if params is not None else default_params(spec, problem),
-    }
+    request = request_for(spec, problem, timeout, params)
     started = time.perf_counter()
     here = spec.in_process and memory_mb is None
     plan: SequentialPlan | None = None
@@ -159,6 +154,18 @@ def solve(
 
 
 _WORDS = frozenset(s.value for s in PlanStatus)
+
+
+def request_for(spec: EngineSpec, problem: Problem, timeout: float,
+                params: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """What ``worker.solve_problem`` is asked to run: the UP engine, its time, the
+    compilations it always gets and its parameters (``default_params`` unless given)."""
+    return {
+        "engine": spec.up_name,
+        "timeout": timeout,
+        "compilations": list(spec.forced_compilations),
+        "params": dict(params) if params is not None else default_params(spec, problem),
+    }
 
 
 def default_params(spec: EngineSpec, problem: Problem) -> dict[str, Any]:

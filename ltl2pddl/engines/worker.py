@@ -30,13 +30,14 @@ FALLBACK_COMPILATIONS = (
 )
 
 
-def _compile(problem: Any, engine_name: str, forced: Sequence[str] = ()
+def _compile(problem: Any, engine: Any, forced: Sequence[str] = ()
              ) -> tuple[Any, list[Any]]:
+    """``problem`` through the compilers ``engine`` (its UP class) needs, and their results
+    (to map the plan back)."""
     from unified_planning.engines import CompilationKind
-    from unified_planning.shortcuts import Compiler, OneshotPlanner
+    from unified_planning.shortcuts import Compiler
 
-    with OneshotPlanner(name=engine_name) as probe:
-        supported = probe.supports(problem.kind) or _only_integral_costs_missing(problem, probe)
+    supported = engine.supports(problem.kind) or _only_integral_costs_missing(problem, engine)
     wanted = list(forced)
     if not supported:
         wanted += [k for k in FALLBACK_COMPILATIONS if k not in wanted]
@@ -103,13 +104,14 @@ def solve_problem(problem: Any, request: dict[str, Any]) -> tuple[dict[str, Any]
     not its PDDL text: on a learned product, writing and re-reading the PDDL cost
     several times the search."""
     from unified_planning.engines import PlanGenerationResultStatus as Status
-    from unified_planning.shortcuts import OneshotPlanner
+    from unified_planning.shortcuts import OneshotPlanner, get_environment
 
     engine_name = request["engine"]
+    engine_class = get_environment().factory.engine(engine_name)  # what it reads, asked once
     writer = None
-    if _undefined_initial_values(problem, engine_name):
+    if _undefined_initial_values(problem, engine_class):
         problem, writer = _through_pddl(problem)
-    compiled, compilations = _compile(problem, engine_name, request.get("compilations", ()))
+    compiled, compilations = _compile(problem, engine_class, request.get("compilations", ()))
     timeout = engine_timeout(request)
     if timeout is not None and timeout <= 0:
         return {"status": PlanStatus.TIMEOUT.value, "engine_status": "TIMEOUT",
@@ -141,17 +143,12 @@ def solve_problem(problem: Any, request: dict[str, Any]) -> tuple[dict[str, Any]
 _UNDEFINED = frozenset({"UNDEFINED_INITIAL_SYMBOLIC", "UNDEFINED_INITIAL_NUMERIC"})
 
 
-def _undefined_initial_values(problem: Any, engine_name: str) -> bool:
-    """Fluents without an initial value, which an engine refuses: UP's own compilers make
-    such problems (its PDDL3 route). In PDDL text they read as false (the closed world),
-    which is what the engine should see."""
-    from unified_planning.shortcuts import OneshotPlanner
-
+def _undefined_initial_values(problem: Any, engine: Any) -> bool:
+    """Fluents without an initial value, which ``engine`` (its UP class) refuses: UP's own
+    compilers make such problems (its PDDL3 route). In PDDL text they read as false (the
+    closed world), which is what the engine should see."""
     undefined = _UNDEFINED & set(problem.kind.features)
-    if not undefined:
-        return False
-    with OneshotPlanner(name=engine_name) as probe:
-        return not undefined <= set(probe.supported_kind().features)
+    return bool(undefined) and not undefined <= set(engine.supported_kind().features)
 
 
 def _through_pddl(problem: Any) -> tuple[Any, Any]:

@@ -56,13 +56,10 @@ class OverheadRecord:
 def in_process_seconds(problem: Any, engine: str, timeout: float) -> float | None:
     """One call of the engine in this process, as a UP user makes it; None if unsolved."""
     from ltl2pddl.engines.registry import engine as spec_of
-    from ltl2pddl.engines.solve import default_params
+    from ltl2pddl.engines.solve import request_for
     from ltl2pddl.engines.worker import prepare, solve_problem
 
-    spec = spec_of(engine)
-    request = {"engine": spec.up_name, "timeout": timeout,
-               "compilations": list(spec.forced_compilations),
-               "params": default_params(spec, problem)}
+    request = request_for(spec_of(engine), problem, timeout)
     with warnings.catch_warnings():
         prepare()
         started = time.perf_counter()
