@@ -224,6 +224,37 @@ def test_engine_solves_the_compiled_product_optimally(room_model: LearnedModel) 
     assert replay(room_model, world.universe, init, automaton, plan).accepted
 
 
+def test_eight_blocks_are_solved_within_the_limit_the_whole_space_exceeds(
+        blocks_model: LearnedModel) -> None:
+    """The planner benchmark's 8-block tower: millions of product states are reachable,
+    but only those cheaper than the optimum are explored, and the plan is as short as BFS's
+    over the explicit product; ``exhaustive`` (the paper's algorithm as written) stops at
+    the same state limit."""
+    from skills.blocks import BlocksWorld
+
+    blocks = BlocksWorld(8)
+    init = blocks.reset(seed=8)
+    formula = parse_formula("F(On(yellow,green) & F(On(pink,yellow) & F On(blue,pink)))",
+                            blocks.universe)
+    automaton = ltl_to_automaton(formula)
+    bfs = shortest_plan(blocks_model, blocks.universe, init, automaton)
+    assert bfs.plan is not None
+    product = compile_product(blocks_model, blocks.universe, init, automaton)
+    with OneshotPlanner(name="ltl2pddl-vi", params={"state_limit": 100_000}) as planner:
+        result = planner.solve(product.problem, timeout=60)
+    assert result.status == Status.SOLVED_OPTIMALLY, result.log_messages[0].message
+    assert "cheaper than the optimum" in result.log_messages[0].message
+    assert validate_plan(product.problem, result.plan)[0]
+    plan = plan_to_ground_actions(product.exported, result.plan)
+    assert len(plan) == len(bfs.plan)
+    assert replay(blocks_model, blocks.universe, init, automaton, plan).accepted
+    with OneshotPlanner(name="ltl2pddl-vi",
+                        params={"state_limit": 100_000, "exhaustive": True}) as planner:
+        result = planner.solve(product.problem, timeout=60)
+    assert result.status == Status.MEMOUT
+    assert "state_limit=100000" in result.log_messages[0].message
+
+
 def test_engine_reads_the_product_back_from_pddl(room_model: LearnedModel) -> None:
     """What ``planning.solve`` would hand it: the product as PDDL text, parsed again."""
     world, init = counterexample()
@@ -359,6 +390,27 @@ def test_solve_runs_value_iteration_in_process_unless_memory_is_limited(
     for plan in (here.plan, limited.plan):
         assert all(a.action is product.problem.action(a.action.name) for a in plan.actions)
     assert [registry.engine(n).in_process for n in registry.names()].count(True) == 1
+    # Both routes hand back what the engine measured: the states and how fast.
+    for result in (here, limited):
+        assert int(result.metrics["expanded_states"]) > len(result.plan.actions)  # type: ignore[union-attr]
+        assert float(result.metrics["states_per_second"]) > 0
+
+
+def test_the_planner_benchmark_reads_off_the_states_value_iteration_explored(
+        room_model: LearnedModel) -> None:
+    """The benchmark's reading names value iteration's exploration rate, from the
+    engine's own figures, where it solved."""
+    from ltl2pddl.app.bench import planners as bench
+
+    records = bench.run_comparison(bench.room_instances(room_model, (3, 4), 0),
+                                   ["ltl2pddl-vi"], timeout=60, memory_mb=None)
+    assert all(r.status == PlanStatus.SOLVED and r.valid for r in records)
+    assert all(r.states and r.states_per_second for r in records)
+    text = bench.reading(records)
+    rates = sorted(r.states_per_second for r in records if r.states_per_second)
+    assert (f"- ltl2pddl-vi explored {rates[1]:,.0f} product states per second (median over "
+            f"2 solved instances; {rates[0]:,.0f}-{rates[1]:,.0f}), at most "
+            f"{max(r.states or 0 for r in records):,} states") in text
 
 
 def test_engine_module_stays_out_of_the_core_import() -> None:
@@ -416,6 +468,15 @@ def test_templates_ground_every_action_as_ups_grounder_does(room_model: LearnedM
         assert _grounding_summary(by_templates) == _grounding_summary(by_up)
         assert (_explore(by_templates, 10**6, None).n_states
                 == _explore(by_up, 10**6, None).n_states)
+        # What the engine grounds: only what the delete relaxation reaches, a subset with
+        # the same reachable states (Room's moves between rooms no door or lock joins go).
+        reachable = ground_lifted(problem, None, reachable_only=True)
+        kept = _grounding_summary(reachable)
+        assert set(kept) <= set(_grounding_summary(by_templates))
+        if problem.name != "costs-1":  # the small domain has nothing to drop
+            assert len(reachable.actions) < len(by_templates.actions)
+        assert (_explore(reachable, 10**6, None).n_states
+                == _explore(by_templates, 10**6, None).n_states)
 
 
 def test_fluents_nothing_reads_are_projected_away_at_the_same_cost(
@@ -456,8 +517,8 @@ def test_the_reduction_keeps_the_optimal_value_on_fifty_random_tasks(
     blocks tasks over ``On`` (3 and 4 blocks), sampled from the paper's families: the
     product explored with every fluent, with those nothing reads projected away, and also
     without the actions static facts rule out, give the same optimal cost, or all no
-    plan."""
-    from ltl2pddl.engines.vi.engine import _explore
+    plan; and so does exploring only up to the optimum (the engine's default)."""
+    from ltl2pddl.engines.vi.engine import _explore, _explore_focused
     from ltl2pddl.engines.vi.lifted import ground_lifted
     from ltl2pddl.engines.vi.mdp import solve_mdp
     from skills.blocks import BlocksWorld
@@ -489,7 +550,11 @@ def test_the_reduction_keeps_the_optimal_value_on_fifty_random_tasks(
         assert merged.n_states <= whole.n_states
         assert _explore(possible, 10**6, None).n_states == merged.n_states
         reduced += merged.n_states < whole.n_states
+        focused, complete = _explore_focused(possible, 10**6, None)
         values = (solve_mdp(whole).value[0], solve_mdp(merged).value[0],
-                  solve_mdp(_explore(possible, 10**6, None)).value[0])
+                  solve_mdp(_explore(possible, 10**6, None)).value[0],
+                  solve_mdp(focused).value[0])
         assert len(set(values)) == 1 or all(math.isinf(v) for v in values), (formula, values)
+        assert complete == math.isinf(values[0])  # only a task without a plan explores all
+        assert focused.n_states <= merged.n_states
     assert reduced >= 20  # Room: the Visited atoms no task names; blocks: every fluent is read

@@ -55,6 +55,9 @@ class PlanResult:
     """The engine's own ``solve`` (its search, for the PDDL planners their whole run),
     without compilation, validation or the process around it: ``seconds`` less this is
     what the call cost besides planning."""
+    metrics: Mapping[str, str] = field(default_factory=dict, repr=False)
+    """The engine's own figures, as UP's result carries them (``ltl2pddl-vi``: the states
+    it explored and how many per second)."""
 
     @property
     def solved(self) -> bool:
@@ -138,6 +141,7 @@ def solve(
     status = PlanStatus(reply["status"]) if reply.get("status") in _WORDS else PlanStatus.ERROR
     log = reply.get("log", "")
     peak_mb, engine_seconds = reply.get("peak_mb"), reply.get("engine_seconds")
+    metrics = reply.get("metrics") or {}
     if status is PlanStatus.SOLVED:
         if not here:
             plan = _plan_from_names(problem, reply["plan"])
@@ -147,10 +151,10 @@ def solve(
             raise InvalidPlan(f"{planner} returned a plan the validator rejects: {reason}")
         return PlanResult(planner, status, plan, seconds, log=log,
                           optimal=bool(reply.get("optimal")), peak_mb=peak_mb,
-                          engine_seconds=engine_seconds)
+                          engine_seconds=engine_seconds, metrics=metrics)
     status, message = _failure(status, reply, timeout, memory_mb)
     return PlanResult(planner, status, None, seconds, message, log, peak_mb=peak_mb,
-                      engine_seconds=engine_seconds)
+                      engine_seconds=engine_seconds, metrics=metrics)
 
 
 _WORDS = frozenset(s.value for s in PlanStatus)

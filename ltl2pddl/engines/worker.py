@@ -135,6 +135,7 @@ def solve_problem(problem: Any, request: dict[str, Any]) -> tuple[dict[str, Any]
         "engine_status": result.status.name,
         "optimal": result.status == Status.SOLVED_OPTIMALLY,
         "engine_seconds": round(engine_seconds, 4),
+        "metrics": {str(k): str(v) for k, v in (result.metrics or {}).items()},
         "log": log,
         "compilations": [type(c).__name__ for c in compilations],
     }, plan

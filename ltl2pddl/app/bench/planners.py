@@ -20,7 +20,7 @@ from __future__ import annotations
 import csv
 import dataclasses
 import random
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -62,6 +62,9 @@ class Record:
     engine_seconds: float | None = None
     """The engine's own run within ``seconds``: the rest is compiling for it, the process
     around it and validating its plan."""
+    states: int | None = None
+    """States the engine explored, where it says (``ltl2pddl-vi``)."""
+    states_per_second: float | None = None
 
 
 def _sequence(atoms: Sequence[Atom]) -> str:
@@ -161,13 +164,23 @@ def run_instance(instance: Instance, engines: Sequence[str], timeout: float,
     for engine in engines:
         answer = solve_and_check(product, instance.model, engine, timeout, memory_mb)
         length = len(answer.plan) if answer.plan is not None else None
+        metrics = answer.result.metrics if answer.result is not None else {}
         yield Record(
             family=instance.family, size=instance.size, instance=instance.label, engine=engine,
             status=answer.status, seconds=answer.seconds, peak_mb=answer.peak_mb,
             engine_seconds=answer.engine_seconds,
             length=length, cost=None if length is None else float(length), valid=answer.valid,
-            message=answer.message,
+            message=answer.message, states=_number(metrics, "expanded_states", int),
+            states_per_second=_number(metrics, "states_per_second", float),
         )
+
+
+def _number(metrics: Mapping[str, str], key: str, kind: type[int] | type[float]
+            ) -> Any:
+    try:
+        return kind(metrics[key])
+    except (KeyError, ValueError):
+        return None
 
 
 def run_comparison(
@@ -295,6 +308,14 @@ def reading(records: Sequence[Record], limit: float = 60.0,
     disagree = [k for k, v in compared.items() if len(set(v)) > 1]
     invalid = [r for r in records if r.status == PlanStatus.INVALID
                or (r.status == PlanStatus.SOLVED and not r.valid)]
+    for engine in engines:
+        rates = sorted(r.states_per_second for r in ok
+                       if r.engine == engine and r.states_per_second)
+        if rates:
+            most = max(r.states or 0 for r in ok if r.engine == engine)
+            lines.append(f"- {engine} explored {rates[len(rates) // 2]:,.0f} product states "
+                         f"per second (median over {len(rates)} solved instances; "
+                         f"{rates[0]:,.0f}-{rates[-1]:,.0f}), at most {most:,} states")
     lines.append(f"- optimal planners ({', '.join(optimal_engines)}) agree on the "
                  f"plan length on {len(compared) - len(disagree)} of {len(compared)} instances "
                  f"that at least two of them solved; invalid plans: {len(invalid)}")

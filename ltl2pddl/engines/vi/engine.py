@@ -2,10 +2,11 @@
 
 It exists so that the paper's planner can be run on exactly what every other engine gets:
 plain UP problems, read from PDDL or built by ``product.compile_product``. The problem is
-grounded with UP's own grounder (so static fluents are folded in the same way UP's other
-tools fold them), every ground condition is compiled once into bit masks over the ground
-fluents, the reachable state space is enumerated breadth first into the same flat table that
-``vi.solve_mdp`` solves for the product MDP, and the greedy policy is read off as the plan.
+grounded (by templates, or UP's own grounder, folding static fluents as UP's other tools
+do), every ground condition is compiled once into bit masks over the ground fluents, the
+states are enumerated in order of their cost from the start, up to the optimum, into the
+same flat table that ``vi.solve_mdp`` solves for the product MDP (``exhaustive``: every
+reachable state, breadth first), and the greedy policy is read off as the plan.
 Deterministic tables are solved by Bellman-Ford-style sweeps from infinity, so the plan is
 optimal for the problem's action costs (or its length) and zero-cost actions are fine. Costs
 may be numbers or static numeric functions (``compile_product``'s ``cost-Op(?x)``), which
@@ -19,7 +20,9 @@ imports this module unless asked, so ``import ltl2pddl`` stays free of unified-p
 
 from __future__ import annotations
 
+import heapq
 import itertools
+import math
 import time
 import warnings
 from collections.abc import Callable, Iterator
@@ -83,9 +86,9 @@ _CREDITS = Credits(
     license="MIT",
     short_description="Value iteration over the explicit state space (Xu & Fekri 2022).",
     long_description=(
-        "Grounds the problem, enumerates every reachable state up to a state limit and solves "
-        "the Bellman equation exactly; optimal for plan length or action costs, meant for the "
-        "small product problems of ltl2pddl rather than for large benchmarks."
+        "Grounds the problem, enumerates the states cheaper than the optimum (or, exhaustive, "
+        "every reachable state) up to a state limit and solves the Bellman equation over them "
+        "exactly; optimal for plan length or action costs."
     ),
 )
 
@@ -210,7 +213,7 @@ class _Grounder(GrounderHelper):
 def _ground(problem: Problem, deadline: float | None) -> GroundTask:
     """By templates (``lifted``), or with UP's grounder where they do not apply."""
     try:
-        return ground_lifted(problem, deadline)
+        return ground_lifted(problem, deadline, reachable_only=True)
     except Unsupported:
         return _ground_with_up(problem, deadline)
 
@@ -373,41 +376,47 @@ class _Search:
     message: str
     expanded: int
     cost: float
+    rate: float | None = None
+    """States explored per second."""
 
 
 def _search(
     problem: Problem, state_limit: int, epsilon: float, max_iterations: int,
-    deadline: float | None,
+    deadline: float | None, exhaustive: bool = False,
 ) -> _Search:
     task = _ground(problem, deadline).relevant().possible()
     started = time.monotonic()
-    mdp = _explore(task, state_limit, deadline)
-    reachable = mdp.n_states
-    explored = time.monotonic() - started
-    rate = f", explored in {explored:.2f} s ({reachable / max(explored, 1e-6):,.0f} states/s)"
+    mdp, complete = (_explore(task, state_limit, deadline), True) if exhaustive else \
+        _explore_focused(task, state_limit, deadline)
+    explored = mdp.n_states
+    seconds = time.monotonic() - started
+    per_second = explored / max(seconds, 1e-6)
+    rate = f", explored in {seconds:.2f} s ({per_second:,.0f} states/s)"
+    space = (f"{explored} reachable states" if complete else
+             f"{explored} states, those cheaper than the optimum and their successors")
     solution = solve_mdp(mdp, epsilon=epsilon, max_iterations=max_iterations, deadline=deadline)
     if solution.timed_out:
-        raise DeadlineReached(f"the timeout passed during value iteration over {reachable} "
-                              "states", reachable)
+        raise DeadlineReached(f"the timeout passed during value iteration over {explored} "
+                              "states", explored)
     if solution.success[0] <= 0:
         return _Search(PlanGenerationResultStatus.UNSOLVABLE_PROVEN, None,
-                       f"none of the {reachable} reachable states satisfies the goal",
-                       reachable, float("inf"))
+                       f"none of the {explored} reachable states satisfies the goal",
+                       explored, float("inf"))
     steps = _greedy_plan(mdp, solution.policy)
     status = (PlanGenerationResultStatus.SOLVED_OPTIMALLY if solution.converged
               else PlanGenerationResultStatus.SOLVED_SATISFICING)
     cost = float(solution.value[0])
     return _Search(status, SequentialPlan(steps), f"plan of {len(steps)} actions, cost {cost:g}, "
-                   f"over {reachable} reachable states with {task.fluents} ground fluents"
-                   f"{rate}",
-                   reachable, cost)
+                   f"over {space}, with {task.fluents} ground fluents{rate}",
+                   explored, cost, per_second)
 
 
 def _explore(
     task: GroundTask, state_limit: int, deadline: float | None
 ) -> ExplicitMDP[GroundAction]:
     """Every state reachable from the initial one, breadth first, as a deterministic table;
-    goal states are not expanded, since the plan ends there."""
+    goal states are not expanded, since the plan ends there. The paper's Algorithm 1 as
+    written (``exhaustive=True``): its table gives every reachable state's value."""
     builder: MDPBuilder[GroundAction] = MDPBuilder()
     index = {task.initial: builder.add_state(holds(task.goal, task.initial))}
     states = [task.initial]
@@ -425,17 +434,80 @@ def _explore(
                 j = index.get(nxt, -1)
                 if j < 0:
                     if len(states) >= state_limit:
-                        raise StateLimitReached(
-                            f"more than state_limit={state_limit} states are reachable "
-                            f"(stopped after exploring {i}); raise it with "
-                            f"OneshotPlanner(name={ENGINE_NAME!r}, "
-                            "params={'state_limit': ...})", i)
+                        raise StateLimitReached(_limit_message(state_limit, i), i)
                     j = builder.add_state(holds(task.goal, nxt))
                     index[nxt] = j
                     states.append(nxt)
                 builder.add_choice(i, action.cost, action, [(j, 1.0)])
         i += 1
     return builder.build()
+
+
+def _explore_focused(
+    task: GroundTask, state_limit: int, deadline: float | None
+) -> tuple[ExplicitMDP[GroundAction], bool]:
+    """The states a plan at most as costly as the optimum can pass through, in order of
+    their cost from the start (uniform-cost search), as a deterministic table; the flag
+    says whether that was every reachable state (no goal was reachable).
+
+    Value iteration needs no more to be exact at the start: every state of an optimal plan
+    is cheaper than the optimum C*, so it is expanded before the first goal is taken off
+    the queue at C*, and the states left out only remove options costing at least C*. The
+    successors found but not expanded stay in the table without choices (dead ends there),
+    so value iteration over it gives the start state's optimal value and its plan. On the
+    planner benchmark this is tens of thousands of states where the reachable product has
+    millions (8 blocks and more)."""
+    index = {task.initial: 0}
+    states = [task.initial]
+    goal = [holds(task.goal, task.initial)]
+    best = [0.0]
+    choices: dict[int, list[tuple[float, GroundAction, int]]] = {}
+    queue = [(0.0, 0)]
+    applicable = _SuccessorGenerator(task.actions)
+    complete = True
+    while queue:
+        cost, i = heapq.heappop(queue)
+        if cost > best[i] or i in choices:
+            continue  # a stale entry: the state was reached more cheaply since
+        if goal[i]:
+            complete = False
+            break
+        if deadline is not None and len(choices) % _CHECK_EVERY == 0 \
+                and time.monotonic() > deadline:
+            raise DeadlineReached(f"the timeout passed after exploring {len(choices)} states",
+                                  len(choices))
+        state = states[i]
+        out = choices[i] = []
+        for action in applicable(state):
+            nxt = action.apply(state)
+            if nxt == state:
+                continue  # a self-loop never shortens a plan
+            j = index.get(nxt, -1)
+            if j < 0:
+                if len(states) >= state_limit:
+                    raise StateLimitReached(_limit_message(state_limit, len(choices)),
+                                            len(choices))
+                j = index[nxt] = len(states)
+                states.append(nxt)
+                goal.append(holds(task.goal, nxt))
+                best.append(math.inf)
+            out.append((action.cost, action, j))
+            if cost + action.cost < best[j]:
+                best[j] = cost + action.cost
+                heapq.heappush(queue, (best[j], j))
+    builder: MDPBuilder[GroundAction] = MDPBuilder()
+    for flag in goal:
+        builder.add_state(flag)
+    for i in sorted(choices):
+        for cost, action, j in choices[i]:
+            builder.add_choice(i, cost, action, [(j, 1.0)])
+    return builder.build(), complete
+
+
+def _limit_message(state_limit: int, expanded: int) -> str:
+    return (f"more than state_limit={state_limit} states are reachable "
+            f"(stopped after exploring {expanded}); raise it with "
+            f"OneshotPlanner(name={ENGINE_NAME!r}, params={{'state_limit': ...}})")
 
 
 def _greedy_plan(mdp: ExplicitMDP[GroundAction], policy: IntArray) -> list[ActionInstance]:
@@ -455,11 +527,13 @@ def _greedy_plan(mdp: ExplicitMDP[GroundAction], policy: IntArray) -> list[Actio
 
 
 class ValueIterationPlanner(Engine, OneshotPlannerMixin):
-    """Explicit-state value iteration; params: ``state_limit``, ``epsilon``, ``max_iterations``.
+    """Explicit-state value iteration; params: ``state_limit``, ``epsilon``, ``max_iterations``
+    and ``exhaustive`` (every reachable state, as the paper's Algorithm 1 is written, rather
+    than the states an optimal plan can pass through: same plan cost, far more states).
     """
 
-    def __init__(self, state_limit: int = 200_000, epsilon: float = 1e-9,
-                 max_iterations: int = 100_000) -> None:
+    def __init__(self, state_limit: int = 2_000_000, epsilon: float = 1e-9,
+                 max_iterations: int = 100_000, exhaustive: bool = False) -> None:
         Engine.__init__(self)
         OneshotPlannerMixin.__init__(self)
         if state_limit < 1:
@@ -467,6 +541,9 @@ class ValueIterationPlanner(Engine, OneshotPlannerMixin):
         self.state_limit = int(state_limit)
         self.epsilon = float(epsilon)
         self.max_iterations = int(max_iterations)
+        if not isinstance(exhaustive, bool):
+            raise InputError(f"exhaustive must be true or false, got {exhaustive!r}")
+        self.exhaustive = exhaustive
 
     @property
     def name(self) -> str:
@@ -515,13 +592,13 @@ class ValueIterationPlanner(Engine, OneshotPlannerMixin):
         if not isinstance(problem, Problem):
             raise UPUnsupportedProblemTypeError(f"{ENGINE_NAME} solves classical Problems only")
         if heuristic is not None:
-            warnings.warn(f"{ENGINE_NAME} explores every reachable state; the heuristic is "
-                          "ignored", UserWarning, stacklevel=2)
+            warnings.warn(f"{ENGINE_NAME} explores states in order of their cost from the "
+                          "start; the heuristic is ignored", UserWarning, stacklevel=2)
         started = time.monotonic()
         deadline = None if timeout is None else started + timeout
         try:
             found = _search(problem, self.state_limit, self.epsilon, self.max_iterations,
-                            deadline)
+                            deadline, self.exhaustive)
         except StateLimitReached as exc:
             return self._result(PlanGenerationResultStatus.MEMOUT, None, str(exc), started,
                                 exc.expanded, LogLevel.ERROR, output_stream)
@@ -529,7 +606,7 @@ class ValueIterationPlanner(Engine, OneshotPlannerMixin):
             return self._result(PlanGenerationResultStatus.TIMEOUT, None, str(exc), started,
                                 exc.expanded, LogLevel.INFO, output_stream)
         return self._result(found.status, found.plan, found.message, started, found.expanded,
-                            LogLevel.INFO, output_stream, cost=found.cost)
+                            LogLevel.INFO, output_stream, cost=found.cost, rate=found.rate)
 
     def _result(
         self,
@@ -541,6 +618,7 @@ class ValueIterationPlanner(Engine, OneshotPlannerMixin):
         level: LogLevel,
         output_stream: IO[str] | None,
         cost: float | None = None,
+        rate: float | None = None,
     ) -> PlanGenerationResult:
         seconds = time.monotonic() - started
         if output_stream is not None:
@@ -548,5 +626,7 @@ class ValueIterationPlanner(Engine, OneshotPlannerMixin):
         metrics = {"engine_internal_time": f"{seconds:.6f}", "expanded_states": str(expanded)}
         if cost is not None:
             metrics["plan_cost"] = f"{cost:g}"
+        if rate is not None:
+            metrics["states_per_second"] = f"{rate:.0f}"
         return PlanGenerationResult(status, plan, self.name, metrics=metrics,
                                     log_messages=[LogMessage(level, message)])

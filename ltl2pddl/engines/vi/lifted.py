@@ -28,6 +28,7 @@ from unified_planning.model import (
     MinimizeSequentialPlanLength,
     Problem,
 )
+from unified_planning.model.fluent import get_all_fluent_exp
 
 from ltl2pddl.engines.vi.ground import (
     Condition,
@@ -111,7 +112,7 @@ class LiftedGrounder:
         for obj in problem.all_objects:
             self._object_nodes[obj.name] = em.ObjectExp(obj)
         initial = 0
-        for fluent, value in problem.initial_values.items():
+        for fluent, value in _initial_values(problem).items():
             key = (fluent.fluent().name, tuple(a.object().name for a in fluent.args))
             if fluent.fluent().type.is_bool_type():
                 if value.is_true():
@@ -268,11 +269,17 @@ class LiftedGrounder:
 
     # ---- actions ---------------------------------------------------------------------
 
-    def ground(self, deadline: float | None) -> GroundTask:
+    def ground(self, deadline: float | None, reachable_only: bool = False) -> GroundTask:
+        """Every grounding whose static preconditions hold, in UP's order; with
+        ``reachable_only``, only those the delete relaxation can reach from the initial
+        state, with the effects of no other grounding built. The rest can never apply,
+        and in a product over a grid most groundings are moves between rooms no door or
+        lock joins: 90,000 of a 10x10 Room's, against 333 reachable."""
         em = self.problem.environment.expression_manager
         goal = self.condition(em.And(self.problem.goals), {})(())
         cost_of = self._costs()
-        actions: list[GroundAction] = []
+        candidates: list[tuple[InstantaneousAction, Binding, tuple[int, int, list[Condition]],
+                               list[Callable[[Binding], Effect]], float]] = []
         count = 0
         for lifted in self.problem.actions:
             if not isinstance(lifted, InstantaneousAction):
@@ -289,13 +296,20 @@ class LiftedGrounder:
                     raise DeadlineReached(
                         f"the timeout passed while grounding ({count} groundings)", 0)
                 found = precondition(binding)
-                if found is None:
-                    continue
-                positive, negative, rest = found
-                compiled = self._action(lifted, binding, positive, negative, rest, effects,
-                                        price(binding))
-                if compiled is not None:
-                    actions.append(compiled)
+                if found is not None:
+                    candidates.append((lifted, binding, found, effects, price(binding)))
+        built: dict[int, GroundAction | None] = {}
+
+        def build(k: int) -> GroundAction | None:
+            if k not in built:
+                lifted, binding, (positive, negative, rest), effects, cost = candidates[k]
+                built[k] = self._action(lifted, binding, positive, negative, rest, effects,
+                                        cost)
+            return built[k]
+
+        wanted = (_relaxed_reachable(candidates, build, self.initial) if reachable_only
+                  else range(len(candidates)))
+        actions = [a for a in (build(k) for k in sorted(wanted)) if a is not None]
         return GroundTask(self.initial, goal, tuple(actions), len(self.bits), self.read)
 
     def _action(self, lifted: InstantaneousAction, binding: Binding, positive: int,
@@ -362,6 +376,46 @@ class LiftedGrounder:
         return cost
 
 
+def _relaxed_reachable(candidates: Sequence[tuple[Any, Binding, tuple[int, int, Any], Any, float]],
+                       build: Callable[[int], GroundAction | None], initial: int) -> set[int]:
+    """The candidates whose positive precondition the delete relaxation reaches (negative
+    preconditions and other tests taken as satisfiable, a conditional effect as firing):
+    an over-approximation of the applicable ones, so dropping the rest is exact. Each
+    candidate waits on the bits it lacks and is built once they are all reached."""
+    missing: list[int] = []
+    waiting: dict[int, list[int]] = {}
+    ready: list[int] = []
+    for k, (_, _, (positive, _, _), _, _) in enumerate(candidates):
+        lacking = positive & ~initial
+        missing.append(lacking.bit_count())
+        if not lacking:
+            ready.append(k)
+        while lacking:  # keyed by bit position: hashing a 50,000-bit int is not free
+            low = lacking & -lacking
+            lacking ^= low
+            waiting.setdefault(low.bit_length(), []).append(k)
+    reached, kept = initial, set()
+    while ready:
+        k = ready.pop()
+        kept.add(k)
+        action = build(k)
+        if action is None:
+            continue
+        adds = action.add
+        for _, bit, _ in action.dynamic:
+            adds |= bit
+        new = adds & ~reached
+        reached |= new
+        while new:
+            low = new & -new
+            new ^= low
+            for j in waiting.pop(low.bit_length(), ()):
+                missing[j] -= 1
+                if not missing[j]:
+                    ready.append(j)
+    return kept
+
+
 def _non_negative(number: float, action: str) -> float:
     if number < 0:
         from unified_planning.exceptions import UPUnsupportedProblemTypeError
@@ -370,7 +424,21 @@ def _non_negative(number: float, action: str) -> float:
     return number
 
 
-def ground_lifted(problem: Problem, deadline: float | None) -> GroundTask:
+def _initial_values(problem: Problem) -> dict[FNode, FNode]:
+    """The values set explicitly, and the defaults only of Boolean fluents that default to
+    true: UP's ``initial_values`` builds an expression for every ground fluent of every
+    default, which took half of grounding a 10x10 Room product (50,000 fluents, nearly all
+    false). Numeric defaults are read where a cost needs them (``fluents_defaults``)."""
+    values = dict(problem.explicit_initial_values)
+    for fluent, default in problem.fluents_defaults.items():
+        if fluent.type.is_bool_type() and default.is_true():
+            for node in get_all_fluent_exp(problem, fluent):
+                values.setdefault(node, default)
+    return values
+
+
+def ground_lifted(problem: Problem, deadline: float | None,
+                  reachable_only: bool = False) -> GroundTask:
     """The ground task of ``problem`` by templates; raises ``Unsupported`` where UP's
     grounder must do it."""
-    return LiftedGrounder(problem).ground(deadline)
+    return LiftedGrounder(problem).ground(deadline, reachable_only)
