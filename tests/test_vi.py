@@ -558,3 +558,56 @@ def test_the_reduction_keeps_the_optimal_value_on_fifty_random_tasks(
         assert complete == math.isinf(values[0])  # only a task without a plan explores all
         assert focused.n_states <= merged.n_states
     assert reduced >= 20  # Room: the Visited atoms no task names; blocks: every fluent is read
+
+
+def test_leaving_out_the_atoms_nothing_reads_keeps_every_value_on_fifty_random_tasks(
+        room_model: LearnedModel, blocks_model: LearnedModel) -> None:
+    """The model-level value iteration (the paper's planner, as ``follow`` and the
+    stochastic example call it) on 20 Room tasks, 15 over blocks and 15 over a slippery
+    Room model (every move fails with probability 0.2): leaving out the atoms no rule and
+    no guard reads gives the same value and probability of success from the start, and a
+    policy that answers for the world's whole states."""
+    import dataclasses
+
+    from skills.blocks import BlocksWorld
+
+    world, init = counterexample()
+    slippery = dataclasses.replace(room_model, rules=tuple(
+        dataclasses.replace(rule, outcomes=tuple(
+            dataclasses.replace(o, probability=0.8 * o.probability) for o in rule.outcomes))
+        for rule in room_model.rules))
+    rooms = [Atom(p, (f"r{i}",)) for i in range(1, 10) for p in ("At", "Visited")]
+    families = ("sequential", "or_sequential", "recursive")
+    cases: list[tuple[LearnedModel, Any, State, Any]] = []
+    for k in range(20):
+        task = sample_tasks(families[k % 3], rooms, 1, seed=300 + k)[0]
+        cases.append((room_model, world.universe, init, task.formula))
+    for k in range(15):
+        task = sample_tasks(families[k % 3], rooms, 1, seed=400 + k)[0]
+        cases.append((slippery, world.universe, init, task.formula))
+    for k in range(15):
+        blocks = BlocksWorld(3 + k % 2)
+        on = [Atom("On", (a, b)) for a in blocks.names for b in blocks.names if a != b]
+        task = sample_tasks(families[k % 3], on, 1, seed=500 + k)[0]
+        cases.append((blocks_model, blocks.universe, blocks.reset(seed=k), task.formula))
+    fewer = 0
+    for model, universe, start, formula in cases:
+        automaton = ltl_to_automaton(formula)
+        whole = value_iteration(model, universe, start, automaton, reduce=False)
+        small = value_iteration(model, universe, start, automaton)
+        assert small.status == whole.status, formula
+        if math.isinf(whole.value):
+            assert math.isinf(small.value), formula
+        else:
+            assert small.value == pytest.approx(whole.value, rel=1e-9), formula
+        assert small.success_probability == pytest.approx(whole.success_probability,
+                                                          abs=1e-9), formula
+        assert small.expanded <= whole.expanded
+        fewer += small.expanded < whole.expanded
+        if small.plan:  # the policy answers for the states the world passes through
+            q, state = whole.start  # type: ignore[misc]
+            for action in small.plan:
+                assert small.policy[(q, state)] == action
+                state = model.predict(state, action, universe)
+                q = automaton.step(q, frozenset(state))
+    assert fewer >= 30  # the Room cases: Visited atoms that neither rule nor task reads

@@ -28,7 +28,7 @@ import dataclasses
 import math
 import time
 from collections import deque
-from collections.abc import Callable, Mapping, Sequence, Set
+from collections.abc import Callable, Iterator, Mapping, Sequence, Set
 from dataclasses import dataclass, field
 from typing import Any, Generic, TypeVar
 
@@ -498,29 +498,80 @@ def value_iteration(
     epsilon: float = 1e-9,
     max_iterations: int = 10_000,
     timeout: float | None = None,
+    reduce: bool = True,
 ) -> VIResult:
     """Solve the instruction on the product MDP; see ``VIResult`` for what comes back.
 
     ``costs`` gives the cost of each ground action (e.g. the skills' step counts), unit when
     omitted; a stochastic model needs them positive. Exploration stops with status
     TOO_LARGE once more than ``state_limit`` product states are reachable, and with
-    ``timeout`` after ``timeout`` seconds, instead of exhausting memory or time.
+    ``timeout`` after ``timeout`` seconds, instead of exhausting memory or time. With
+    ``reduce`` (the default) the atoms nothing reads are left out of the states
+    (``projection``): the same values over fewer states; ``reduce=False`` keeps them.
     """
     started = time.monotonic()
     deadline = None if timeout is None else started + timeout
     live = live_states(automaton)
     q0 = automaton.step(automaton.initial, frozenset(init))
-    start: ProductState = (q0, init)
+    project = projection(model, automaton) if reduce else _whole
+    start: ProductState = (q0, project(init))
     outcome = _decided_at_start(automaton, live, q0)
     if outcome is None:
-        task = _ProductTask(model, universe, start, automaton, live, costs, state_limit)
+        task = _ProductTask(model, universe, start, automaton, live, costs, state_limit,
+                            project)
         outcome = _explore_and_solve(task, epsilon, max_iterations, timeout, deadline)
     status, message, changes = outcome
+    if "policy" in changes:
+        changes["policy"] = ProjectedPolicy(changes["policy"], project)
     blank = VIResult(status=PlanStatus.UNSOLVABLE, message="", start=start, value=math.inf,
                      success_probability=0.0, expanded=0, iterations=0, converged=True,
                      seconds=0.0, policy={}, plan=None, state_limit=state_limit)
     return dataclasses.replace(blank, status=status, message=message,
                                seconds=time.monotonic() - started, **changes)
+
+
+def projection(model: LearnedModel, automaton: AutomatonLike) -> Callable[[State], State]:
+    """States without the atoms nothing reads: no rule's precondition mentions their
+    predicate, no guard of the automaton mentions the atom, and costs are per action. Two states that differ
+    only there have the same successors (up to those atoms), the same labels for the
+    automaton and the same costs, hence the same value; in Room that is ``Visited`` unless
+    the instruction names it, which otherwise multiplies the states by up to 2^rooms. An
+    automaton that does not list its atoms keeps every state whole."""
+    atoms = getattr(automaton, "atoms", None)
+    if atoms is None:
+        return _whole
+    read = {literal.atom.predicate for rule in model.rules for literal in rule.precondition}
+    named = frozenset(atoms)  # ground atoms: the guards read these and no others
+    if not {predicate.name for predicate in model.signature.predicates} - read:
+        return _whole
+
+    def project(state: State) -> State:
+        return frozenset(a for a in state if a.predicate in read or a in named)
+    return project
+
+
+def _whole(state: State) -> State:
+    return state
+
+
+class ProjectedPolicy(Mapping[ProductState, GroundAction]):
+    """The policy over projected states, looked up with whole ones: execution asks with
+    the world's state, which holds the atoms the planner left out."""
+
+    def __init__(self, policy: Mapping[ProductState, GroundAction],
+                 project: Callable[[State], State]) -> None:
+        self._policy = policy
+        self._project = project
+
+    def __getitem__(self, key: ProductState) -> GroundAction:
+        q, state = key
+        return self._policy[(q, self._project(state))]
+
+    def __iter__(self) -> Iterator[ProductState]:
+        return iter(self._policy)
+
+    def __len__(self) -> int:
+        return len(self._policy)
 
 
 _Outcome = tuple[PlanStatus, str, dict[str, Any]]
@@ -550,6 +601,8 @@ class _ProductTask:
     live: Set[int]
     costs: CostFunction | None
     state_limit: int
+    project: Callable[[State], State] = _whole
+    """Drops the atoms nothing reads (``projection``)."""
 
 
 def _explore_and_solve(
@@ -628,7 +681,9 @@ def _explore_product(
     while found.queue:
         i, (q, state) = found.next_to_expand(deadline)
         for action in model.applicable_actions(state, universe):
-            successors = found.successors(q, model.distribution(state, action, universe))
+            outcomes = [(task.project(nxt), p)
+                        for nxt, p in model.distribution(state, action, universe)]
+            successors = found.successors(q, outcomes)
             if list(successors) == [i]:
                 continue  # certainly changes nothing: never worth its cost
             if action not in action_cost:
