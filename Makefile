@@ -18,10 +18,10 @@ demo: install
 test: install
 	$(PYTHON) -m pytest -q
 
-# The inner loop (under a minute): no planner processes, no PyBullet, no MONA, none of the
+# The inner loop (under a minute): no planner processes, no PyBullet, no MONA, no Ray, none of the
 # longer end-to-end checks, and no reinstall. `make test` runs everything.
 test-fast:
-	$(PYTHON) -m pytest -q -m "not slow and not engines and not pybullet and not mona"
+	$(PYTHON) -m pytest -q -m "not slow and not engines and not pybullet and not mona and not ray"
 
 lint:
 	ruff check ltl2pddl learners skills tests examples

@@ -106,14 +106,18 @@ def _collect(spec: DomainSpec, args: argparse.Namespace,
     trajectories = args.trajectories or spec.default_trajectories
     workers = args.workers or (min(2, os.cpu_count() or 1) if spec.simulated else 1)
     skills = (f", {_controller_choice(spec, args)} controller" if spec.controllers else "")
+    where = getattr(args, "backend", "local")
     print(f"collecting {trajectories} random trajectories of at most {args.max_steps} operators "
           f"in {spec.name} (seed {args.seed}{skills}"
-          + (f", {workers} worker processes)" if workers > 1 else ")"))
-    if spec.simulated or workers > 1:
+          + (", on Ray)" if where == "ray" else
+             f", {workers} worker processes)" if workers > 1 else ")"))
+    if spec.simulated or workers > 1 or where != "local":
+        from ltl2pddl.backends import backend
+
         return collect_parallel(
             make_world, trajectories, args.max_steps, seed=args.seed,
             local_probability=args.local_probability, workers=workers,
-            progress=not args.quiet)
+            progress=not args.quiet, backend=backend(where, workers))
     return collect_dataset(world, trajectories, args.max_steps, seed=args.seed,
                            local_probability=args.local_probability, progress=not args.quiet)
 
@@ -1209,7 +1213,9 @@ def _add_experiments_parser(sub: Any) -> None:
     exp.add_argument("--parts", nargs="+", choices=PART_NAMES, default=None,
                      help="run only these parts (default: all); the report is drawn from "
                      "whatever parts --out holds")
-    exp.add_argument("--workers", type=WORKERS, default=None, help="processes (default 2)")
+    exp.add_argument("--workers", type=WORKERS, default=None,
+                     help="local processes, or a local Ray's CPUs (default 2)")
+    _backend_argument(exp)
     exp.add_argument("--out", default=None,
                      help="default: out/experiments (with --quick: out/experiments_quick)")
     _quiet_argument(exp)
@@ -1224,7 +1230,7 @@ def _experiments(args: argparse.Namespace) -> int:
     given = {"domains": tuple(args.domains) if args.domains else None, "tasks": args.tasks,
              "seeds": args.seeds, "train_steps": args.train_steps,
              "new_steps": args.new_steps, "workers": args.workers,
-             "physical_tasks": args.physical_tasks,
+             "physical_tasks": args.physical_tasks, "backend": args.backend,
              "parts": tuple(dict.fromkeys(args.parts)) if args.parts else None}
     options = dataclasses.replace(base, out=out, seed=args.seed, progress=not args.quiet,
                                   **{k: v for k, v in given.items() if v is not None})
@@ -1238,6 +1244,15 @@ def _experiments(args: argparse.Namespace) -> int:
     print("\nthe summary (operators to 90% success: means over tasks and seeds):\n" + table)
     print(f"\nwrote {out / 'summary.md'}" + "".join(f", {f}" for f in figures))
     return 0
+
+
+def _backend_argument(parser: Any) -> None:
+    from ltl2pddl.backends import BACKENDS
+
+    parser.add_argument("--backend", choices=BACKENDS, default="local",
+                        help="where the jobs run: local processes (default), or Ray: the "
+                        "cluster at RAY_ADDRESS, else a local Ray (pip install "
+                        "'ltl2pddl[ray]')")
 
 
 def _add_learn_parser(sub: Any) -> None:
@@ -1269,6 +1284,7 @@ def _add_learn_parser(sub: Any) -> None:
     _quiet_argument(learn)
     _collection_arguments(
         learn, workers="collection processes (default: 2 for simulated worlds, else 1)")
+    _backend_argument(learn)
     learn.set_defaults(func=_learn)
 
 

@@ -9,10 +9,9 @@ because the agent is elsewhere, which is the only evidence that ``At(X)`` matter
 
 from __future__ import annotations
 
-import multiprocessing
 import random
-import signal
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from tqdm.auto import tqdm
 
@@ -20,6 +19,9 @@ from ltl2pddl.core.symbols import GroundAction, Transition, Universe
 from ltl2pddl.core.world import SymbolicWorld
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError
+
+if TYPE_CHECKING:
+    from ltl2pddl.backends import Backend
 
 HELD_OUT_OFFSET = 10_000
 """Held-out data of a run seeded ``s`` use seed ``s + HELD_OUT_OFFSET``."""
@@ -97,27 +99,15 @@ def _walk(world: SymbolicWorld, rng: random.Random, draw_anywhere: Callable[[], 
     return tuple(steps), failures
 
 
-_WORKER_WORLD: SymbolicWorld | None = None
-
-
-def _init_worker(make_world: Callable[[], SymbolicWorld]) -> None:
-    # Ctrl-C reaches the whole process group: the parent stops the pool and says so once,
-    # instead of every worker printing a KeyboardInterrupt traceback.
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    global _WORKER_WORLD
-    _WORKER_WORLD = make_world()
-
-
 def _trajectory_rng(seed: int, k: int) -> random.Random:
     return random.Random(f"ltl2pddl-trajectory:{seed}:{k}")
 
 
-def _worker_walk(job: tuple[int, int, int, float]
-                 ) -> tuple[int, tuple[tuple[Transition, ...], int], Universe]:
+def _walk_job(world: SymbolicWorld, job: tuple[int, int, int, float]
+              ) -> tuple[tuple[tuple[Transition, ...], int], Universe]:
+    """One trajectory on a worker's warm world (the backend's ``setup``)."""
     seed, k, max_steps, local_probability = job
-    assert _WORKER_WORLD is not None, "worker started without its world"
-    walk = _seeded_walk(_WORKER_WORLD, seed, k, max_steps, local_probability)
-    return k, walk, _WORKER_WORLD.universe
+    return _seeded_walk(world, seed, k, max_steps, local_probability), world.universe
 
 
 def _seeded_walk(world: SymbolicWorld, seed: int, k: int, max_steps: int,
@@ -136,38 +126,41 @@ def collect_parallel(
     workers: int = 1,
     progress: bool = False,
     description: str = "collecting",
+    backend: Backend | None = None,
 ) -> Dataset:
-    """``collect_dataset`` for slow (simulated) worlds, over ``workers`` processes.
+    """``collect_dataset`` for slow (simulated) worlds, over ``workers`` processes, or on
+    ``backend`` (a Ray cluster: ``ltl2pddl.backends``).
 
     Each trajectory has its own random stream derived from ``(seed, k)``, so the data
-    are the same whatever the number of workers (and with ``workers=1``, in-process).
-    ``make_world`` must be picklable (a module-level function or a ``functools.partial``
-    of one); every worker builds one world with it and keeps it for all its trajectories,
-    since starting a simulator is the slow part. Processes are spawned, not forked:
-    physics engines and torch do not survive a fork.
+    are the same whatever the number of workers or the backend (and with ``workers=1``,
+    in-process). ``make_world`` must be picklable (a module-level function or a
+    ``functools.partial`` of one); every worker builds one world with it and keeps it for
+    all its trajectories, since starting a simulator is the slow part. Processes are
+    spawned, not forked: physics engines and torch do not survive a fork. A trajectory
+    whose worker died is walked again from its start; one that fails for good fails the
+    collection with the reason (``JobsFailed``).
     """
+    from ltl2pddl.backends import JobsFailed
+    from ltl2pddl.backends.local import LocalBackend
+
     _check_arguments(trajectories, max_steps, local_probability)
     if workers < 1:
         raise InputError(f"workers must be at least 1, got {workers}")
+    chosen = backend if backend is not None else LocalBackend(workers)
+    jobs = [(seed, k, max_steps, local_probability) for k in range(trajectories)]
     runs: dict[int, tuple[tuple[Transition, ...], int]] = {}
-    bar = tqdm(total=trajectories, desc=description, disable=not progress, unit="traj")
-    if workers == 1:
-        world = make_world()
-        universe = world.universe
-        for k in range(trajectories):
-            runs[k] = _seeded_walk(world, seed, k, max_steps, local_probability)
+    universe: Universe | None = None
+    failed = []
+    with tqdm(total=trajectories, desc=description, disable=not progress, unit="traj") as bar:
+        for outcome in chosen.run(_walk_job, jobs, setup=make_world):
+            if outcome.value is None:
+                failed.append((f"trajectory {outcome.index}", outcome))
+                continue
+            runs[outcome.index], universe = outcome.value
             bar.update()
-        close = getattr(world, "close", None)
-        if callable(close):
-            close()
-    else:
-        jobs = [(seed, k, max_steps, local_probability) for k in range(trajectories)]
-        context = multiprocessing.get_context("spawn")
-        with context.Pool(workers, initializer=_init_worker, initargs=(make_world,)) as pool:
-            for k, walk, universe in pool.imap_unordered(_worker_walk, jobs):  # noqa: B007
-                runs[k] = walk
-                bar.update()
-    bar.close()
+    if failed:
+        raise JobsFailed(failed, trajectories)
+    assert universe is not None
     ordered = tuple(runs[k][0] for k in range(trajectories))
     failures = sum(runs[k][1] for k in range(trajectories))
     return Dataset(universe, ordered, {

@@ -12,8 +12,10 @@ parameters the rows it then writes are those it would have written the first tim
 sweep's combined CSV is assembled from the job files in the sweep's own job order, so it
 is byte for byte the same however the sweep was interrupted, resumed or parallelised.
 
-Jobs run in spawned worker processes (physics engines and torch do not survive a fork);
-``workers=1`` runs them in-process, which is what tests and debuggers want.
+Jobs run on a backend (``ltl2pddl.backends``): spawned local worker processes by
+default (``workers=1`` runs them in-process, which is what tests and debuggers want), or
+Ray tasks. A job whose worker dies is retried; one that fails for good is named at the
+end, after the others have run.
 """
 
 from __future__ import annotations
@@ -22,11 +24,8 @@ import csv
 import dataclasses
 import io
 import json
-import multiprocessing
 import re
-import signal
-import time
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -34,6 +33,9 @@ from typing import Any, Protocol
 from tqdm import tqdm
 
 from ltl2pddl.app.interrupts import raise_if_interrupted
+from ltl2pddl.backends import RETRIES, Backend, JobsFailed, Resources, stateless
+from ltl2pddl.backends.base import ONE_CPU
+from ltl2pddl.backends.local import LocalBackend
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import atomic_write_text
 
@@ -122,13 +124,18 @@ def read_rows(path: Path) -> list[dict[str, str]]:
 
 def run_sweep(jobs: Sequence[Job], run: Callable[[Any], Sequence[Row]], out: Path,
               combined: str = "results.csv", workers: int = 2, progress: bool = True,
-              description: str = "jobs") -> SweepResult:
-    """Run every job not yet finished, writing its rows as soon as it is done; then
-    write ``out/combined`` from all the job files.
+              description: str = "jobs", backend: Backend | None = None,
+              resources: Resources = ONE_CPU, retries: int = RETRIES) -> SweepResult:
+    """Run every job not yet finished on ``backend`` (``workers`` local processes by
+    default), writing its rows as soon as it is done; then write ``out/combined`` from
+    all the job files.
 
     ``run`` must be picklable (module level) and pure: its rows depend on the job alone.
-    A KeyboardInterrupt (Ctrl-C, or SIGTERM through the command line's handler) stops
-    the workers; the jobs finished so far keep their files, and the next call resumes.
+    A job whose worker died runs again, up to ``retries`` times; a job that still fails,
+    or raises, is reported at the end (``JobsFailed``, naming each and why) after every
+    other job has run, and the next call runs only what is missing. A KeyboardInterrupt
+    (Ctrl-C, or SIGTERM through the command line's handler) stops the workers; the jobs
+    finished so far keep their files, and the next call resumes.
     """
     if workers < 1:
         raise InputError(f"workers must be at least 1, got {workers}")
@@ -137,18 +144,32 @@ def run_sweep(jobs: Sequence[Job], run: Callable[[Any], Sequence[Row]], out: Pat
         duplicate = next(k for k in keys if keys.count(k) > 1)
         raise InputError(f"two jobs share the key {duplicate!r}")
     todo = [job for job in jobs if not finished(out, job)]
+    chosen = backend if backend is not None else LocalBackend(workers)
     bar = tqdm(total=len(jobs), initial=len(jobs) - len(todo), desc=description,
                disable=not progress, unit="job")
+    failures = []
     try:
-        for job, rows, seconds in _results(todo, run, workers):
+        for outcome in chosen.run(stateless(run), todo, resources=resources, retries=retries):
+            job = todo[outcome.index]
+            if not outcome.ok:
+                failures.append((job.key, outcome))
+                bar.set_postfix(failed=len(failures))
+                continue
             path = job_file(out, job)
-            atomic_write_text(path.with_suffix(".seconds"), f"{seconds:.2f}\n", overwrite=True)
+            atomic_write_text(path.with_suffix(".seconds"), f"{outcome.seconds:.2f}\n",
+                              overwrite=True)
             atomic_write_text(parameters_file(out, job), parameters_text(job), overwrite=True)
-            atomic_write_text(path, rows_to_csv(rows), overwrite=True)  # last: "finished"
+            atomic_write_text(path, rows_to_csv(outcome.value or ()),  # last: "finished"
+                              overwrite=True)
             bar.update()
             raise_if_interrupted()
     finally:
         bar.close()
+    if failures:
+        raise JobsFailed(failures, len(jobs),
+                         f"The {len(jobs) - len(failures)} other jobs are kept in "
+                         f"{out / 'jobs'}; run the same command again to retry the failed "
+                         "ones.")
     target = out / combined
     atomic_write_text(target, combine(out, jobs), overwrite=True)
     atomic_write_text(target.with_name(target.stem + "_timings.csv"), timings(out, jobs),
@@ -175,41 +196,3 @@ def combine(out: Path, jobs: Sequence[Job]) -> str:
     return rows_to_csv(rows)
 
 
-def _results(jobs: Sequence[Job], run: Callable[[Any], Sequence[Row]], workers: int
-             ) -> Iterator[tuple[Job, Sequence[Row], float]]:
-    if workers == 1 or len(jobs) <= 1:
-        timed = _Indexed(run)
-        for index, job in enumerate(jobs):
-            _, rows, seconds = timed((index, job))
-            yield job, rows, seconds
-        return
-    context = multiprocessing.get_context("spawn")
-    pool = context.Pool(min(workers, len(jobs)), initializer=_ignore_interrupts)
-    try:
-        for index, rows, seconds in pool.imap_unordered(_Indexed(run), list(enumerate(jobs))):
-            yield jobs[index], rows, seconds
-        pool.close()
-    except BaseException:
-        pool.terminate()
-        raise
-    finally:
-        pool.join()
-
-
-def _ignore_interrupts() -> None:
-    """Ctrl-C reaches the whole process group: the workers leave it to the parent, which
-    stops them (``pool.terminate``) instead of each printing its own traceback."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-@dataclass(frozen=True)
-class _Indexed:
-    """``run`` over ``(index, job)`` pairs, timed, so results can come back in any order."""
-
-    run: Callable[[Any], Sequence[Row]]
-
-    def __call__(self, item: tuple[int, Any]) -> tuple[int, Sequence[Row], float]:
-        index, job = item
-        started = time.perf_counter()
-        rows = self.run(job)
-        return index, rows, time.perf_counter() - started

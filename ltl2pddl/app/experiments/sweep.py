@@ -56,6 +56,10 @@ class SweepOptions:
     parts: tuple[str, ...] = PART_NAMES
     """Which parts to run."""
     workers: int = 2
+    """Local worker processes, or the CPUs of a local Ray (``backend="ray"`` without
+    ``RAY_ADDRESS``)."""
+    backend: str = "local"
+    """Where the jobs run: ``local`` or ``ray`` (``ltl2pddl.backends``)."""
     out: Path = Path("out/experiments")
     progress: bool = True
 
@@ -171,16 +175,32 @@ class PartResult:
 
 
 def run(options: SweepOptions) -> dict[str, PartResult]:
-    """Every part of ``options.parts`` that has jobs, in ``PARTS`` order."""
+    """Every part of ``options.parts`` that has jobs, in ``PARTS`` order, on the options'
+    backend. A part with failed jobs does not stop the next: the failures of all parts
+    are raised together at the end (``JobsFailed``), once everything else has run."""
+    from ltl2pddl.backends import JobsFailed, backend
+
     check(options)
+    where = backend(options.backend, options.workers)
     results = {}
+    failures: list[tuple[str, Any]] = []
+    total = 0
     for part in PARTS:
         jobs = part.jobs(options) if part.name in options.parts else []
         if not jobs:
             continue
+        total += len(jobs)
         started = time.perf_counter()
-        result = run_sweep(jobs, part.run, options.out, combined=part.combined,
-                           workers=options.workers, progress=options.progress,
-                           description=part.name)
+        try:
+            result = run_sweep(jobs, part.run, options.out, combined=part.combined,
+                               workers=options.workers, progress=options.progress,
+                               description=part.name, backend=where)
+        except JobsFailed as exc:
+            failures += exc.failures
+            continue
         results[part.name] = PartResult(result, time.perf_counter() - started)
+    if failures:
+        raise JobsFailed(failures, total,
+                         f"The other jobs are kept in {options.out / 'jobs'}; run the same "
+                         "command again to retry the failed ones.")
     return results

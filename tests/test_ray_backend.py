@@ -1,0 +1,110 @@
+"""``--backend ray`` on a local Ray of 2 CPUs: the same files as the local backend, and a
+worker killed under a sweep costs a retry, not the sweep."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import threading
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from ltl2pddl.app.cli import main
+from ltl2pddl.backends.ray_backend import RayBackend
+from tests.jobs_for_backends import DieOnce, MakeWarm, square_unless_three, where
+from tests.processes import processes
+
+pytestmark = pytest.mark.ray
+
+QUICK = ["experiments", "--quick", "--quiet"]
+SWEEP_CSVS = ("ours.csv", "baselines.csv")
+
+
+@pytest.fixture(scope="module")
+def ray_backend() -> Iterator[RayBackend]:
+    import ray
+
+    os.environ.pop("RAY_ADDRESS", None)
+    backend = RayBackend(num_cpus=2)
+    yield backend
+    ray.shutdown()
+
+
+@pytest.fixture(scope="module")
+def local_quick(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("local-quick")
+    assert main([*QUICK, "--out", str(out), "--workers", "2"]) == 0
+    return out
+
+
+def test_jobs_raise_die_and_keep_warm_state_on_ray_as_on_the_local_backend(
+        ray_backend: RayBackend, tmp_path: Path) -> None:
+    outcomes = sorted(ray_backend.run(square_unless_three, list(range(5))),
+                      key=lambda o: o.index)
+    assert [o.value for o in outcomes] == [0, 1, 4, None, 16]
+    assert "ValueError: three is not allowed here" in (outcomes[3].error or "")
+    assert outcomes[3].attempts == 1
+    died = sorted(ray_backend.run(DieOnce(tmp_path, 1), list(range(4))), key=lambda o: o.index)
+    assert [(o.value, o.attempts) for o in died] == [(100, 1), (101, 2), (102, 1), (103, 1)]
+    warm = list(ray_backend.run(where, list(range(8)), setup=MakeWarm(tmp_path)))
+    assert sorted(o.value[0] for o in warm if o.value) == list(range(8))
+    pids = {o.value[1] for o in warm if o.value}
+    assert sorted(p.name for p in tmp_path.glob("setup-*")) == sorted(
+        f"setup-{pid}" for pid in pids)  # one warm state per actor, kept between jobs
+    # Actors that die under a job are replaced, and the job runs again.
+    died = sorted(ray_backend.run(DieOnce(tmp_path, 12), [11, 12, 13],
+                                  setup=MakeWarm(tmp_path)), key=lambda o: o.index)
+    assert [(o.value, o.attempts) for o in died] == [(111, 1), (112, 2), (113, 1)]
+
+
+def test_the_quick_sweep_writes_the_same_csvs_on_ray(
+        ray_backend: RayBackend, local_quick: Path, tmp_path: Path) -> None:
+    assert main([*QUICK, "--out", str(tmp_path), "--backend", "ray"]) == 0
+    for name in SWEEP_CSVS:
+        assert (tmp_path / name).read_bytes() == (local_quick / name).read_bytes(), name
+
+
+def test_a_ray_worker_killed_during_the_sweep_is_retried_to_the_same_csvs(
+        ray_backend: RayBackend, local_quick: Path, tmp_path: Path) -> None:
+    """A thread watches the process table for a Ray worker running a job (Ray titles it
+    after the function) and kills it with SIGKILL, as the OOM killer would."""
+    killed: list[int] = []
+
+    def kill_one() -> None:
+        deadline = time.monotonic() + 120
+        while not killed and time.monotonic() < deadline:
+            for pid, (_, _, command) in processes().items():
+                if command.startswith("ray::_run_task"):
+                    os.kill(pid, signal.SIGKILL)
+                    killed.append(pid)
+                    return
+            time.sleep(0.02)
+
+    killer = threading.Thread(target=kill_one, daemon=True)
+    killer.start()
+    assert main([*QUICK, "--out", str(tmp_path), "--backend", "ray"]) == 0
+    killer.join(timeout=5)
+    assert len(killed) == 1, "no Ray worker was seen running a job"
+    for name in SWEEP_CSVS:
+        assert (tmp_path / name).read_bytes() == (local_quick / name).read_bytes(), name
+
+
+def test_a_room_collection_of_twenty_trajectories_is_the_same_on_ray(
+        ray_backend: RayBackend, tmp_path: Path) -> None:
+    """``learn --workers 2`` and ``learn --backend ray`` collect trajectory k from its own
+    seed, so they write the same data set, and the same model from it."""
+    common = ["learn", "--domain", "room", "--trajectories", "20", "--quiet"]
+    assert main([*common, "--workers", "2", "--out", str(tmp_path / "local")]) == 0
+    assert main([*common, "--backend", "ray", "--out", str(tmp_path / "ray")]) == 0
+    for name in ("dataset.json", "domain.pddl", "rules.txt"):
+        assert ((tmp_path / "ray" / name).read_bytes()
+                == (tmp_path / "local" / name).read_bytes()), name
+    models = [json.loads((tmp_path / where / "model.json").read_text())
+              for where in ("local", "ray")]
+    for model in models:  # how long learning took is the one thing that may differ
+        model["metadata"].pop("learning_seconds")
+    assert models[0] == models[1]
