@@ -87,3 +87,14 @@ def test_bad_backend_arguments_are_refused_by_name() -> None:
         list(LocalBackend(1).run(where, [1], retries=-1))
     with pytest.raises(InputError, match="a job needs a positive number of CPUs"):
         Resources(cpus=0)
+
+
+def test_without_ray_the_ray_backend_says_how_to_install_it(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    import sys
+
+    from ltl2pddl.backends import BackendUnavailable
+
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray now fails, as uninstalled
+    with pytest.raises(BackendUnavailable, match=r"pip install 'ltl2pddl\[ray\]'"):
+        backend("ray")

@@ -108,3 +108,46 @@ def test_a_room_collection_of_twenty_trajectories_is_the_same_on_ray(
     for model in models:  # how long learning took is the one thing that may differ
         model["metadata"].pop("learning_seconds")
     assert models[0] == models[1]
+
+
+DETERMINED = ("family", "size", "instance", "engine", "status", "length", "cost", "valid",
+              "states")
+"""The planner benchmark's columns that do not depend on the machine's load (times,
+memory and messages with times in them do)."""
+
+
+@pytest.mark.engines
+def test_the_planner_benchmarks_quick_set_gives_the_same_answers_on_ray(
+        ray_backend: RayBackend, tmp_path: Path) -> None:
+    """ENHSP is left out: its plans' lengths vary from run to run on one backend too (the
+    README's comparison says so)."""
+    import csv
+
+    engines = ["--engines", "fast-downward", "ltl2pddl-vi"]
+    local, ray = tmp_path / "local", tmp_path / "ray"
+    assert main(["bench", "planners", "--quick", *engines, "--out", str(local)]) == 0
+    assert main(["bench", "planners", "--quick", *engines, "--out", str(ray),
+                 "--backend", "ray", "--workers", "2"]) == 0
+    tables = [[{k: row[k] for k in DETERMINED}
+               for row in csv.DictReader((where / "planners.csv").open())]
+              for where in (local, ray)]
+    assert len(tables[0]) == 20 and all(r["status"] == "solved" for r in tables[0])
+    assert tables[0] == tables[1]
+
+
+@pytest.mark.pybullet
+def test_the_blocks_skill_trials_give_the_same_reports_on_ray(
+        ray_backend: RayBackend, tmp_path: Path) -> None:
+    """One job per controller and operator, on actors that keep their simulators: the
+    same successes and simulation steps as one process (the seconds are the machine's)."""
+    local, ray = tmp_path / "local", tmp_path / "ray"
+    assert main(["bench", "skills", "--quick", "--quiet", "--out", str(local)]) == 0
+    assert main(["bench", "skills", "--quick", "--quiet", "--out", str(ray),
+                 "--backend", "ray", "--workers", "2"]) == 0
+
+    def counts(folder: Path) -> list[list[str]]:
+        rows = (folder / "skills.md").read_text().splitlines()[2:]
+        return [[cell.split(",")[0].strip() for cell in row.split("|")[1:-1]] for row in rows]
+
+    assert counts(ray) == counts(local)
+    assert [row[0] for row in counts(local)] == ["Pick", "Place", "PutOnTable"]

@@ -675,6 +675,9 @@ def _bench_learning(args: argparse.Namespace) -> int:
 def _bench_skills(args: argparse.Namespace) -> int:
     from ltl2pddl.app.bench import blocks_skills
 
+    if args.domain != "blocks" and (args.backend != "local" or args.workers is not None):
+        raise InputError(f"--backend and --workers are for --domain blocks; the {args.domain} "
+                         "trials take seconds in one process")
     if args.domain == "room":
         return _bench_room_skills(args)
     if args.domain == "reacher":
@@ -686,7 +689,7 @@ def _bench_skills(args: argparse.Namespace) -> int:
         raise InputError("--chains is for --domain reacher")
     return blocks_skills.run(_bench_options(
         args, blocks_skills.SkillsOptions(), blocks_skills.QUICK, trials=args.trials,
-        blocks=args.blocks,
+        blocks=args.blocks, backend=args.backend, workers=args.workers,
         policy=args.policy, progress=not args.quiet))
 
 
@@ -757,7 +760,7 @@ def _bench_engines(args: argparse.Namespace) -> int:
     return engines_check.run(_bench_options(
         args, engines_check.EnginesOptions(), engines_check.QUICK, tasks=args.tasks,
         engines=tuple(args.engines) if args.engines else None, timeout=args.timeout,
-        progress=not args.quiet))
+        progress=not args.quiet, backend=args.backend, workers=args.workers))
 
 
 BENCH_TIMEOUT, QUICK_TIMEOUT = 60.0, 20.0
@@ -785,8 +788,10 @@ def _bench_planners(args: argparse.Namespace) -> int:
     engines = args.engines or list(registry.names())
     print(f"{len(instances)} instances x {len(engines)} engines, {args.timeout:g} s and "
           f"{args.memory_mb} MB each")
+    from ltl2pddl.backends import backend
+
     records = bench.run_comparison(instances, engines, args.timeout, args.memory_mb,
-                                   _show_planner_record)
+                                   _show_planner_record, backend(args.backend, args.workers))
     bench.write_csv(records, targets[0])
     atomic_write_text(targets[1], bench.markdown_table(records) + "\n", overwrite=True)
     bench.plot(records, targets[2])
@@ -984,6 +989,10 @@ def _add_bench_planners(what: Any) -> None:
                               "formula instances: planners.{csv,md,png}", _bench_planners)
     _engines_argument(planners, "default: all of " + ", ".join(registry.names()))
     _planner_limits(planners)
+    planners.add_argument("--workers", type=WORKERS, default=1,
+                          help="planner calls at a time (default 1: no two calls share "
+                          "the machine, so their times compare)")
+    _backend_argument(planners)
 
 
 def _add_bench_routes(what: Any) -> None:
@@ -1057,6 +1066,10 @@ def _add_bench_skills(what: Any) -> None:
                         help="cubes, 3..6 (default 4)")
     skills.add_argument("--policy", default=None,
                         help="the learned policy's .json (default: shipped)")
+    skills.add_argument("--workers", type=WORKERS, default=None,
+                        help="blocks: trial jobs (a controller and operator each) at a time "
+                        "(default 1)")
+    _backend_argument(skills)
     skills.add_argument("--trust-policy", action="store_true", help=TRUST_POLICY_HELP)
     _quiet_argument(skills)
 
@@ -1131,6 +1144,9 @@ def _add_bench_engines(what: Any) -> None:
     _engines_argument(engines)
     engines.add_argument("--timeout", type=arguments.positive_seconds, default=None,
                          help="seconds per planner call")
+    engines.add_argument("--workers", type=WORKERS, default=None,
+                         help="tasks at a time (default 1)")
+    _backend_argument(engines)
     _quiet_argument(engines)
 
 

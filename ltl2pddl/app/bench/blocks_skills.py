@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
@@ -37,6 +37,10 @@ class SkillsOptions:
     out: Path = Path("out/bench")
     force: bool = False
     progress: bool = True
+    backend: str = "local"
+    """Where the trials run (``ltl2pddl.backends``): one job per controller and operator,
+    on a worker that keeps its simulators warm."""
+    workers: int = 1
 
 
 QUICK = SkillsOptions(trials=5)
@@ -61,29 +65,64 @@ def table(reports: Mapping[str, Mapping[str, SkillReport]]) -> str:
 def run(options: SkillsOptions = SkillsOptions()) -> int:
     """Run the trials, print and write ``out/skills.md``; exit 1 if a learned skill
     succeeds less than 95% of the time."""
-    from skills.blocks.evaluation import OPERATORS, skill_trials
-    from skills.blocks.pybullet_world import BulletBlocksWorld
+    from skills.blocks.evaluation import OPERATORS
 
     if options.trials < 1:
         raise InputError(f"--trials must be at least 1, got {options.trials}")
     target = options.out / OUTPUT
     if target.exists() and not options.force:
         raise RefusingToOverwrite(f"{target} already exists; pass --force to replace it")
-    reports: dict[str, dict[str, SkillReport]] = {}
-    for controller in CONTROLLERS:
-        world = BulletBlocksWorld(options.blocks, controller=controller,
-                                  policy_path=options.policy)
-        reports[controller] = {}
-        for op in OPERATORS:
-            report = skill_trials(world, op, options.trials, seed=options.seed,
-                                  progress=options.progress)
-            reports[controller][op] = report
-            print(f"{controller:>8} {op:<11} {report.successes}/{report.trials} "
-                  f"({report.mean_seconds:.2f} s each)", flush=True)
-        world.close()
+    from ltl2pddl.backends import JobsFailed, backend
+
+    jobs = [(controller, op, options) for controller in CONTROLLERS for op in OPERATORS]
+    reports: dict[str, dict[str, SkillReport]] = {c: {} for c in CONTROLLERS}
+    failed = []
+    for outcome in backend(options.backend, options.workers).run(_trials, jobs,
+                                                                  setup=_Worlds):
+        controller, op, _ = jobs[outcome.index]
+        if outcome.value is None:
+            failed.append((f"{controller} {op}", outcome))
+            continue
+        report = reports[controller][op] = outcome.value
+        print(f"{controller:>8} {op:<11} {report.successes}/{report.trials} "
+              f"({report.mean_seconds:.2f} s each)", flush=True)
+    if failed:
+        raise JobsFailed(failed, len(jobs))
+    reports = {c: {op: reports[c][op] for op in OPERATORS} for c in CONTROLLERS}
     text = table(reports)
     print("\n" + text)
     atomic_write_text(target, text + "\n", overwrite=options.force)
     print(f"\nwrote {target}")
     worst = min(r.rate for r in reports["learned"].values())
     return 0 if worst >= WORST_RATE else 1
+
+
+class _Worlds:
+    """A worker's simulators, one per controller, built when first needed and kept: each
+    trial resets its world from its own seed, so which worker ran what before does not
+    change a report."""
+
+    def __init__(self) -> None:
+        self.worlds: dict[tuple[str, int, str | None], Any] = {}
+
+    def get(self, controller: str, options: SkillsOptions) -> Any:
+        from skills.blocks.pybullet_world import BulletBlocksWorld
+
+        key = (controller, options.blocks, options.policy)
+        if key not in self.worlds:
+            self.worlds[key] = BulletBlocksWorld(options.blocks, controller=controller,
+                                                 policy_path=options.policy)
+        return self.worlds[key]
+
+    def close(self) -> None:
+        for world in self.worlds.values():
+            world.close()
+
+
+def _trials(worlds: _Worlds, job: tuple[str, str, SkillsOptions]) -> SkillReport:
+    """One operator's trials with one controller: a backend's job."""
+    from skills.blocks.evaluation import skill_trials
+
+    controller, op, options = job
+    return skill_trials(worlds.get(controller, options), op, options.trials,
+                        seed=options.seed, progress=options.progress and options.workers == 1)

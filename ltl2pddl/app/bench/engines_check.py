@@ -37,6 +37,10 @@ class EnginesOptions:
     out: Path = Path("out/bench")
     force: bool = False
     progress: bool = True
+    backend: str = "local"
+    """Where the tasks run (``ltl2pddl.backends``), one job per task."""
+    workers: int = 1
+    """Tasks at a time (1: no two planner calls share the machine)."""
 
 
 QUICK = EnginesOptions(tasks=1)
@@ -45,8 +49,6 @@ QUICK = EnginesOptions(tasks=1)
 
 def run(options: EnginesOptions = EnginesOptions()) -> int:
     """Check every engine's answers; exit 1 if any answer is wrong or missing."""
-    from tqdm.auto import tqdm
-
     from ltl2pddl.app.bench.taskcheck import check_tasks, summary_table
     from ltl2pddl.app.domains import room_model
     from ltl2pddl.engines import registry
@@ -66,12 +68,13 @@ def run(options: EnginesOptions = EnginesOptions()) -> int:
     model = room_model(options.seed)
     init = world.reset(seed=options.seed)
     atoms = room_subgoals([f"r{i}" for i in range(1, 17)], options.subgoal)
-    outcomes = []
-    for family in FAMILIES:
-        tasks = sample_tasks(family, atoms, options.tasks, seed=options.seed)
-        for task in tqdm(tasks, desc=family, unit="task", disable=not options.progress):
-            outcomes += check_tasks(model, world.universe, init, [task], options.engines,
-                                    options.timeout)
+    from ltl2pddl.backends import backend
+
+    tasks = [task for family in FAMILIES
+             for task in sample_tasks(family, atoms, options.tasks, seed=options.seed)]
+    outcomes = check_tasks(model, world.universe, init, tasks, options.engines,
+                           options.timeout, backend=backend(options.backend, options.workers),
+                           progress=options.progress)
     table = summary_table(outcomes)
     print(table)
     wrong = [o for o in outcomes if not o.ok]

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ltl2pddl.backends import Backend
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom, State, Universe
 from ltl2pddl.errors import EngineError
@@ -155,24 +156,36 @@ def run_instance(instance: Instance, engines: Sequence[str], timeout: float,
                  memory_mb: int | None) -> Iterator[Record]:
     """Every engine on one instance, one record as each finishes; the product is
     compiled once for all of them."""
+    cache: dict[str, Any] = {}
+    for engine in engines:
+        yield _engine_on(cache, (instance, engine, timeout, memory_mb))
+
+
+def _engine_on(cache: dict[str, Any], job: tuple[Instance, str, float, int | None]) -> Record:
+    """One engine on one instance: a backend's job. ``cache`` is the worker's (its warm
+    state), so that a worker compiles each instance's product once for all its engines."""
     from ltl2pddl.app.bench.taskcheck import solve_and_check
     from ltl2pddl.compile.product import compile_product
     from ltl2pddl.ltl import ltl_to_automaton, parse_formula
 
-    automaton = ltl_to_automaton(parse_formula(instance.formula, instance.universe))
-    product = compile_product(instance.model, instance.universe, instance.init, automaton)
-    for engine in engines:
-        answer = solve_and_check(product, instance.model, engine, timeout, memory_mb)
-        length = len(answer.plan) if answer.plan is not None else None
-        metrics = answer.result.metrics if answer.result is not None else {}
-        yield Record(
-            family=instance.family, size=instance.size, instance=instance.label, engine=engine,
-            status=answer.status, seconds=answer.seconds, peak_mb=answer.peak_mb,
-            engine_seconds=answer.engine_seconds,
-            length=length, cost=None if length is None else float(length), valid=answer.valid,
-            message=answer.message, states=_number(metrics, "expanded_states", int),
-            states_per_second=_number(metrics, "states_per_second", float),
-        )
+    instance, engine, timeout, memory_mb = job
+    key = f"{instance.family}/{instance.label}"
+    if cache.get("key") != key:
+        automaton = ltl_to_automaton(parse_formula(instance.formula, instance.universe))
+        cache["key"] = key
+        cache["product"] = compile_product(instance.model, instance.universe, instance.init,
+                                           automaton)
+    answer = solve_and_check(cache["product"], instance.model, engine, timeout, memory_mb)
+    length = len(answer.plan) if answer.plan is not None else None
+    metrics = answer.result.metrics if answer.result is not None else {}
+    return Record(
+        family=instance.family, size=instance.size, instance=instance.label, engine=engine,
+        status=answer.status, seconds=answer.seconds, peak_mb=answer.peak_mb,
+        engine_seconds=answer.engine_seconds,
+        length=length, cost=None if length is None else float(length), valid=answer.valid,
+        message=answer.message, states=_number(metrics, "expanded_states", int),
+        states_per_second=_number(metrics, "states_per_second", float),
+    )
 
 
 def _number(metrics: Mapping[str, str], key: str, kind: type[int] | type[float]
@@ -189,14 +202,32 @@ def run_comparison(
     timeout: float = 60.0,
     memory_mb: int | None = 4096,
     progress: Callable[[Record], None] | None = None,
+    backend: Backend | None = None,
 ) -> list[Record]:
-    records = []
-    for instance in instances:
-        for record in run_instance(instance, engines, timeout, memory_mb):
-            records.append(record)
-            if progress is not None:
-                progress(record)
-    return records
+    """Every engine on every instance, in that order, one job per (instance, engine) on
+    ``backend`` (default: one at a time, in this process, so that no two calls share the
+    machine). A job that fails or whose worker died for good is an ``error`` record that
+    says why; the others are kept."""
+    from ltl2pddl.backends import Resources
+    from ltl2pddl.backends.local import LocalBackend
+    from ltl2pddl.engines.status import PlanStatus
+
+    chosen = backend if backend is not None else LocalBackend(1)
+    jobs = [(instance, engine, timeout, memory_mb) for instance in instances
+            for engine in engines]
+    records: dict[int, Record] = {}
+    need = Resources(cpus=1.0, memory_mb=memory_mb)
+    for outcome in chosen.run(_engine_on, jobs, setup=dict, resources=need):
+        record = outcome.value
+        if record is None:
+            instance, engine, _, _ = jobs[outcome.index]
+            record = Record(instance.family, instance.size, instance.label, engine,
+                            PlanStatus.ERROR.value, outcome.seconds, None, None, None, None,
+                            message=(outcome.error or "").strip().splitlines()[-1][:300])
+        records[outcome.index] = record
+        if progress is not None:
+            progress(record)
+    return [records[i] for i in range(len(jobs))]
 
 
 def write_csv(records: Sequence[Record], path: str | Path) -> Path:

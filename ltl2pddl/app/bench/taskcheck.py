@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 
+from ltl2pddl.backends import Backend
 from ltl2pddl.compile.product import ProductProblem, compile_product
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import State, Universe
@@ -72,26 +73,58 @@ def check_tasks(
     engines: Sequence[str] = ALL_ENGINES,
     timeout: float = 60.0,
     encoding: str = "single",
+    backend: Backend | None = None,
+    progress: bool = False,
+    description: str = "tasks",
 ) -> list[EngineOutcome]:
     """Every engine on every task, against BFS over the explicit product of the model and
     the task's single minimal automaton. ``encoding`` is how the product the engines read
     is compiled (``conjunction.ENCODINGS``), so that both encodings face the same
-    reference; a plan is also replayed through the automaton it was compiled with."""
+    reference; a plan is also replayed through the automaton it was compiled with.
+
+    One job per task on ``backend`` (default: in this process, one at a time), the
+    outcomes in the tasks' order. A task whose job failed for good fails the check
+    (``JobsFailed``, naming it): a missing answer is not a correct one."""
+    from tqdm.auto import tqdm
+
+    from ltl2pddl.backends import JobsFailed
+    from ltl2pddl.backends.local import LocalBackend
+
+    chosen = backend if backend is not None else LocalBackend(1)
+    jobs = [(model, universe, init, task, tuple(engines), timeout, encoding) for task in tasks]
+    answers: dict[int, list[EngineOutcome]] = {}
+    failed = []
+    with tqdm(total=len(jobs), desc=description, unit="task", disable=not progress) as bar:
+        for outcome in chosen.run(_check_task, jobs):
+            if outcome.value is None:
+                failed.append((jobs[outcome.index][3].text, outcome))
+            else:
+                answers[outcome.index] = outcome.value
+            bar.update()
+    if failed:
+        raise JobsFailed(failed, len(jobs))
+    return [o for i in range(len(jobs)) for o in answers[i]]
+
+
+def _check_task(state: object, job: tuple[LearnedModel, Universe, State, Task,
+                                          tuple[str, ...], float, str]
+                ) -> list[EngineOutcome]:
+    """Every engine on one task: a backend's job."""
     from ltl2pddl.ltl.conjunction import instruction_automaton
 
+    model, universe, init, task, engines, timeout, encoding = job
+    automaton = ltl_to_automaton(task.formula)
+    bfs = shortest_plan(model, universe, init, automaton)
+    bfs_length = len(bfs.plan) if bfs.plan is not None else None
+    compiled = instruction_automaton(task.formula, "cosafe", encoding)
+    product = compile_product(model, universe, init, compiled)
     outcomes = []
-    for task in tasks:
-        automaton = ltl_to_automaton(task.formula)
-        bfs = shortest_plan(model, universe, init, automaton)
-        bfs_length = len(bfs.plan) if bfs.plan is not None else None
-        compiled = instruction_automaton(task.formula, "cosafe", encoding)
-        product = compile_product(model, universe, init, compiled)
-        for engine in engines:
-            answer = solve_and_check(product, model, engine, timeout)
-            problem = "" if answer.status.decided else answer.message
-            length = len(answer.plan) if answer.plan is not None else None
-            outcomes.append(EngineOutcome(task.text, task.family, engine, answer.status,
-                                          length, bfs_length, answer.seconds, problem))
+    for engine in engines:
+        answer = solve_and_check(product, model, engine, timeout)
+        problem = "" if answer.status.decided else answer.message
+        length = len(answer.plan) if answer.plan is not None else None
+        outcomes.append(EngineOutcome(task.text, task.family, engine, answer.status,
+                                      length, bfs_length, answer.seconds, problem))
     return outcomes
 
 

@@ -532,11 +532,12 @@ def value_iteration(
 
 def projection(model: LearnedModel, automaton: AutomatonLike) -> Callable[[State], State]:
     """States without the atoms nothing reads: no rule's precondition mentions their
-    predicate, no guard of the automaton mentions the atom, and costs are per action. Two states that differ
-    only there have the same successors (up to those atoms), the same labels for the
-    automaton and the same costs, hence the same value; in Room that is ``Visited`` unless
-    the instruction names it, which otherwise multiplies the states by up to 2^rooms. An
-    automaton that does not list its atoms keeps every state whole."""
+    predicate, no guard of the automaton mentions the atom, and costs are per action.
+    Two states that differ only there have the same successors (up to those atoms), the
+    same labels for the automaton and the same costs, hence the same value; in Room that
+    is ``Visited`` unless the instruction names the room, which otherwise multiplies the
+    states by up to 2^rooms. An automaton that does not list its atoms keeps every state
+    whole."""
     atoms = getattr(automaton, "atoms", None)
     if atoms is None:
         return _whole
