@@ -98,3 +98,21 @@ def test_without_ray_the_ray_backend_says_how_to_install_it(
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray now fails, as uninstalled
     with pytest.raises(BackendUnavailable, match=r"pip install 'ltl2pddl\[ray\]'"):
         backend("ray")
+
+
+def test_the_command_line_names_the_failed_jobs_and_exits_3(
+        monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str],
+        tmp_path: Path) -> None:
+    from ltl2pddl.app.cli import main
+    from ltl2pddl.app.experiments import sweep
+    from ltl2pddl.backends import Outcome
+
+    def failing(options: object) -> None:
+        raise JobsFailed([("qrm_seed=0", Outcome(0, None, "its worker process was killed "
+                                                 "by SIGKILL (out of memory?)", 3))], 14)
+
+    monkeypatch.setattr(sweep, "run", failing)
+    assert main(["experiments", "--quick", "--out", str(tmp_path)]) == 3
+    err = capsys.readouterr().err
+    assert err.startswith("ltl2pddl: error: 1 of 14 jobs failed:\n")
+    assert "qrm_seed=0 (after 3 attempts): its worker process was killed by SIGKILL" in err

@@ -22,6 +22,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 
 from ltl2pddl.app import arguments
 from ltl2pddl.app.interrupts import interrupted, signals_as_exceptions
+from ltl2pddl.backends.base import JobsFailed
 from ltl2pddl.engines import registry
 from ltl2pddl.errors import InputError, Ltl2pddlError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
@@ -1418,7 +1419,8 @@ def _policy_argument(args: argparse.Namespace) -> str | None:
 def main(argv: list[str] | None = None) -> int:
     """Run one command. A user's mistake (any :class:`Ltl2pddlError`) prints one
     ``ltl2pddl: error: ...`` report and returns 2, like argparse's own errors; SIGINT and
-    SIGTERM stop every planner process, print one line and return 130 / 143; anything
+    SIGTERM stop every planner process, print one line and return 130 / 143; jobs of a
+    batch that failed (``JobsFailed``) print their names and reasons and return 3; anything
     else is a bug and keeps its traceback. The codes are the README's "Errors and exit
     codes"."""
     args = build_parser().parse_args(argv)
@@ -1427,6 +1429,9 @@ def main(argv: list[str] | None = None) -> int:
             if getattr(args, "policy", None) is not None:  # checked once, before any work
                 args.policy = _policy_argument(args)
             code = int(args.func(args))
+        except JobsFailed as exc:  # not the user's input: jobs that ran and failed
+            print(f"ltl2pddl: error: {exc}", file=sys.stderr)
+            return 3
         except Ltl2pddlError as exc:
             print(f"ltl2pddl: error: {exc}", file=sys.stderr)
             return 2
