@@ -151,3 +151,23 @@ def test_the_blocks_skill_trials_give_the_same_reports_on_ray(
 
     assert counts(ray) == counts(local)
     assert [row[0] for row in counts(local)] == ["Pick", "Place", "PutOnTable"]
+
+
+@pytest.mark.pybullet
+@pytest.mark.parametrize(("domain", "report"), [("room", "room_skills.md"),
+                                                ("reacher", "reacher_skills.md")])
+def test_the_room_and_reacher_skill_trials_give_the_same_reports_on_ray(
+        ray_backend: RayBackend, tmp_path: Path, domain: str, report: str) -> None:
+    """A job per controller; the reports are the same but for the Reacher's wall time
+    per reach (its last column)."""
+    local, ray = tmp_path / "local", tmp_path / "ray"
+    common = ["bench", "skills", "--domain", domain, "--quick", "--quiet"]
+    assert main([*common, "--out", str(local)]) == 0
+    assert main([*common, "--out", str(ray), "--backend", "ray", "--workers", "2"]) == 0
+
+    def rows(folder: Path) -> list[str]:
+        lines = (folder / report).read_text().splitlines()
+        return [line.rsplit("|", 2)[0] if domain == "reacher" else line for line in lines]
+
+    assert rows(ray) == rows(local)
+    assert "learned" in (local / report).read_text()

@@ -676,9 +676,6 @@ def _bench_learning(args: argparse.Namespace) -> int:
 def _bench_skills(args: argparse.Namespace) -> int:
     from ltl2pddl.app.bench import blocks_skills
 
-    if args.domain != "blocks" and (args.backend != "local" or args.workers is not None):
-        raise InputError(f"--backend and --workers are for --domain blocks; the {args.domain} "
-                         "trials take seconds in one process")
     if args.domain == "room":
         return _bench_room_skills(args)
     if args.domain == "reacher":
@@ -702,7 +699,7 @@ def _bench_room_skills(args: argparse.Namespace) -> int:
     return room_skills.run(_bench_options(
         args, room_skills.RoomSkillsOptions(), room_skills.QUICK, trials=args.trials,
         blocked=args.blocked, key_trials=args.key_trials, layouts=args.layouts,
-        policy=args.policy,
+        policy=args.policy, backend=args.backend, workers=args.workers,
         progress=not args.quiet))
 
 
@@ -715,7 +712,7 @@ def _bench_reacher_skills(args: argparse.Namespace) -> int:
     return reacher_skills.run(_bench_options(
         args, reacher_skills.ReacherSkillsOptions(), reacher_skills.QUICK, trials=args.trials,
         chains=args.chains, layouts=args.layouts, policy=args.policy,
-        progress=not args.quiet))
+        backend=args.backend, workers=args.workers, progress=not args.quiet))
 
 
 def _bench_blocks_learning(args: argparse.Namespace) -> int:
@@ -1068,8 +1065,8 @@ def _add_bench_skills(what: Any) -> None:
     skills.add_argument("--policy", default=None,
                         help="the learned policy's .json (default: shipped)")
     skills.add_argument("--workers", type=WORKERS, default=None,
-                        help="blocks: trial jobs (a controller and operator each) at a time "
-                        "(default 1)")
+                        help="trial jobs at a time (default 1): blocks, a controller and "
+                        "operator each; room and reacher, a controller each")
     _backend_argument(skills)
     skills.add_argument("--trust-policy", action="store_true", help=TRUST_POLICY_HELP)
     _quiet_argument(skills)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
@@ -36,6 +36,9 @@ class ReacherSkillsOptions:
     out: Path = Path("out/bench")
     force: bool = False
     progress: bool = True
+    backend: str = "local"
+    """Where the trials run (``ltl2pddl.backends``): one job per controller."""
+    workers: int = 1
 
 
 QUICK = ReacherSkillsOptions(trials=20, chains=5, layouts=2)
@@ -61,7 +64,7 @@ def table(bench: SkillsBenchmark) -> str:
 def run(options: ReacherSkillsOptions = ReacherSkillsOptions()) -> int:
     """Run the trials, print and write ``out/reacher_skills.md``; exit 1 unless the learned
     policy meets the marks."""
-    from skills.reacher.evaluation import CHAIN_MARK, REACH_MARK, compare_controllers
+    from skills.reacher.evaluation import CHAIN_MARK, REACH_MARK
 
     if options.trials < 1 or options.chains < 1 or options.layouts < 1:
         raise InputError("--trials, --chains and --layouts must be at least 1")
@@ -70,8 +73,21 @@ def run(options: ReacherSkillsOptions = ReacherSkillsOptions()) -> int:
         raise RefusingToOverwrite(f"{target} already exists; pass --force to replace it")
     print(f"{options.trials} single reaches and {options.chains} chains of five per "
           f"controller over {options.layouts} ball layouts (seed {options.seed})", flush=True)
-    bench = compare_controllers(options.trials, options.chains, seed=options.seed,
-                                layouts=options.layouts, policy=options.policy)
+    from ltl2pddl.backends import JobsFailed, backend
+
+    jobs = [(name, options) for name in CONTROLLERS]
+    reports: dict[int, Any] = {}
+    failed = []
+    for outcome in backend(options.backend, options.workers).run(_trials, jobs):
+        if outcome.value is None:
+            failed.append((jobs[outcome.index][0], outcome))
+        else:
+            reports[outcome.index] = outcome.value
+    if failed:
+        raise JobsFailed(failed, len(jobs))
+    from skills.reacher.evaluation import SkillsBenchmark
+
+    bench = SkillsBenchmark(tuple(reports[i] for i in range(len(jobs))))
     print(bench.format())
     text = table(bench)
     print("\n" + text)
@@ -82,3 +98,17 @@ def run(options: ReacherSkillsOptions = ReacherSkillsOptions()) -> int:
               f"{100 * CHAIN_MARK:.0f}% of chains)")
         return 1
     return 0
+
+
+CONTROLLERS = ("learned", "ik")
+
+
+def _trials(state: object, job: tuple[str, ReacherSkillsOptions]) -> Any:
+    """One controller's reaches and chains (``compare_controllers``' loop body, on the
+    same seeds): a backend's job."""
+    from skills.reacher.evaluation import chain_trials, make_controller, reach_trials
+
+    name, options = job
+    controller = make_controller(name, options.policy if name == "learned" else None)
+    return (name, reach_trials(options.trials, options.seed, options.layouts, controller),
+            chain_trials(options.chains, options.seed, options.layouts, controller))

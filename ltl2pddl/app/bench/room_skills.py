@@ -42,6 +42,10 @@ class RoomSkillsOptions:
     out: Path = Path("out/bench")
     force: bool = False
     progress: bool = True
+    backend: str = "local"
+    """Where the evaluations run (``ltl2pddl.backends``): one job per controller, and one
+    for the key trials."""
+    workers: int = 1
 
 
 QUICK = RoomSkillsOptions(trials=100, blocked=100, key_trials=20, layouts=5)
@@ -70,8 +74,7 @@ def table(reports: dict[str, ControllerEvaluation]) -> str:
 def run(options: RoomSkillsOptions = RoomSkillsOptions()) -> int:
     """Run the trials, print and write ``out/room_skills.md``; exit 1 unless the learned
     controller meets the acceptance figures (``ControllerEvaluation.acceptable``)."""
-    from skills.room.controllers import run_from_to
-    from skills.room.evaluation import SUCCESS_TARGET, evaluate_controller
+    from skills.room.evaluation import SUCCESS_TARGET
     from skills.room.learned import LearnedRoomController
 
     if options.trials < 1 or options.blocked < 0 or options.layouts < 0:
@@ -79,23 +82,46 @@ def run(options: RoomSkillsOptions = RoomSkillsOptions()) -> int:
     target = options.out / OUTPUT
     if target.exists() and not options.force:
         raise RefusingToOverwrite(f"{target} already exists; pass --force to replace it")
-    learned = LearnedRoomController.load(options.policy)
-    reports: dict[str, ControllerEvaluation] = {}
-    for name, controller in (("learned", learned), ("bfs", run_from_to)):
-        report = evaluate_controller(controller, options.trials, options.blocked,
-                                     seed=options.seed, layouts=options.layouts,
-                                     progress=options.progress)
-        reports[name] = report
-        print(f"{name}:\n  " + report.summary().replace("\n", "\n  "), flush=True)
+    LearnedRoomController.load(options.policy)  # a bad policy file stops us before any work
+    from ltl2pddl.backends import JobsFailed, backend
+
+    jobs = [("learned", options), ("bfs", options)]
     if options.key_trials:
-        report = evaluate_controller(learned, options.key_trials, 0, seed=options.seed,
-                                     layouts=options.layouts, progress=options.progress,
-                                     with_keys=True)
-        reports[KEYS] = report
-        print(f"{KEYS}:\n  " + "\n  ".join(report.summary().splitlines()[:2]), flush=True)
+        jobs.append((KEYS, options))
+    found: dict[str, ControllerEvaluation] = {}
+    failed = []
+    for outcome in backend(options.backend, options.workers).run(_evaluate, jobs):
+        name = jobs[outcome.index][0]
+        if outcome.value is None:
+            failed.append((name, outcome))
+            continue
+        report = found[name] = outcome.value
+        lines = report.summary().splitlines()
+        shown = lines[:2] if name == KEYS else lines
+        print(f"{name}:\n  " + "\n  ".join(shown), flush=True)
+    if failed:
+        raise JobsFailed(failed, len(jobs))
+    reports = {name: found[name] for name, _ in jobs}
     text = table(reports)
     print("\n" + text)
     atomic_write_text(target, text + "\n", overwrite=options.force)
     print(f"\nwrote {target}")
     keys_ok = KEYS not in reports or reports[KEYS].success_rate >= SUCCESS_TARGET
     return 0 if reports["learned"].acceptable() and keys_ok else 1
+
+
+def _evaluate(state: object, job: tuple[str, RoomSkillsOptions]) -> ControllerEvaluation:
+    """One controller's trials (or the learned one's key trials): a backend's job."""
+    from skills.room.controllers import run_from_to
+    from skills.room.evaluation import evaluate_controller
+    from skills.room.learned import LearnedRoomController
+
+    name, options = job
+    progress = options.progress and options.workers == 1
+    controller = run_from_to if name == "bfs" else LearnedRoomController.load(options.policy)
+    if name == KEYS:
+        return evaluate_controller(controller, options.key_trials, 0, seed=options.seed,
+                                   layouts=options.layouts, progress=progress,
+                                   with_keys=True)
+    return evaluate_controller(controller, options.trials, options.blocked, seed=options.seed,
+                               layouts=options.layouts, progress=progress)
