@@ -58,7 +58,8 @@ class MakeWarm:
 
     def __call__(self) -> Warm:
         started = self.folder / f"setup-{os.getpid()}"
-        started.touch()
+        with started.open("a") as log:  # a second setup in one worker would add a line
+            log.write("setup\n")
         return Warm(os.getpid(), started)
 
 

@@ -53,8 +53,11 @@ def test_the_warm_state_is_built_once_per_worker(tmp_path: Path) -> None:
     outcomes = list(LocalBackend(2).run(where, list(range(12)), setup=MakeWarm(tmp_path)))
     assert sorted(o.value[0] for o in outcomes if o.value) == list(range(12))
     pids = {o.value[1] for o in outcomes if o.value}
-    setups = sorted(p.name for p in tmp_path.glob("setup-*"))
-    assert setups == sorted(f"setup-{pid}" for pid in pids) and len(setups) <= 2
+    setups = {p.name: p.read_text().count("setup") for p in tmp_path.glob("setup-*")}
+    # A worker may finish its setup after the other has taken every job: it then holds a
+    # setup but served nothing. Every worker that served built its state exactly once.
+    assert {f"setup-{pid}" for pid in pids} <= set(setups) and len(setups) <= 2
+    assert set(setups.values()) == {1}
 
 
 def test_failed_jobs_are_named_at_the_end_and_a_second_run_retries_only_them(

@@ -9,6 +9,7 @@ import random
 import pytest
 
 from ltl2pddl.app.bench.taskcheck import ALL_ENGINES, check_tasks
+from ltl2pddl.backends.local import LocalBackend
 from ltl2pddl.compile.product import compile_product
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom
@@ -102,7 +103,7 @@ def test_every_engine_answers_conjunctions_in_both_encodings_as_bfs_does(
     tasks = conjunction_tasks(3, seed=11)
     for encoding in ("single", "parallel"):
         outcomes = check_tasks(room_model, world.universe, init, tasks, ALL_ENGINES,
-                               encoding=encoding)
+                               encoding=encoding, backend=LocalBackend(2))
         assert len(outcomes) == len(tasks) * len(ALL_ENGINES)
         bad = [o for o in outcomes if not o.ok]
         assert not bad, (encoding, bad)

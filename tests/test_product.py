@@ -10,6 +10,7 @@ from unified_planning.io import PDDLReader
 
 from ltl2pddl.app.bench.taskcheck import ALL_ENGINES, check_tasks
 from ltl2pddl.app.cli import main
+from ltl2pddl.backends.local import LocalBackend
 from ltl2pddl.compile.product import compile_product
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom
@@ -55,16 +56,17 @@ def test_counterexample_fetches_the_key_and_is_shortest(
 
 
 @pytest.mark.engines
-@pytest.mark.parametrize("family", FAMILIES)
-def test_every_engine_answers_sampled_tasks_correctly(
-    room_model: LearnedModel, family: str
-) -> None:
+def test_every_engine_answers_sampled_tasks_correctly(room_model: LearnedModel) -> None:
+    """Two tasks of each family, a job per task on two worker processes (as ``bench
+    engines --workers 2`` runs them)."""
     world = RoomWorld()
     init = world.reset(seed=0)
     atoms = [Atom("Visited", (f"r{i}",)) for i in range(1, 17)]
-    tasks = sample_tasks(family, atoms, 2, seed=7)
-    outcomes = check_tasks(room_model, world.universe, init, tasks, ALL_ENGINES)
-    assert len(outcomes) == 2 * len(ALL_ENGINES)
+    tasks = [t for family in FAMILIES for t in sample_tasks(family, atoms, 2, seed=7)]
+    outcomes = check_tasks(room_model, world.universe, init, tasks, ALL_ENGINES,
+                           backend=LocalBackend(2))
+    assert len(outcomes) == 2 * len(FAMILIES) * len(ALL_ENGINES)
+    assert [o.task for o in outcomes[::len(ALL_ENGINES)]] == [t.text for t in tasks]
     bad = [o for o in outcomes if not o.ok]
     assert not bad, bad
 

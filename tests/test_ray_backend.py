@@ -61,17 +61,11 @@ def test_jobs_raise_die_and_keep_warm_state_on_ray_as_on_the_local_backend(
     assert [(o.value, o.attempts) for o in died] == [(111, 1), (112, 2), (113, 1)]
 
 
-def test_the_quick_sweep_writes_the_same_csvs_on_ray(
+def test_the_quick_sweep_writes_the_same_csvs_on_ray_though_a_worker_is_killed(
         ray_backend: RayBackend, local_quick: Path, tmp_path: Path) -> None:
-    assert main([*QUICK, "--out", str(tmp_path), "--backend", "ray"]) == 0
-    for name in SWEEP_CSVS:
-        assert (tmp_path / name).read_bytes() == (local_quick / name).read_bytes(), name
-
-
-def test_a_ray_worker_killed_during_the_sweep_is_retried_to_the_same_csvs(
-        ray_backend: RayBackend, local_quick: Path, tmp_path: Path) -> None:
-    """A thread watches the process table for a Ray worker running a job (Ray titles it
-    after the function) and kills it with SIGKILL, as the OOM killer would."""
+    """The CSVs are the local backend's, byte for byte, although a thread watches the
+    process table for a Ray worker running a job (Ray titles it after the function) and
+    kills it with SIGKILL, as the OOM killer would: its job runs again."""
     killed: list[int] = []
 
     def kill_one() -> None:
@@ -125,7 +119,8 @@ def test_the_planner_benchmarks_quick_set_gives_the_same_answers_on_ray(
 
     engines = ["--engines", "fast-downward", "ltl2pddl-vi"]
     local, ray = tmp_path / "local", tmp_path / "ray"
-    assert main(["bench", "planners", "--quick", *engines, "--out", str(local)]) == 0
+    assert main(["bench", "planners", "--quick", *engines, "--out", str(local),
+                 "--workers", "2"]) == 0
     assert main(["bench", "planners", "--quick", *engines, "--out", str(ray),
                  "--backend", "ray", "--workers", "2"]) == 0
     tables = [[{k: row[k] for k in DETERMINED}
