@@ -121,16 +121,18 @@ def test_an_engine_that_ignores_the_timeout_is_killed_at_it(
 
 def test_pyperplan_which_ignores_the_timeout_is_stopped_at_it(
         room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch, children: set[int]) -> None:
-    """The real case: pyperplan needs over 2 s on this product and ignores UP's timeout."""
+    """The real case: pyperplan needs about 9 s on this product (31 ordered visits) and
+    ignores UP's timeout. The timeout leaves the call's set-up (compiling, a second or more
+    on a loaded machine) time to finish, so that it is the search that is killed."""
     quiet_up()
     recorded = Recorded(monkeypatch)
-    product, *_ = product_for(room_model, ordered(ZIGZAG + tuple(reversed(ZIGZAG))[1:7]))
+    product, *_ = product_for(room_model, ordered(ZIGZAG + tuple(reversed(ZIGZAG))[1:]))
     started = time.monotonic()
-    result = solve(product.problem, "pyperplan", timeout=1.0)
+    result = solve(product.problem, "pyperplan", timeout=3.0)
     took = time.monotonic() - started
     assert result.status is PlanStatus.TIMEOUT and result.plan is None
-    assert result.message == "no plan within 1 s" and "killed" in result.log, result.log
-    assert took < 1.0 + forked.GRACE_SECONDS + 0.5, took
+    assert result.message == "no plan within 3 s" and "killed" in result.log, result.log
+    assert took < 3.0 + forked.GRACE_SECONDS + 0.5, took
     assert len(recorded.groups) == 1 and recorded.left_behind() == []
     assert own_children() <= children
 
