@@ -15,8 +15,10 @@ install:
 demo: install
 	$(PYTHON) examples/room_demo.py
 
+# Two processes, one test file at a time each: a file's module fixtures (a local Ray, a
+# learned model) stay in one process. About 10 minutes here, against 17 in one process.
 test: install
-	$(PYTHON) -m pytest -q
+	$(PYTHON) -m pytest -q -n 2 --dist loadfile
 
 # The inner loop (under a minute): no planner processes, no PyBullet, no MONA, no Ray, none of the
 # longer end-to-end checks, and no reinstall. `make test` runs everything.

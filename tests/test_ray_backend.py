@@ -153,8 +153,8 @@ def test_the_blocks_skill_trials_give_the_same_reports_on_ray(
                                                 ("reacher", "reacher_skills.md")])
 def test_the_room_and_reacher_skill_trials_give_the_same_reports_on_ray(
         ray_backend: RayBackend, tmp_path: Path, domain: str, report: str) -> None:
-    """A job per controller; the reports are the same but for the Reacher's wall time
-    per reach (its last column)."""
+    """A job per controller; the reports are the same but for the wall time (the last
+    column of the first table)."""
     local, ray = tmp_path / "local", tmp_path / "ray"
     common = ["bench", "skills", "--domain", domain, "--quick", "--quiet"]
     assert main([*common, "--out", str(local)]) == 0
@@ -162,7 +162,9 @@ def test_the_room_and_reacher_skill_trials_give_the_same_reports_on_ray(
 
     def rows(folder: Path) -> list[str]:
         lines = (folder / report).read_text().splitlines()
-        return [line.rsplit("|", 2)[0] if domain == "reacher" else line for line in lines]
+        first = lines.index("") if "" in lines else len(lines)
+        assert lines[0].endswith(("| s |", "| ms wall per reach |")), lines[0]
+        return [line.rsplit("|", 2)[0] if k < first else line for k, line in enumerate(lines)]
 
     assert rows(ray) == rows(local)
     assert "learned" in (local / report).read_text()
