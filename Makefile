@@ -17,8 +17,9 @@ demo: install
 
 # Two processes, one test file at a time each: a file's module fixtures (a local Ray, a
 # learned model) stay in one process. About 10 minutes here, against 17 in one process.
+# `-p no:benchmark`: pytest-benchmark, where a machine has it, warns under xdist; no test uses it.
 test: install
-	$(PYTHON) -m pytest -q -n 2 --dist loadfile
+	$(PYTHON) -m pytest -q -n 2 --dist loadfile -p no:benchmark
 
 # The inner loop (under a minute): no planner processes, no PyBullet, no MONA, no Ray, none of the
 # longer end-to-end checks, and no reinstall. `make test` runs everything.
