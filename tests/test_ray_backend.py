@@ -53,8 +53,10 @@ def test_jobs_raise_die_and_keep_warm_state_on_ray_as_on_the_local_backend(
     warm = list(ray_backend.run(where, list(range(8)), setup=MakeWarm(tmp_path)))
     assert sorted(o.value[0] for o in warm if o.value) == list(range(8))
     pids = {o.value[1] for o in warm if o.value}
-    assert sorted(p.name for p in tmp_path.glob("setup-*")) == sorted(
-        f"setup-{pid}" for pid in pids)  # one warm state per actor, kept between jobs
+    setups = {p.name: p.read_text().count("setup") for p in tmp_path.glob("setup-*")}
+    # one warm state per actor, built once and kept between jobs
+    assert sorted(setups) == sorted(f"setup-{pid}" for pid in pids)
+    assert set(setups.values()) == {1}
     # Actors that die under a job are replaced, and the job runs again.
     died = sorted(ray_backend.run(DieOnce(tmp_path, 12), [11, 12, 13],
                                   setup=MakeWarm(tmp_path)), key=lambda o: o.index)
