@@ -121,18 +121,25 @@ def test_an_engine_that_ignores_the_timeout_is_killed_at_it(
 
 def test_pyperplan_which_ignores_the_timeout_is_stopped_at_it(
         room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch, children: set[int]) -> None:
-    """The real case: pyperplan needs about 9 s on this product (31 ordered visits) and
-    ignores UP's timeout. The timeout leaves the call's set-up (compiling, a second or more
-    on a loaded machine) time to finish, so that it is the search that is killed."""
+    """The real case: pyperplan needs about 3.5 s on this product (23 ordered visits) and
+    ignores UP's timeout. The product is handed over already compiled for pyperplan, so
+    that the call's own set-up (the compilers take seconds on a loaded machine, and count
+    against the timeout) is next to nothing and it is the search that is killed."""
+    from unified_planning.shortcuts import get_environment
+
     quiet_up()
+    worker.prepare()
+    product, *_ = product_for(room_model, ordered(ZIGZAG + tuple(reversed(ZIGZAG))[1:8]))
+    engine_class = get_environment().factory.engine("pyperplan")
+    compiled, _ = worker._compile(product.problem, engine_class)
+    assert engine_class.supports(compiled.kind)
     recorded = Recorded(monkeypatch)
-    product, *_ = product_for(room_model, ordered(ZIGZAG + tuple(reversed(ZIGZAG))[1:]))
     started = time.monotonic()
-    result = solve(product.problem, "pyperplan", timeout=3.0)
+    result = solve(compiled, "pyperplan", timeout=2.0)
     took = time.monotonic() - started
     assert result.status is PlanStatus.TIMEOUT and result.plan is None
-    assert result.message == "no plan within 3 s" and "killed" in result.log, result.log
-    assert took < 3.0 + forked.GRACE_SECONDS + 0.5, took
+    assert result.message == "no plan within 2 s" and "killed" in result.log, result.log
+    assert took < 2.0 + forked.GRACE_SECONDS + 0.5, took
     assert len(recorded.groups) == 1 and recorded.left_behind() == []
     assert own_children() <= children
 
