@@ -119,27 +119,49 @@ def test_an_engine_that_ignores_the_timeout_is_killed_at_it(
     assert own_children() <= children
 
 
-def test_pyperplan_which_ignores_the_timeout_is_stopped_at_it(
-        room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch, children: set[int]) -> None:
-    """The real case: pyperplan needs about 3.5 s on this product (23 ordered visits) and
-    ignores UP's timeout. The product is handed over already compiled for pyperplan, so
-    that the call's own set-up (the compilers take seconds on a loaded machine, and count
-    against the timeout) is next to nothing and it is the search that is killed."""
-    from unified_planning.shortcuts import get_environment
+def binary_counter(bits: int) -> Any:
+    """A STRIPS problem whose one plan is ``2**bits - 1`` steps long: ``inc_i`` sets bit i
+    and clears the bits below it, and needs them all set, so the states from all-off to
+    all-on form a single chain. No search reaches the goal quickly, on any machine, and
+    the problem needs no compiler before pyperplan can take it."""
+    from unified_planning.shortcuts import BoolType, Fluent, InstantaneousAction, Problem
 
+    on = [Fluent(f"on{i}", BoolType()) for i in range(bits)]
+    off = [Fluent(f"off{i}", BoolType()) for i in range(bits)]
+    problem = Problem(f"counter{bits}")
+    for i in range(bits):
+        problem.add_fluent(on[i], default_initial_value=False)
+        problem.add_fluent(off[i], default_initial_value=True)
+    for i in range(bits):
+        inc = InstantaneousAction(f"inc{i}")
+        inc.add_precondition(off[i])
+        inc.add_effect(on[i], True)
+        inc.add_effect(off[i], False)
+        for j in range(i):
+            inc.add_precondition(on[j])
+            inc.add_effect(on[j], False)
+            inc.add_effect(off[j], True)
+        problem.add_action(inc)
+    for i in range(bits):
+        problem.add_goal(on[i])
+    return problem
+
+
+def test_pyperplan_which_ignores_the_timeout_is_stopped_at_it(
+        monkeypatch: pytest.MonkeyPatch, children: set[int]) -> None:
+    """The real engine: pyperplan ignores UP's timeout. Its search here must walk a chain
+    of 2**22 states, minutes on any machine, so whatever this machine's speed it is the
+    search that the timeout kills (a Room product either finished within the grace on a
+    fast machine or spent the timeout in UP's compilers on a loaded one)."""
     quiet_up()
     worker.prepare()
-    product, *_ = product_for(room_model, ordered(ZIGZAG + tuple(reversed(ZIGZAG))[1:8]))
-    engine_class = get_environment().factory.engine("pyperplan")
-    compiled, _ = worker._compile(product.problem, engine_class)
-    assert engine_class.supports(compiled.kind)
     recorded = Recorded(monkeypatch)
     started = time.monotonic()
-    result = solve(compiled, "pyperplan", timeout=2.0)
+    result = solve(binary_counter(22), "pyperplan", timeout=1.0)
     took = time.monotonic() - started
     assert result.status is PlanStatus.TIMEOUT and result.plan is None
-    assert result.message == "no plan within 2 s" and "killed" in result.log, result.log
-    assert took < 2.0 + forked.GRACE_SECONDS + 0.5, took
+    assert result.message == "no plan within 1 s" and "killed" in result.log, result.log
+    assert took < 1.0 + forked.GRACE_SECONDS + 0.5, took
     assert len(recorded.groups) == 1 and recorded.left_behind() == []
     assert own_children() <= children
 
