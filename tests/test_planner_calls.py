@@ -154,7 +154,6 @@ def test_pyperplan_which_ignores_the_timeout_is_stopped_at_it(
     search that the timeout kills (a Room product either finished within the grace on a
     fast machine or spent the timeout in UP's compilers on a loaded one)."""
     quiet_up()
-    worker.prepare()
     recorded = Recorded(monkeypatch)
     started = time.monotonic()
     result = solve(binary_counter(22), "pyperplan", timeout=1.0)
