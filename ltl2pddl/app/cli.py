@@ -20,7 +20,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
-from ltl2pddl.app import arguments
+from ltl2pddl.app import arguments, pddl_commands
 from ltl2pddl.app.interrupts import interrupted, signals_as_exceptions
 from ltl2pddl.backends.base import JobsFailed
 from ltl2pddl.engines import registry
@@ -210,15 +210,48 @@ def _warn_order(formula: Formula, model: LearnedModel) -> None:
         print(f"warning: {message}", file=sys.stderr)
 
 
+def _model_files(args: argparse.Namespace) -> tuple[str, str, str]:
+    """``--model`` for ``compile`` and ``map-plan``'s route: the learned model exported as
+    PDDL in its world's start state (``--domain``, ``--layout``, ``--seed``), as ``solve``
+    plans on it."""
+    from ltl2pddl.app.domains import domain
+    from ltl2pddl.core.model import LearnedModel
+    from ltl2pddl.io.pddl_writer import model_to_up_problem
+
+    model = LearnedModel.load(arguments.input_file(args.model, "--model"))
+    origin = _world_of(model, args.model)
+    domain_name = args.domain or origin.get("domain") or "room"
+    spec = domain(domain_name)
+    args.layout = args.layout or origin.get("layout")
+    with contextlib.closing(_world_factory(spec, args)()) as world:
+        _check_vocabulary(model, world, args.model, domain_name)
+        init = world.reset(seed=args.seed)
+        exported = model_to_up_problem(model, world.universe, init, None,
+                                       name=f"{domain_name}-task")
+    return exported.domain_pddl, exported.problem_pddl, f"{args.model} in {domain_name}"
+
+
 def _solve(args: argparse.Namespace) -> int:
     """Plan for an instruction on a learned model: compile the product, solve, check both
-    ways, print the plan with the automaton's states, optionally execute it."""
+    ways, print the plan with the automaton's states, optionally execute it. With
+    ``--pddl``, on the user's own PDDL problem (``pddl_commands.solve_pddl``)."""
     from ltl2pddl.app.domains import domain
     from ltl2pddl.compile.product import ProductTimeout, compile_product
     from ltl2pddl.core.model import LearnedModel
     from ltl2pddl.engines.status import PlanStatus
     from ltl2pddl.execution.plan import plan_task
 
+    if args.pddl:
+        for option in ("execute", "domain", "layout"):
+            if getattr(args, option):
+                raise InputError(f"--{option} applies to a learned model (--model); a PDDL "
+                                 f"problem has its own start state and no world to execute in")
+        return pddl_commands.solve_pddl(args, _model_files)
+    if args.formula is None:
+        raise InputError("--formula is required with --model")
+    if args.no_goal:
+        raise InputError("--no-goal applies to --pddl: a learned model's task has no goal "
+                         "but the formula")
     registry.require(args.planner)  # a missing engine is reported before any work
     out = arguments.output_dir(args.out, "--out") if args.out else None
     if out is not None:
@@ -276,6 +309,10 @@ def _solve(args: argparse.Namespace) -> int:
         if args.execute:
             return _execute_plan(world, automaton, task.actions, args.seed, domain_name)
     return 0
+
+
+def _compile_command(args: argparse.Namespace) -> int:
+    return pddl_commands.compile_command(args, _model_files)
 
 
 def _write_product(product: ProductProblem, formula: Formula, out: Path, force: bool) -> None:
@@ -1192,6 +1229,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     _add_learn_parser(sub)
     _add_solve_parser(sub)
+    pddl_commands.add_compile_parser(sub, _encoding_argument, _compile_command)
+    pddl_commands.add_map_plan_parser(sub)
     _add_run_parser(sub)
     _add_train_skill_parser(sub)
     _bench_parser(sub)
@@ -1303,10 +1342,13 @@ def _add_learn_parser(sub: Any) -> None:
 
 
 def _add_solve_parser(sub: Any) -> None:
-    solve = sub.add_parser("solve", help="plan for an LTL instruction on a learned model")
-    solve.add_argument("--model", required=True, help="model.json written by `learn`")
-    solve.add_argument("--formula", required=True,
-                       help="LTL over the domain's atoms, e.g. 'F(Visited(r3) & F Visited(r4))'")
+    solve = sub.add_parser("solve", help="plan for an LTL instruction on a learned model or "
+                           "on a PDDL domain and problem")
+    pddl_commands.add_pddl_input(solve, "model.json written by `learn`")
+    solve.add_argument("--formula", default=None,
+                       help="LTL over the domain's atoms, e.g. 'F(Visited(r3) & F Visited(r4))' "
+                       "or 'F(car-at(car1,port2) & F aboard(car2))' (with --pddl, optional "
+                       "when the problem has PDDL3 constraints)")
     solve.add_argument("--planner", default="fast-downward",
                        help="one of " + ", ".join(registry.names()) + " (default: %(default)s)")
     solve.add_argument("--semantics", choices=("cosafe", "ltlf"), default="cosafe",
@@ -1319,7 +1361,9 @@ def _add_solve_parser(sub: Any) -> None:
     solve.add_argument("--timeout", type=arguments.positive_seconds, default=60.0,
                        help="seconds for the whole task, a hard limit: Spot's translation, "
                        "the product's compilation and the planner")
-    solve.add_argument("--out", default=None, help="write the product PDDL and the plan here")
+    pddl_commands.add_instruction_options(solve)
+    solve.add_argument("--out", default=None, help="write the product PDDL and the plan here "
+                       "(with --pddl: the plan, in the original domain's actions)")
     solve.add_argument("--force", action="store_true", help="replace existing outputs")
     solve.add_argument("--execute", action="store_true",
                        help="run the plan in the world and check the formula on its labels")

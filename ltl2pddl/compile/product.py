@@ -1,52 +1,33 @@
-"""The instruction's automaton compiled into the domain: one classical planning problem.
+"""The instruction's automaton compiled into a learned model's domain.
 
-Encoding (sound and complete for traces of domain actions):
-
-* one 0-ary fluent per live automaton state (``aut-qN``), plus ``sync-pending`` and
-  ``accepting``;
-* every domain action requires ``¬sync-pending`` and sets it, so after each action
-  exactly one *sync* action must run before the next;
-* one sync action per automaton edge and guard conjunction: it requires
-  ``sync-pending``, the source state and the guard's literals — evaluated on the
-  state the domain action produced — and moves the automaton to the target;
-* the automaton reads the label of the initial state at compile time: the initial
-  automaton fluent is ``δ(q0, L(s0))``. So for a plan a1..an with states s0..sn the
-  automaton reads L(s0) L(s1) ... L(sn), which is the convention of
-  ``Automaton.accepts``;
-* the goal is ``accepting ∧ ¬sync-pending``.
-
-States from which no accepting state can be reached are left out (no fluent, no
-sync action into them), which lets planners prune dead ends at once. Only plain
-STRIPS features beyond the domain's own are used (negative preconditions on
-0-ary fluents), so every engine that reads the domain reads the product.
+The model is exported as a UP problem (``ltl2pddl.io.pddl_writer``) and handed to the one
+product compiler, ``ltl2pddl.compile.automaton.compile_automaton``, which a user's own PDDL
+problems go through too; its docstring gives the encoding. What is particular to a learned
+model lives here: checking the model, its universe and the automaton against each other,
+and pricing each grounded operator (the skills' critic) as PDDL action costs.
 """
 
 from __future__ import annotations
 
 import math
 import numbers
-import time
 from collections import OrderedDict
-from collections.abc import Callable, Iterable, Set
+from collections.abc import Callable, Set
 from dataclasses import dataclass
 from typing import Any
 
 from unified_planning.model.metrics import MinimizeActionCosts
 from unified_planning.shortcuts import (
-    And,
-    BoolType,
     Fluent,
-    InstantaneousAction,
     Int,
     IntType,
-    Not,
 )
 
+from ltl2pddl.compile.automaton import ProductTimeout, compile_automaton
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom, GroundAction, State, Universe
 from ltl2pddl.errors import (
     ArgumentTypeError,
-    EngineError,
     InputError,
     expect_float,
     expect_type,
@@ -61,7 +42,9 @@ from ltl2pddl.io.pddl_writer import (
     finish_export,
 )
 from ltl2pddl.ltl.conjunction import ConjunctionAutomaton
-from ltl2pddl.ltl.liveness import AutomatonLike, live_states
+from ltl2pddl.ltl.liveness import AutomatonLike
+
+__all__ = ["ProductProblem", "ProductTimeout", "compile_product"]
 
 
 @dataclass(frozen=True)
@@ -110,46 +93,15 @@ def compile_product(
     if deadline is not None:
         deadline = expect_float(deadline, "compile_product: deadline")
     built = build_export(model, universe, init, goal=None, name=name)
-    domain_actions = list(built.problem.actions)
-    q_init = automaton.step(automaton.initial, frozenset(init)) if start is None else start
-    if isinstance(automaton, ConjunctionAutomaton):
-        components: tuple[AutomatonLike, ...] = automaton.components
-        starts = automaton.decode(q_init)
-        tags = [str(i) for i in range(1, len(components) + 1)]
-    else:
-        components, starts, tags = (automaton,), (q_init,), [""]
-    trackers = []
-    for component, tag in zip(components, tags, strict=True):
-        component_live = live_states(component)
-        trackers.append((component, component_live,
-                         _add_automaton_fluents(built, component_live, tag)))
-    for action in domain_actions:
-        for _, _, fluents in trackers:
-            action.add_precondition(Not(fluents.pending()))
-        action.add_effect(trackers[0][2].pending(), True)  # the first component syncs first
-    for (component, component_live, fluents), q in zip(trackers, starts, strict=True):
-        if q in component_live:
-            built.problem.set_initial_value(fluents.states[q](), True)
-            built.problem.set_initial_value(fluents.accepting(), q in component.accepting)
-    syncs = 0
-    for i, (component, component_live, fluents) in enumerate(trackers):
-        after = trackers[i + 1][2] if i + 1 < len(trackers) else None
-        syncs += _add_sync_actions(built, component, component_live, fluents, deadline, after)
+    compiled = compile_automaton(built.problem, automaton, built.ground, start=start,
+                                 deadline=deadline, in_place=True, fresh_name=built.fresh_name)
+    built.bookkeeping.update(compiled.bookkeeping)
     if costs is not None:
         _add_action_costs(built, model, universe, costs)
-    built.problem.add_goal(And(*(f.accepting() for _, _, f in trackers),
-                               *(Not(f.pending()) for _, _, f in trackers)))
-    if len(trackers) == 1:
-        note = (f"product with an automaton of {len(trackers[0][1])} live states: "
-                f"sync-* actions track it after every domain action")
-    else:
-        sizes = ", ".join(str(len(live)) for _, live, _ in trackers)
-        note = (f"product with {len(trackers)} automata run side by side, one per conjunct "
-                f"of the instruction ({sizes} live states): after every domain action "
-                f"sync1-* tracks the first, then sync2-* the second, and so on")
-    built.pending_notes.append(("", note))
-    return ProductProblem(finish_export(built), automaton, init, q_init,
-                          live_states(automaton), syncs)
+    built.pending_notes.append(("", compiled.note))
+    return ProductProblem(finish_export(built), automaton, init,
+                          compiled.initial_automaton_state, compiled.live_states,
+                          compiled.sync_actions)
 
 
 _AUTOMATON_MEMBERS = ("initial", "accepting", "edges", "step")
@@ -210,93 +162,6 @@ def _check_atom(atom: Atom, universe: Universe, where: str) -> None:
         check_atom(atom, universe)
     except AtomError as error:
         raise type(error)(f"{where}: {atom}: {error}") from None
-
-
-@dataclass(frozen=True)
-class _AutomatonFluents:
-    """The 0-ary fluents that track the automaton inside the domain."""
-
-    pending: Any
-    accepting: Any
-    states: dict[int, Any]
-    tag: str = ""
-    """Which conjunct's automaton ("" when there is one automaton)."""
-
-
-def _add_automaton_fluents(built: ExportBuilder, live: Set[int], tag: str = ""
-                           ) -> _AutomatonFluents:
-    """Declare ``sync-pending``, ``accepting`` and one ``aut-qN`` per live state, all false
-    (with ``tag``, the automaton of one conjunct: ``sync-pending-2``, ``accepting-2``,
-    ``aut2-qN``)."""
-    problem = built.problem
-    suffix = f"-{tag}" if tag else ""
-    pending = Fluent(built.fresh_name(f"sync-pending{suffix}"), BoolType())
-    accepting = Fluent(built.fresh_name(f"accepting{suffix}"), BoolType())
-    problem.add_fluent(pending, default_initial_value=False)
-    problem.add_fluent(accepting, default_initial_value=False)
-    states = {}
-    for q in sorted(live):
-        states[q] = Fluent(built.fresh_name(f"aut{tag}-q{q}"), BoolType())
-        problem.add_fluent(states[q], default_initial_value=False)
-    return _AutomatonFluents(pending, accepting, states, tag)
-
-
-class ProductTimeout(EngineError):
-    """Compiling the product ran past the caller's deadline."""
-
-
-def _add_sync_actions(
-    built: ExportBuilder, automaton: AutomatonLike, live: Set[int],
-    fluents: _AutomatonFluents, deadline: float | None = None,
-    after: _AutomatonFluents | None = None,
-) -> int:
-    """One sync action per edge between live states and guard conjunction; returns how many.
-    With ``after``, each hands on to that automaton's sync (the next conjunct's)."""
-    syncs = 0
-    edges = list(automaton.edges)
-    for done, (src, guard, dst) in enumerate(edges):
-        if deadline is not None and time.monotonic() > deadline:
-            raise ProductTimeout(
-                f"the time was up while compiling the product, after {done} of the "
-                f"automaton's {len(edges)} edges ({len(live)} live states); an instruction "
-                f"whose automaton is this large is better split into smaller ones")
-        if src not in live or dst not in live:
-            continue
-        for k, conjunction in enumerate(guard):
-            act = _sync_action(built, automaton, fluents, src, dst, k, conjunction, after)
-            built.problem.add_action(act)
-            built.bookkeeping.add(act.name)
-            syncs += 1
-    return syncs
-
-
-def _sync_action(
-    built: ExportBuilder,
-    automaton: AutomatonLike,
-    fluents: _AutomatonFluents,
-    src: int,
-    dst: int,
-    k: int,
-    conjunction: Iterable[tuple[Atom, bool]],
-    after: _AutomatonFluents | None = None,
-) -> InstantaneousAction:
-    """Move the automaton from ``src`` to ``dst`` when the state just produced satisfies the
-    guard's ``k``-th conjunction, and clear ``sync-pending`` (setting ``after``'s)."""
-    act = InstantaneousAction(built.fresh_name(f"sync{fluents.tag}-q{src}-q{dst}-{k}"))
-    act.add_precondition(fluents.pending())
-    act.add_precondition(fluents.states[src]())
-    for atom, positive in conjunction:
-        expr = built.ground(atom, f"automaton edge q{src}->q{dst}")
-        act.add_precondition(expr if positive else Not(expr))
-    act.add_effect(fluents.pending(), False)
-    if after is not None:
-        act.add_effect(after.pending(), True)
-    if src != dst:
-        act.add_effect(fluents.states[src](), False)
-        act.add_effect(fluents.states[dst](), True)
-    if (src in automaton.accepting) != (dst in automaton.accepting):
-        act.add_effect(fluents.accepting(), dst in automaton.accepting)
-    return act
 
 
 def _add_action_costs(built: ExportBuilder, model: LearnedModel, universe: Universe,

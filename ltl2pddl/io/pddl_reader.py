@@ -49,6 +49,7 @@ __all__ = [
     "initial_state_from_up",
     "model_from_up",
     "read_pddl_problem",
+    "read_pddl_text",
     "signature_from_up",
     "state_from_up",
     "universe_from_up",
@@ -137,8 +138,17 @@ def read_pddl_problem(
         if not isinstance(path, str | os.PathLike):
             raise ArgumentTypeError(f"read_pddl_problem: the {what} path must be a str or "
                                     f"a path, got {type(path).__name__}")
-    domain_text = _dedupe_predicate_variables(read_text(domain_path))
-    problem_text = read_text(problem_path)
+    return read_pddl_text(read_text(domain_path), read_text(problem_path),
+                          domain_path=domain_path, problem_path=problem_path)
+
+
+def read_pddl_text(domain_text: str, problem_text: str, label: str = "",
+                   domain_path: Any = None, problem_path: Any = None) -> Problem:
+    """``read_pddl_problem`` of texts; errors name the paths, or ``label`` where the texts
+    came from (a learned model's export) when there are none."""
+    domain_path = domain_path if domain_path is not None else f"{label or 'the'} domain"
+    problem_path = problem_path if problem_path is not None else f"{label or 'the'} problem"
+    domain_text = _dedupe_predicate_variables(domain_text)
     _check_domain_names(domain_text, problem_text, domain_path, problem_path)
     try:
         return PDDLReader().parse_problem_string(domain_text, problem_text)

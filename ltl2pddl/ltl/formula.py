@@ -26,7 +26,7 @@ reads it over finite traces (the plan's own trace must satisfy it).
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
@@ -404,9 +404,11 @@ class _Token:
 
 
 class _Lexer:
-    def __init__(self, text: str, universe: Universe | None) -> None:
+    def __init__(self, text: str, universe: Universe | None,
+                 canonical: Callable[[Atom], Atom] | None = None) -> None:
         self.text = text
         self.universe = universe
+        self.canonical = canonical
 
     def tokens(self) -> list[_Token]:
         text, pos, out = self.text, 0, []
@@ -482,6 +484,8 @@ class _Lexer:
 
     def _check(self, atom: Atom, start: int) -> Atom:
         assert self.universe is not None
+        if self.canonical is not None:
+            atom = self.canonical(atom)
         written = f"{atom.predicate}({','.join(atom.args)})" if atom.args else atom.predicate
         try:
             return parse_atom(written, self.universe)
@@ -567,9 +571,10 @@ class _Parser:
     ``((a))``, which builds no node) and the depth of the tree it builds, counted bottom-up.
     """
 
-    def __init__(self, text: str, universe: Universe | None) -> None:
+    def __init__(self, text: str, universe: Universe | None,
+                 canonical: Callable[[Atom], Atom] | None = None) -> None:
         self.text = text
-        self.tokens = _Lexer(text, universe).tokens()
+        self.tokens = _Lexer(text, universe, canonical).tokens()
         self.index = 0
         self.nesting = 0
         self.depths: dict[int, int] = {}  # id(node) -> depth of its subtree
@@ -704,20 +709,26 @@ class _Parser:
 
 
 def parse_formula(
-    text: str, universe: Universe | None = None, semantics: Semantics | None = "cosafe"
+    text: str, universe: Universe | None = None, semantics: Semantics | None = "cosafe",
+    *, canonical: Callable[[Atom], Atom] | None = None,
 ) -> Formula:
     """Read a user's instruction; with a ``universe`` its atoms are checked against the domain.
 
     ``semantics="cosafe"`` (the default) also refuses formulas that are not co-safe, so the
     mistake surfaces where the user typed it; ``"ltlf"`` accepts any formula; ``None`` only
-    checks syntax (and atoms), without importing Spot.
+    checks syntax (and atoms), without importing Spot. ``canonical`` respells each atom as
+    the domain spells it before the check (PDDL's names are case-insensitive:
+    ``ProblemAtoms.canonical`` turns ``At(R1)`` into ``at(r1)``).
     """
     expect_type(text, str, "parse_formula: formula")
     expect_type(universe, (Universe, type(None)), "parse_formula: universe",
                 "a Universe or None")
     if semantics is not None:
         semantics = check_semantics(semantics, "parse_formula: semantics")
-    formula = _Parser(text, universe).parse()
+    if canonical is not None and not callable(canonical):
+        raise ArgumentTypeError(f"parse_formula: canonical must be a function from an Atom "
+                                f"to an Atom, or None; got {type(canonical).__name__}")
+    formula = _Parser(text, universe, canonical).parse()
     if semantics == "cosafe":
         check_cosafe(formula)
     return formula
