@@ -1,10 +1,16 @@
-"""The tests' own PDDL: five small domains in ``tests/pddl/`` and seeded problem generators.
+"""The tests' own PDDL: six small domains in ``tests/pddl/`` and seeded problem generators.
 
 The tests need real PDDL that was not written through our exporter, covering what
 users' domains contain (untyped STRIPS, unary "type" predicates, a 0-ary predicate,
 a repeated variable name in a predicate declaration, a type hierarchy, negative
 preconditions, a constant). The domains live beside the tests, and problems are
 generated here from a seed, so that a fresh clone tests the same thing on any machine.
+
+``DOMAINS`` are the five that our STRIPS reader (``ltl2pddl.io.pddl_reader``) accepts;
+tests that learn or export rules iterate over them. ``FEATURE_DOMAINS`` use the ADL that
+classical planners accept beyond that (quantified and disjunctive preconditions,
+conditional effects, action costs), for the tests of instructions on any PDDL problem;
+they are kept out of ``DOMAINS`` so that those tests do not meet features they refuse.
 
 Every generated problem is solvable (each generator builds its goal from a reachable
 configuration) and its goal is not already true in the initial state.
@@ -24,6 +30,8 @@ from ltl2pddl.io.pddl_reader import read_pddl_problem
 
 PDDL_DIR = Path(__file__).resolve().parent / "pddl"
 DOMAINS = ("blocks", "porter", "lift", "transport", "doors")
+FEATURE_DOMAINS = ("briefcase",)
+ALL_DOMAINS = DOMAINS + FEATURE_DOMAINS
 
 
 @dataclass(frozen=True)
@@ -36,14 +44,15 @@ class GeneratedProblem:
 
 
 def domain_file(domain: str) -> Path:
-    """The domain file of ``domain`` (one of ``DOMAINS``)."""
-    if domain not in DOMAINS:
-        raise ValueError(f"unknown test domain {domain!r}; choose one of {', '.join(DOMAINS)}")
+    """The domain file of ``domain`` (one of ``ALL_DOMAINS``)."""
+    if domain not in ALL_DOMAINS:
+        raise ValueError(f"unknown test domain {domain!r}; choose one of "
+                         f"{', '.join(ALL_DOMAINS)}")
     return PDDL_DIR / f"{domain}.pddl"
 
 
 def _problem(name: str, domain: str, objects: list[str], init: list[str],
-             goal: list[str]) -> str:
+             goal: list[str], metric: str | None = None) -> str:
     lines = [f"(define (problem {name})", f"  (:domain {domain})"]
     if objects:
         lines.append(f"  (:objects {' '.join(objects)})")
@@ -52,7 +61,10 @@ def _problem(name: str, domain: str, objects: list[str], init: list[str],
     lines.append("  )")
     lines.append("  (:goal (and")
     lines += [f"    {atom}" for atom in goal]
-    lines.append("  )))")
+    if metric is None:
+        lines.append("  )))")
+    else:
+        lines += ["  ))", f"  (:metric {metric}))"]
     return "\n".join(lines) + "\n"
 
 
@@ -207,6 +219,56 @@ def doors_problem(cells: int, locks: int, seed: int) -> GeneratedProblem:
                             _problem(name, "doors", objects, init, [f"(at {names[-1]})"]))
 
 
+# ---------------------------------------------------------------------------- briefcase
+
+
+def briefcase_problem(places: int, items: int, keys: int, seed: int) -> GeneratedProblem:
+    """``places`` places on a 4x4 grid (``home``, a constant of the domain, among them) at
+    Manhattan distances, which keep the triangle inequality as road maps do; ``items``
+    items and ``keys`` keys lying about, some already packed; the briefcase somewhere,
+    perhaps locked. The goal takes every item to another place, and may ask for the
+    briefcase locked, or back home.
+
+    Always solvable: the briefcase travels locked or not and unlocks at home, so it can
+    fetch each item and leave it at its place; to finish locked it drops the keys first.
+    """
+    rng = random.Random(f"briefcase-{places}-{items}-{keys}-{seed}")
+    names = ["home"] + [f"place{i}" for i in range(1, places)]
+    cells = dict(zip(names, rng.sample([(x, y) for x in range(4) for y in range(4)], places),
+                     strict=True))
+    here = rng.choice(names)
+    init = [f"(at briefcase {here})"]
+    item_names = [f"item{i}" for i in range(1, items + 1)]
+    key_names = [f"key{i}" for i in range(1, keys + 1)]
+    start = {}
+    for thing in item_names + key_names:
+        start[thing] = rng.choice(names)
+        init.append(f"(at {thing} {start[thing]})")
+        if start[thing] == here and rng.random() < 0.5:
+            init.append(f"(in {thing})")
+    key_inside = any(f"(in {k})" in init for k in key_names)
+    if not key_inside and rng.random() < 0.5:  # as `lock` leaves it: no key locked in
+        init.append("(locked)")
+    init += [  # every ordered pair, a place to itself too: UP flags a numeric fluent left
+        # undefined (UNDEFINED_INITIAL_NUMERIC), and none of its planners or compilers take it
+        f"(= (distance {a} {b}) {abs(xa - xb) + abs(ya - yb)})"
+        for a, (xa, ya) in cells.items()
+        for b, (xb, yb) in cells.items()
+    ]
+    init.append("(= (total-cost) 0)")
+    goal = [f"(at {item} {rng.choice([p for p in names if p != start[item]])})"
+            for item in item_names]
+    if rng.random() < 0.5:
+        goal.append("(locked)")
+    if here != "home" and rng.random() < 0.4:
+        goal.append("(at briefcase home)")
+    objects = [f"{' '.join(names[1:])} - place", f"{' '.join(item_names)} - item",
+               f"{' '.join(key_names)} - key"]
+    name = f"briefcase-{places}-{items}-{keys}-{seed}"
+    return GeneratedProblem("briefcase", name, _problem(name, "briefcase", objects, init, goal,
+                                                        metric="minimize (total-cost)"))
+
+
 # -------------------------------------------------------------------------------- suites
 
 #: Six problems per domain, smallest first: (generator, size arguments).
@@ -222,15 +284,24 @@ SUITES: dict[str, list[tuple[Callable[..., GeneratedProblem], tuple[int, ...]]]]
 }
 
 
+#: The same for ``FEATURE_DOMAINS``, kept apart from ``SUITES`` (see the module doc).
+FEATURE_SUITES: dict[str, list[tuple[Callable[..., GeneratedProblem], tuple[int, ...]]]] = {
+    "briefcase": [(briefcase_problem, size) for size in ((3, 1, 1), (3, 2, 1), (4, 2, 1),
+                                                         (4, 2, 2), (5, 2, 2), (5, 3, 2))],
+}
+
+
 def suite(domain: str, seed: int = 0) -> list[GeneratedProblem]:
-    """The six problems of ``domain`` for ``seed``, smallest first; each problem has a
-    seed of its own (two of one size still differ)."""
+    """The six problems of ``domain`` (any of ``ALL_DOMAINS``) for ``seed``, smallest
+    first; each problem has a seed of its own (two of one size still differ)."""
     domain_file(domain)  # names the known domains if ``domain`` is not one
-    return [make(*size, 1000 * seed + i) for i, (make, size) in enumerate(SUITES[domain])]
+    sizes = SUITES[domain] if domain in SUITES else FEATURE_SUITES[domain]
+    return [make(*size, 1000 * seed + i) for i, (make, size) in enumerate(sizes)]
 
 
 class ProblemFiles:
-    """Every suite written once as files under ``folder`` and read with our reader.
+    """Every suite (of ``ALL_DOMAINS``) written once as files under ``folder`` and read
+    with our reader.
 
     Files rather than strings because the reader under test (``read_pddl_problem``)
     takes paths, as a user's does; reading is cached since UP's parser is slow.
@@ -239,7 +310,7 @@ class ProblemFiles:
     def __init__(self, folder: Path, seed: int = 0) -> None:
         self.folder = folder
         self._paths: dict[str, list[Path]] = {}
-        for domain in DOMAINS:
+        for domain in ALL_DOMAINS:
             sub = folder / domain
             sub.mkdir(parents=True, exist_ok=True)
             paths = []

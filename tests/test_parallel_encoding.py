@@ -141,8 +141,30 @@ def test_auto_keeps_small_conjunctions_in_one_automaton_and_parallel_is_refused_
     sequence = parse_formula("F(At(r1) & F At(r2))", world.universe)
     with pytest.raises(InputError, match="no conjunction: use --encoding single"):
         instruction_automaton(sequence, encoding="parallel")
-    ltlf = parse_formula(eventualities(2), world.universe, semantics="ltlf")
-    with pytest.raises(InputError, match="not co-safe"):
-        instruction_automaton(ltlf, "ltlf", "parallel")
     with pytest.raises(InputError, match="unknown encoding 'both'"):
         instruction_automaton(small, encoding="both")
+
+
+def test_ltlf_conjuncts_side_by_side_accept_what_the_single_automaton_accepts() -> None:
+    """Under LTLf accepting states are not absorbing: the joint run must accept exactly
+    when every component accepts after the last label (as PDDL3 constraints need)."""
+    import itertools
+
+    world = RoomWorld()
+    text = "F At(r1) & G(At(r2) -> F At(r3)) & G !At(r4) & (!At(r3) W At(r1))"
+    ltlf = parse_formula(text, world.universe, semantics="ltlf")
+    joint = instruction_automaton(ltlf, "ltlf", "parallel")
+    single = instruction_automaton(ltlf, "ltlf", "single")
+    assert isinstance(joint, ConjunctionAutomaton) and joint.semantics == "ltlf"
+    atoms = sorted(ltlf.atoms())
+    letters = [frozenset(a for a, on in zip(atoms, bits, strict=True) if on)
+               for bits in itertools.product((False, True), repeat=len(atoms))]
+    checked = 0
+    for length in (1, 2, 3):
+        for word in itertools.product(letters, repeat=length):
+            q = joint.step(joint.initial, word[0])
+            for label in word[1:]:
+                q = joint.step(q, label)
+            assert (q in joint.accepting) == single.accepts(list(word)), word
+            checked += 1
+    assert checked == 16 + 16**2 + 16**3

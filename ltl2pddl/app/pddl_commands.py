@@ -219,8 +219,15 @@ def compile_command(args: argparse.Namespace, model_files: ModelFiles) -> int:
         atomic_write_text(out / name, text, overwrite=args.force)
     print(f"written: {out}/domain.pddl and {out}/problem.pddl (the product), "
           f"{out}/{TASK_FILE} and the original files")
+    kind = product.kind
+    if kind.has_existential_conditions() or kind.has_universal_conditions():
+        # Fast Downward makes axioms of quantified conditions, which LM-cut refuses
+        search = ("--search 'astar(blind())' (optimal; its admissible heuristics refuse the "
+                  "axioms it makes of quantified conditions) or --alias lama-first")
+    else:
+        search = "--alias seq-opt-lmcut"
     print(f"solve them with any planner, e.g. fast-downward.py {out}/domain.pddl "
-          f"{out}/problem.pddl --alias seq-opt-lmcut; then: ltl2pddl map-plan {out} sas_plan")
+          f"{out}/problem.pddl {search}; then: ltl2pddl map-plan {out} sas_plan")
     return 0
 
 

@@ -23,11 +23,17 @@ from typing import Any
 from ltl2pddl.engines.status import PlanStatus
 from ltl2pddl.errors import EngineError
 
-FALLBACK_COMPILATIONS = (
-    "QUANTIFIERS_REMOVING",
-    "DISJUNCTIVE_CONDITIONS_REMOVING",
-    "NEGATIVE_CONDITIONS_REMOVING",
-)
+FALLBACK_COMPILATIONS = {
+    "QUANTIFIERS_REMOVING": ("EXISTENTIAL_CONDITIONS", "UNIVERSAL_CONDITIONS", "FORALL_EFFECTS"),
+    "DISJUNCTIVE_CONDITIONS_REMOVING": ("DISJUNCTIVE_CONDITIONS",),
+    "NEGATIVE_CONDITIONS_REMOVING": ("NEGATIVE_CONDITIONS",),
+    "CONDITIONAL_EFFECTS_REMOVING": ("CONDITIONAL_EFFECTS",),
+}
+"""UP's compilers an engine may need, in the order they run, each with the features it
+removes: it runs only when the problem has one of them and the engine reads none (UP 1.3's
+negative-conditions remover drops action costs, so it must not run for an engine that reads
+negative conditions anyway, as optimal Fast Downward does on a problem with conditional
+effects, which it does not read)."""
 
 
 def _compile(problem: Any, engine: Any, forced: Sequence[str] = ()
@@ -37,12 +43,10 @@ def _compile(problem: Any, engine: Any, forced: Sequence[str] = ()
     from unified_planning.engines import CompilationKind
     from unified_planning.shortcuts import Compiler
 
-    supported = engine.supports(problem.kind) or _only_integral_costs_missing(problem, engine)
-    wanted = list(forced)
-    if not supported:
-        wanted += [k for k in FALLBACK_COMPILATIONS if k not in wanted]
     results = []
-    for kind_name in wanted:
+    for kind_name in [*forced, *(k for k in FALLBACK_COMPILATIONS if k not in forced)]:
+        if kind_name not in forced and not _needed(problem, engine, kind_name):
+            continue
         kind = getattr(CompilationKind, kind_name)
         try:
             with Compiler(problem_kind=problem.kind, compilation_kind=kind) as compiler:
@@ -53,6 +57,16 @@ def _compile(problem: Any, engine: Any, forced: Sequence[str] = ()
         problem = result.problem
         results.append(result)
     return problem, results
+
+
+def _needed(problem: Any, engine: Any, compilation: str) -> bool:
+    """Does ``engine`` need ``compilation`` on ``problem``: it reads the problem only without
+    a feature that the compilation removes?"""
+    if engine.supports(problem.kind) or _only_integral_costs_missing(problem, engine):
+        return False
+    features = set(problem.kind.features)
+    readable = set(engine.supported_kind().features)
+    return any(f in features and f not in readable for f in FALLBACK_COMPILATIONS[compilation])
 
 
 def _check_costs_kept(problem: Any, compilation: str) -> None:

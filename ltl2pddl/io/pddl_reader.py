@@ -42,6 +42,7 @@ from ltl2pddl.core.symbols import (
 )
 from ltl2pddl.errors import ArgumentTypeError, InputError
 from ltl2pddl.io.files import FileFormatError, read_text
+from ltl2pddl.io.pddl3_text import UnsupportedConstraint, readable_by_up
 
 __all__ = [
     "UnsupportedPDDLFeature",
@@ -150,6 +151,11 @@ def read_pddl_text(domain_text: str, problem_text: str, label: str = "",
     problem_path = problem_path if problem_path is not None else f"{label or 'the'} problem"
     domain_text = _dedupe_predicate_variables(domain_text)
     _check_domain_names(domain_text, problem_text, domain_path, problem_path)
+    try:
+        problem_text = readable_by_up(problem_text)  # PDDL3's `at end`, nested foralls
+    except UnsupportedConstraint as error:
+        raise UnsupportedConstraint(error.constraint, f"{error.reason} (in {problem_path})"
+                                    ) from None
     try:
         return PDDLReader().parse_problem_string(domain_text, problem_text)
     except RecursionError:

@@ -69,7 +69,6 @@ _REFUSED_FEATURES = {
     "OVERSUBSCRIPTION": "oversubscription goals",
     "TEMPORAL_OVERSUBSCRIPTION": "oversubscription goals",
     "SIMULATED_EFFECTS": "simulated effects",
-    "STATE_INVARIANTS": "state invariants",
     "BOOL_FLUENT_PARAMETERS": "fluent parameters that are not objects",
     "BOUNDED_INT_FLUENT_PARAMETERS": "fluent parameters that are not objects",
     "BOOL_ACTION_PARAMETERS": "action parameters that are not objects",
@@ -92,7 +91,8 @@ def check_classical(problem: Any, where: str = "problem") -> Problem:
     Classical here is what Fast Downward and the product take: instantaneous actions over
     Boolean fluents, any conditions (negative, disjunctive, quantified, equality), conditional
     and universal effects, action costs from numbers or static functions, trajectory
-    constraints (which the instruction's compilation takes over).
+    constraints (which the instruction's compilation takes over; UP counts ``always``
+    among them as a state invariant).
     """
     if not isinstance(problem, Problem):
         raise ArgumentTypeError(f"{where} must be a unified_planning Problem, got "

@@ -1,4 +1,4 @@
-"""A conjunction of co-safe instructions as automata run side by side.
+"""A conjunction of instructions as automata run side by side.
 
 The deterministic automaton of ``F p1 & ... & F pn`` has ``2^n`` states: it remembers
 which eventualities have happened. Run one small automaton per top-level conjunct
@@ -8,7 +8,12 @@ compiled product then grows with the sum of their sizes, not the product
 conjunct). This is exact for co-safe conjunctions: their accepting states are
 absorbing, so a prefix that has satisfied one conjunct keeps it satisfied while the
 others catch up, and a state of the joint run can still accept iff each component's
-state can.
+state can. It is exact for LTLf conjunctions too (a problem's PDDL3 constraints, one
+automaton per constraint): a finite trace satisfies the conjunction iff every
+component's automaton accepts after its last label, which is what the joint run
+checks at the end; there, a joint state whose components can each still accept may not
+reach a state where all accept at once, so ``live`` over-approximates, which pruning
+allows (it only leaves out states that can never accept).
 
 ``ConjunctionAutomaton`` offers what the rest of the pipeline asks of an automaton
 (``initial``, ``accepting``, ``step``; replay, BFS, value iteration and replanning use
@@ -65,7 +70,8 @@ class _JointStates(Set[int]):
 
 @dataclass(frozen=True)
 class ConjunctionAutomaton:
-    """Co-safe automata, one per conjunct, reading the same labels; see the module doc."""
+    """Automata of one semantics, one per conjunct, reading the same labels; see the
+    module doc."""
 
     components: tuple[Automaton, ...]
     formula: str = ""
@@ -74,10 +80,10 @@ class ConjunctionAutomaton:
     def __post_init__(self) -> None:
         if len(self.components) < 2:
             raise InputError("a conjunction of automata needs at least two components")
+        if len({automaton.semantics for automaton in self.components}) != 1:
+            raise InputError("automata run side by side must read their formulas under one "
+                             "semantics (co-safe or LTLf)")
         for automaton in self.components:
-            if automaton.semantics != "cosafe":
-                raise InputError("automata run side by side must be co-safe: only there "
-                                 "are accepting states absorbing")
             if tuple(automaton.states) != tuple(range(len(automaton.states))):
                 raise InputError("component automata must number their states 0..n-1")
         object.__setattr__(self, "_radices", tuple(len(a.states) for a in self.components))
@@ -93,7 +99,7 @@ class ConjunctionAutomaton:
 
     @property
     def semantics(self) -> Semantics:
-        return "cosafe"
+        return self.components[0].semantics
 
     def encode(self, states: Sequence[int]) -> int:
         code = 0
@@ -175,21 +181,19 @@ def instruction_automaton(
 ) -> Automaton | ConjunctionAutomaton:
     """The automaton an instruction is compiled with, by ``encoding`` (see ``ENCODINGS``).
 
-    ``parallel`` needs a co-safe conjunction; ``auto`` picks it for a co-safe conjunction
-    whose components' sizes multiply to ``PARALLEL_FROM`` or more, and the single minimal
-    automaton otherwise. ``seconds`` bounds each of Spot's translations."""
+    ``parallel`` needs a conjunction; ``auto`` picks it for a conjunction whose components'
+    sizes multiply to ``PARALLEL_FROM`` or more, and the single minimal automaton otherwise.
+    ``seconds`` bounds each of Spot's translations."""
     if encoding not in ENCODINGS:
         raise InputError(f"unknown encoding {encoding!r}; use one of {', '.join(ENCODINGS)}")
     parts = conjuncts(formula)
-    if encoding == "single" or (encoding == "auto" and (semantics != "cosafe"
-                                                          or len(parts) < 2)):
+    if encoding == "single" or (encoding == "auto" and len(parts) < 2):
         return ltl_to_automaton(formula, semantics=semantics, seconds=seconds)
-    if semantics != "cosafe" or len(parts) < 2:
+    if len(parts) < 2:
         raise InputError(
-            f"the parallel encoding runs the top-level conjuncts of a co-safe formula side "
-            f"by side; {formula} is {'not co-safe' if semantics != 'cosafe' else 'no conjunction'}"
-            f": use --encoding single")
-    components = tuple(ltl_to_automaton(part, semantics="cosafe", seconds=seconds)
+            f"the parallel encoding runs the top-level conjuncts of a formula side by side; "
+            f"{formula} is no conjunction: use --encoding single")
+    components = tuple(ltl_to_automaton(part, semantics=semantics, seconds=seconds)
                        for part in parts)
     if encoding == "auto" and math.prod(len(a.states) for a in components) < PARALLEL_FROM:
         return ltl_to_automaton(formula, semantics=semantics, seconds=seconds)
