@@ -994,8 +994,9 @@ def _encoding_argument(parser: argparse.ArgumentParser) -> None:
                         help="how the instruction's automaton goes into the product: one "
                         "minimal automaton (single), or one per top-level conjunct run side "
                         "by side (parallel: linear in the conjuncts where one automaton needs "
-                        "2^n states); auto (default) runs co-safe conjunctions side by side "
-                        "once one automaton could reach 32 states")
+                        "2^n states); auto (default) runs conjunctions (a problem's PDDL3 "
+                        "constraints too) side by side once one automaton could reach 32 "
+                        "states")
 
 
 def _quiet_argument(parser: argparse.ArgumentParser) -> None:
