@@ -18,7 +18,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from ltl2pddl.errors import InputError
-from ltl2pddl.io.files import NoSuchFile, UnreadableFile
+from ltl2pddl.io.files import NoSuchFile, RefusingToOverwrite, UnreadableFile
 
 SEED_MAX = 2**32 - 1
 """numpy's legacy seeding (``np.random.seed``, used by stable-baselines3) and the C
@@ -145,3 +145,16 @@ def input_file(path: str | os.PathLike[str], option: str) -> Path:
     if not os.access(source, os.R_OK):
         raise UnreadableFile(f"{option} {source}: cannot read it (permission denied)")
     return source
+
+
+def refuse_existing(out: Path, names: tuple[str, ...], force: bool) -> None:
+    """Check every output before any work, so a refusal costs nothing and writes nothing."""
+    folders = [name for name in names if (out / name).is_dir()]
+    if folders:
+        raise InputError(f"{out} holds folders named {', '.join(folders)}, where this "
+                         f"command writes files; move them away")
+    existing = [name for name in names if (out / name).exists()]
+    if existing and not force:
+        raise RefusingToOverwrite(
+            f"{out} already holds {', '.join(existing)}; pass --force to replace them"
+        )

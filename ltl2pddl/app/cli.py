@@ -16,7 +16,7 @@ import re
 import signal
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
@@ -53,17 +53,7 @@ untrained policy."""
 LEARN_OUTPUTS = ("dataset.json", "model.json", "domain.pddl", "problem.pddl", "rules.txt")
 
 
-def _refuse_existing(out: Path, names: tuple[str, ...], force: bool) -> None:
-    """Check every output before any work, so a refusal costs nothing and writes nothing."""
-    folders = [name for name in names if (out / name).is_dir()]
-    if folders:
-        raise InputError(f"{out} holds folders named {', '.join(folders)}, where this "
-                         f"command writes files; move them away")
-    existing = [name for name in names if (out / name).exists()]
-    if existing and not force:
-        raise RefusingToOverwrite(
-            f"{out} already holds {', '.join(existing)}; pass --force to replace them"
-        )
+_refuse_existing = arguments.refuse_existing
 
 
 def _world_factory(spec: DomainSpec, args: argparse.Namespace, disturbance: float = 0.0
@@ -210,13 +200,13 @@ def _warn_order(formula: Formula, model: LearnedModel) -> None:
         print(f"warning: {message}", file=sys.stderr)
 
 
-def _model_files(args: argparse.Namespace) -> tuple[str, str, str]:
-    """``--model`` for ``compile`` and ``map-plan``'s route: the learned model exported as
-    PDDL in its world's start state (``--domain``, ``--layout``, ``--seed``), as ``solve``
-    plans on it."""
+@contextlib.contextmanager
+def _model_in_world(args: argparse.Namespace
+                    ) -> Iterator[tuple[LearnedModel, str, SymbolicWorld]]:
+    """``--model`` loaded, with the world it was learned in (``--domain`` and ``--layout``,
+    by default the model's own), whose vocabulary it must have; the world closed after."""
     from ltl2pddl.app.domains import domain
     from ltl2pddl.core.model import LearnedModel
-    from ltl2pddl.io.pddl_writer import model_to_up_problem
 
     model = LearnedModel.load(arguments.input_file(args.model, "--model"))
     origin = _world_of(model, args.model)
@@ -225,9 +215,18 @@ def _model_files(args: argparse.Namespace) -> tuple[str, str, str]:
     args.layout = args.layout or origin.get("layout")
     with contextlib.closing(_world_factory(spec, args)()) as world:
         _check_vocabulary(model, world, args.model, domain_name)
-        init = world.reset(seed=args.seed)
-        exported = model_to_up_problem(model, world.universe, init, None,
-                                       name=f"{domain_name}-task")
+        yield model, domain_name, world
+
+
+def _model_files(args: argparse.Namespace) -> tuple[str, str, str]:
+    """``--model`` for ``compile`` and ``map-plan``'s route: the learned model exported as
+    PDDL in its world's start state (``--domain``, ``--layout``, ``--seed``), as ``solve``
+    plans on it."""
+    from ltl2pddl.io.pddl_writer import model_to_up_problem
+
+    with _model_in_world(args) as (model, domain_name, world):
+        exported = model_to_up_problem(model, world.universe, world.reset(seed=args.seed),
+                                       None, name=f"{domain_name}-task")
     return exported.domain_pddl, exported.problem_pddl, f"{args.model} in {domain_name}"
 
 
@@ -235,9 +234,7 @@ def _solve(args: argparse.Namespace) -> int:
     """Plan for an instruction on a learned model: compile the product, solve, check both
     ways, print the plan with the automaton's states, optionally execute it. With
     ``--pddl``, on the user's own PDDL problem (``pddl_commands.solve_pddl``)."""
-    from ltl2pddl.app.domains import domain
     from ltl2pddl.compile.product import ProductTimeout, compile_product
-    from ltl2pddl.core.model import LearnedModel
     from ltl2pddl.engines.status import PlanStatus
     from ltl2pddl.execution.plan import plan_task
 
@@ -256,13 +253,7 @@ def _solve(args: argparse.Namespace) -> int:
     out = arguments.output_dir(args.out, "--out") if args.out else None
     if out is not None:
         _refuse_existing(out, SOLVE_OUTPUTS, args.force)
-    model = LearnedModel.load(arguments.input_file(args.model, "--model"))
-    origin = _world_of(model, args.model)
-    domain_name = args.domain or origin.get("domain") or "room"
-    spec = domain(domain_name)
-    args.layout = args.layout or origin.get("layout")
-    with contextlib.closing(_world_factory(spec, args)()) as world:
-        _check_vocabulary(model, world, args.model, domain_name)
+    with _model_in_world(args) as (model, domain_name, world):
         init = world.reset(seed=args.seed)
         # --timeout bounds the whole task: Spot's translation, the product's compilation
         # and the planner each get what is left of it.
@@ -946,6 +937,52 @@ def _bench_conjunctions(args: argparse.Namespace) -> int:
     return 0
 
 
+def _bench_pddl_goals(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.bench import pddl_goals
+    from ltl2pddl.app.bench.plan4past_peer import ensure_venv
+
+    out = arguments.output_dir(args.out or BENCH_OUT, "--out")
+    names = ("pddl_goals.md", "pddl_goals.csv")
+    _refuse_existing(out, names, args.force)
+    registry.require(pddl_goals.PLANNER)
+    timeout = _bench_timeout(args)
+    per_family = args.tasks or (1 if args.quick else 3)
+    started = time.perf_counter()
+    print("reading the problems and sampling the tasks", flush=True)
+    instances = pddl_goals.repo_instances(args.seed, (0,) if args.quick
+                                          else pddl_goals.REPO_SIZES)
+    tasks = [t for i in instances for t in pddl_goals.tasks_for(i, per_family, args.seed)]
+    tasks += pddl_goals.repo_constraint_tasks(args.seed, 1 if args.quick else None)
+    if args.ipc is not None:
+        ipc = pddl_goals.ipc_instances(Path(args.ipc), 1 if args.quick
+                                       else pddl_goals.IPC_PROBLEMS)
+        tasks += [t for i in ipc for t in pddl_goals.tasks_for(i, per_family, args.seed,
+                                                                  constraint_sets=per_family)]
+    python = None
+    if not args.no_plan4past:
+        python = ensure_venv(out)
+        print(f"plan4past runs in its own venv: {python}", flush=True)
+    print(f"{len(tasks)} tasks ({per_family} per family and instance, and the PDDL3 "
+          f"constraint sets), {timeout:g} s per compilation and per planner call; routes "
+          f"{', '.join(pddl_goals.ROUTES)}", flush=True)
+
+    def show(r: pddl_goals.GoalRecord) -> None:
+        print(pddl_goals.progress_line(r), flush=True)
+
+    def done(rows: list[pddl_goals.GoalRecord]) -> None:
+        if rows:
+            print(f"    agree: {rows[0].agreement}", flush=True)
+
+    records = pddl_goals.run(tasks, timeout, python, show, done)
+    header = pddl_goals.header(args.seed, per_family, timeout, args.ipc, python,
+                               time.perf_counter() - started, args.quick)
+    text = pddl_goals.markdown(records, header)
+    atomic_write_text(out / names[0], text, overwrite=True)
+    pddl_goals.write_csv(records, out / names[1])
+    print("\n" + text + f"\nwrote {out / names[0]}, {out / names[1]}")
+    return 1 if pddl_goals.failed(records) else 0
+
+
 BENCH_OUT = "out/bench"
 
 
@@ -967,6 +1004,7 @@ def _bench_parser(sub: Any) -> None:
     _add_bench_routes(what)
     _add_bench_overhead(what)
     _add_bench_conjunctions(what)
+    _add_bench_pddl_goals(what)
     _add_bench_learning(what)
     _add_bench_skills(what)
     _add_bench_blocks_learning(what)
@@ -1054,6 +1092,23 @@ def _add_bench_conjunctions(what: Any) -> None:
                           "conjunct side by side: conjunctions.md", _bench_conjunctions)
     conj.add_argument("--planner", default="fast-downward", help="default: %(default)s")
     _bench_timeout_argument(conj, "seconds per task, translation and compilation included")
+
+
+def _add_bench_pddl_goals(what: Any) -> None:
+    goals = _bench_command(what, "pddl-goals", "temporal goals on PDDL domains: our product "
+                           "(one automaton or one per conjunct) against UP's PDDL3 route and "
+                           "plan4past, all with optimal planners, every plan checked on the "
+                           "original problem: pddl_goals.{md,csv}", _bench_pddl_goals)
+    goals.add_argument("--ipc", default=None, metavar="DIR",
+                       help="also each domain folder of DIR (domain.pddl and problems), its "
+                       "two smallest problems (quick: one)")
+    goals.add_argument("--tasks", type=arguments.int_range(1, 100), default=None,
+                       help="sampled instructions per family and instance, and constraint "
+                       "sets per IPC problem (default 3, quick 1)")
+    goals.add_argument("--no-plan4past", action="store_true",
+                       help="leave plan4past out (it needs its own venv, built from PyPI "
+                       "under --out on first use)")
+    _bench_timeout_argument(goals, "seconds per compilation and per planner call")
 
 
 def _add_bench_learning(what: Any) -> None:

@@ -111,7 +111,7 @@ def solve_pddl(args: argparse.Namespace, model_files: ModelFiles) -> int:
     registry.require(args.planner)  # a missing engine is reported before any work
     out = arguments.output_dir(args.out, "--out") if args.out else None
     if out is not None:
-        _refuse(out, (PLAN_FILE,), args.force)
+        arguments.refuse_existing(out, (PLAN_FILE,), args.force)
     started = time.monotonic()
     deadline = started + args.timeout
     source = read_source(args, model_files)
@@ -183,7 +183,7 @@ def compile_command(args: argparse.Namespace, model_files: ModelFiles) -> int:
     from unified_planning.io import PDDLWriter
 
     out = arguments.output_dir(args.out, "--out")
-    _refuse(out, COMPILE_OUTPUTS, args.force)
+    arguments.refuse_existing(out, COMPILE_OUTPUTS, args.force)
     source = read_source(args, model_files)
     instruction = _compile(args, source)
     _describe(instruction)
@@ -220,27 +220,17 @@ def compile_command(args: argparse.Namespace, model_files: ModelFiles) -> int:
     print(f"written: {out}/domain.pddl and {out}/problem.pddl (the product), "
           f"{out}/{TASK_FILE} and the original files")
     kind = product.kind
+    paths = f"{out}/domain.pddl {out}/problem.pddl"
     if kind.has_existential_conditions() or kind.has_universal_conditions():
         # Fast Downward makes axioms of quantified conditions, which LM-cut refuses
-        search = ("--search 'astar(blind())' (optimal; its admissible heuristics refuse the "
-                  "axioms it makes of quantified conditions) or --alias lama-first")
+        command = (f"fast-downward.py {paths} --search 'astar(blind())' (optimal: the "
+                   f"admissible heuristics refuse the axioms Fast Downward makes of quantified "
+                   f"conditions), or fast-downward.py --alias lama-first {paths}")
     else:
-        search = "--alias seq-opt-lmcut"
-    print(f"solve them with any planner, e.g. fast-downward.py {out}/domain.pddl "
-          f"{out}/problem.pddl {search}; then: ltl2pddl map-plan {out} sas_plan")
+        command = f"fast-downward.py --alias seq-opt-lmcut {paths}"
+    print(f"solve them with any planner, e.g. {command}; then: ltl2pddl map-plan {out} "
+          f"sas_plan")
     return 0
-
-
-def _refuse(out: Path, names: tuple[str, ...], force: bool) -> None:
-    """Every output checked before any work, so a refusal writes nothing."""
-    folders = [name for name in names if (out / name).is_dir()]
-    if folders:
-        raise InputError(f"{out} holds folders named {', '.join(folders)}, where this command "
-                         f"writes files; move them away")
-    existing = [name for name in names if (out / name).exists()]
-    if existing and not force:
-        raise RefusingToOverwrite(f"{out} already holds {', '.join(existing)}; pass --force "
-                                  f"to replace them")
 
 
 @dataclass(frozen=True)
@@ -307,6 +297,12 @@ def map_plan(args: argparse.Namespace) -> int:
                          f"compile`)")
     task = read_task(folder)
     plan_path = arguments.input_file(args.plan, "PLANFILE")
+    if args.out is not None:
+        target = Path(args.out)
+        if target.is_dir():
+            raise InputError(f"--out {target} is a folder; give the plan file's path")
+        if target.exists() and not args.force:
+            raise RefusingToOverwrite(f"{target} already exists; pass --force to replace it")
     original = read_pddl_problem(folder / "original-domain.pddl",
                                  folder / "original-problem.pddl")
     product = read_pddl_problem(folder / "domain.pddl", folder / "problem.pddl")
@@ -337,7 +333,12 @@ def map_plan(args: argparse.Namespace) -> int:
     print(f"{plan_path}: a valid plan of the product; mapped back, {len(steps)} actions of "
           f"the original problem")
     _print_checked(instruction, mapped, check)
-    print(plan_text(mapped, _cost_comment(instruction, mapped)), end="")
+    text = plan_text(mapped, _cost_comment(instruction, mapped))
+    if args.out is not None:
+        atomic_write_text(args.out, text, overwrite=args.force)
+        print(f"plan written to {args.out} (a plan of the original domain and problem)")
+    else:
+        print(text, end="")
     return 0
 
 
@@ -387,4 +388,7 @@ def add_map_plan_parser(sub: Any) -> None:
     parser.add_argument("folder", metavar="DIR", help="the --out folder of `ltl2pddl compile`")
     parser.add_argument("plan", metavar="PLANFILE",
                         help="the planner's plan (Fast Downward's sas_plan format)")
+    parser.add_argument("--out", default=None, metavar="FILE",
+                        help="write the mapped plan here (default: print it)")
+    parser.add_argument("--force", action="store_true", help="replace an existing --out file")
     parser.set_defaults(func=map_plan)

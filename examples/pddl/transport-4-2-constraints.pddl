@@ -1,0 +1,36 @@
+; The problem of transport-4-2.pddl with PDDL3 trajectory constraints: truck2 never enters
+; town4, crate2 is delivered before crate1, truck1 passes the hub at most once (in one
+; stretch), and truck1 ends in town1.
+(define (problem transport-4-2-constrained)
+  (:domain transport)
+  (:objects town1 town2 town3 town4 - place depot1 depot2 - depot truck1 truck2 - truck cart - vehicle crate1 crate2 - cargo)
+  (:init
+    (road depot1 hub)
+    (road hub depot1)
+    (road depot2 hub)
+    (road hub depot2)
+    (road depot2 town4)
+    (road town4 depot2)
+    (road hub town1)
+    (road town1 hub)
+    (road hub town2)
+    (road town2 hub)
+    (road town1 town4)
+    (road town4 town1)
+    (road town2 town3)
+    (road town3 town2)
+    (parked truck1 town4)
+    (parked truck2 depot2)
+    (parked cart hub)
+    (stored crate1 town4)
+    (stored crate2 depot2)
+  )
+  (:goal (and
+    (stored crate1 depot1)
+    (stored crate2 depot1)
+  ))
+  (:constraints (and
+    (always (not (parked truck2 town4)))
+    (sometime-before (stored crate1 depot1) (stored crate2 depot1))
+    (at-most-once (parked truck1 hub))
+    (at end (parked truck1 town1)))))

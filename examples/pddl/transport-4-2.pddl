@@ -1,0 +1,32 @@
+; Two crates to depot1, in the transport domain of tests/pddl/transport.pddl:
+;   depot1 - hub - depot2 - town4 - town1 - hub - town2 - town3 (roads both ways)
+; truck1 and crate1 start in town4, truck2 and crate2 in depot2, the cart at the hub.
+(define (problem transport-4-2-0)
+  (:domain transport)
+  (:objects town1 town2 town3 town4 - place depot1 depot2 - depot truck1 truck2 - truck cart - vehicle crate1 crate2 - cargo)
+  (:init
+    (road depot1 hub)
+    (road hub depot1)
+    (road depot2 hub)
+    (road hub depot2)
+    (road depot2 town4)
+    (road town4 depot2)
+    (road hub town1)
+    (road town1 hub)
+    (road hub town2)
+    (road town2 hub)
+    (road town1 town4)
+    (road town4 town1)
+    (road town2 town3)
+    (road town3 town2)
+    (parked truck1 town4)
+    (parked truck2 depot2)
+    (parked cart hub)
+    (stored crate1 town4)
+    (stored crate2 depot2)
+  )
+  (:goal (and
+    (stored crate1 depot1)
+    (stored crate2 depot1)
+  )))
+
