@@ -189,11 +189,21 @@ DURATIVE = """(define (domain slow) (:requirements :strips :durative-actions)
      :condition (at start (not (done))) :effect (at end (done))))"""
 
 
+PROCESSES = """(define (domain heat) (:requirements :strips :time :numeric-fluents)
+  (:predicates (on) (hot))
+  (:functions (temp))
+  (:action switch :parameters () :precondition (not (on)) :effect (on))
+  (:process heating :parameters () :precondition (on) :effect (increase (temp) (* #t 1.0)))
+  (:event boil :parameters () :precondition (> (temp) 100) :effect (hot)))"""
+
+
 @pytest.mark.parametrize(("domain", "problem", "requirement"), [
     (NUMERIC, "(define (problem t) (:domain tank) (:init (= (level) 0)) (:goal (full)))",
      ":numeric-fluents"),
     (DURATIVE, "(define (problem s) (:domain slow) (:init) (:goal (done)))",
      ":durative-actions"),
+    (PROCESSES, "(define (problem h) (:domain heat) (:init (= (temp) 0)) (:goal (hot)))",
+     ":time (PDDL+ processes)"),
 ])
 def test_features_outside_classical_planning_are_named_by_requirement(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], domain: str, problem: str,
@@ -202,7 +212,8 @@ def test_features_outside_classical_planning_are_named_by_requirement(
     (tmp_path / "p.pddl").write_text(problem)
     out = tmp_path / "out"
     assert main(["compile", "--pddl", str(tmp_path / "d.pddl"), str(tmp_path / "p.pddl"),
-                 "--formula", "F full()" if "tank" in domain else "F done()",
+                 "--formula", {"tank": "F full()", "slow": "F done()", "heat": "F hot()"}[
+                     domain.split()[2].rstrip(")")],
                  "--out", str(out)]) == 2
     assert requirement in capsys.readouterr().err
     assert not out.exists()
@@ -235,4 +246,4 @@ def test_compile_and_map_plan_work_on_a_learned_model(
     assert main(["map-plan", str(folder), str(plan)]) == 0
     printed = capsys.readouterr().out
     assert "its trace satisfies the instruction" in printed
-    assert "(fromto " in printed
+    assert "(fromto_" in printed  # the export names one action per learned rule
