@@ -205,6 +205,7 @@ def _check_solution(problem: Problem, automaton: Automaton, keep_goal: bool) -> 
     return solution.cost
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("domain", ALL_DOMAINS)
 def test_sampled_instructions_on_each_domain(domain: str, pddl_files: ProblemFiles) -> None:
     problem = pddl_files.read(domain, 0)

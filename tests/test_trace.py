@@ -164,6 +164,7 @@ def _traces(rng: random.Random) -> list[list[frozenset[Atom]]]:
     return short + long
 
 
+@pytest.mark.slow
 def test_agrees_with_spot_on_random_formulas_and_traces() -> None:
     """~200 random LTLf formulas (every operator, both nexts, constants) over three atoms:
     our evaluator and Spot's minimal DFA accept the same traces, on every trace of one or
