@@ -36,13 +36,18 @@ negative conditions anyway, as optimal Fast Downward does on a problem with cond
 effects, which it does not read)."""
 
 
-def _compile(problem: Any, engine: Any, forced: Sequence[str] = ()
+def _compile(problem: Any, engine: Any, forced: Sequence[str] = (), name: str = "the engine"
              ) -> tuple[Any, list[Any]]:
     """``problem`` through the compilers ``engine`` (its UP class) needs, and their results
     (to map the plan back)."""
     from unified_planning.engines import CompilationKind
     from unified_planning.shortcuts import Compiler
 
+    if (problem.kind.has_actions_cost()
+            and not engine.supported_kind().has_actions_cost()):
+        raise EngineError(f"{name} does not plan with action costs, which this problem's "
+                          f"metric asks for; use an engine that does (fast-downward, "
+                          f"fast-downward-opt, symk-opt, enhsp, ltl2pddl-vi)")
     results = []
     for kind_name in [*forced, *(k for k in FALLBACK_COMPILATIONS if k not in forced)]:
         if kind_name not in forced and not _needed(problem, engine, kind_name):
@@ -125,7 +130,8 @@ def solve_problem(problem: Any, request: dict[str, Any]) -> tuple[dict[str, Any]
     writer = None
     if _undefined_initial_values(problem, engine_class):
         problem, writer = _through_pddl(problem)
-    compiled, compilations = _compile(problem, engine_class, request.get("compilations", ()))
+    compiled, compilations = _compile(problem, engine_class, request.get("compilations", ()),
+                                      engine_name)
     timeout = engine_timeout(request)
     if timeout is not None and timeout <= 0:
         return {"status": PlanStatus.TIMEOUT.value, "engine_status": "TIMEOUT",
