@@ -14,6 +14,7 @@ import pytest
 
 from ltl2pddl.compile.instruction import compile_instruction
 from ltl2pddl.core.symbols import Atom
+from ltl2pddl.errors import InputError
 from ltl2pddl.io.pddl_reader import read_pddl_problem, read_pddl_text
 from ltl2pddl.io.plan_files import PlanFileError, plan_text, read_plan_text
 from ltl2pddl.io.up_problem import NotClassical, check_classical
@@ -84,3 +85,25 @@ def test_plan_files_are_read_with_named_errors(blocks: object, tmp_path: Path) -
         read_plan_text(blocks, "(grab b7)\n", "plan")  # type: ignore[arg-type]
     with pytest.raises(PlanFileError, match=r"line 1: .* is not a plan step"):
         read_plan_text(blocks, "grab b1\n", "plan")  # type: ignore[arg-type]
+
+
+def test_a_compiled_folder_of_another_version_or_none_is_refused(tmp_path: Path) -> None:
+    import json
+
+    from ltl2pddl.app.pddl_commands import TASK_SCHEMA, read_task
+    from ltl2pddl.io.files import FileFormatError
+
+    with pytest.raises(InputError, match="has no task.json: it is not a folder that `ltl2pddl "
+                                         "compile` wrote"):
+        read_task(tmp_path)
+    (tmp_path / "task.json").write_text(json.dumps({"schema": TASK_SCHEMA, "version": 99}))
+    with pytest.raises(FileFormatError, match="version 99; this ltl2pddl reads version 1"):
+        read_task(tmp_path)
+    (tmp_path / "task.json").write_text(json.dumps(
+        {"schema": TASK_SCHEMA, "version": 1, "formula": None, "semantics": "ltlf",
+         "encoding": "auto", "keep_goal": "yes", "actions": {}, "objects": {}}))
+    with pytest.raises(FileFormatError, match="keep_goal: expected a boolean"):
+        read_task(tmp_path)
+    (tmp_path / "task.json").write_text("{not json")
+    with pytest.raises(FileFormatError, match="not JSON"):
+        read_task(tmp_path)
