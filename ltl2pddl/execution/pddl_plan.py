@@ -123,18 +123,26 @@ def trace_labels(problem: Problem, plan: SequentialPlan, atoms: tuple[Atom, ...]
 
 def plan_cost(problem: Problem, plan: SequentialPlan) -> float:
     """The plan's cost under the problem's action-cost metric (its length without one), as
-    UP's validator evaluates it."""
+    UP's validator evaluates it. Only the actions are judged here, not the goal nor the
+    constraints (a plan for an instruction without the goal need not reach it); a plan
+    that is not executable has no cost and raises."""
     from unified_planning.engines import ValidationResultStatus
     from unified_planning.shortcuts import PlanValidator
 
+    from ltl2pddl.errors import EngineError
+
     problem = problem.clone()
     problem.clear_trajectory_constraints()
+    problem.clear_goals()
     plan = _in_problem(problem, plan)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
         with PlanValidator(name="sequential_plan_validator") as validator:
             result = validator.validate(problem, plan)
-    if result.status != ValidationResultStatus.VALID or not result.metric_evaluations:
+    if result.status != ValidationResultStatus.VALID:
+        raise EngineError(f"the plan is not executable in {problem.name!r}, so it has no "
+                          f"cost: {getattr(result, 'reason', result.status)}")
+    if not result.metric_evaluations:
         return float(len(plan.actions))
     value = next(iter(result.metric_evaluations.values()))
     return float(value.constant_value()) if hasattr(value, "constant_value") else float(value)

@@ -52,9 +52,10 @@ from ltl2pddl.errors import InputError, Ltl2pddlError
 from ltl2pddl.ltl.formula import And, Eventually, Formula, Or, Prop
 from ltl2pddl.ltl.samplers import Family
 
-__all__ = ["FAMILIES", "PDDL3", "ROUTES", "GoalRecord", "GoalTask", "Instance", "failed",
-           "ipc_instances", "markdown", "repo_constraint_tasks", "repo_instances", "run",
-           "summary", "table", "tasks_for", "load_test_problems", "write_csv"]
+__all__ = ["FAMILIES", "PDDL3", "ROUTES", "GoalRecord", "GoalTask", "Instance", "agreement",
+           "failed", "header", "ipc_instances", "load_test_problems", "markdown",
+           "progress_line", "repo_constraint_tasks", "repo_instances", "run", "subgoal_pool",
+           "summary", "table", "tasks_for", "write_csv"]
 
 ROUTES = ("ours-single", "ours-parallel", "up-pddl3", "plan4past")
 FAMILIES: tuple[Family, ...] = ("sequential", "or_sequential", "recursive")
@@ -64,8 +65,10 @@ PLANNER = "fast-downward-opt"
 P4P_ENGINE = "fast-downward"
 P4P_SEARCH = "astar(hmax())"
 P4P_PLANNER = f"{P4P_ENGINE} {P4P_SEARCH}"
-"""plan4past's planner as the table names it: Fast Downward told an admissible search, since
-``fast-downward-opt`` (LM-cut) refuses plan4past's conditional effects."""
+"""plan4past's planner as the table names it: Fast Downward told an admissible search that
+reads plan4past's conditional effects itself (``plan4past_peer``'s documented configuration);
+``fast-downward-opt`` (LM-cut) would need UP's conditional-effects remover first, which gives
+the same lengths many times slower."""
 MEMORY_MB = 4096
 REPO_SIZES = (0, 2)
 """The problems of each test domain's ``suite``: the small one (index 0) and a medium one."""
@@ -188,10 +191,9 @@ def repo_constraint_tasks(seed: int = 0, per_domain: int | None = None) -> list[
 
 def ipc_instances(folder: Path, per_domain: int = IPC_PROBLEMS,
                   note: Callable[[str], None] = print) -> list[Instance]:
-    """Each domain folder's ``per_domain`` smallest problem files (by size in bytes) that UP
-    reads and that are classical; what is skipped is told to ``note`` with the reason."""
-    from ltl2pddl.compile.instruction import instruction_atoms
-
+    """Each domain folder's ``per_domain`` smallest problems (fewest objects, then the
+    shortest file) among those UP reads and that are classical; what is skipped is told
+    to ``note`` with the reason."""
     folder = Path(folder)
     if not folder.is_dir():
         raise InputError(f"--ipc {folder}: no such folder")
@@ -201,39 +203,141 @@ def ipc_instances(folder: Path, per_domain: int = IPC_PROBLEMS,
         if not domain_path.is_file():
             note(f"skipping {sub.name}: no domain.pddl")
             continue
-        files = sorted((p for p in sub.glob("*.pddl") if p != domain_path),
-                       key=lambda p: (p.stat().st_size, p.name))
         domain_text = domain_path.read_text(encoding="utf-8")
-        taken = 0
-        for path in files:
-            if taken == per_domain:
-                break
-            text = path.read_text(encoding="utf-8")
-            label = f"{sub.name}/{path.stem}"
-            try:
-                problem = _read(domain_text, text, label)
-                instruction_atoms(problem)
-            except Ltl2pddlError as error:
-                note(f"skipping {label}: {error}")
-                continue
-            out.append(Instance(label, sub.name, problem, domain_text, text))
-            taken += 1
+        readable = [i for path in sorted(sub.glob("*.pddl")) if path != domain_path
+                    for i in [_ipc_instance(sub.name, domain_text, path, note)] if i is not None]
+        readable.sort(key=lambda i: (len(i.problem.all_objects), len(i.problem_text)))
+        out += readable[:per_domain]
     return out
+
+
+def _ipc_instance(domain: str, domain_text: str, path: Path, note: Callable[[str], None]
+                  ) -> Instance | None:
+    """The problem at ``path`` if UP reads it and it is classical, else None (and a note)."""
+    from ltl2pddl.compile.instruction import instruction_atoms
+
+    text = path.read_text(encoding="utf-8")
+    label = f"{domain}/{path.stem}"
+    try:
+        problem = _read(domain_text, text, label)
+        instruction_atoms(problem)
+    except Ltl2pddlError as error:
+        note(f"skipping {label}: {error}")
+        return None
+    return Instance(label, domain, problem, domain_text, text)
 
 
 def tasks_for(instance: Instance, n: int, seed: int = 0, constraint_sets: int = 0
               ) -> list[GoalTask]:
     """``n`` sampled instructions per family, and ``constraint_sets`` PDDL3 sets of our
     own (``_constraint_sets``), over the instance's subgoal atoms."""
-    from ltl2pddl.app.bench.pddl_tasks import sample_pddl_tasks, subgoal_atoms
+    from ltl2pddl.app.bench.pddl_tasks import sample_pddl_tasks
 
-    atoms = subgoal_atoms(instance.problem, seed)
+    atoms = subgoal_pool(instance.problem, seed)
     if len(atoms) < 2:
         return []
     tasks = [GoalTask(instance, task.family, task.text, instance.problem, task.formula)
              for family in FAMILIES
              for task in sample_pddl_tasks(instance.problem, family, n, seed, atoms)]
     return tasks + _constraint_sets(instance, atoms, constraint_sets, seed)
+
+
+WALK_GROUNDINGS = 5000
+"""Above this many type-correct groundings, ``subgoal_pool`` walks over those whose static
+preconditions hold: ``subgoal_atoms`` tries groundings one by one through UP's simulator
+(milliseconds each), and on an untyped domain nearly all fail (depot p01: 13^4 per action,
+minutes for two walks)."""
+
+
+def subgoal_pool(problem: Problem, seed: int = 0, walks: int = 20, steps: int = 30
+                 ) -> list[Atom]:
+    """The atoms the instructions are sampled over: ``subgoal_atoms`` (deletable atoms that
+    random walks make true), its walk taking only groundings whose static preconditions hold
+    initially when the problem has more than ``WALK_GROUNDINGS`` of them (the others never
+    apply, so the walks are random walks of the same problem, only cheaper)."""
+    from unified_planning.engines.sequential_simulator import UPSequentialSimulator
+
+    # the walk's own parts, so that a subgoal means what it means in subgoal_atoms
+    from ltl2pddl.app.bench.pddl_tasks import (
+        _expressions,
+        _groundings,
+        _random_successor,
+        deletable_fluents,
+        subgoal_atoms,
+    )
+
+    candidates = _groundings(problem)
+    if len(candidates) <= WALK_GROUNDINGS:
+        return subgoal_atoms(problem, seed, walks, steps)
+    candidates = _statically_possible(problem)
+    problem = problem.clone()
+    problem.clear_trajectory_constraints()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        simulator = UPSequentialSimulator(problem)
+    rng = random.Random(f"subgoals-{seed}")
+    watched = _expressions(problem, deletable_fluents(problem))
+    seen: set[Atom] = set()
+
+    def look(state: Any) -> None:
+        seen.update(atom for atom, expr in watched if state.get_value(expr).bool_constant_value())
+
+    for _ in range(walks):
+        state = simulator.get_initial_state()
+        for _ in range(steps):
+            look(state)
+            successor = _random_successor(simulator, state, candidates, rng)
+            if successor is None:
+                break
+            state = successor
+        look(state)
+    return sorted(seen)
+
+
+def _statically_possible(problem: Problem) -> list[tuple[Any, tuple[Any, ...]]]:
+    """Every grounding (action, object expressions) whose positive preconditions over
+    static fluents (no effect changes them) hold initially: the others never apply."""
+    import itertools
+
+    changed = {e.fluent.fluent().name for a in problem.actions
+               for e in getattr(a, "effects", ())}
+    static = {f.name for f in problem.fluents} - changed
+    initial = _initial_atoms(problem)
+    em = problem.environment.expression_manager
+    out = []
+    for action in problem.actions:
+        tests = _static_tests(action, static)
+        for objects in itertools.product(*(problem.objects(p.type)
+                                           for p in action.parameters)):
+            names = [o.name for o in objects]
+            if all(Atom(name, tuple(names[a] if isinstance(a, int) else a for a in args))
+                   in initial for name, args in tests):
+                out.append((action, tuple(em.ObjectExp(o) for o in objects)))
+    return out
+
+
+def _static_tests(action: Any, static: set[str]) -> list[tuple[str, tuple[int | str, ...]]]:
+    """The action's positive static preconditions: (fluent, each argument as the index of
+    a parameter or an object's name)."""
+    parameters = [p.name for p in action.parameters]
+    conjuncts = list(action.preconditions)
+    tests = []
+    while conjuncts:
+        node = conjuncts.pop()
+        if node.is_and():
+            conjuncts += node.args
+        elif node.is_fluent_exp() and node.fluent().name in static:
+            args: list[int | str] = []
+            for arg in node.args:
+                if arg.is_parameter_exp():
+                    args.append(parameters.index(arg.parameter().name))
+                elif arg.is_object_exp():
+                    args.append(arg.object().name)
+                else:
+                    break
+            else:
+                tests.append((node.fluent().name, tuple(args)))
+    return tests
 
 
 _CONSTRAINT_SHAPES = ("two sometimes", "sometime-before", "at-most-once")
@@ -411,7 +515,11 @@ def _is_conjunction(task: GoalTask) -> bool:
     from ltl2pddl.compile.constraints import constraints_formula
     from ltl2pddl.ltl.conjunction import conjuncts
 
-    whole = task.formula if task.formula is not None else constraints_formula(task.problem)
+    try:
+        whole = (task.formula if task.formula is not None
+                 else constraints_formula(task.problem))
+    except InputError:  # a constraint we cannot translate: ours-single says so
+        return False
     return whole is not None and len(conjuncts(whole)) >= 2
 
 
@@ -467,10 +575,10 @@ def pddl3_problem(task: GoalTask) -> Problem | None:
     return problem
 
 
-def up_pddl3(task: GoalTask, checker: InstructionProduct | None, timeout: float
-             ) -> GoalRecord | None:
-    """UP's remover, optimal Fast Downward, the plan mapped back and checked; None when
-    PDDL3 does not express the task."""
+def up_pddl3(task: GoalTask, problem: Problem | None, checker: InstructionProduct | None,
+             timeout: float) -> GoalRecord | None:
+    """UP's remover on ``problem`` (``pddl3_problem(task)``), optimal Fast Downward, the
+    plan mapped back and checked; None when PDDL3 does not express the task."""
     from unified_planning.engines import CompilationKind
     from unified_planning.engines.compilers.trajectory_constraints_remover import (
         TrajectoryConstraintsRemover,
@@ -479,7 +587,6 @@ def up_pddl3(task: GoalTask, checker: InstructionProduct | None, timeout: float
 
     from ltl2pddl.engines.solve import InvalidPlan, quiet_up, solve
 
-    problem = pddl3_problem(task)
     if problem is None:
         return None
     route = "up-pddl3"
@@ -498,7 +605,8 @@ def up_pddl3(task: GoalTask, checker: InstructionProduct | None, timeout: float
     except Exception as error:  # noqa: BLE001 - UP's remover fails in many ways (grounding)
         return _record(task, route, PLANNER, "refused",
                        compile_seconds=time.perf_counter() - started,
-                       message=f"UP's remover: {type(error).__name__}: {_short(str(error))}")
+                       message=_short(f"UP's remover: {type(error).__name__}: {error}"
+                                      f"{_remover_hint(error, problem)}"))
     seconds = time.perf_counter() - started
     compiled = result.problem
     sizes = _sizes(compiled)
@@ -515,6 +623,22 @@ def up_pddl3(task: GoalTask, checker: InstructionProduct | None, timeout: float
                     plan_seconds=answer.seconds, **sizes)
 
 
+def _remover_hint(error: Exception, problem: Problem) -> str:
+    """Why UP's remover refused, where its message does not say."""
+    from unified_planning.engines.compilers.trajectory_constraints_remover import (
+        TrajectoryConstraintsRemover,
+    )
+
+    if isinstance(error, ValueError) and "list.remove" in str(error):
+        return (" (UP 1.3's Grounder, which the remover runs first, fails when an action "
+                "parameter occurs in two static preconditions)")
+    missing = set(problem.kind.features) - set(TrajectoryConstraintsRemover.supported_kind()
+                                               .features)
+    if missing:
+        return f" (it does not support {', '.join(sorted(missing))})"
+    return ""
+
+
 def _checked(task: GoalTask, route: str, planner: str, checker: InstructionProduct | None,
              plan: SequentialPlan, **rest: Any) -> GoalRecord:
     """The row of another route's plan of the original problem: solved only if our check
@@ -526,8 +650,8 @@ def _checked(task: GoalTask, route: str, planner: str, checker: InstructionProdu
                        message="no product of the task to check the plan with", **rest)
     check = check_original_plan(checker, plan)
     if not check.valid:
-        return _record(task, route, planner, "invalid", length=len(plan.actions),
-                       message=_short(check.reason), **rest)
+        return _record(task, route, planner, "invalid",
+                       message=_short(f"{len(plan.actions)} steps: {check.reason}"), **rest)
     return _record(task, route, planner, "solved", **rest, **_solved(task, checker, plan))
 
 
@@ -564,9 +688,12 @@ def plan4past(task: GoalTask, checker: InstructionProduct | None, python: Path,
                        compile_seconds=time.perf_counter() - started, message=str(error))
     except Ltl2pddlError as error:
         status = "refused" if "failed reading" in str(error) else "error"
+        hint = (" (pddl 0.3.1 reads the requirement :action-costs as :action)"
+                if status == "refused" and ":action-costs" in instance.domain_text.lower()
+                else "")
         return _record(task, route, P4P_PLANNER, status,
                        compile_seconds=time.perf_counter() - started,
-                       message=_short(_last_line(str(error))))
+                       message=_short(_last_line(str(error)), 220) + hint)
     sizes = _sizes(problem)
     params = {"fast_downward_search_config": P4P_SEARCH}
     try:
@@ -646,10 +773,10 @@ def run_task(task: GoalTask, timeout: float, python: Path | None,
         parallel, other = ours(task, "parallel", timeout)
         add(parallel)
         products.append(other)
-    need_checker = (pddl3_problem(task) is not None
-                    or (python is not None and task.family != PDDL3))
+    pddl3 = pddl3_problem(task)
+    need_checker = pddl3 is not None or (python is not None and task.family != PDDL3)
     checker = _checker(task, products, timeout) if need_checker else None
-    add(up_pddl3(task, checker, timeout))
+    add(up_pddl3(task, pddl3, checker, timeout))
     if python is not None:
         add(plan4past(task, checker, python, timeout))
     verdict = agreement(rows)
