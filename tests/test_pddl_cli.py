@@ -8,6 +8,7 @@ files, its simulator replays it there, and the optimum comes from the exhaustive
 
 from __future__ import annotations
 
+import functools
 import os
 import subprocess
 import sys
@@ -46,6 +47,7 @@ def _formula(problem: object, text: str) -> Formula:
                          canonical=problem_atoms(problem).canonical)  # type: ignore[arg-type]
 
 
+@functools.cache
 def _optimum(problem_file: Path, text: str, keep_goal: bool = True) -> int | None:
     problem = read_pddl_problem(TRANSPORT, problem_file)
     formula = _formula(problem, text)

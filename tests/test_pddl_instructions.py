@@ -3,7 +3,9 @@
 For every domain of ``tests/pddl/`` (the five STRIPS ones and the ADL one with conditional
 effects, quantified and disjunctive conditions and action costs), on generated problems,
 five sampled tasks of each of the paper's three families are compiled with
-``compile_instruction`` and solved by ``fast-downward-opt`` and ``symk-opt``. Each answer is
+``compile_instruction`` and solved by ``fast-downward-opt``, the first of each family by
+``symk-opt`` too (``examples/check_pddl_instructions.py`` runs both on all 540 tasks of the
+six problems of every domain; the suite keeps to its time). Each answer is
 judged by what this file computes itself, not by the product: the plan replayed by UP's
 simulator on the original problem must reach its goal, the formula must hold on its
 trace by our LTLf evaluator (``ltl2pddl.ltl.trace``, no automaton), and the plan's cost must
@@ -60,12 +62,14 @@ def test_instructions_on_a_domain_are_solved_validly_and_optimally(domain: str,
         path = tmp_path / f"{generated.name}.pddl"
         path.write_text(generated.text, encoding="utf-8")
         problem = read_pddl_problem(domain_file(domain), path)
-        for task in sample_pddl_tasks(problem, family, TASKS_PER_FAMILY, seed=index):
+        tasks = sample_pddl_tasks(problem, family, TASKS_PER_FAMILY, seed=index)
+        for number, task in enumerate(tasks):
             instruction = compile_instruction(problem, task.text)
             oracle = optimal_plan(problem, ltl_to_automaton(task.formula, semantics="cosafe"))
-            answers = [plan_instruction(instruction, engine, timeout=120) for engine in OPTIMAL]
+            engines = OPTIMAL if number == 0 else OPTIMAL[:1]
+            answers = [plan_instruction(instruction, engine, timeout=120) for engine in engines]
             if oracle is None:
-                assert [a.status for a in answers] == [PlanStatus.UNSOLVABLE] * 2, task.text
+                assert {a.status for a in answers} == {PlanStatus.UNSOLVABLE}, task.text
                 unsolvable += 1
                 continue
             for answer in answers:
