@@ -54,7 +54,7 @@ from ltl2pddl.ltl.samplers import Family
 
 __all__ = ["FAMILIES", "PDDL3", "ROUTES", "GoalRecord", "GoalTask", "Instance", "agreement",
            "failed", "header", "ipc_instances", "load_test_problems", "markdown",
-           "progress_line", "repo_constraint_tasks", "repo_instances", "run", "subgoal_pool",
+           "progress_line", "repo_constraint_tasks", "repo_instances", "run",
            "summary", "table", "tasks_for", "write_csv"]
 
 ROUTES = ("ours-single", "ours-parallel", "up-pddl3", "plan4past")
@@ -231,113 +231,15 @@ def tasks_for(instance: Instance, n: int, seed: int = 0, constraint_sets: int = 
               ) -> list[GoalTask]:
     """``n`` sampled instructions per family, and ``constraint_sets`` PDDL3 sets of our
     own (``_constraint_sets``), over the instance's subgoal atoms."""
-    from ltl2pddl.app.bench.pddl_tasks import sample_pddl_tasks
+    from ltl2pddl.app.bench.pddl_tasks import sample_pddl_tasks, subgoal_atoms
 
-    atoms = subgoal_pool(instance.problem, seed)
+    atoms = subgoal_atoms(instance.problem, seed)
     if len(atoms) < 2:
         return []
     tasks = [GoalTask(instance, task.family, task.text, instance.problem, task.formula)
              for family in FAMILIES
              for task in sample_pddl_tasks(instance.problem, family, n, seed, atoms)]
     return tasks + _constraint_sets(instance, atoms, constraint_sets, seed)
-
-
-WALK_GROUNDINGS = 5000
-"""Above this many type-correct groundings, ``subgoal_pool`` walks over those whose static
-preconditions hold: ``subgoal_atoms`` tries groundings one by one through UP's simulator
-(milliseconds each), and on an untyped domain nearly all fail (depot p01: 13^4 per action,
-minutes for two walks)."""
-
-
-def subgoal_pool(problem: Problem, seed: int = 0, walks: int = 20, steps: int = 30
-                 ) -> list[Atom]:
-    """The atoms the instructions are sampled over: ``subgoal_atoms`` (deletable atoms that
-    random walks make true), its walk taking only groundings whose static preconditions hold
-    initially when the problem has more than ``WALK_GROUNDINGS`` of them (the others never
-    apply, so the walks are random walks of the same problem, only cheaper)."""
-    from unified_planning.engines.sequential_simulator import UPSequentialSimulator
-
-    # the walk's own parts, so that a subgoal means what it means in subgoal_atoms
-    from ltl2pddl.app.bench.pddl_tasks import (
-        _expressions,
-        _groundings,
-        _random_successor,
-        deletable_fluents,
-        subgoal_atoms,
-    )
-
-    candidates = _groundings(problem)
-    if len(candidates) <= WALK_GROUNDINGS:
-        return subgoal_atoms(problem, seed, walks, steps)
-    candidates = _statically_possible(problem)
-    problem = problem.clone()
-    problem.clear_trajectory_constraints()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", UserWarning)
-        simulator = UPSequentialSimulator(problem)
-    rng = random.Random(f"subgoals-{seed}")
-    watched = _expressions(problem, deletable_fluents(problem))
-    seen: set[Atom] = set()
-
-    def look(state: Any) -> None:
-        seen.update(atom for atom, expr in watched if state.get_value(expr).bool_constant_value())
-
-    for _ in range(walks):
-        state = simulator.get_initial_state()
-        for _ in range(steps):
-            look(state)
-            successor = _random_successor(simulator, state, candidates, rng)
-            if successor is None:
-                break
-            state = successor
-        look(state)
-    return sorted(seen)
-
-
-def _statically_possible(problem: Problem) -> list[tuple[Any, tuple[Any, ...]]]:
-    """Every grounding (action, object expressions) whose positive preconditions over
-    static fluents (no effect changes them) hold initially: the others never apply."""
-    import itertools
-
-    changed = {e.fluent.fluent().name for a in problem.actions
-               for e in getattr(a, "effects", ())}
-    static = {f.name for f in problem.fluents} - changed
-    initial = _initial_atoms(problem)
-    em = problem.environment.expression_manager
-    out = []
-    for action in problem.actions:
-        tests = _static_tests(action, static)
-        for objects in itertools.product(*(problem.objects(p.type)
-                                           for p in action.parameters)):
-            names = [o.name for o in objects]
-            if all(Atom(name, tuple(names[a] if isinstance(a, int) else a for a in args))
-                   in initial for name, args in tests):
-                out.append((action, tuple(em.ObjectExp(o) for o in objects)))
-    return out
-
-
-def _static_tests(action: Any, static: set[str]) -> list[tuple[str, tuple[int | str, ...]]]:
-    """The action's positive static preconditions: (fluent, each argument as the index of
-    a parameter or an object's name)."""
-    parameters = [p.name for p in action.parameters]
-    conjuncts = list(action.preconditions)
-    tests = []
-    while conjuncts:
-        node = conjuncts.pop()
-        if node.is_and():
-            conjuncts += node.args
-        elif node.is_fluent_exp() and node.fluent().name in static:
-            args: list[int | str] = []
-            for arg in node.args:
-                if arg.is_parameter_exp():
-                    args.append(parameters.index(arg.parameter().name))
-                elif arg.is_object_exp():
-                    args.append(arg.object().name)
-                else:
-                    break
-            else:
-                tests.append((node.fluent().name, tuple(args)))
-    return tests
 
 
 _CONSTRAINT_SHAPES = ("two sometimes", "sometime-before", "at-most-once")
@@ -349,8 +251,10 @@ def _constraint_sets(instance: Instance, atoms: list[Atom], n: int, seed: int
     and ``sometime b``; ``sometime a`` with ``sometime-before a b`` (b strictly before a; a
     false initially, else UP's remover and PDDL3 call it unsolvable at once); ``sometime a``,
     ``at-most-once a`` and ``sometime b``."""
+    from ltl2pddl.app.bench.pddl_tasks import initial_atoms
+
     rng = random.Random(f"pddl-goals-constraints-{seed}-{instance.name}")
-    initial = _initial_atoms(instance.problem)
+    initial = initial_atoms(instance.problem)
     later = [a for a in atoms if a not in initial] or atoms
     out = []
     for i in range(n):
@@ -370,14 +274,6 @@ def _constraint_sets(instance: Instance, atoms: list[Atom], n: int, seed: int
         text = " ".join(_constraint_text(c) for c in constraints)
         out.append(GoalTask(instance, PDDL3, text, problem))
     return out
-
-
-def _initial_atoms(problem: Problem) -> set[Atom]:
-    """The Boolean atoms true initially (the reader's ``initial_state_from_up`` refuses the
-    numeric fluents of a domain with action costs)."""
-    return {Atom(fluent.fluent().name, tuple(a.object().name for a in fluent.args))
-            for fluent, value in problem.explicit_initial_values.items()
-            if value.is_bool_constant() and value.bool_constant_value()}
 
 
 def _up_constraint(problem: Problem, constraint: tuple[Any, ...]) -> Any:
