@@ -21,7 +21,7 @@ demo: install
 test: install
 	$(PYTHON) -m pytest -q -n 2 --dist loadfile -p no:benchmark
 
-# The inner loop (under a minute): no planner processes, no PyBullet, no MONA, no Ray, none of the
+# The inner loop (about 2.5 minutes here, in one process): no planner processes, no PyBullet, no MONA, no Ray, none of the
 # longer end-to-end checks, and no reinstall. `make test` runs everything.
 test-fast:
 	$(PYTHON) -m pytest -q -m "not slow and not engines and not pybullet and not mona and not ray"
