@@ -20,7 +20,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
-from ltl2pddl.app import arguments, pddl_commands
+from ltl2pddl.app import arguments, pddl_commands, reports
 from ltl2pddl.app.interrupts import interrupted, signals_as_exceptions
 from ltl2pddl.backends.base import JobsFailed
 from ltl2pddl.engines import registry
@@ -177,19 +177,8 @@ def _instruction(args: argparse.Namespace, world: SymbolicWorld,
     return formula, instruction_automaton(formula, args.semantics, args.encoding, seconds)
 
 
-def _state_name(automaton: Any, q: int) -> str:
-    """An automaton state for people: ``q3``, or ``(q0,q2)`` for conjuncts side by side."""
-    describe = getattr(automaton, "describe", None)
-    return describe(q) if describe is not None else f"q{q}"
-
-
-def _automaton_line(automaton: Any) -> str:
-    components = getattr(automaton, "components", None)
-    if components is None:
-        return f"automaton: {len(automaton.states)} states"
-    sizes = "+".join(str(len(a.states)) for a in components)
-    return (f"automata: {len(components)} conjuncts side by side ({sizes} states, against up "
-            f"to {automaton.size} for one automaton)")
+_state_name = reports.state_name
+_automaton_line = reports.automaton_line
 
 
 def _warn_order(formula: Formula, model: LearnedModel) -> None:
@@ -280,9 +269,7 @@ def _solve(args: argparse.Namespace) -> int:
             _write_product(product, formula, out, args.force)
         left = deadline - time.monotonic()
         if left <= 0:
-            print(f"{args.planner}: timeout after {time.monotonic() - started:.1f} s (the time "
-                  f"was up before planning: --timeout {args.timeout:g} s covers the automaton, "
-                  f"the product and the planner)")
+            print(reports.no_time_to_plan(args.planner, started, args.timeout))
             return 3
         task = plan_task(model, product, args.planner, timeout=left)
         if not task.solved:

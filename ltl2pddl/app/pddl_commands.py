@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ltl2pddl.app import arguments
+from ltl2pddl.app.reports import automaton_line, no_time_to_plan, state_name
 from ltl2pddl.engines import registry
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import FileFormatError, RefusingToOverwrite, atomic_write_text, read_text
@@ -93,12 +94,7 @@ def _describe(instruction: InstructionProduct) -> None:
         for text in instruction.constraint_texts:
             print(f"  {text}")
     goal = "kept" if instruction.compiled.kept_goal else "dropped (--no-goal)"
-    automaton: Any = instruction.automaton
-    components = getattr(automaton, "components", None)
-    states = (f"{len(components)} automata side by side ("
-              + "+".join(str(len(a.states)) for a in components) + " states)"
-              if components is not None else f"an automaton of {len(automaton.states)} states")
-    print(f"product: {instruction.problem.name} with {states}, "
+    print(f"{automaton_line(instruction.automaton)}; product {instruction.problem.name} adds "
           f"{instruction.compiled.sync_actions} sync actions; the problem's goal {goal}")
 
 
@@ -123,9 +119,7 @@ def solve_pddl(args: argparse.Namespace, model_files: ModelFiles) -> int:
     _describe(instruction)
     left = deadline - time.monotonic()
     if left <= 0:
-        print(f"{args.planner}: timeout after {time.monotonic() - started:.1f} s (the time was "
-              f"up before planning: --timeout {args.timeout:g} s covers the automaton, the "
-              f"product and the planner)")
+        print(no_time_to_plan(args.planner, started, args.timeout))
         return 3
     task = plan_instruction(instruction, args.planner, timeout=left)
     if not task.solved or task.plan is None or task.check is None:
@@ -153,16 +147,11 @@ def _print_checked(instruction: InstructionProduct, plan: Any, check: PlanCheck)
     print("checked: " + "; ".join(checks))
     accepting = instruction.automaton.accepting
     states = check.automaton_states
-    print(f"   {'start':<32} automaton {_state_name(instruction, states[0])}")
+    print(f"   {'start':<32} automaton {state_name(instruction.automaton, states[0])}")
     for number, (step, q) in enumerate(zip(plan.actions, states[1:], strict=True), 1):
         text = f"({' '.join([step.action.name, *map(str, step.actual_parameters)])})"
         mark = "  (accepting)" if q in accepting else ""
-        print(f"{number:3d}. {text:<32} automaton {_state_name(instruction, q)}{mark}")
-
-
-def _state_name(instruction: InstructionProduct, q: int) -> str:
-    describe = getattr(instruction.automaton, "describe", None)
-    return describe(q) if describe is not None else f"q{q}"
+        print(f"{number:3d}. {text:<32} automaton {state_name(instruction.automaton, q)}{mark}")
 
 
 def _cost_comment(instruction: InstructionProduct, plan: Any) -> str:
