@@ -15,7 +15,7 @@ from typing import Any, TypeVar
 
 from tqdm.auto import tqdm
 
-from learners.completion import complete
+from learners.completion import Completion, complete
 from learners.config import METHODS, LNNConfig
 from learners.effects import (
     EffectCluster,
@@ -27,7 +27,7 @@ from learners.effects import (
 from learners.effects import cluster_effects as _cluster_effects
 from learners.features import FeatureSpace, build_feature_space
 from learners.labels import build_examples, dnf_errors
-from learners.preconditions.base import DNF, PreconditionLearner
+from learners.preconditions.base import PreconditionLearner
 from learners.preconditions.intersect import IntersectLearner
 from learners.preconditions.lnn.learner import LogicNetworkLearner
 from ltl2pddl.core.model import LearnedModel
@@ -76,6 +76,7 @@ def learn_model(
     config: LNNConfig | None = None,
     seed: int = 0,
     completion: bool = True,
+    safe: bool = True,
     progress: bool = True,
     **overrides: Any,
 ) -> LearnedModel:
@@ -86,7 +87,12 @@ def learn_model(
     ``completion`` adds back to each learned rule the conditions that held whenever
     the effect happened and that the data cannot show to be redundant (see
     ``learners.completion``); without it the logic network's rules are the shortest
-    the negatives allow, which can be too general where failures are rare.
+    the negatives allow, which can be too general where failures are rare. ``safe``
+    (the default) restores negative literals as well as positive ones, so that a
+    condition such as ``¬full(V)`` that held at every success stays unless the data show
+    it unnecessary; ``safe=False`` restores positive ones only, as before, and can give a
+    domain whose plans the world rejects. Each rule lists the literals kept this way,
+    not required by any failure, in ``Rule.kept_for_safety``.
 
     ``config`` holds the logic network's hyper-parameters (``LNNConfig``'s defaults
     when omitted); keyword ``overrides`` change single fields of it, so that
@@ -96,6 +102,7 @@ def learn_model(
     """
     seed = _check_arguments("learn_model", method, config, seed)
     expect_type(completion, bool, "learn_model: completion")
+    expect_type(safe, bool, "learn_model: safe")
     expect_type(progress, bool, "learn_model: progress")
     samples, signature = _samples(data, universe)
     lnn = (config or LNNConfig()).updated(**overrides)
@@ -107,13 +114,15 @@ def learn_model(
     indexes = state_indexes(samples)
     bar = tqdm(_clusters_to_learn(clusters, signature), desc=f"learning ({method})",
                disable=not progress, unit="cluster")
-    rules, reports = _learn_rules(bar, _Evidence(samples, indexes, signature), learner, completes)
+    rules, reports = _learn_rules(bar, _Evidence(samples, indexes, signature), learner,
+                                  completes, safe)
     rules = _estimate_outcomes(rules, samples, indexes, signature)
     elapsed = time.perf_counter() - started
     metadata = {
         "method": method,
         "hyper_parameters": hyper,
         "completion": completes,
+        "safe": completes and safe,
         "transitions": sum(s.count for s in samples),
         "distinct_transitions": len(samples),
         "learning_seconds": round(elapsed, 3),
@@ -158,6 +167,7 @@ def _learn_rules(
     evidence: _Evidence,
     learner: PreconditionLearner,
     completes: bool,
+    safe: bool,
 ) -> tuple[list[Rule], list[ClusterReport]]:
     """Crisp rules, one per conjunction of each cluster's precondition, named
     ``<operator>_<k>`` by their order within the operator."""
@@ -168,7 +178,8 @@ def _learn_rules(
     for cluster in bar:
         bar.set_postfix_str(f"{cluster.operator.name}: {cluster.effect}"[:60])
         space = build_feature_space(evidence.signature, cluster.parameters)
-        dnf, report = _fit_precondition(cluster, space, evidence, learner, observed, completes)
+        dnf, report = _fit_precondition(cluster, space, evidence, learner, observed,
+                                        completes, safe)
         reports.append(report)
         for conj in dnf:
             counters[cluster.operator.name] += 1
@@ -184,13 +195,14 @@ def _fit_precondition(
     learner: PreconditionLearner,
     observed: Sequence[StateIndex],
     completes: bool,
-) -> tuple[DNF, ClusterReport]:
+    safe: bool,
+) -> tuple[list[Completion], ClusterReport]:
     """The cluster's precondition as a DNF, with its errors on all the operator's data."""
     examples = build_examples(cluster, evidence.samples, space, evidence.indexes)
-    dnf = learner.fit(examples, space)
-    if completes:
-        dnf = [complete(conj, examples, space, observed) for conj in dnf]
-    fn, fp = dnf_errors(examples, dnf)
+    learned = learner.fit(examples, space)
+    dnf = ([complete(conj, examples, space, observed, safe=safe) for conj in learned]
+           if completes else [Completion(tuple(conj), frozenset()) for conj in learned])
+    fn, fp = dnf_errors(examples, [list(c.conjunction) for c in dnf])
     report = ClusterReport(cluster.operator.name, str(cluster.effect), len(cluster),
                            len(examples), fn, fp)
     return dnf, report
@@ -395,14 +407,15 @@ def _difference(sig: Signature, ref: Signature) -> str:
 def _make_rule(
     name: str,
     cluster: EffectCluster,
-    conj: Sequence[int],
+    completion: Completion,
     space: FeatureSpace,
     signature: Signature,
 ) -> Rule:
     width = len(space)
     taken = {v for v, _ in cluster.parameters}
     literals = []
-    for i in conj:
+    kept = []
+    for i in completion.conjunction:
         lit = space.literals[i % width]
         if lit.exists:
             (z, z_type), = lit.exists
@@ -411,6 +424,8 @@ def _make_rule(
             atom = LiftedAtom(lit.atom.predicate, args)
             lit = Literal(atom, True, ((new, z_type),))
         literals.append(Literal(lit.atom, bool(i < width), lit.exists))
+        if i in completion.kept:
+            kept.append(literals[-1])
     order = {p.name: k for k, p in enumerate(signature.predicates)}
     literals.sort(key=lambda lit: (not lit.positive, bool(lit.exists), order[lit.atom.predicate],
                                    lit.atom.args))
@@ -422,6 +437,7 @@ def _make_rule(
         precondition=tuple(literals),
         outcomes=(Outcome(cluster.effect, 1.0),),
         support=len(cluster),
+        kept_for_safety=tuple(lit for lit in literals if lit in kept),
     )
 
 
@@ -453,6 +469,8 @@ def _merge_equal_conditions(rules: Sequence[Rule]) -> list[Rule]:
             merged[key] = Rule(
                 host.name, host.operator, host.parameters, host.arity, host.precondition,
                 host.outcomes + rule.outcomes, host.support + rule.support,
+                # a literal one effect's failures required is required of the merged rule
+                tuple(lit for lit in host.kept_for_safety if lit in rule.kept_for_safety),
             )
         else:
             merged[key] = rule
@@ -494,7 +512,7 @@ def _reweighted(rule: Rule, total: int, explained: Mapping[tuple[str, int], int]
         Outcome(o.effect, round(p / scale, 6)) for o, p in zip(rule.outcomes, raw, strict=True)
     )
     return Rule(rule.name, rule.operator, rule.parameters, rule.arity,
-                rule.precondition, outcomes, rule.support)
+                rule.precondition, outcomes, rule.support, rule.kept_for_safety)
 
 
 __all__ = ["METHODS", "ClusterReport", "learn_model", "make_learner"]

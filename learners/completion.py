@@ -1,22 +1,31 @@
-"""Conservative completion of a learned precondition.
+"""Conservative completion of a learned precondition: the safe side of what the data allow.
 
 The logic network keeps only the literals the negatives force on it. When the data
 never shows an operator failing for some reason (a truck loading a package while
-parked elsewhere: a uniformly random grounding almost never tries exactly that),
-the rule comes out too general, and plans on the learned domain fail in the world.
+parked elsewhere, a full truck loading another: a uniformly random grounding almost
+never tries exactly that), the rule comes out too general, and plans on the learned
+domain fail in the world, even at 100% held-out accuracy, since a planner seeks out
+exactly the states the data never showed.
 
-Completion adds back each positive literal that held in *every* positive example,
-unless the data shows it to be redundant: if, in every observed state and under
-every binding where the learned conjunction holds, the literal holds too (Visited(X)
-whenever At(X); Connect(Y,X) whenever Connect(X,Y)), it says nothing new and stays
-out. What remains is what the data could not rule out as necessary, which is the
-safe side to err on for planning.
+Completion adds back each literal, of either sign, that held in *every* positive
+example (the principle of SAM learning: what the data cannot show unnecessary stays),
+unless the data shows it to be redundant: if, in every observed state and under every
+binding where the learned conjunction holds, the literal holds too (Visited(X)
+whenever At(X); ¬In(P,V) whenever At(P,L)), it says nothing the rest does not, and
+stays out so the rule stays readable. What remains is what the data could not rule out
+as necessary. The literals added are reported apart from the ones the failures
+required (``Completion.kept``), so a user sees where more data would relax the domain.
+
+``safe=False`` restores only positive literals, the behaviour before negative ones
+were restored, kept for comparison: it can hand out a domain whose plans the world
+rejects (tests/pddl/transport.pddl's ``load`` without ``¬full(V)``).
 """
 
 from __future__ import annotations
 
 import itertools
 from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -27,42 +36,58 @@ from ltl2pddl.core.rules import Literal, StateIndex, satisfying_bindings
 MAX_BINDINGS_PER_STATE = 2000
 
 
+@dataclass(frozen=True)
+class Completion:
+    """A completed conjunction (feature indices, as the learners return them) and which
+    of its indices completion added rather than the learner."""
+
+    conjunction: tuple[int, ...]
+    kept: frozenset[int]
+
+
 def complete(
     conjunction: Sequence[int],
     examples: ExampleSet,
     space: FeatureSpace,
     states: Iterable[StateIndex],
-) -> list[int]:
-    """``conjunction`` (feature indices, as the learners return) plus the literals
-    that held in all positives and that the data does not show to be implied."""
+    *,
+    safe: bool = True,
+) -> Completion:
+    """``conjunction`` plus the literals that held in all positives (positive ones, and
+    with ``safe`` negated ones too) and that the data do not show to be implied."""
+    have = set(conjunction)
     positives = examples.features[examples.labels == 1]
     if positives.shape[0] == 0:
-        return list(conjunction)
-    always = np.flatnonzero(positives.min(axis=0) > 0.5)
-    have = set(conjunction)
-    candidates = [
-        int(i) for i in always
-        if int(i) not in have and not space.literals[int(i)].exists
-    ]
+        return Completion(tuple(sorted(have)), frozenset())
+    width = len(space)
+    plain = np.array([not lit.exists for lit in space.literals], dtype=bool)
+    always_true = np.flatnonzero((positives.min(axis=0) > 0.5) & plain)
+    candidates = [int(i) for i in always_true]
+    if safe:
+        always_false = np.flatnonzero((positives.max(axis=0) < 0.5) & plain)
+        candidates += [int(i) + width for i in always_false]
+    candidates = [i for i in candidates if i not in have]
     if not candidates:
-        return list(conjunction)
-    literals = [_literal(space, i) for i in conjunction]
-    open_candidates = set(candidates)
+        return Completion(tuple(sorted(have)), frozenset())
+    literals = [literal(space, i) for i in sorted(have)]
+    candidate_literals = {i: literal(space, i) for i in candidates}
+    implied = set(candidates)  # until a state shows otherwise
     for index in states:
         bindings = satisfying_bindings(literals, space.parameters, index)
         for binding in itertools.islice(bindings, MAX_BINDINGS_PER_STATE):
-            for i in list(open_candidates):
-                if not space.literals[i].holds(index, binding):
-                    open_candidates.discard(i)  # not implied: keep it as a condition
-            if not open_candidates:
+            for i in list(implied):
+                if not candidate_literals[i].holds(index, binding):
+                    implied.discard(i)  # not implied: keep it as a condition
+            if not implied:
                 break
-        if not open_candidates:
+        if not implied:
             break
-    added = [i for i in candidates if i not in open_candidates]  # the rest are implied
-    return sorted(have | set(added))
+    added = frozenset(i for i in candidates if i not in implied)
+    return Completion(tuple(sorted(have | added)), added)
 
 
-def _literal(space: FeatureSpace, i: int) -> Literal:
+def literal(space: FeatureSpace, i: int) -> Literal:
+    """Feature index ``i`` as a literal: indices past the space's width are negations."""
     width = len(space)
     lit = space.literals[i % width]
     return lit if i < width else Literal(lit.atom, False, lit.exists)

@@ -3,7 +3,7 @@ written by hand (tests/pddl/) from random walks in UP's simulator."""
 
 from __future__ import annotations
 
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import pytest
@@ -12,6 +12,7 @@ from learners import LNNConfig, learn_model
 from ltl2pddl.app.cli import build_parser
 from ltl2pddl.app.domains import room_model
 from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.rules import Rule
 from ltl2pddl.core.symbols import Atom, GroundAction
 from ltl2pddl.data.collect import collect_dataset, held_out_seed
 from ltl2pddl.engines.solve import solve, validate_plan
@@ -41,6 +42,11 @@ PAPER_RULES = {
 }
 
 
+def _required(rule: Rule) -> Rule:
+    """``rule`` without the literals it keeps for safety."""
+    return replace(rule, precondition=rule.required_precondition, kept_for_safety=())
+
+
 # Seed 0 in the fast tier, all ten in the full suite.
 @pytest.mark.parametrize(
     "seed", [0, *(pytest.param(s, marks=pytest.mark.slow) for s in range(1, 10))]
@@ -51,7 +57,10 @@ def test_room_rules_match_the_paper_and_predict_held_out_data(
     world = RoomWorld()
     # the session's ``room_model`` is exactly the seed-0 run: learn it once
     model = request.getfixturevalue("room_model") if seed == 0 else room_model(seed)
-    assert {rule.format() for rule in model.rules} == PAPER_RULES
+    # what the data required is the paper's; a seed whose walks never showed, say, a door
+    # opened into a room visited another way keeps ¬Visited(Y) for safety on top (the
+    # held-out check below would catch a kept literal that a held-out success contradicts)
+    assert {_required(rule).format() for rule in model.rules} == PAPER_RULES
     held_out = collect_dataset(world, trajectories=10, max_steps=100, seed=held_out_seed(seed))
     assert len(held_out) == 1000
     assert sum(not t.changed for t in held_out) > 100  # failed operators are part of it
@@ -188,7 +197,11 @@ def test_deletes_that_depend_on_where_the_agent_was_make_one_rule() -> None:
     assert sorted(str(r.outcomes[0].effect) for r in model.rules) == [
         f"At{x}(), Seen{x}(), " + ", ".join(f"¬At{y}()" for y in places if y != x)
         for x in places]
-    assert all(not r.precondition for r in model.rules)  # going anywhere always works
+    # going anywhere always works: no failure requires a condition; GoX was only ever seen
+    # to change a state away from X (at X it changes nothing), so ¬AtX is kept for safety
+    assert all(not r.required_precondition for r in model.rules)
+    assert sorted(", ".join(map(str, r.kept_for_safety)) for r in model.rules) == [
+        f"¬At{x}()" for x in places]
     assert model.accuracy(transitions, universe) == 1.0
 
 

@@ -135,10 +135,26 @@ class Rule:
     precondition: tuple[Literal, ...]
     outcomes: tuple[Outcome, ...]
     support: int = 0
+    kept_for_safety: tuple[Literal, ...] = ()
+    """Literals of ``precondition`` that no failure in the data required: they held
+    wherever the effect was seen, so the learner keeps them rather than risk a plan the
+    world rejects (``learners.completion``). More data showing the effect without one of
+    them would drop it."""
+
+    def __post_init__(self) -> None:
+        stray = [str(lit) for lit in self.kept_for_safety if lit not in self.precondition]
+        if stray:
+            raise ValueError(f"rule {self.name}: kept_for_safety lists {', '.join(stray)}, "
+                             "which the precondition does not hold")
 
     @property
     def effect_variables(self) -> tuple[tuple[str, str], ...]:
         return self.parameters[self.arity :]
+
+    @property
+    def required_precondition(self) -> tuple[Literal, ...]:
+        """The literals of the precondition that failures in the data required."""
+        return tuple(lit for lit in self.precondition if lit not in self.kept_for_safety)
 
     @property
     def no_change_probability(self) -> float:
@@ -174,7 +190,9 @@ class Rule:
     def format(self) -> str:
         """The paper's notation: ``FromTo(X,Y): pre At(X), Connect(X,Y); eff At(Y)``."""
         head = f"{self.operator}({','.join(v for v, _ in self.parameters[: self.arity])})"
-        pre = ", ".join(str(lit) for lit in self.precondition) or "(always)"
+        pre = ", ".join(str(lit) for lit in self.required_precondition) or "(always)"
+        if self.kept_for_safety:
+            pre += "; kept for safety " + ", ".join(str(lit) for lit in self.kept_for_safety)
         effs = []
         for outcome in self.outcomes:
             text = str(outcome.effect)

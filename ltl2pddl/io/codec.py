@@ -182,6 +182,8 @@ def rule_to_json(rule: Rule) -> dict[str, Any]:
             for o in rule.outcomes
         ],
         "support": rule.support,
+        # positions in "precondition" of the literals no failure required (see Rule)
+        "kept_for_safety": [rule.precondition.index(lit) for lit in rule.kept_for_safety],
     }
 
 
@@ -252,4 +254,15 @@ def rule_from_json(data: Any, signature: Signature, path: str = "rule") -> Rule:
         precondition=tuple(precondition),
         outcomes=tuple(outcomes),
         support=as_int(body.get("support", 0), sub(path, "support")),
+        kept_for_safety=_kept_for_safety(body, precondition, path),
     )
+
+
+def _kept_for_safety(body: dict[str, Any], precondition: list[Literal], path: str
+                     ) -> tuple[Literal, ...]:
+    """The literals that ``"kept_for_safety"`` points at (positions in the precondition);
+    a model written before the field existed kept none."""
+    at = sub(path, "kept_for_safety")
+    positions = as_list(body.get("kept_for_safety", []), at)
+    return tuple(precondition[as_int(k, sub(at, i), high=len(precondition))]
+                 for i, k in enumerate(positions))

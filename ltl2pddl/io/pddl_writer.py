@@ -368,6 +368,10 @@ def _add_rule_actions(
             rules[action.name] = rule
             if len(rule.outcomes) > 1 or outcome.probability < 1.0:
                 pending_notes.append((action.name, _determinised_note(rule, outcome)))
+            if rule.kept_for_safety:
+                kept = ", ".join(str(lit) for lit in rule.kept_for_safety)
+                pending_notes.append((action.name, f"{rule.name}: kept for safety, required by "
+                                      f"no failure in the data: {kept}"))
         if len(model.rules_for(op.name)) > 1:
             pending_notes.append(
                 ("", f"{op.name}: {len(model.rules_for(op.name))} rules exported as separate "
