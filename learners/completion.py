@@ -69,21 +69,41 @@ def complete(
     candidates = [i for i in candidates if i not in have]
     if not candidates:
         return Completion(tuple(sorted(have)), frozenset())
-    literals = [literal(space, i) for i in sorted(have)]
-    candidate_literals = {i: literal(space, i) for i in candidates}
+    implied = _implied([literal(space, i) for i in sorted(have)],
+                       {i: literal(space, i) for i in candidates}, space, states)
+    added = frozenset(i for i in candidates if i not in implied)
+    return Completion(tuple(sorted(have | added)), added)
+
+
+def _implied(conjunction: Sequence[Literal], candidates: dict[int, Literal],
+             space: FeatureSpace, states: Iterable[StateIndex]) -> set[int]:
+    """The candidates that hold under every binding where ``conjunction`` holds, in every
+    state. Each candidate is a plain literal, read as (predicate, variables, sign) and
+    looked up by its argument tuple: building an Atom per binding and candidate cost most
+    of the time on 100,000 transitions."""
+    plain = {i: (lit.atom.predicate, lit.atom.args, lit.positive)
+             for i, lit in candidates.items()}
     implied = set(candidates)  # until a state shows otherwise
     for index in states:
-        bindings = satisfying_bindings(literals, space.parameters, index)
+        by_predicate = index.by_predicate
+        # a negated candidate whose predicate has no atom here holds under every binding
+        open_here = [(i, *plain[i]) for i in implied
+                     if plain[i][2] or plain[i][0] in by_predicate]
+        if not open_here:
+            continue
+        bindings = satisfying_bindings(conjunction, space.parameters, index)
         for binding in itertools.islice(bindings, MAX_BINDINGS_PER_STATE):
-            for i in list(implied):
-                if not candidate_literals[i].holds(index, binding):
-                    implied.discard(i)  # not implied: keep it as a condition
-            if not implied:
+            refuted = [entry for entry in open_here
+                       if (tuple(binding[v] for v in entry[2])
+                           in by_predicate.get(entry[1], ())) != entry[3]]
+            for entry in refuted:
+                implied.discard(entry[0])  # not implied: keep it as a condition
+                open_here.remove(entry)
+            if not open_here:
                 break
         if not implied:
             break
-    added = frozenset(i for i in candidates if i not in implied)
-    return Completion(tuple(sorted(have | added)), added)
+    return implied
 
 
 def literal(space: FeatureSpace, i: int) -> Literal:

@@ -100,12 +100,25 @@ class StateIndex:
         self.by_predicate: dict[str, set[tuple[str, ...]]] = defaultdict(set)
         for atom in state:
             self.by_predicate[atom.predicate].add(atom.args)
+        # (predicate, argument positions) -> the tuples of objects at those positions,
+        # built on first use: an existential literal is then one set look-up
+        self._projections: dict[tuple[str, tuple[int, ...]], set[tuple[str, ...]]] = {}
 
     def fits(self, obj: str, type_name: str) -> bool:
         """Whether ``obj`` may bind a parameter of ``type_name`` (PDDL typing)."""
-        return self.universe.signature.is_subtype(self.universe.get(obj).type, type_name)
+        return self.universe.fits(obj, type_name)
 
     def exists(self, atom: LiftedAtom, binding: Binding, quantified: set[str]) -> bool:
+        bound = tuple(k for k, var in enumerate(atom.args) if var not in quantified)
+        if len(atom.args) - len(bound) == len(quantified & set(atom.args)):
+            # each quantified variable occurs once: only the bound positions must match
+            key = (atom.predicate, bound)
+            projection = self._projections.get(key)
+            if projection is None:
+                projection = {tuple(args[k] for k in bound)
+                              for args in self.by_predicate.get(atom.predicate, ())}
+                self._projections[key] = projection
+            return tuple(binding[atom.args[k]] for k in bound) in projection
         for args in self.by_predicate.get(atom.predicate, ()):
             local: dict[str, str] = {}
             for var, obj in zip(atom.args, args, strict=True):

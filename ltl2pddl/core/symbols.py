@@ -183,9 +183,16 @@ class Universe:
     signature: Signature
     objects: tuple[Object, ...]
     _by_name: Mapping[str, Object] = field(init=False, repr=False, compare=False, hash=False)
+    # typing answers, asked for every binding a learner tries: memoised per universe
+    _fits: dict[tuple[str, str], bool] = field(init=False, repr=False, compare=False,
+                                               hash=False)
+    _of_type: dict[str, tuple[str, ...]] = field(init=False, repr=False, compare=False,
+                                                 hash=False)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_by_name", {o.name: o for o in self.objects})
+        object.__setattr__(self, "_fits", {})
+        object.__setattr__(self, "_of_type", {})
 
     def __iter__(self) -> Iterator[Object]:
         return iter(self.objects)
@@ -200,9 +207,22 @@ class Universe:
         return name in self._by_name
 
     def of_type(self, type_name: str) -> tuple[str, ...]:
-        return tuple(
-            o.name for o in self.objects if self.signature.is_subtype(o.type, type_name)
-        )
+        found = self._of_type.get(type_name)
+        if found is None:
+            found = tuple(
+                o.name for o in self.objects if self.signature.is_subtype(o.type, type_name)
+            )
+            self._of_type[type_name] = found
+        return found
+
+    def fits(self, name: str, type_name: str) -> bool:
+        """Whether object ``name`` may bind a parameter of ``type_name`` (PDDL typing)."""
+        key = (name, type_name)
+        answer = self._fits.get(key)
+        if answer is None:
+            answer = self.signature.is_subtype(self.get(name).type, type_name)
+            self._fits[key] = answer
+        return answer
 
     def groundings(self, operator: OperatorSignature) -> list[GroundAction]:
         """Every type-consistent grounding of ``operator``."""
