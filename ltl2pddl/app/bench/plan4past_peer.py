@@ -68,20 +68,23 @@ actions of 3 and Fast Downward grounds 37,467 operators (17-30 s against 0.7 s).
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
 import re
-import shutil
 import subprocess
-import sys
 import tempfile
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
-from typing import IO, TypeAlias
 
+from ltl2pddl.app.bench.pddl_sexpr import SExpr
+from ltl2pddl.app.bench.pddl_sexpr import parse_define as _parse
+from ltl2pddl.app.bench.pddl_sexpr import render as _render
+from ltl2pddl.app.bench.pddl_sexpr import render_file as _render_file
+from ltl2pddl.app.bench.pddl_sexpr import section as _section
+from ltl2pddl.app.bench.pddl_sexpr import typed_pairs as _typed
+from ltl2pddl.app.bench.peer_venv import ensure_pinned_venv, peers_folder
+from ltl2pddl.app.bench.peer_venv import tail as _tail
 from ltl2pddl.core.symbols import Atom
 from ltl2pddl.errors import EngineError, InputError, expect_float, expect_type
 from ltl2pddl.ltl.formula import And, Eventually, Formula, Or, Prop
@@ -103,7 +106,6 @@ pddl 0.3.1) both install the module ``lark``; pip installs ``lark`` last, and pd
 works with it, which :func:`ensure_venv` checks (:data:`_EXPECTED_LARK`)."""
 
 _EXPECTED_LARK = "1.3.1"
-_STAMP = "ltl2pddl-venv.json"
 PIP_TIMEOUT = 900.0
 """Seconds for the one ``pip install`` (six small wheels; minutes only on a slow mirror)."""
 
@@ -152,17 +154,7 @@ class Plan4PastResult:
 def venv_path(out_dir: Path) -> Path:
     """Where :func:`ensure_venv` puts the venv: under the caller's output folder, so that it
     is never made inside the repository's tracked tree unless the caller asks for it."""
-    return Path(out_dir) / ".peers" / "plan4past"
-
-
-def _venv_python(venv: Path) -> Path:
-    return venv / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
-
-
-def _stamp_content() -> dict[str, object]:
-    """What a complete venv was built with; another content (new pins, another Python) means
-    the venv is rebuilt rather than trusted."""
-    return {"pins": list(PINS), "python": sys.version.split()[0]}
+    return peers_folder(out_dir) / "plan4past"
 
 
 def _our_pddl() -> str:
@@ -172,102 +164,27 @@ def _our_pddl() -> str:
         return "not installed"
 
 
-def _tail(text: str, lines: int = 15) -> str:
-    return "\n".join(text.strip().splitlines()[-lines:])
-
-
-@contextlib.contextmanager
-def _locked(folder: Path) -> Iterator[None]:
-    """Hold an exclusive lock on ``folder``'s lock file, so that two bench processes do not
-    build the same venv at once (the second waits, then finds it complete)."""
-    folder.mkdir(parents=True, exist_ok=True)
-    try:
-        import fcntl
-    except ImportError:  # no flock on Windows: build without the lock
-        yield
-        return
-    handle: IO[str]
-    with open(folder / "plan4past.lock", "w") as handle:
-        fcntl.flock(handle, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(handle, fcntl.LOCK_UN)
-
-
-def _run(command: Sequence[str], what: str, timeout: float) -> str:
-    """Run a step of the venv's build; its output, or an EngineError with its last lines."""
-    try:
-        done = subprocess.run(list(command), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                              text=True, timeout=timeout, check=False)
-    except subprocess.TimeoutExpired as error:
-        output = error.output if isinstance(error.output, str) else ""
-        raise EngineError(f"{what} did not finish within {timeout:g} s:\n{_tail(output)}"
-                          ) from None
-    except OSError as error:
-        raise EngineError(f"{what} could not start: {error}") from None
-    if done.returncode != 0:
-        raise EngineError(f"{what} failed (exit code {done.returncode}):\n{_tail(done.stdout)}")
-    return done.stdout
-
-
 def ensure_venv(out_dir: Path, progress: Callable[[str], None] = print) -> Path:
     """The python of a venv with plan4past and its pinned dependencies, built on first use.
 
     The venv lives at ``out_dir/.peers/plan4past`` (:func:`venv_path`) and is reused while
-    its stamp file says it was built with the current :data:`PINS` and Python. The stamp is
-    written last, after a check that the packages import at the pinned versions, so a build
-    interrupted half-way (or one whose ``lark`` is not the expected one) is removed and done
-    again. Everything goes in one ``pip install`` so that pip resolves the pins together and
-    refuses a set that does not fit. A failure (no network, a pip error) raises EngineError
-    with pip's last lines.
+    its stamp file says it was built with the current :data:`PINS` and Python
+    (``peer_venv.ensure_pinned_venv``, shared with the other peers that need a venv). The
+    stamp is written after a check that the packages import at the pinned versions, so a
+    build interrupted half-way (or one whose ``lark`` is not the expected one) is removed
+    and done again. Everything goes in one ``pip install`` so that pip resolves the pins
+    together and refuses a set that does not fit. A failure (no network, a pip error)
+    raises EngineError with pip's last lines.
     """
-    out_dir = Path(out_dir)
-    venv = venv_path(out_dir)
-    python = _venv_python(venv)
-    stamp = venv / _STAMP
-    peers = venv.parent
-    with _locked(peers):
-        if stamp.is_file() and python.exists():
-            try:
-                if json.loads(stamp.read_text()) == _stamp_content():
-                    return python
-            except (OSError, ValueError):
-                pass
-            progress(f"the plan4past venv at {venv} was built with other pins or another "
-                     "Python: rebuilding it")
-        elif venv.exists():
-            progress(f"the plan4past venv at {venv} is incomplete (an earlier build stopped "
-                     "half-way): rebuilding it")
-        if venv.exists():
-            shutil.rmtree(venv)
-        # Keep the venv out of git even when out_dir lies inside a work tree.
-        ignore = peers / ".gitignore"
-        if not ignore.exists():
-            ignore.write_text("# virtual environments of the bench's peers\n*\n")
-        pins = {p.split("==")[0]: p.split("==")[1] for p in PINS}
-        progress(f"plan4past {pins['plan4past']} pins pddl<0.4 (pddl=={pins['pddl']} here), "
-                 f"ours is pddl {_our_pddl()}: running it in its own venv at {venv} "
-                 f"(one pip install of {len(PINS)} pinned packages)")
-        _run([sys.executable, "-m", "venv", str(venv)], "creating the plan4past venv", 300)
-        _run([str(python), "-I", "-m", "pip", "install", "--disable-pip-version-check",
-              "--no-input", "--progress-bar", "off", *PINS],
-             "pip install of plan4past's pinned packages", PIP_TIMEOUT)
-        check = ("import importlib.metadata as m, json, lark, plan4past.compiler; "
-                 "print(json.dumps({'lark module': lark.__version__, "
-                 f"**{{n: m.version(n) for n in {list(pins)!r}}}}}))")
-        output = _run([str(python), "-I", "-c", check], "importing plan4past in its venv", 120)
-        try:
-            found = json.loads(output.strip().splitlines()[-1])
-        except (ValueError, IndexError):
-            found = {"output": _tail(output)}
-        expected = {"lark module": _EXPECTED_LARK, **pins}
-        if found != expected:
-            raise EngineError(f"the plan4past venv at {venv} does not have the pinned "
-                              f"versions: found {found}, expected {expected}")
-        stamp.write_text(json.dumps(_stamp_content()))
-        progress(f"plan4past venv ready at {venv}")
-    return python
+    pins = {p.split("==")[0]: p.split("==")[1] for p in PINS}
+    check = ("import importlib.metadata as m, json, lark, plan4past.compiler; "
+             "print(json.dumps({'lark module': lark.__version__, "
+             f"**{{n: m.version(n) for n in {list(pins)!r}}}}}))")
+    why = (f"plan4past {pins['plan4past']} pins pddl<0.4 (pddl=={pins['pddl']} here), ours "
+           f"is pddl {_our_pddl()}: running it in its own venv")
+    return ensure_pinned_venv(venv_path(out_dir), PINS, check,
+                              {"lark module": _EXPECTED_LARK, **pins}, label="plan4past",
+                              why=why, progress=progress, pip_timeout=PIP_TIMEOUT)
 
 
 # --------------------------------------------------------------------------------------------
@@ -374,83 +291,11 @@ def past_goal(formula: Formula) -> str:
 
 
 # --------------------------------------------------------------------------------------------
-# PDDL as s-expressions: enough to make the fixes, with comments dropped
-
-SExpr: TypeAlias = "str | list[SExpr]"
-
-_TOKEN = re.compile(r"[()]|[^\s()]+")
-
-
-def _parse(text: str, what: str) -> list[SExpr]:
-    """``text``'s one top-level expression; an InputError names ``what`` if it is not one."""
-    text = re.sub(r";[^\n]*", "", text)
-    stack: list[list[SExpr]] = [[]]
-    for token in _TOKEN.findall(text):
-        if token == "(":
-            stack.append([])
-        elif token == ")":
-            if len(stack) == 1:
-                raise InputError(f"{what}: a `)` closes nothing")
-            done = stack.pop()
-            stack[-1].append(done)
-        else:
-            stack[-1].append(token)
-    if len(stack) != 1:
-        raise InputError(f"{what}: {len(stack) - 1} `(` not closed")
-    top = stack[0]
-    if (len(top) != 1 or not isinstance(top[0], list) or not top[0]
-            or str(top[0][0]).lower() != "define"):
-        raise InputError(f"{what}: expected one (define ...) expression")
-    return top[0]
+# PDDL as s-expressions (``pddl_sexpr``), and what only plan4past's fixes need of them
 
 
 def _lower(expr: SExpr) -> SExpr:
     return expr.lower() if isinstance(expr, str) else [_lower(e) for e in expr]
-
-
-def _render(expr: SExpr) -> str:
-    return expr if isinstance(expr, str) else "(" + " ".join(_render(e) for e in expr) + ")"
-
-
-def _render_file(tree: list[SExpr]) -> str:
-    """A define, one section a line and an action's parts on lines of their own."""
-    lines = [f"(define {_render(tree[1])}"]
-    for section in tree[2:]:
-        if isinstance(section, list) and section and section[0] == ":action":
-            lines.append(f"  (:action {_render(section[1])}")
-            rest = section[2:]
-            for key, value in zip(rest[::2], rest[1::2], strict=False):
-                lines.append(f"    {_render(key)} {_render(value)}")
-            lines[-1] += ")"
-        else:
-            lines.append(f"  {_render(section)}")
-    lines[-1] += ")"
-    return "\n".join(lines) + "\n"
-
-
-def _section(tree: list[SExpr], key: str) -> list[SExpr] | None:
-    for section in tree[2:]:
-        if isinstance(section, list) and section and section[0] == key:
-            return section
-    return None
-
-
-def _typed(items: Sequence[SExpr]) -> list[tuple[str, SExpr | None]]:
-    """A typed list (``a b - t c``) as (name, type) pairs; None for no type given."""
-    pairs: list[tuple[str, SExpr | None]] = []
-    pending: list[str] = []
-    index = 0
-    while index < len(items):
-        item = items[index]
-        if item == "-" and index + 1 < len(items):
-            pairs += [(name, items[index + 1]) for name in pending]
-            pending = []
-            index += 2
-            continue
-        if isinstance(item, str):
-            pending.append(item)
-        index += 1
-    return pairs + [(name, None) for name in pending]
 
 
 def _untyped(pairs: Sequence[tuple[str, SExpr | None]]) -> list[SExpr]:
