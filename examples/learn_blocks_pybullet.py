@@ -4,7 +4,7 @@
 
 The same as ``ltl2pddl bench blocks-learning`` (``ltl2pddl.app.bench.blocks_learning``),
 which takes the same options. Writes out/blocks-pybullet/model.json (the model
-``ltl2pddl run --domain blocks`` and ``examples/blocks_tasks.py`` load) and dataset.json
+``ltl2pddl run --domain blocks`` and ``examples/blocks_tasks.py`` load) and dataset.jsonl
 beside it; an existing model is only replaced with ``--force``.
 """
 

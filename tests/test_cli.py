@@ -28,10 +28,10 @@ def learned(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.mark.slow
 def test_learn_writes_every_output(learned: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    for name in ("dataset.json", "model.json", "domain.pddl", "problem.pddl", "rules.txt"):
+    for name in ("dataset.jsonl", "model.json", "domain.pddl", "problem.pddl", "rules.txt"):
         assert (learned / name).stat().st_size > 0, name
     model = LearnedModel.load(learned / "model.json")
-    assert len(Dataset.load(learned / "dataset.json")) == 5000
+    assert len(Dataset.load(learned / "dataset.jsonl")) == 5000
     rules = (learned / "rules.txt").read_text()
     assert rules.strip() == model.format_rules()
     assert "FromTo(X,Y): pre At(X), Lock(X,Y,C), HasKey(C);" in rules

@@ -16,10 +16,10 @@ import pytest
 from ltl2pddl.app.cli import main
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.data.collect import collect_dataset
-from ltl2pddl.data.dataset import Dataset
+from ltl2pddl.data.dataset import DATASET_FORMAT, DATASET_SCHEMA_VERSION, Dataset
 from ltl2pddl.engines import registry
 from ltl2pddl.errors import InputError
-from ltl2pddl.io.files import FileFormatError
+from ltl2pddl.io.files import FileFormatError, write_json
 from ltl2pddl.ltl.automaton import ltl_to_automaton
 from ltl2pddl.ltl.formula import (
     MAX_FORMULA_DEPTH,
@@ -295,7 +295,11 @@ def dataset() -> Dataset:
 
 @pytest.fixture
 def dataset_doc(dataset: Dataset, tmp_path: Path) -> dict[str, Any]:
-    document: dict[str, Any] = json.loads(dataset.save(tmp_path / "saved.json").read_text())
+    """The older single-document format, which ``Dataset.load`` still reads (and checks
+    field by field); ``Dataset.save`` writes trace files now (tests/test_traces.py)."""
+    saved = write_json(tmp_path / "saved.json", DATASET_FORMAT, DATASET_SCHEMA_VERSION,
+                       dataset.to_json())
+    document: dict[str, Any] = json.loads(saved.read_text())
     return document
 
 

@@ -133,7 +133,7 @@ def test_an_empty_goal_is_refused_before_collecting(
     assert main(["learn", "--out", str(tmp_path / "out"), "--goal", "  ", "--quiet"]) == 2
     assert "--goal is empty" in _one_error_line(capsys)
     assert "collecting" not in capsys.readouterr().out
-    assert not (tmp_path / "out" / "dataset.json").exists()
+    assert not (tmp_path / "out" / "dataset.jsonl").exists()
 
 
 @pytest.mark.pybullet

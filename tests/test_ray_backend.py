@@ -96,7 +96,7 @@ def test_a_room_collection_of_twenty_trajectories_is_the_same_on_ray(
     common = ["learn", "--domain", "room", "--trajectories", "20", "--quiet"]
     assert main([*common, "--workers", "2", "--out", str(tmp_path / "local")]) == 0
     assert main([*common, "--backend", "ray", "--out", str(tmp_path / "ray")]) == 0
-    for name in ("dataset.json", "domain.pddl", "rules.txt"):
+    for name in ("dataset.jsonl", "domain.pddl", "rules.txt"):
         assert ((tmp_path / "ray" / name).read_bytes()
                 == (tmp_path / "local" / name).read_bytes()), name
     models = [json.loads((tmp_path / where / "model.json").read_text())

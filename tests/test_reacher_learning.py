@@ -177,7 +177,7 @@ def test_a_short_pybullet_run_learns_the_papers_rules(
     model = LearnedModel.load(tmp_path / "model.json")
     assert paper_rule_problems(model) == []
     assert model.metadata["world"] == {"domain": "reacher", "layout": "default", "seed": 0}
-    assert (tmp_path / "dataset.json").exists()
+    assert (tmp_path / "dataset.jsonl").exists()
     table = (tmp_path / "reacher_learning.md").read_text()
     assert "| default | green needs red; yellow needs blue |" in table
     assert "| yes |" in table

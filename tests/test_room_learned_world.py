@@ -15,6 +15,7 @@ from ltl2pddl.app.cli import main
 from ltl2pddl.compile.product import compile_product
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import GroundAction
+from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError, UnknownName
 from ltl2pddl.execution.plan import plan_task
 from ltl2pddl.io.files import NoSuchFile
@@ -156,10 +157,10 @@ def test_learn_with_either_controller_gives_the_same_data(
         assert main(["learn", "--domain", "room", "--trajectories", "5", "--controller",
                      controller, "--out", str(out), "--quiet"]) == 0
         assert f"{controller} controller" in capsys.readouterr().out
-        data = json.loads((out / "dataset.json").read_text())
-        # (state, operator, arguments, next state) of each step, without its cost in steps
-        datasets.append((data["states"], [[step[:4] for step in trajectory]
-                                          for trajectory in data["trajectories"]]))
+        data = Dataset.load(out / "dataset.jsonl")
+        # (state, action, next state) of each step, without its cost in steps
+        datasets.append([[(t.state, t.action, t.next_state) for t in trajectory]
+                         for trajectory in data.trajectories])
     assert datasets[0] == datasets[1]
 
 

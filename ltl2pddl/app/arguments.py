@@ -50,6 +50,21 @@ def int_range(low: int, high: int | None = None) -> Callable[[str], int]:
     return parse
 
 
+def int_list(low: int, high: int | None = None) -> Callable[[str], tuple[int, ...]]:
+    """Comma-separated integers of ``int_range(low, high)`` (``5,20,100``), sorted, each
+    once."""
+    one = int_range(low, high)
+
+    def parse(text: str) -> tuple[int, ...]:
+        parts = [part for part in text.split(",") if part.strip()]
+        if not parts:
+            raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}")
+        return tuple(sorted({one(part) for part in parts}))
+
+    parse.__name__ = f"comma-separated integers ({one.__name__})"
+    return parse
+
+
 positive_int = int_range(1)
 non_negative_int = int_range(0)
 seed = int_range(0, SEED_MAX)

@@ -50,7 +50,7 @@ TRAIN_MIN_STEPS = 2_000
 """SAC starts learning after 1000 steps (``skills.blocks.reach``); fewer saved an
 untrained policy."""
 
-LEARN_OUTPUTS = ("dataset.json", "model.json", "domain.pddl", "problem.pddl", "rules.txt")
+LEARN_OUTPUTS = ("dataset.jsonl", "model.json", "domain.pddl", "problem.pddl", "rules.txt")
 
 
 _refuse_existing = arguments.refuse_existing
@@ -119,6 +119,11 @@ def _learn(args: argparse.Namespace) -> int:
     from ltl2pddl.io.atoms import parse_atoms
     from ltl2pddl.io.pddl_writer import model_to_up_problem, write_pddl
 
+    if getattr(args, "traces", None) is not None or getattr(args, "pddl", None) is not None:
+        from ltl2pddl.app.learn_inputs import learn_from_inputs
+
+        return learn_from_inputs(args)
+    args.domain = args.domain or "room"  # None when not given, so that --traces can refuse it
     spec = domain(args.domain)
     out = arguments.output_dir(args.out, "--out")
     _refuse_existing(out, LEARN_OUTPUTS, args.force)
@@ -134,7 +139,7 @@ def _learn(args: argparse.Namespace) -> int:
     print(f"  {len(dataset)} transitions, {failed} of them failed operators")
     model = learn_model(
         dataset, method=args.method, seed=args.seed, epochs=args.epochs,
-        conjunctions=args.conjunctions, progress=not args.quiet,
+        conjunctions=args.conjunctions, safe=not args.unsafe, progress=not args.quiet,
     )
     model.metadata["world"] = {"domain": args.domain, "layout": args.layout, "seed": args.seed}
     rules = model.format_rules()
@@ -143,7 +148,7 @@ def _learn(args: argparse.Namespace) -> int:
     print("  " + rules.replace("\n", "\n  "))
 
     exported = model_to_up_problem(model, world.universe, init, goal, name=f"{args.domain}-task")
-    dataset.save(out / "dataset.json", overwrite=args.force)
+    dataset.save(out / "dataset.jsonl", overwrite=args.force)
     model.save(out / "model.json", overwrite=args.force)
     write_pddl(exported, out / "domain.pddl", out / "problem.pddl", overwrite=args.force)
     atomic_write_text(out / "rules.txt", rules + "\n", overwrite=args.force)
@@ -685,7 +690,8 @@ def _bench_learning(args: argparse.Namespace) -> int:
         domains=tuple(args.domains) if args.domains else None,
         methods=tuple(args.methods) if args.methods else None,
         room_seeds=args.room_seeds, trajectories=args.trajectories,
-        room_tasks=args.room_tasks))
+        room_tasks=args.room_tasks, learners=tuple(args.learners) if args.learners else None,
+        peers=args.peers or None, seeds=args.seeds, walks=args.walks))
 
 
 def _bench_skills(args: argparse.Namespace) -> int:
@@ -1101,14 +1107,28 @@ def _add_bench_pddl_goals(what: Any) -> None:
 def _add_bench_learning(what: Any) -> None:
     learning = _bench_command(what, "learning", "learning time and held-out accuracy on Room "
                               "(K=50) and, with --ipc, on random walks of IPC domains: "
-                              "learning.md", _bench_learning)
+                              "learning.md; the sweep over K on the tests' PDDL domains (and "
+                              "the IPC ones), every learner judged from its PDDL domain: "
+                              "learning-pddl.{md,csv}", _bench_learning)
     learning.add_argument("--ipc", default=None, metavar="DIR",
                           help="a folder of domain folders, each with domain.pddl and "
-                          "problem files (without it: Room only)")
+                          "problem files (without it: Room and the tests' domains)")
     learning.add_argument("--domains", nargs="*", default=None,
-                          help="room and/or folders of --ipc (default: all)")
+                          help="room, the tests' PDDL domains (blocks porter lift transport "
+                          "doors) and/or folders of --ipc (default: all)")
     learning.add_argument("--methods", nargs="*", choices=("lnn", "intersect"), default=None,
-                          help="precondition learners (default: both)")
+                          help="learners of the Room and IPC rows (default: both)")
+    learning.add_argument("--learners", nargs="*", default=None,
+                          choices=("lnn", "lnn-unsafe", "intersect", "sam", "macq"),
+                          help="learners of the sweep (default: lnn lnn-unsafe intersect)")
+    learning.add_argument("--peers", action="store_true",
+                          help="the sweep also runs the peers sam and macq (in their venv)")
+    learning.add_argument("--seeds", type=arguments.int_range(1, 1000), default=None,
+                          help="the sweep's seeds --seed, --seed+1, ... (default 3, quick 1)")
+    learning.add_argument("--walks", type=arguments.int_list(1, 100_000), default=None,
+                          metavar="K,K,...",
+                          help="the sweep's K, walks per training problem (default "
+                          "5,10,20,50,100; quick 5,20,100)")
     learning.add_argument("--room-seeds", type=arguments.int_range(1, 1000), default=None,
                           help="Room runs, seeds --seed, --seed+1, ... (default 3, quick 1)")
     learning.add_argument("--trajectories", type=COUNT, default=None,
@@ -1154,7 +1174,7 @@ def _add_bench_skills(what: Any) -> None:
 
 def _add_bench_blocks_learning(what: Any) -> None:
     blearn = _bench_command(what, "blocks-learning", "the paper's blocks learning in PyBullet "
-                            "(K=100, quick 6): model.json, dataset.json", _bench_blocks_learning,
+                            "(K=100, quick 6): model.json, dataset.jsonl", _bench_blocks_learning,
                             out="out/blocks-pybullet")
     blearn.add_argument("--trajectories", type=COUNT, default=None)
     blearn.add_argument("--max-steps", type=COUNT, default=None)
@@ -1183,7 +1203,7 @@ def _add_bench_reacher_learning(what: Any) -> None:
     rlearn = _bench_command(what, "reacher-learning", "the Reacher's rules learned in PyBullet "
                             "(K=100) for 5 ball layouts with the paper's precedences and 5 "
                             "random precedence DAGs, checked against the true semantics: "
-                            "reacher_learning.md, model.json, dataset.json",
+                            "reacher_learning.md, model.json, dataset.jsonl",
                             _bench_reacher_learning, out="out/reacher")
     rlearn.add_argument("--trajectories", type=COUNT, default=None, help="K (default 100)")
     rlearn.add_argument("--max-steps", type=COUNT, default=None,
@@ -1353,12 +1373,15 @@ def _backend_argument(parser: Any) -> None:
 
 def _add_learn_parser(sub: Any) -> None:
     from learners.config import METHODS, LNNConfig  # light: no numpy, no torch
+    from ltl2pddl.app import learn_inputs
 
     learn = sub.add_parser("learn", help="collect data, learn rules, write model and PDDL")
-    learn.add_argument("--domain", default="room", help="world to explore (default: room)")
+    learn.add_argument("--domain", default=None, help="world to explore (default: room)")
+    learn_inputs.add_arguments(learn)
     learn.add_argument("--layout", default=None, help="named layout of the domain")
     _exploration_arguments(
-        learn, trajectories="random trajectories K (default: the domain's, 50 for room)",
+        learn, trajectories="random trajectories K (default: the domain's, 50 for room; "
+        "with --pddl, per problem, default 20)",
         max_steps="operators per trajectory",
         local_probability="chance the random policy picks among the skills available where "
         "the agent is, rather than among all groundings (default 0.5)")
@@ -1371,6 +1394,10 @@ def _add_learn_parser(sub: Any) -> None:
     learn.add_argument("--conjunctions", type=arguments.int_range(1, 1000),
                        default=LNNConfig.conjunctions,
                        help="logic network: most rules per effect (default %(default)s)")
+    learn.add_argument("--unsafe", action="store_true",
+                       help="keep only the positive conditions that held at every success "
+                       "(the old behaviour, for comparison): plans on the domain may fail in "
+                       "the world; by default negative ones are kept too")
     learn.add_argument("--seed", type=arguments.seed, default=0)
     learn.add_argument("--goal", default=None,
                        help="goal atoms of problem.pddl, e.g. 'Visited(r7) & HasKey(red)' "

@@ -1,12 +1,18 @@
-"""Collections of transitions with the world they came from, saved as compact JSON.
+"""Collections of transitions with the world they came from, saved as trace files.
 
-States are stored once each as lists of indices into an atom table, with the
-successor as a diff, which keeps a 5000-step Room dataset to a few megabytes.
+``Dataset.save`` writes JSON Lines (``ltl2pddl.io.trace_format``): a header with the
+vocabulary and the objects, then one line per transition with its states in full. It is
+the format users write their own logs in, so data collected here and data from elsewhere
+are one format, readable and appendable line by line. ``Dataset.load`` also reads the
+older single JSON document (``"format": "ltl2pddl.dataset"``, states stored once each as
+lists of indices into an atom table), which ``to_json``/``from_json`` still convert.
 """
 
 from __future__ import annotations
 
+import json
 import os
+import sys
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -23,7 +29,8 @@ from ltl2pddl.io.codec import (
     signature_from_json,
     signature_to_json,
 )
-from ltl2pddl.io.files import FileFormatError, read_json, write_json
+from ltl2pddl.io.files import FileFormatError, atomic_write_text, read_json, read_text
+from ltl2pddl.io.trace_format import TRACES_FORMAT, TraceProblem, format_traces, parse_traces
 
 # names the kind of file, not the module that writes it, so it stays when code moves
 DATASET_FORMAT = "ltl2pddl.dataset"
@@ -123,16 +130,48 @@ class Dataset:
         return cls(universe, tuple(trajectories), metadata)
 
     def save(self, path: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
-        return write_json(path, DATASET_FORMAT, DATASET_SCHEMA_VERSION, self.to_json(),
-                          overwrite=overwrite)
+        """Write a trace file (JSON Lines with a full header: ``ltl2pddl.io.trace_format``),
+        atomically, whatever ``path`` ends in (``dataset.jsonl`` by convention). Costs,
+        trajectory boundaries and metadata are kept, so ``load`` gives this dataset back."""
+        problem = TraceProblem(self.universe, self.trajectories, self.metadata)
+        return atomic_write_text(path, format_traces([problem]), overwrite=overwrite)
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Dataset:
-        document = read_json(path, DATASET_FORMAT, DATASET_SCHEMA_VERSION)
-        try:
-            return cls.from_json(document)
-        except FileFormatError as error:
-            raise FileFormatError(f"{path}: {error}") from None
+        """A dataset from a trace file of one problem, or from the older JSON document,
+        told apart by content (both were written under the name ``dataset.json``)."""
+        text = read_text(path)
+        if _is_dataset_document(text, path):
+            document = read_json(path, DATASET_FORMAT, DATASET_SCHEMA_VERSION)
+            try:
+                return cls.from_json(document)
+            except FileFormatError as error:
+                raise FileFormatError(f"{path}: {error}") from None
+        problems = parse_traces([(path, text)])
+        if len(problems) != 1:
+            raise FileFormatError(f"{path} holds {len(problems)} problems (one per header); a "
+                                  "Dataset is one, read them with "
+                                  "ltl2pddl.io.traces.read_traces")
+        (problem,) = problems
+        return cls(problem.universe, problem.trajectories, problem.metadata)
+
+
+def _is_dataset_document(text: str, path: str | os.PathLike[str]) -> bool:
+    """Whether ``text`` is one JSON document that is not a trace line: the old format (or
+    another file, which ``read_json`` then names by its format tag). A trace file of more
+    than one line is not one JSON document, and one of a single line is a trace line."""
+    try:
+        document = json.loads(text)
+    except json.JSONDecodeError:
+        return False
+    except RecursionError:
+        raise FileFormatError(
+            f"{path} is nested deeper than the JSON reader allows (about "
+            f"{sys.getrecursionlimit()} levels); it is not a file ltl2pddl wrote"
+        ) from None
+    if not isinstance(document, dict):
+        return True
+    return "format" in document and document["format"] != TRACES_FORMAT
 
 
 def _known_object(universe: Universe, name: str, path: str) -> None:

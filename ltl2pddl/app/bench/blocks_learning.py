@@ -9,7 +9,7 @@ controller by default) in parallel processes, learns the rules, and checks them 
 * the rules printed in the paper's notation.
 
 Writes ``model.json`` (the model ``ltl2pddl run --domain blocks`` and
-``ltl2pddl bench blocks-tasks`` load from out/blocks-pybullet/) and ``dataset.json``.
+``ltl2pddl bench blocks-tasks`` load from out/blocks-pybullet/) and ``dataset.jsonl``.
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ if TYPE_CHECKING:
     from ltl2pddl.core.model import LearnedModel
     from ltl2pddl.data.dataset import Dataset
 
-OUTPUTS = ("model.json", "dataset.json")
+OUTPUTS = ("model.json", "dataset.jsonl")
 BLOCKS = 4
 
 
@@ -106,7 +106,7 @@ def run(options: BlocksLearningOptions = BlocksLearningOptions()) -> int:
           f"over all labelled states of {BLOCKS} blocks"
           + ("" if not wrong else f"; first disagreement: {wrong[0][1]} in "
              f"{sorted(map(str, wrong[0][0]))}"))
-    data.save(out / "dataset.json", overwrite=options.force)
+    data.save(out / "dataset.jsonl", overwrite=options.force)
     model.save(out / "model.json", overwrite=options.force)
-    print(f"wrote {out}/model.json and {out}/dataset.json")
+    print(f"wrote {out}/model.json and {out}/dataset.jsonl")
     return 0 if accuracy >= 0.99 and not wrong else 1

@@ -19,7 +19,7 @@ operators restored; learns the rules; and checks them three ways:
 Runs ``seeds`` ball layouts with the paper's precedences (``--seed`` .. ``--seed+seeds-1``;
 layout 0 is ``default``) and ``dags`` random DAGs (``dag-<seed>`` ...). Prints each run's
 rules (beside the true ones for a DAG) and a Markdown table, written to
-``reacher_learning.md``. The first run's ``model.json`` and ``dataset.json`` go to ``out``
+``reacher_learning.md``. The first run's ``model.json`` and ``dataset.jsonl`` go to ``out``
 too: with ``--seed 0`` that is the default layout, the model ``ltl2pddl run --domain
 reacher`` loads from out/reacher/.
 """
@@ -41,7 +41,7 @@ if TYPE_CHECKING:
     from skills.reacher.layout import Precedences
 
 TABLE = "reacher_learning.md"
-OUTPUTS = ("model.json", "dataset.json", TABLE)
+OUTPUTS = ("model.json", "dataset.jsonl", TABLE)
 HEADER = ("| layout | precedences | transitions | failed operators | held-out accuracy | "
           "states × groundings agreeing | paper rules | collect + learn (s) |\n"
           "|---|---|---|---|---|---|---|---|")
@@ -229,9 +229,9 @@ def run(options: ReacherLearningOptions = ReacherLearningOptions()) -> int:
     for layout, seed, paper in plan:
         result = run_one(layout, seed, paper, options)
         if not results:
-            result.data.save(out / "dataset.json", overwrite=options.force)
+            result.data.save(out / "dataset.jsonl", overwrite=options.force)
             result.model.save(out / "model.json", overwrite=options.force)
-            print(f"wrote {out}/model.json and {out}/dataset.json (layout {layout})")
+            print(f"wrote {out}/model.json and {out}/dataset.jsonl (layout {layout})")
         results.append(result)
     table = "\n".join([HEADER, *(r.row() for r in results)]) + "\n"
     print("\n" + table, end="")
