@@ -73,6 +73,7 @@ def test_learning_with_an_ipc_folder_writes_the_table(
     ipc, out = _ipc(tmp_path), tmp_path / "out"
     code = main(["bench", "learning", "--quick", "--methods", "intersect",
                  "--trajectories", "30", "--room-tasks", "2", "--ipc", str(ipc),
+                 "--domains", "room", "switches", "--learners", "intersect",
                  "--out", str(out)])
     assert code == 0
     lines = (out / "learning.md").read_text().splitlines()
@@ -84,14 +85,18 @@ def test_learning_with_an_ipc_folder_writes_the_table(
     assert len(lines) == 4
     printed = capsys.readouterr().out
     assert "\n".join(lines) in printed and "no --ipc" not in printed
+    # the IPC folder is swept too (the tests' domains were not asked for)
+    sweep = (out / "learning-pddl.csv").read_text().splitlines()[1:]
+    assert {row.split(",")[0] for row in sweep} == {"ipc/switches"}
 
 
 @pytest.mark.engines  # the Room plans
 def test_learning_without_ipc_is_room_only_and_says_how_to_add_domains(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "out"
-    argv = ["bench", "learning", "--methods", "intersect", "--room-seeds", "2",
-            "--trajectories", "2", "--room-tasks", "1", "--seed", "5", "--out", str(out)]
+    argv = ["bench", "learning", "--domains", "room", "--methods", "intersect",
+            "--room-seeds", "2", "--trajectories", "2", "--room-tasks", "1", "--seed", "5",
+            "--out", str(out)]
     assert main(argv) == 0
     printed = capsys.readouterr().out
     assert "--ipc DIR" in printed.splitlines()[0]

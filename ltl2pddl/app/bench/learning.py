@@ -14,6 +14,13 @@ the first three problems of a domain folder; accuracy on 5 held-out walks per pr
 then every problem is solved with Fast Downward on the exported domain and the plan is
 checked by UP's PlanValidator on the *original* domain. The IPC set is an input of the
 benchmark, never part of the project: without it only the Room rows are produced.
+
+The sweep (``pddl_learning``, its own tables ``learning-pddl.md``/``.csv``): the tests'
+PDDL domains (and, with ``ipc``, the IPC folders as ``ipc/<name>``) at K = 5 ... 100 walks
+and several seeds, every learner (ours, and with ``peers`` SAM and macq) judged by one
+evaluator from its domain's PDDL text. ``domains`` selects for both: ``room`` the Room rows,
+a test domain's name the sweep on it, an IPC folder's name its row here and its sweep (a
+name that is both, ``blocks``, selects both); no ``domains``, everything.
 """
 
 from __future__ import annotations
@@ -22,17 +29,21 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.errors import InputError, UnknownName
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
+
+if TYPE_CHECKING:
+    from ltl2pddl.app.bench.pddl_learning import SweepOptions
 
 IPC_ORDER = ("blocks", "gripper", "miconic", "visitall-opt11-strips", "logistics00", "depot")
 """The order of the README's table; other domains of an ``ipc`` folder follow by name."""
 
 HEADER = ("| data | learner | plans valid | held-out accuracy | model | transitions | "
           "learn (s) |\n|---|---|---|---|---|---|---|")
-IPC_HINT = ("no --ipc DIR given: Room only. To add IPC domains, pass --ipc DIR, a folder of "
+IPC_HINT = ("no --ipc DIR given: no IPC domains. To add them, pass --ipc DIR, a folder of "
             "domain folders, each with a domain.pddl and problem files (*.pddl)")
 OUTPUT = "learning.md"
 TRAINING_PROBLEMS = 3
@@ -43,10 +54,19 @@ ROOM_TASKS = 10
 @dataclass(frozen=True)
 class LearningOptions:
     ipc: Path | None = None
-    """Folder of IPC domain folders; ``None``: the Room rows only."""
+    """Folder of IPC domain folders; ``None``: no IPC domains."""
     domains: tuple[str, ...] | None = None
-    """``room`` and/or domain folders of ``ipc``; ``None``: Room and every folder."""
+    """``room``, the tests' PDDL domains and/or domain folders of ``ipc``; ``None``: all."""
     methods: tuple[str, ...] = ("lnn", "intersect")
+    """The learners of the Room and IPC rows of ``learning.md``."""
+    learners: tuple[str, ...] | None = None
+    """The sweep's learners; ``None``: ours (``pddl_learning.OURS``), and the peers with
+    ``peers``."""
+    peers: bool = False
+    seeds: int = 3
+    """The sweep's seeds: ``seed``, ``seed + 1``, ..."""
+    walks: tuple[int, ...] = (5, 10, 20, 50, 100)
+    """The sweep's K."""
     room_seeds: int = 3
     trajectories: int = 50
     """Room's K."""
@@ -59,9 +79,10 @@ class LearningOptions:
     force: bool = False
 
 
-QUICK = LearningOptions(room_seeds=1, problems=TRAINING_PROBLEMS, room_tasks=5)
-"""One Room seed with five instructions, and plans only for the problems the IPC rules
-were learned on."""
+QUICK = LearningOptions(room_seeds=1, problems=TRAINING_PROBLEMS, room_tasks=5, seeds=1,
+                        walks=(5, 20, 100))
+"""One Room seed with five instructions, plans only for the problems the IPC rules were
+learned on, and the sweep on one seed at K = 5, 20 and 100."""
 
 
 def ipc_domains(ipc: Path) -> list[str]:
@@ -70,26 +91,34 @@ def ipc_domains(ipc: Path) -> list[str]:
     return [d for d in IPC_ORDER if d in found] + [d for d in found if d not in IPC_ORDER]
 
 
-def _plan(options: LearningOptions) -> tuple[bool, list[str]]:
-    """Whether the Room rows are wanted and which IPC folders, checked before any work."""
+def _plan(options: LearningOptions) -> tuple[bool, list[str], list[str]]:
+    """Whether the Room rows are wanted, which IPC folders get a row, and the sweep's
+    domains (``pddl_learning``'s names), checked before any work."""
+    from ltl2pddl.app.bench.pddl_learning import TEST_DOMAINS
+
     if options.ipc is not None and not options.ipc.is_dir():
         raise InputError(f"--ipc {options.ipc}: no such directory")
     wanted = list(options.domains) if options.domains is not None else None
     room = wanted is None or "room" in wanted
+    tests = [d for d in TEST_DOMAINS if wanted is None or d in wanted]
     if options.ipc is None:
-        ipc = [d for d in wanted or () if d != "room"]
+        ipc = [d for d in wanted or () if d != "room" and d not in TEST_DOMAINS]
         if ipc:
             raise InputError(f"{', '.join(ipc)}: IPC domains need --ipc DIR (a folder of "
-                             "domain folders, each with domain.pddl and problem files)")
-        return room, []
+                             "domain folders, each with domain.pddl and problem files); the "
+                             f"tests' domains are {', '.join(TEST_DOMAINS)}")
+        return room, [], tests
     available = ipc_domains(options.ipc)
     if wanted is None:
-        return room, available
-    missing = [d for d in wanted if d != "room" and d not in available]
+        return room, available, tests + [f"ipc/{d}" for d in available]
+    missing = [d for d in wanted if d != "room" and d not in available
+               and d not in TEST_DOMAINS]
     if missing:
         raise UnknownName(f"{', '.join(missing)}: not a domain folder of {options.ipc} "
-                         f"(it has {', '.join(available) or 'none'})")
-    return room, [d for d in wanted if d != "room"]
+                         f"(it has {', '.join(available) or 'none'}) nor one of the tests' "
+                         f"domains ({', '.join(TEST_DOMAINS)})")
+    folders = [d for d in wanted if d in available]
+    return room, folders, tests + [f"ipc/{d}" for d in folders]
 
 
 def room_rows(method: str, seeds: Sequence[int], trajectories: int = 50,
@@ -185,17 +214,46 @@ def ipc_row(folder: Path, method: str, problems: int | None = None) -> str:
                 sum(len(d) for d in train), seconds)
 
 
+def _sweep_options(options: LearningOptions, domains: list[str]) -> SweepOptions:
+    """The sweep's options: its learners (``--peers`` adds SAM and macq), seeds from
+    ``seed`` on, outputs beside ``learning.md``."""
+    from ltl2pddl.app.bench.pddl_learning import OURS, PEERS, SweepOptions
+
+    learners = list(dict.fromkeys(options.learners if options.learners is not None else OURS))
+    learners += [p for p in PEERS if options.peers and p not in learners]
+    return SweepOptions(domains=tuple(domains), ipc=options.ipc, walks=options.walks,
+                        seeds=tuple(range(options.seed, options.seed + options.seeds)),
+                        learners=tuple(learners), out=options.out)
+
+
 def run(options: LearningOptions = LearningOptions()) -> int:
-    """Print the table row by row as each finishes, then write it to ``out/learning.md``."""
+    """Print the tables row by row as each finishes: the Room and IPC rows to
+    ``out/learning.md``, the sweep to ``out/learning-pddl.{md,csv}``."""
+    from ltl2pddl.app.bench.pddl_learning import OUTPUT as SWEEP_OUTPUT
+    from ltl2pddl.app.bench.pddl_learning import run_sweep
     from ltl2pddl.engines.solve import quiet_up
 
-    room, ipc = _plan(options)
+    room, ipc, sweep = _plan(options)
     target = options.out / OUTPUT
-    if target.exists() and not options.force:
-        raise RefusingToOverwrite(f"{target} already exists; pass --force to replace it")
+    targets = ([target] if room or ipc else []) + (
+        [options.out / f"{SWEEP_OUTPUT}.md", options.out / f"{SWEEP_OUTPUT}.csv"]
+        if sweep else [])
+    for path in targets:
+        if path.exists() and not options.force:
+            raise RefusingToOverwrite(f"{path} already exists; pass --force to replace it")
     if options.ipc is None:
         print(IPC_HINT)
     quiet_up()
+    if room or ipc:
+        _headline(options, room, ipc, target)
+    if sweep:
+        run_sweep(_sweep_options(options, sweep))
+        print(f"\nwrote {targets[-2]} and {targets[-1]}")
+    return 0
+
+
+def _headline(options: LearningOptions, room: bool, ipc: list[str], target: Path) -> None:
+    """The Room and IPC rows, printed and written to ``target``."""
     print(HEADER)
     rows: list[str] = []
     seeds = range(options.seed, options.seed + options.room_seeds)
@@ -211,4 +269,3 @@ def run(options: LearningOptions = LearningOptions()) -> int:
             rows += new
     atomic_write_text(target, "\n".join([HEADER, *rows]) + "\n", overwrite=options.force)
     print(f"\nwrote {target}")
-    return 0
