@@ -100,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def _plot(figures: list[tuple[int, float]], target: Path) -> None:
     import matplotlib
+    import matplotlib.ticker
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -109,6 +110,12 @@ def _plot(figures: list[tuple[int, float]], target: Path) -> None:
     ax.plot(xs, ys, marker="o")
     ax.set_xscale("log")
     ax.set_yscale("log")
+    plain = matplotlib.ticker.FuncFormatter(lambda value, _: f"{value:,.0f}" if value >= 1
+                                            else f"{value:g}")
+    for axis in (ax.xaxis, ax.yaxis):
+        axis.set_major_formatter(plain)
+        axis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    ax.set_yticks([1, 2, 5, 10, 20, 50, 100])
     ax.set_xlabel("transitions")
     ax.set_ylabel("learning time (s)")
     ax.set_title("Learning on transport, 30 objects (2 CPU cores)")
