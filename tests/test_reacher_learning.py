@@ -200,5 +200,5 @@ def test_a_rule_that_fits_better_than_every_restart_of_the_network_is_kept() -> 
     model = learn_model(Dataset(data.universe, first_operators(data.trajectories, 100)),
                         seed=1, progress=False)
     (green,) = [r for r in model.rules if r.operator == "GoToGreen"]
-    assert [(lit.atom.predicate, lit.positive) for lit in green.precondition] == [
+    assert [(lit.atom.predicate, lit.positive) for lit in green.required_precondition] == [
         ("RedVisited", True)]

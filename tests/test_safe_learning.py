@@ -17,6 +17,7 @@ from learners import learn_model
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.rules import LiftedAtom, Literal, Rule
 from ltl2pddl.engines.solve import solve, validate_plan
+from ltl2pddl.errors import InputError
 from ltl2pddl.io.pddl_reader import goal_atoms_from_up, initial_state_from_up, universe_from_up
 from ltl2pddl.io.pddl_writer import model_to_up_problem, write_pddl
 from ltl2pddl.io.plans import plan_to_ground_actions, up_plan_from_ground_actions
@@ -104,5 +105,5 @@ def test_safe_completion_keeps_what_held_at_every_success_and_says_so(
 
 
 def test_a_kept_literal_must_be_part_of_the_precondition() -> None:
-    with pytest.raises(ValueError, match="kept_for_safety lists ¬full"):
+    with pytest.raises(InputError, match="kept_for_safety lists ¬full"):
         Rule("load_1", "load", (("v", "vehicle"),), 1, (), (), kept_for_safety=(NOT_FULL,))

@@ -16,6 +16,7 @@ from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 from ltl2pddl.core.symbols import Atom, GroundAction, State, Universe
+from ltl2pddl.errors import InputError
 
 Binding = Mapping[str, str]
 
@@ -157,7 +158,7 @@ class Rule:
     def __post_init__(self) -> None:
         stray = [str(lit) for lit in self.kept_for_safety if lit not in self.precondition]
         if stray:
-            raise ValueError(f"rule {self.name}: kept_for_safety lists {', '.join(stray)}, "
+            raise InputError(f"rule {self.name}: kept_for_safety lists {', '.join(stray)}, "
                              "which the precondition does not hold")
 
     @property

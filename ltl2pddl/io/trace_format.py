@@ -64,7 +64,7 @@ from ltl2pddl.core.symbols import (
     Transition,
     Universe,
 )
-from ltl2pddl.errors import InputError
+from ltl2pddl.errors import InputError, Ltl2pddlError
 from ltl2pddl.io import validate as check
 from ltl2pddl.io.atoms import nearest
 from ltl2pddl.io.files import FileFormatError
@@ -259,7 +259,9 @@ class _Section:
         return sum(len(t) for t in self.trajectories)
 
 
-class _Duplicate(Exception):
+class _Duplicate(Ltl2pddlError):
+    """A JSON object names a key twice; caught and turned into a line-numbered error."""
+
     def __init__(self, key: str) -> None:
         self.key = key
 

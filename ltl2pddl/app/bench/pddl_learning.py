@@ -69,7 +69,7 @@ from ltl2pddl.app.bench.learned_domain_eval import (
     successor_accuracy,
 )
 from ltl2pddl.data.dataset import Dataset
-from ltl2pddl.errors import InputError, UnknownName
+from ltl2pddl.errors import InputError, Ltl2pddlError, UnknownName
 from ltl2pddl.io.files import atomic_write_text
 
 __all__ = ["LEARNERS", "OURS", "PEERS", "QUICK_WALKS", "TEST_DOMAINS", "WALKS", "Case",
@@ -231,7 +231,7 @@ def collect(jobs: Sequence[WalkJob], workers: int = WORKERS) -> list[Dataset]:
 # ------------------------------------------------------------------------------ learning
 
 
-class LearnerFailed(Exception):
+class LearnerFailed(Ltl2pddlError):
     """A learner gave no domain; the reason is the row's ``failed: ...``."""
 
 

@@ -157,8 +157,11 @@ def paper_rule_problems(model: LearnedModel) -> list[str]:
         rules = model.rules_for(operator)
         if len(rules) != 1:
             problems.append(f"{operator}() has {len(rules)} rules, not one")
-        elif set(rules[0].precondition) != want or len(rules[0].precondition) != len(want):
-            got = ", ".join(map(str, rules[0].precondition)) or "(always)"
+        # what the data required; a GoToX() only ever seen to move the arm keeps ¬AtX()
+        # for safety on top (it changes nothing at X either way)
+        elif set(rules[0].required_precondition) != want \
+                or len(rules[0].required_precondition) != len(want):
+            got = ", ".join(map(str, rules[0].required_precondition)) or "(always)"
             expected = ", ".join(sorted(map(str, want))) or "(always)"
             problems.append(f"{operator}(): pre {got} instead of {expected}")
     return problems
