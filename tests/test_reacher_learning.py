@@ -9,6 +9,7 @@ run drives the benchmark end to end.
 from __future__ import annotations
 
 import random
+import re
 from dataclasses import replace
 from pathlib import Path
 
@@ -171,8 +172,12 @@ def test_a_short_pybullet_run_learns_the_papers_rules(
                                      controller="ik", out=tmp_path, progress=False)
     assert reacher_learning.run(options) == 0
     printed = capsys.readouterr().out
-    assert "GoToGreen(): pre RedVisited(); eff AtGreen(), GreenVisited()" in printed
-    assert "GoToYellow(): pre BlueVisited(); eff AtYellow(), YellowVisited()" in printed
+    # what the data required, with whatever they kept for safety (¬AtGreen()) between
+    for rule in (r"GoToGreen\(\): pre RedVisited\(\);( kept for safety [^;]*;)? "
+                 r"eff AtGreen\(\), GreenVisited\(\)",
+                 r"GoToYellow\(\): pre BlueVisited\(\);( kept for safety [^;]*;)? "
+                 r"eff AtYellow\(\), YellowVisited\(\)"):
+        assert re.search(rule, printed), rule
     assert "paper's rules: yes" in printed
     model = LearnedModel.load(tmp_path / "model.json")
     assert paper_rule_problems(model) == []
