@@ -24,7 +24,7 @@ from ltl2pddl.app.bench.learned_domain_eval import (
     successor_accuracy,
     to_true_plan,
 )
-from ltl2pddl.app.bench.pddl_learning import Row, prefix, readings, table_line
+from ltl2pddl.app.bench.pddl_learning import Row, by_k, prefix, readings, table_line
 from ltl2pddl.app.cli import main
 from ltl2pddl.core.symbols import Atom, GroundAction, Transition
 from ltl2pddl.io.pddl_reader import read_pddl_text, universe_from_up
@@ -178,6 +178,9 @@ def test_the_reading_names_the_first_safe_k_and_every_unsafe_plan() -> None:
            "key1): (not (locked key1)) false; K=20 seed 1 doors-7-3: " in line
     assert table_line(rows[4:6]) == ("| doors | 5 | intersect | **11/12 of 12** (1 invalid) | "
                                      "99.0% | 11 | 1.0 |")
+    assert by_k(rows) == ["| domain | learner | K=5 | K=20 |", "|---|---|---|---|",
+                          "| doors | lnn | 12/12 of 12 | 12/12 of 12 |",
+                          "| doors | intersect | **11/12 of 12** | **10/11 of 12** |"]
     rows[6:] = [_row("intersect", 20, 0, 6, 6), _row("intersect", 20, 1, 6, 6),
                 _row("intersect", 50, 0, 6, 5, ("x: y",)), _row("intersect", 50, 1, 6, 6)]
     assert "intersect from K=20 (unsafe again at K=50)" in readings(rows)[0]

@@ -75,7 +75,7 @@ from ltl2pddl.io.files import atomic_write_text
 __all__ = ["LEARNERS", "OURS", "PEERS", "QUICK_WALKS", "TEST_DOMAINS", "WALKS", "Case",
            "Evaluation", "LearnerFailed", "Row", "SweepOptions", "collect", "evaluate",
            "held_out_data", "ipc_case", "learn", "markdown", "prefix", "readings",
-           "ready_peers", "rows_csv", "run_sweep", "suite_case", "sweep_case", "table_line",
+           "ready_peers", "rows_csv", "run_sweep", "by_k", "suite_case", "sweep_case", "table_line",
            "training_data", "write"]
 
 TEST_DOMAINS = ("blocks", "porter", "lift", "transport", "doors")
@@ -528,6 +528,25 @@ def table_line(group: Sequence[Row]) -> str:
             f"{'–' if seconds is None else f'{seconds:.1f}'} |")
 
 
+def by_k(rows: Sequence[Row]) -> list[str]:
+    """Plans valid/found of total over the seeds, a row per (domain, learner) and a column
+    per K: the README's table, where the price of each learner reads across."""
+    groups = _groups(rows)
+    ks = sorted({r.walks for r in rows})
+    lines = ["| domain | learner | " + " | ".join(f"K={k}" for k in ks) + " |",
+             "|---|---|" + "---|" * len(ks)]
+    for domain, learner in dict.fromkeys((r.domain, r.learner) for r in rows):
+        cells = []
+        for k in ks:
+            done = [r for r in groups.get((domain, k, learner), []) if r.found is not None]
+            valid = sum(r.valid or 0 for r in done)
+            found = sum(r.found or 0 for r in done)
+            text = f"{valid}/{found} of {sum(r.problems for r in done)}" if done else "–"
+            cells.append(f"**{text}**" if valid < found else text)
+        lines.append(f"| {domain} | {learner} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def readings(rows: Sequence[Row]) -> list[str]:
     """Per domain: the first K from which each learner is safe on every seed, and every
     unsafe plan named."""
@@ -573,6 +592,10 @@ def markdown(rows: Sequence[Row], options: SweepOptions) -> str:
         f"({options.planner}, {options.timeout:g} s), validated on the true domain; "
         f"held-out accuracy on {HELD_OUT_WALKS} walks per training problem. "
         "Aggregated over the seeds; every row in learning-pddl.csv.",
+        "",
+        "Plans valid/found of total, by K (bold: some plan invalid):",
+        "",
+        *by_k(rows),
         "",
         HEADER,
         *(table_line(group) for group in _groups(rows).values()),
