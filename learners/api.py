@@ -26,7 +26,7 @@ from learners.effects import (
 )
 from learners.effects import cluster_effects as _cluster_effects
 from learners.features import FeatureSpace, build_feature_space
-from learners.labels import build_examples, dnf_errors
+from learners.labels import build_examples, dnf_errors, read_through_noise
 from learners.preconditions.base import PreconditionLearner
 from learners.preconditions.intersect import IntersectLearner
 from learners.preconditions.lnn.learner import LogicNetworkLearner
@@ -50,6 +50,9 @@ class ClusterReport:
     examples: int
     false_negatives: int
     false_positives: int
+    noisy: int = 0
+    """Transitions the effect explains only up to flipped atoms, left out of its examples
+    (``learners.effects``): how much of the data was judged noise."""
 
 
 def make_learner(
@@ -200,11 +203,14 @@ def _fit_precondition(
     """The cluster's precondition as a DNF, with its errors on all the operator's data."""
     examples = build_examples(cluster, evidence.samples, space, evidence.indexes)
     learned = learner.fit(examples, space)
-    dnf = ([complete(conj, examples, space, observed, safe=safe) for conj in learned]
-           if completes else [Completion(tuple(conj), frozenset()) for conj in learned])
+    if completes:
+        successes = read_through_noise(examples, cluster, space)
+        dnf = [complete(conj, successes, space, observed, safe=safe) for conj in learned]
+    else:
+        dnf = [Completion(tuple(conj), frozenset()) for conj in learned]
     fn, fp = dnf_errors(examples, [list(c.conjunction) for c in dnf])
     report = ClusterReport(cluster.operator.name, str(cluster.effect), len(cluster),
-                           len(examples), fn, fp)
+                           len(examples), fn, fp, sum(s.count for s in cluster.noisy))
     return dnf, report
 
 

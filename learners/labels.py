@@ -7,6 +7,13 @@ successor, and left out when the effect would predict it correctly anyway
 (boarding a passenger who already boarded changes nothing, and the rule may say so).
 Judging each binding separately also forces the rule to pin down its effect
 variables: "some room holds a key" is not enough, it must be *this* key.
+
+The cluster's *noisy* members (its effect seen through flipped atoms, see
+``learners.effects``) are left out altogether: they are not failures of the effect, so
+not negatives, and their states are as noisy as their successors, so not positives.
+Its members can still be wrong about an atom their effect leaves alone, where noise
+flipped it in both states: ``read_through_noise`` allows for that in what the
+completion reads as having held at every success.
 """
 
 from __future__ import annotations
@@ -17,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from learners.effects import EffectCluster, Sample, explains
+from learners.effects import EffectCluster, Sample, explains, noise_allowance
 from learners.features import FeatureSpace
 from ltl2pddl.core.rules import StateIndex
 from ltl2pddl.core.symbols import State
@@ -49,11 +56,12 @@ def build_examples(
     params = [v for v, _ in cluster.parameters[:arity]]
     extra = cluster.extra
     member_binding = {id(s): b for s, b in cluster.members}
+    noisy = {id(s) for s in cluster.noisy}
     rows: dict[tuple[bytes, int], int] = {}
     width = len(space)
     for sample in samples:
         t = sample.transition
-        if t.action.operator != cluster.operator.name:
+        if t.action.operator != cluster.operator.name or id(sample) in noisy:
             continue
         index = indexes[(id(sample.universe), t.state)]
         base = dict(zip(params, t.action.args, strict=True))
@@ -76,6 +84,46 @@ def build_examples(
     labels = np.array([k[1] for k in rows], dtype=np.float32)
     counts = np.array(list(rows.values()), dtype=np.float32)
     return ExampleSet(feats, labels, counts)
+
+
+def read_through_noise(
+    examples: ExampleSet, cluster: EffectCluster, space: FeatureSpace
+) -> ExampleSet:
+    """``examples`` with each plain literal that fails in no more positives than noise
+    explains read as holding in all of them (and one that holds in no more than that,
+    as failing in all): for the completion, which keeps what held at every success.
+
+    A success whose effect shows no flip can still be wrong about an atom the effect
+    leaves alone, where noise flipped the atom in both its states (a missed detection
+    that lasted two frames); the chance is ``FlipRates.hidden``, and the positives it may
+    so account for are ``noise_allowance``'s, at the clustering's significance. Without
+    this, one such success takes a condition out of "held at every success": at 5% of
+    atoms flipped, 2 of porter's 175 clean picks missed ``robot-in(r)``, and the learned
+    ``pick`` took parcels from any room. On clean data the rates are 0 (``cluster.noise``
+    is None) and the examples are returned as they are.
+    """
+    noise = cluster.noise
+    positive = examples.labels == 1
+    if noise is None or not positive.any():
+        return examples
+    params = {v for v, _ in cluster.parameters[: cluster.operator.arity]}
+    counts = examples.counts[positive]
+    rows = examples.features[positive].copy()
+    total = float(counts.sum())
+    for i, lit in enumerate(space.literals):
+        if lit.exists:
+            continue
+        named = tuple(a in params for a in lit.atom.args)
+        allowed = noise_allowance(total * noise.hidden(lit.atom.predicate, named))
+        holds = rows[:, i] > 0.5
+        failing, holding = float(counts[~holds].sum()), float(counts[holds].sum())
+        if 0 < failing <= allowed and failing < holding:
+            rows[:, i] = 1.0
+        elif 0 < holding <= allowed and holding < failing:
+            rows[:, i] = 0.0
+    features = examples.features.copy()
+    features[positive] = rows
+    return ExampleSet(features, examples.labels, examples.counts)
 
 
 def dnf_errors(examples: ExampleSet, dnf: Sequence[Sequence[int]]) -> tuple[int, int]:
