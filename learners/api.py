@@ -15,6 +15,7 @@ from typing import Any, TypeVar
 
 from tqdm.auto import tqdm
 
+from learners.clustering import cluster_effects as _cluster_effects
 from learners.completion import Completion, complete
 from learners.config import METHODS, LNNConfig
 from learners.effects import (
@@ -24,7 +25,6 @@ from learners.effects import (
     fresh_name,
     state_indexes,
 )
-from learners.effects import cluster_effects as _cluster_effects
 from learners.features import FeatureSpace, build_feature_space
 from learners.labels import build_examples, dnf_errors, read_through_noise
 from learners.preconditions.base import PreconditionLearner
@@ -174,14 +174,13 @@ def _learn_rules(
 ) -> tuple[list[Rule], list[ClusterReport]]:
     """Crisp rules, one per conjunction of each cluster's precondition, named
     ``<operator>_<k>`` by their order within the operator."""
-    observed = list(evidence.indexes.values())
     rules: list[Rule] = []
     reports: list[ClusterReport] = []
     counters: dict[str, int] = defaultdict(int)
     for cluster in bar:
         bar.set_postfix_str(f"{cluster.operator.name}: {cluster.effect}"[:60])
         space = build_feature_space(evidence.signature, cluster.parameters)
-        dnf, report = _fit_precondition(cluster, space, evidence, learner, observed,
+        dnf, report = _fit_precondition(cluster, space, evidence, learner,
                                         completes, safe)
         reports.append(report)
         for conj in dnf:
@@ -196,7 +195,6 @@ def _fit_precondition(
     space: FeatureSpace,
     evidence: _Evidence,
     learner: PreconditionLearner,
-    observed: Sequence[StateIndex],
     completes: bool,
     safe: bool,
 ) -> tuple[list[Completion], ClusterReport]:
@@ -205,7 +203,7 @@ def _fit_precondition(
     learned = learner.fit(examples, space)
     if completes:
         successes = read_through_noise(examples, cluster, space)
-        dnf = [complete(conj, successes, space, observed, safe=safe) for conj in learned]
+        dnf = [complete(conj, successes, space, safe=safe) for conj in learned]
     else:
         dnf = [Completion(tuple(conj), frozenset()) for conj in learned]
     fn, fp = dnf_errors(examples, [list(c.conjunction) for c in dnf])

@@ -24,7 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from learners.effects import EffectCluster, Sample, explains, noise_allowance
+from learners.effect_noise import noise_allowance
+from learners.effects import EffectCluster, Sample, explains
 from learners.features import FeatureSpace
 from ltl2pddl.core.rules import StateIndex
 from ltl2pddl.core.symbols import State
@@ -86,6 +87,13 @@ def build_examples(
     return ExampleSet(feats, labels, counts)
 
 
+NOISE_POSITIVE_SHARE = 0.1
+"""Where the data show noise, the share of a cluster's successes that may lack a literal
+and still have it read as held at every success: a failure whose state noise gave the
+effect's deleted atom (``locked(k)`` added where the door was open) is a success of the
+effect with any state at all, and no flip shows it."""
+
+
 def read_through_noise(
     examples: ExampleSet, cluster: EffectCluster, space: FeatureSpace
 ) -> ExampleSet:
@@ -114,7 +122,8 @@ def read_through_noise(
         if lit.exists:
             continue
         named = tuple(a in params for a in lit.atom.args)
-        allowed = noise_allowance(total * noise.hidden(lit.atom.predicate, named))
+        allowed = max(noise_allowance(total * noise.hidden(lit.atom.predicate, named)),
+                      int(NOISE_POSITIVE_SHARE * total))
         holds = rows[:, i] > 0.5
         failing, holding = float(counts[~holds].sum()), float(counts[holds].sum())
         if 0 < failing <= allowed and failing < holding:
