@@ -73,7 +73,7 @@ def _learn(data: Dataset, seed: int) -> LearnedModel:
     """Part 2: the rules, printed in the paper's notation."""
     print("\n== 2. learning the rules (logic network)")
     model = learn_model(data, seed=seed)
-    for line in model.format_rules().splitlines():
+    for line in model.format_rules(kept=False).splitlines():
         print("   " + line)
     return model
 

@@ -8,17 +8,26 @@ domain fail in the world, even at 100% held-out accuracy, since a planner seeks 
 exactly the states the data never showed.
 
 Completion adds back each literal, of either sign, that held in *every* positive
-example (the principle of SAM learning: what the data cannot show unnecessary stays),
-unless the data shows it to be redundant: if, in every observed state and under every
-binding where the learned conjunction holds, the literal holds too (Visited(X)
-whenever At(X); ¬In(P,V) whenever At(P,L)), it says nothing the rest does not, and
-stays out so the rule stays readable. What remains is what the data could not rule out
-as necessary. The literals added are reported apart from the ones the failures
-required (``Completion.kept``), so a user sees where more data would relax the domain.
+example (the principle of SAM learning: what the data cannot show unnecessary stays).
+Only a success where the literal did not hold drops it. A literal is never dropped
+because the observed states *suggest* the rest of the rule implies it: that reading is
+only as good as the states the walks reached. On tests/pddl/doors.pddl, seed 4, every
+training problem starts the key in the agent's cell, so in every observed state
+``key-at(K,C)`` came with ``at(C)``; dropping ``at(C)`` as implied gave ``take`` a key
+from across the grid. A literal a true invariant implies costs nothing to keep (it
+holds in every reachable state where the rule applies); a literal the walks happened
+to show costs plans, which more data relaxes. The literals added are reported apart
+from the ones the failures required (``Completion.kept``), so a user sees where.
 
-``safe=False`` restores only positive literals, the behaviour before negative ones
-were restored, kept for comparison: it can hand out a domain whose plans the world
-rejects (tests/pddl/transport.pddl's ``load`` without ``¬full(V)``).
+``safe=False`` is the behaviour before, kept for comparison: it restores only positive
+literals, and drops those the observed states show implied by the rest (in every
+observed state and under every binding where the learned conjunction holds, the literal
+holds too). It can hand out a domain whose plans the world rejects
+(tests/pddl/transport.pddl's ``load`` without ``¬full(V)``; doors' ``take`` without
+``at(C)``).
+
+A literal is logically implied by the rest, and left out, only where the rule already
+says ``¬∃Z p(…, Z, …)``: then each ``¬p(…, a, …)`` over its parameters follows.
 """
 
 from __future__ import annotations
@@ -49,12 +58,13 @@ def complete(
     conjunction: Sequence[int],
     examples: ExampleSet,
     space: FeatureSpace,
-    states: Iterable[StateIndex],
+    states: Iterable[StateIndex] = (),
     *,
     safe: bool = True,
 ) -> Completion:
-    """``conjunction`` plus the literals that held in all positives (positive ones, and
-    with ``safe`` negated ones too) and that the data do not show to be implied."""
+    """``conjunction`` plus the literals that held in all positives, of either sign, but
+    those it implies; with ``safe=False``, the positive ones the observed ``states`` do
+    not show implied."""
     have = set(conjunction)
     positives = examples.features[examples.labels == 1]
     if positives.shape[0] == 0:
@@ -62,17 +72,33 @@ def complete(
     width = len(space)
     plain = np.array([not lit.exists for lit in space.literals], dtype=bool)
     always_true = np.flatnonzero((positives.min(axis=0) > 0.5) & plain)
-    candidates = [int(i) for i in always_true]
+    candidates = [int(i) for i in always_true if int(i) not in have]
+    conj = [literal(space, i) for i in sorted(have)]
     if safe:
         always_false = np.flatnonzero((positives.max(axis=0) < 0.5) & plain)
-        candidates += [int(i) + width for i in always_false]
-    candidates = [i for i in candidates if i not in have]
-    if not candidates:
-        return Completion(tuple(sorted(have)), frozenset())
-    implied = _implied([literal(space, i) for i in sorted(have)],
-                       {i: literal(space, i) for i in candidates}, space, states)
-    added = frozenset(i for i in candidates if i not in implied)
+        candidates += [int(i) + width for i in always_false
+                       if not _ruled_out(space.literals[int(i)], conj)]
+        added = frozenset(i for i in candidates if i not in have)
+    else:
+        implied = _implied(conj, {i: literal(space, i) for i in candidates}, space, states)
+        added = frozenset(i for i in candidates if i not in implied)
     return Completion(tuple(sorted(have | added)), added)
+
+
+def _ruled_out(candidate: Literal, conjunction: Sequence[Literal]) -> bool:
+    """Whether the conjunction holds a ``¬∃Z p(…)`` of which ``¬candidate`` is an instance:
+    its fixed arguments are the candidate's, its quantified ones anything."""
+    atom = candidate.atom
+    for lit in conjunction:
+        if lit.positive or not lit.exists or lit.atom.predicate != atom.predicate:
+            continue
+        quantified = {v for v, _ in lit.exists}
+        bound: dict[str, str] = {}
+        if all(bound.setdefault(theirs, mine) == mine if theirs in quantified
+               else mine == theirs
+               for mine, theirs in zip(atom.args, lit.atom.args, strict=True)):
+            return True
+    return False
 
 
 def _implied(conjunction: Sequence[Literal], candidates: dict[int, Literal],
@@ -104,6 +130,7 @@ def _implied(conjunction: Sequence[Literal], candidates: dict[int, Literal],
         if not implied:
             break
     return implied
+
 
 
 def literal(space: FeatureSpace, i: int) -> Literal:

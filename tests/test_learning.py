@@ -149,7 +149,10 @@ def test_stochastic_outcome_probability_is_estimated() -> None:
     data = collect_dataset(world, trajectories=40, max_steps=100, seed=1)
     model = learn_model(data, progress=False)
     (rule,) = model.rules
-    assert {str(lit) for lit in rule.precondition} == {"At(X)", "Adj(X,Y)"}
+    assert {str(lit) for lit in rule.required_precondition} == {"At(X)", "Adj(X,Y)"}
+    # what held at every step and no failure tested: the corridor's invariants
+    assert {str(lit) for lit in rule.kept_for_safety} <= {
+        "Adj(Y,X)", "¬At(Y)", "¬Adj(X,X)", "¬Adj(Y,Y)"}
     assert rule.outcomes[0].probability == pytest.approx(0.8, abs=0.04)
     s = world.reset()
     dist = dict(model.distribution(s, GroundAction("Step", ("c1", "c2")), world.universe))
@@ -231,8 +234,10 @@ def test_one_skill_failure_among_many_successes_is_noise_not_a_precondition() ->
                    + [Transition(before_none, go, before_none)])  # the controller failed
     model = learn_model(transitions, universe, seed=0, progress=False)
     (rule,) = model.rules
-    assert rule.precondition == ()
+    assert rule.required_precondition == ()
+    # Done never held before a Go: kept, for safety only
+    assert [str(lit) for lit in rule.kept_for_safety] == ["¬Done()"]
     assert rule.outcomes[0].probability == pytest.approx(1752 / 1753)
     assert model.accuracy(transitions, universe) == pytest.approx(1752 / 1753)
     exact = [t for t in transitions if t.changed]  # without the failure the rule is exact
-    assert learn_model(exact, universe, seed=0, progress=False).rules[0].precondition == ()
+    assert learn_model(exact, universe, seed=0, progress=False).rules[0].required_precondition == ()

@@ -78,15 +78,19 @@ def test_safe_completion_keeps_what_held_at_every_success_and_says_so(
     files, train = transport
     model = learn_model(train, seed=0, progress=False)
     load = _load(model)
-    assert load.kept_for_safety == (NOT_FULL,)  # no failure required it: kept, and named
+    assert NOT_FULL in load.kept_for_safety  # no failure required it: kept, and named
     assert NOT_FULL not in load.required_precondition
     assert _plans(model, files) == (6, 6)
     assert model.metadata["safe"] is True
-    assert "kept for safety ¬full(v)" in load.format()
+    assert "¬full(v)" in load.format().split("; kept for safety ")[1].split("; eff")[0]
+    # at a glance, the kept ones are counted, not listed
+    assert load.format(kept=False).startswith(
+        f"load(c,v,p): pre parked(v,p), stored(c,p) (+{len(load.kept_for_safety)} kept for "
+        "safety); eff ")
 
     # the model file keeps the distinction; a model written before it keeps nothing apart
     model.save(tmp_path / "model.json")
-    assert _load(LearnedModel.load(tmp_path / "model.json")).kept_for_safety == (NOT_FULL,)
+    assert _load(LearnedModel.load(tmp_path / "model.json")).kept_for_safety == load.kept_for_safety
     document = json.loads((tmp_path / "model.json").read_text())
     for rule in document["rules"]:
         del rule["kept_for_safety"]
@@ -100,7 +104,10 @@ def test_safe_completion_keeps_what_held_at_every_success_and_says_so(
                                    initial_state_from_up(problem), goal_atoms_from_up(problem))
     write_pddl(exported, tmp_path / "domain.pddl", tmp_path / "problem.pddl")
     text = (tmp_path / "domain.pddl").read_text()
-    assert "; load_1: kept for safety, required by no failure in the data: ¬full(v)" in text
+    (note,) = [line for line in text.splitlines()
+               if line.strip().startswith("; load_1: kept for safety")]
+    assert note.strip().startswith("; load_1: kept for safety, required by no failure in the "
+                                   "data: ") and "¬full(v)" in note
     assert "(not (full ?v))" in text
 
 

@@ -97,11 +97,13 @@ class LearnedModel:
             hits += self.predict(t.state, t.action, universe) == t.next_state
         return hits / total if total else 0.0
 
-    def format_rules(self) -> str:
+    def format_rules(self, kept: bool = True) -> str:
+        """One rule a line (``Rule.format``; ``kept=False`` counts the literals kept for
+        safety rather than listing them)."""
         lines = []
         for op in self.signature.operators:
             for rule in self.rules_for(op.name):
-                lines.append(rule.format())
+                lines.append(rule.format(kept))
         return "\n".join(lines)
 
     def to_json(self) -> dict[str, Any]:

@@ -201,12 +201,16 @@ class Rule:
         """
         yield from satisfying_bindings(self.precondition, self.parameters, index)
 
-    def format(self) -> str:
-        """The paper's notation: ``FromTo(X,Y): pre At(X), Connect(X,Y); eff At(Y)``."""
+    def format(self, kept: bool = True) -> str:
+        """The paper's notation: ``FromTo(X,Y): pre At(X), Connect(X,Y); eff At(Y)``.
+        ``kept=False`` counts the literals kept for safety instead of listing them: the
+        paper's rules at a glance, where the safe model keeps a dozen invariants beside."""
         head = f"{self.operator}({','.join(v for v, _ in self.parameters[: self.arity])})"
         pre = ", ".join(str(lit) for lit in self.required_precondition) or "(always)"
-        if self.kept_for_safety:
+        if self.kept_for_safety and kept:
             pre += "; kept for safety " + ", ".join(str(lit) for lit in self.kept_for_safety)
+        elif self.kept_for_safety:
+            pre += f" (+{len(self.kept_for_safety)} kept for safety)"
         effs = []
         for outcome in self.outcomes:
             text = str(outcome.effect)
