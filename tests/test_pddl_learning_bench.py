@@ -208,3 +208,29 @@ def test_bench_learning_writes_the_sweep_table_and_keeps_it(
     assert main(argv) == 2  # refused before any work
     assert "--force" in capsys.readouterr().err
     assert (out / "learning-pddl.md").read_text() == before
+
+
+@pytest.mark.engines  # Fast Downward
+def test_a_noisy_sweep_corrupts_the_training_data_only_and_says_so(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from ltl2pddl.data.noise import with_noise
+
+    made = suite("porter", 0)[0]
+    problem = read_pddl_text(domain_file("porter").read_text(encoding="utf-8"), made.text)
+    clean = [random_walk_dataset(problem, 3, 30, seed=s) for s in (0, 1)]
+    noise = pddl_learning.Noise(atoms=0.05, failures=0.05)
+    noisy = noise.apply(clean, seed=4)
+    assert noisy[1] == with_noise(clean[1], atoms=0.05, failures=0.05,
+                                  seed=pddl_learning.walk_seed(4, 1))
+    assert noisy[1].trajectories != clean[1].trajectories
+
+    out = tmp_path / "out"
+    argv = ["bench", "learning", "--domains", "transport", "--walks", "5", "--seeds", "1",
+            "--learners", "intersect", "--noise", "atoms=0.05", "--out", str(out)]
+    assert main(argv) == 0
+    assert "transport K=5 seed 0 intersect: " in capsys.readouterr().out
+    table = (out / "learning-pddl.md").read_text()
+    assert "Training data noisy (atoms=0.05,failures=0; held-out walks clean)." in table
+    # a learner that refuses noisy data is a row that says why, and the sweep goes on
+    (row,) = (out / "learning-pddl.csv").read_text().splitlines()[1:]
+    assert row.startswith("transport,5,0,intersect,6,")

@@ -681,6 +681,25 @@ def _bench_options(args: argparse.Namespace, full: Any, quick: Any, **given: Any
     return dataclasses.replace(base, **{k: v for k, v in given.items() if v is not None})
 
 
+def _noise_rates(text: str) -> tuple[float, float]:
+    """``atoms=R,failures=R`` (either may be left out) as (atoms, failures)."""
+    rates = {"atoms": 0.0, "failures": 0.0}
+    for part in text.split(","):
+        name, sep, value = part.strip().partition("=")
+        if not sep or name not in rates:
+            raise argparse.ArgumentTypeError(
+                f"{part.strip()!r}: expected atoms=R or failures=R, e.g. atoms=0.01,failures=0.05")
+        try:
+            rate = float(value)
+        except ValueError:
+            rate = float("nan")
+        if not 0.0 <= rate <= 1.0:
+            raise argparse.ArgumentTypeError(
+                f"{name}={value}: a probability from 0 to 1 is expected")
+        rates[name] = rate
+    return rates["atoms"], rates["failures"]
+
+
 def _bench_learning(args: argparse.Namespace) -> int:
     from ltl2pddl.app.bench import learning
 
@@ -691,7 +710,7 @@ def _bench_learning(args: argparse.Namespace) -> int:
         methods=tuple(args.methods) if args.methods else None,
         room_seeds=args.room_seeds, trajectories=args.trajectories,
         room_tasks=args.room_tasks, learners=tuple(args.learners) if args.learners else None,
-        peers=args.peers or None, seeds=args.seeds, walks=args.walks))
+        peers=args.peers or None, seeds=args.seeds, walks=args.walks, noise=args.noise))
 
 
 def _bench_skills(args: argparse.Namespace) -> int:
@@ -1129,6 +1148,11 @@ def _add_bench_learning(what: Any) -> None:
                           metavar="K,K,...",
                           help="the sweep's K, walks per training problem (default "
                           "5,10,20,50,100; quick 5,20,100)")
+    learning.add_argument("--noise", type=_noise_rates, default=None,
+                          metavar="atoms=R,failures=R",
+                          help="corrupt the sweep's training data: each observed atom "
+                          "flipped with probability R (atoms), successes recorded as "
+                          "failed (failures); e.g. atoms=0.01 or failures=0.05")
     learning.add_argument("--room-seeds", type=arguments.int_range(1, 1000), default=None,
                           help="Room runs, seeds --seed, --seed+1, ... (default 3, quick 1)")
     learning.add_argument("--trajectories", type=COUNT, default=None,

@@ -67,6 +67,8 @@ class LearningOptions:
     """The sweep's seeds: ``seed``, ``seed + 1``, ..."""
     walks: tuple[int, ...] = (5, 10, 20, 50, 100)
     """The sweep's K."""
+    noise: tuple[float, float] | None = None
+    """The sweep's noise on the training data: (atoms, failures) rates of ``with_noise``."""
     room_seeds: int = 3
     trajectories: int = 50
     """Room's K."""
@@ -98,7 +100,9 @@ def _plan(options: LearningOptions) -> tuple[bool, list[str], list[str]]:
 
     if options.ipc is not None and not options.ipc.is_dir():
         raise InputError(f"--ipc {options.ipc}: no such directory")
-    wanted = list(options.domains) if options.domains is not None else None
+    # an IPC folder by the sweep's name for it (ipc/<folder>) or by the folder's own
+    wanted = ([d.removeprefix("ipc/") for d in options.domains]
+              if options.domains is not None else None)
     room = wanted is None or "room" in wanted
     tests = [d for d in TEST_DOMAINS if wanted is None or d in wanted]
     if options.ipc is None:
@@ -217,13 +221,14 @@ def ipc_row(folder: Path, method: str, problems: int | None = None) -> str:
 def _sweep_options(options: LearningOptions, domains: list[str]) -> SweepOptions:
     """The sweep's options: its learners (``--peers`` adds SAM and macq), seeds from
     ``seed`` on, outputs beside ``learning.md``."""
-    from ltl2pddl.app.bench.pddl_learning import OURS, PEERS, SweepOptions
+    from ltl2pddl.app.bench.pddl_learning import OURS, PEERS, Noise, SweepOptions
 
     learners = list(dict.fromkeys(options.learners if options.learners is not None else OURS))
     learners += [p for p in PEERS if options.peers and p not in learners]
     return SweepOptions(domains=tuple(domains), ipc=options.ipc, walks=options.walks,
                         seeds=tuple(range(options.seed, options.seed + options.seeds)),
-                        learners=tuple(learners), out=options.out)
+                        learners=tuple(learners), out=options.out,
+                        noise=None if options.noise is None else Noise(*options.noise))
 
 
 def run(options: LearningOptions = LearningOptions()) -> int:

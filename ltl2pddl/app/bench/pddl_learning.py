@@ -34,6 +34,13 @@ Protocol.
   inapplicable). Identical learned texts (lnn and lnn-unsafe often agree; a learner may
   learn the same at two K) are evaluated once per domain and seed.
 
+* Noise (``--noise atoms=R,failures=R``, optional): the training data of every K are
+  corrupted by ``ltl2pddl.data.noise.with_noise`` (each observed state's atoms flipped at
+  rate ``atoms``, successes recorded as failed at rate ``failures``), seeded by the walks'
+  seed; the held-out walks and the problems stay clean, since the question is whether the
+  domain learned from noisy data plans validly in the true world. Every learner gets the
+  same noisy data; one that refuses it gives a ``failed: reason`` row.
+
 Reading. Per domain, the first K from which each learner is *safe*, no invalid plan on any
 seed (a learner that finds no plan is safe, and says so by its "found"), and every unsafe
 plan by domain, K, seed, problem and first failing step.
@@ -73,7 +80,7 @@ from ltl2pddl.errors import InputError, Ltl2pddlError, UnknownName
 from ltl2pddl.io.files import atomic_write_text
 
 __all__ = ["LEARNERS", "OURS", "PEERS", "QUICK_WALKS", "TEST_DOMAINS", "WALKS", "Case",
-           "Evaluation", "LearnerFailed", "Row", "SweepOptions", "collect", "evaluate",
+           "Evaluation", "LearnerFailed", "Noise", "Row", "SweepOptions", "collect", "evaluate",
            "held_out_data", "ipc_case", "learn", "markdown", "prefix", "readings",
            "ready_peers", "rows_csv", "run_sweep", "by_k", "suite_case", "sweep_case", "table_line",
            "training_data", "write"]
@@ -114,6 +121,27 @@ class SweepOptions:
     out: Path = Path("out/bench")
     workers: int = WORKERS
     """Processes drawing the walks (``collect``)."""
+    noise: Noise | None = None
+    """Noise on the training data (``with_noise``), or clean data."""
+
+
+@dataclass(frozen=True)
+class Noise:
+    """Rates of ``with_noise``: atoms flipped per observation, successes recorded failed."""
+
+    atoms: float = 0.0
+    failures: float = 0.0
+
+    def __str__(self) -> str:
+        return f"atoms={self.atoms:g},failures={self.failures:g}"
+
+    def apply(self, data: Sequence[Dataset], seed: int) -> list[Dataset]:
+        """``data`` (one dataset per training problem) corrupted, problem i seeded as its
+        walks are."""
+        from ltl2pddl.data.noise import with_noise
+
+        return [with_noise(d, atoms=self.atoms, failures=self.failures,
+                           seed=walk_seed(seed, i)) for i, d in enumerate(data)]
 
 
 @dataclass(frozen=True)
@@ -242,11 +270,15 @@ def learn(learner: str, datasets: Sequence[Dataset], case: Case, seed: int,
     if learner in OURS:
         from learners import learn_model
 
-        if learner == "intersect":
-            model = learn_model(list(datasets), method="intersect", seed=seed, progress=False)
-        else:
-            model = learn_model(list(datasets), method="lnn", seed=seed, progress=False,
-                                safe=learner == "lnn")
+        try:
+            if learner == "intersect":
+                model = learn_model(list(datasets), method="intersect", seed=seed,
+                                    progress=False)
+            else:
+                model = learn_model(list(datasets), method="lnn", seed=seed, progress=False,
+                                    safe=learner == "lnn")
+        except InputError as refused:  # noisy data it cannot read: the row says why
+            raise LearnerFailed(str(refused)) from refused
         return exported_domain(model, case.problems[0].problem)
     if learner in PEERS:
         return LearnedDomain(_peer_domain(learner, datasets, case, peers_root))
@@ -413,6 +445,8 @@ def sweep_case(case: Case, seed: int, options: SweepOptions,
     rows = []
     for walks in sorted(options.walks):
         data = [prefix(d, walks) for d in full]
+        if options.noise is not None:
+            data = options.noise.apply(data, seed)
         transitions = sum(len(d) for d in data)
         for learner in options.learners:
             if learner in PEERS:
@@ -591,7 +625,9 @@ def markdown(rows: Sequence[Row], options: SweepOptions) -> str:
         f"{TRAINING_PROBLEMS} problems; plans on {PROBLEMS} problems per seed "
         f"({options.planner}, {options.timeout:g} s), validated on the true domain; "
         f"held-out accuracy on {HELD_OUT_WALKS} walks per training problem. "
-        "Aggregated over the seeds; every row in learning-pddl.csv.",
+        + (f"Training data noisy ({options.noise}; held-out walks clean). "
+           if options.noise is not None else "")
+        + "Aggregated over the seeds; every row in learning-pddl.csv.",
         "",
         "Plans valid/found of total, by K (bold: some plan invalid):",
         "",
