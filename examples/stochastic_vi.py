@@ -113,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
     data = collect_dataset(SlipperyRoomWorld(args.slip, 1), 50, 100, seed=0)
     model = learn_model(data, seed=0, progress=False)
     print(f"learned from {len(data)} slippery transitions (slip = {args.slip}):")
-    for line in model.format_rules().splitlines():
+    for line in model.format_rules(kept=False).splitlines():
         print("   " + line)
 
     world = SlipperyRoomWorld(args.slip, 2, layout)
