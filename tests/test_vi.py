@@ -67,7 +67,7 @@ def test_counterexample_plan_is_as_short_as_bfs_and_replays(room_model: LearnedM
     assert "r8" in rooms_left  # the key the instruction never mentions
     # The policy is closed under its own successors: execution can go on from anywhere.
     assert result.start is not None
-    q, state = result.start
+    q, state = result.start[0], init  # the world's whole states: the policy projects them
     for action in result.plan:
         assert result.policy[(q, state)] == action
         state = room_model.predict(state, action, world.universe)
@@ -479,31 +479,16 @@ def test_templates_ground_every_action_as_ups_grounder_does(room_model: LearnedM
                 == _explore(by_templates, 10**6, None).n_states)
 
 
-def _required_only(model: LearnedModel) -> LearnedModel:
-    """``model`` with each rule's precondition cut to what the data required: what the
-    projection tests need, a model whose rules read no ``Visited`` (the safe model keeps
-    ``Visited(X)`` at every move, which held at every success)."""
-    import dataclasses
-
-    return dataclasses.replace(model, rules=tuple(
-        dataclasses.replace(rule, precondition=rule.required_precondition, kept_for_safety=())
-        for rule in model.rules))
-
-
 def test_fluents_nothing_reads_are_projected_away_at_the_same_cost(
         room_model: LearnedModel) -> None:
-    """Room's ``Visited`` is set by every move and read by no precondition the data
-    required nor by the task (over ``At``): dropping it must merge states, never change
-    the optimal cost. (The safe model also keeps ``Visited(X)``, which held at every move,
-    and so reads it: the rules here are the required parts.)"""
+    """Room's ``Visited`` is set by every move and read by no precondition of the learned
+    model nor by the task (over ``At``): dropping it must merge states, never change the
+    optimal cost."""
     from ltl2pddl.engines.vi.engine import _explore
     from ltl2pddl.engines.vi.lifted import ground_lifted
     from ltl2pddl.engines.vi.mdp import solve_mdp
 
-    required = _required_only(room_model)
-    assert not any(lit.atom.predicate == "Visited"
-                   for rule in required.rules for lit in rule.precondition)
-    for problem in _problems(required)[1:]:
+    for problem in _problems(room_model)[1:]:
         full = ground_lifted(problem, None)
         small = full.relevant()
         whole, merged = _explore(full, 10**6, None), _explore(small, 10**6, None)
@@ -539,7 +524,6 @@ def test_the_reduction_keeps_the_optimal_value_on_fifty_random_tasks(
     from skills.blocks import BlocksWorld
 
     world, init = counterexample()
-    room_model = _required_only(room_model)  # whose rules read no Visited
     rooms = [Atom(p, (f"r{i}",)) for i in range(1, 10) for p in ("At", "Visited")]
     cases: list[tuple[LearnedModel, Any, State, Any]] = []
     for k, family in enumerate(("sequential", "or_sequential", "recursive") * 9):
@@ -588,7 +572,6 @@ def test_leaving_out_the_atoms_nothing_reads_keeps_every_value_on_fifty_random_t
     from skills.blocks import BlocksWorld
 
     world, init = counterexample()
-    room_model = _required_only(room_model)  # whose rules read no Visited
     slippery = dataclasses.replace(room_model, rules=tuple(
         dataclasses.replace(rule, outcomes=tuple(
             dataclasses.replace(o, probability=0.8 * o.probability) for o in rule.outcomes))

@@ -24,6 +24,7 @@ from unified_planning.shortcuts import (
 )
 
 from ltl2pddl.compile.automaton import ProductTimeout, compile_automaton
+from ltl2pddl.core.invariants import without_implied
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom, GroundAction, State, Universe
 from ltl2pddl.errors import (
@@ -90,6 +91,9 @@ def compile_product(
     answers another question.
     """
     init = _check_arguments(model, universe, init, automaton, name, start, costs)
+    # kept-for-safety conditions the model's own invariants imply from init (Room's
+    # Visited(X) beside At(X)) change no plan, and would make every planner track them
+    model = without_implied(model, init)
     if deadline is not None:
         deadline = expect_float(deadline, "compile_product: deadline")
     built = build_export(model, universe, init, goal=None, name=name)

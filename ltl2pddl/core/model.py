@@ -43,6 +43,10 @@ class LearnedModel:
     signature: Signature
     rules: tuple[Rule, ...]
     metadata: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
+    trial_order: tuple[str, ...] | None = field(default=None, compare=False, hash=False)
+    """Rule names in the order they are tried, where a model derived from another keeps
+    the other's (``core.invariants`` drops literals, which would reorder by specificity);
+    None: most specific first. Not saved."""
     _by_operator: dict[str, tuple[Rule, ...]] = field(
         init=False, repr=False, compare=False, hash=False
     )
@@ -52,7 +56,13 @@ class LearnedModel:
         groups: dict[str, list[Rule]] = {}
         for rule in self.rules:
             groups.setdefault(rule.operator, []).append(rule)
-        ordered = {op: tuple(sorted(rules, key=_specificity)) for op, rules in groups.items()}
+        if self.trial_order is None:
+            ordered = {op: tuple(sorted(rules, key=_specificity))
+                       for op, rules in groups.items()}
+        else:
+            rank = {name: i for i, name in enumerate(self.trial_order)}
+            ordered = {op: tuple(sorted(rules, key=lambda r: rank[r.name]))
+                       for op, rules in groups.items()}
         object.__setattr__(self, "_by_operator", ordered)
 
     def rules_for(self, operator: str) -> list[Rule]:

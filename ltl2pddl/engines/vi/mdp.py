@@ -35,6 +35,7 @@ from typing import Any, Generic, TypeVar
 import numpy as np
 import numpy.typing as npt
 
+from ltl2pddl.core.invariants import without_implied
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import GroundAction, State, Universe
 from ltl2pddl.engines.status import PlanStatus
@@ -507,12 +508,16 @@ def value_iteration(
     TOO_LARGE once more than ``state_limit`` product states are reachable, and with
     ``timeout`` after ``timeout`` seconds, instead of exhausting memory or time. With
     ``reduce`` (the default) the atoms nothing reads are left out of the states
-    (``projection``): the same values over fewer states; ``reduce=False`` keeps them.
+    (``projection``), after the kept-for-safety conditions the model's own invariants
+    imply from ``init`` are dropped (``core.invariants``: Room's ``Visited(X)`` beside
+    ``At(X)``): the same values over fewer states; ``reduce=False`` keeps them.
     """
     started = time.monotonic()
     deadline = None if timeout is None else started + timeout
     live = live_states(automaton)
     q0 = automaton.step(automaton.initial, frozenset(init))
+    if reduce:  # kept conditions the model's invariants imply need not be read
+        model = without_implied(model, init)
     project = projection(model, automaton) if reduce else _whole
     start: ProductState = (q0, project(init))
     outcome = _decided_at_start(automaton, live, q0)
