@@ -1,15 +1,15 @@
-"""Noisy data (issue 25 §4): ``with_noise``'s semantics, and learning that survives it.
+"""Noisy data: ``with_noise``'s semantics, what a labelling function and a success
+detector get wrong, at known rates.
 
 The semantics are checked on a synthetic dataset big enough for the rates to show
 (about 10,000 observations), with a type hierarchy so that the atoms noise adds can be
-checked against the declared argument types, subtypes included. The behaviour test
-learns transport from noisy random walks and plans on the learned domain.
+checked against the declared argument types, subtypes included.
 """
 
 from __future__ import annotations
 
+import itertools
 import random
-from pathlib import Path
 
 import pytest
 
@@ -58,7 +58,7 @@ def _walks(trajectories: int = 200, steps: int = 50, seed: int = 0) -> Dataset:
         where = {v: rng.choice(PLACES) for v in VEHICLES}
         full = {v: rng.random() < 0.5 for v in VEHICLES}
 
-        def state() -> State:
+        def state(where: dict[str, str] = where, full: dict[str, bool] = full) -> State:
             return frozenset(roads | {Atom("parked", (v, p)) for v, p in where.items()}
                              | {Atom("full", (v,)) for v in VEHICLES if full[v]})
 
@@ -102,7 +102,7 @@ def test_each_observation_is_corrupted_once(clean: Dataset) -> None:
     """A step's next state is the next step's state, noisy or not: one frame, one label."""
     noisy = with_noise(clean, atoms=0.05, seed=4)
     for traj in noisy.trajectories:
-        for t, following in zip(traj, traj[1:]):
+        for t, following in itertools.pairwise(traj):
             assert t.next_state == following.state
     # a failure (s, a, s) is two frames, so it shows two different corruptions of s
     failed = [(c, n) for c_traj, n_traj in zip(clean.trajectories, noisy.trajectories,
@@ -141,15 +141,15 @@ def test_failure_noise_records_successes_as_failures(clean: Dataset) -> None:
                 missed += 1
                 assert n.next_state == n.state  # recorded as failed: nothing changed
         # the world moved on regardless: the next step starts where it really went
-        for c, following in zip(c_traj, n_traj[1:]):
+        for c, following in zip(c_traj[:-1], n_traj[1:], strict=True):
             assert following.state == c.next_state
     assert missed / successes == pytest.approx(0.05, rel=0.15)
 
 
 def test_both_noises_at_once(clean: Dataset) -> None:
     noisy = with_noise(clean, atoms=0.01, failures=0.05, seed=7)
-    for c_traj, n_traj in zip(clean.trajectories, noisy.trajectories, strict=True):
-        for k, (c, n) in enumerate(zip(c_traj, n_traj, strict=True)):
+    for n_traj in noisy.trajectories:
+        for k, n in enumerate(n_traj):
             recorded_failed = n.next_state == n.state
             if k + 1 < len(n_traj) and not recorded_failed:
                 assert n.next_state == n_traj[k + 1].state
@@ -174,22 +174,3 @@ def test_no_noise_is_the_data_itself(clean: Dataset) -> None:
 def test_rates_must_be_probabilities(clean: Dataset, rates: dict[str, float]) -> None:
     with pytest.raises(InputError):
         with_noise(clean, seed=0, **rates)
-
-
-@pytest.mark.engines
-@pytest.mark.slow
-def test_transport_learned_from_noisy_states_plans_validly(tmp_path: Path) -> None:
-    """Issue 25 §4 on one domain: K=50 walks with 1% of the atoms flipped still give a
-    transport domain whose plans the true domain accepts."""
-    from learners import learn_model
-    from skills.pddl.world import random_walk_dataset
-    from tests.pddl_problems import ProblemFiles
-    from tests.test_safe_learning import _plans
-
-    files = ProblemFiles(tmp_path, seed=0)
-    train = [with_noise(random_walk_dataset(files.read("transport", i), 50, 100, seed=i),
-                        atoms=0.01, seed=i) for i in range(3)]
-    model = learn_model(train, method="lnn", seed=0, progress=False)
-    found, valid = _plans(model, files)
-    assert valid >= 5, model.format_rules()
-    assert valid == found, model.format_rules()

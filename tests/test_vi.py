@@ -67,7 +67,7 @@ def test_counterexample_plan_is_as_short_as_bfs_and_replays(room_model: LearnedM
     assert "r8" in rooms_left  # the key the instruction never mentions
     # The policy is closed under its own successors: execution can go on from anywhere.
     assert result.start is not None
-    q, state = result.start
+    q, state = result.start[0], init  # the world's whole states: the policy projects them
     for action in result.plan:
         assert result.policy[(q, state)] == action
         state = room_model.predict(state, action, world.universe)
