@@ -1147,7 +1147,7 @@ def _add_bench_learning(what: Any) -> None:
     learning.add_argument("--walks", type=arguments.int_list(1, 100_000), default=None,
                           metavar="K,K,...",
                           help="the sweep's K, walks per training problem (default "
-                          "5,10,20,50,100; quick 5,20,100)")
+                          "5,10,20,50,100; quick 5,20,50)")
     learning.add_argument("--noise", type=_noise_rates, default=None,
                           metavar="atoms=R,failures=R",
                           help="corrupt the sweep's training data: each observed atom "

@@ -82,9 +82,10 @@ class LearningOptions:
 
 
 QUICK = LearningOptions(room_seeds=1, problems=TRAINING_PROBLEMS, room_tasks=5, seeds=1,
-                        walks=(5, 20, 100))
+                        walks=(5, 20, 50))
 """One Room seed with five instructions, plans only for the problems the IPC rules were
-learned on, and the sweep on one seed at K = 5, 20 and 100."""
+learned on, and the sweep on one seed at K = 5, 20 and 50 (the walks of K = 100 are
+most of a sweep's time: with the peers, the quick run stays within 10 minutes)."""
 
 
 def ipc_domains(ipc: Path) -> list[str]:
