@@ -10,10 +10,12 @@ each from scratch in this process (torch is imported before the first timing, as
 that learns more than once has it), and the figures are printed and drawn in
 ``learning_time.png``. The walks are saved as ``walks.jsonl`` and read back on the next run
 (collecting 100,000 transitions through unified-planning's simulator takes minutes), so a
-second run times the learning only. The learned preconditions must be the true ones at
-every size, counting the literals kept for safety (with few walks, ``¬full(v)`` is kept
-because it held at every load, before a failure shows it required): the script says so,
-or exits 1.
+second run times the learning only. The learned rules must be the true ones at every size:
+one rule per operator with the true effect, whose precondition holds every true condition
+and requires (by a failure) none but true ones; the rest is kept for safety (with few walks,
+``¬full(v)`` is kept because it held at every load, before a failure shows it required;
+``road(to,from)`` always is, since every road goes both ways). The script says so, or
+exits 1.
 """
 
 from __future__ import annotations
@@ -22,20 +24,33 @@ import argparse
 import sys
 import tempfile
 import time
-from dataclasses import replace
 from pathlib import Path
 
 from ltl2pddl.app.bench.pddl_goals import load_test_problems
+from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.io.pddl_reader import read_pddl_problem
 
 FRACTIONS = (0.01, 0.03, 0.1, 0.3, 1.0)
-TRUE_RULES = {
-    "drive(t,from,to): pre road(from,to), parked(t,from); eff parked(t,to), ¬parked(t,from)",
-    "load(c,v,p): pre parked(v,p), stored(c,p), ¬full(v); "
-    "eff aboard(c,v), full(v), ¬stored(c,p)",
-    "unload(c,v,d): pre parked(v,d), aboard(c,v); eff stored(c,d), ¬aboard(c,v), ¬full(v)",
+TRUE_RULES = {  # operator: (precondition, effect)
+    "drive": ({"road(from,to)", "parked(t,from)"}, "parked(t,to), ¬parked(t,from)"),
+    "load": ({"parked(v,p)", "stored(c,p)", "¬full(v)"}, "aboard(c,v), full(v), ¬stored(c,p)"),
+    "unload": ({"parked(v,d)", "aboard(c,v)"}, "stored(c,d), ¬aboard(c,v), ¬full(v)"),
 }
+
+
+def _true(model: LearnedModel) -> bool:
+    """One rule per operator, the true effect, every true condition, none but true ones
+    required."""
+    if sorted(r.operator for r in model.rules) != sorted(TRUE_RULES):
+        return False
+    for rule in model.rules:
+        pre, effect = TRUE_RULES[rule.operator]
+        required = {str(lit) for lit in rule.required_precondition}
+        if ([str(o.effect) for o in rule.outcomes] != [effect]
+                or not required <= pre <= {str(lit) for lit in rule.precondition}):
+            return False
+    return True
 
 
 def walks(count: int, out: Path, seed: int) -> Dataset:
@@ -84,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
         started = time.perf_counter()
         model = learn_model(part, seed=args.seed, progress=False)
         seconds = time.perf_counter() - started
-        true = {replace(r, kept_for_safety=()).format() for r in model.rules} == TRUE_RULES
+        true = _true(model)
         kept = [f"{lit} ({r.operator})" for r in model.rules for lit in r.kept_for_safety]
         wrong |= not true
         figures.append((len(part), seconds))
