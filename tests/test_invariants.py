@@ -82,3 +82,19 @@ def test_an_outcome_that_breaks_the_invariant_keeps_the_literal() -> None:
                     delete=frozenset({LiftedAtom("At", ("X",))}))
     (rule,) = without_implied(_model(leaves), _start()).rules
     assert VISITED_X in rule.precondition  # At(Y) without Visited(Y)
+
+
+def test_kept_literals_that_only_imply_each_other_stay() -> None:
+    """``Visited(X)`` and ``Seen(X)`` always change together, so each implies the other,
+    but no condition the data required implies either: dropping both would let the rule
+    fire where neither holds."""
+    signature = dataclasses.replace(
+        SIGNATURE, predicates=SIGNATURE.predicates + (Predicate("Seen", ("cell",)),))
+    seen_x = Literal(LiftedAtom("Seen", ("X",)))
+    effect = Effect(add=frozenset({LiftedAtom("Visited", ("Y",)), LiftedAtom("Seen", ("Y",))}))
+    rule = Rule("Step_1", "Step", (("X", "cell"), ("Y", "cell")), 2,
+                (Literal(LiftedAtom("Adj", ("X", "Y"))), VISITED_X, seen_x),
+                (Outcome(effect, 1.0),), kept_for_safety=(VISITED_X, seen_x))
+    start = _start() | {Atom("Seen", ("c1",))}
+    (kept,) = without_implied(LearnedModel(signature, (rule,)), start).rules
+    assert kept.precondition == rule.precondition

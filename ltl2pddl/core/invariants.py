@@ -73,14 +73,16 @@ def without_implied(model: LearnedModel, start: State) -> LearnedModel:
 
 
 def _claims(rule: Rule, kept: Literal) -> Iterable[Implication]:
-    """The implications that would make ``kept`` redundant in ``rule``: from each other
-    positive plain literal whose arguments include all of ``kept``'s."""
+    """The implications that would make ``kept`` redundant in ``rule``: from each positive
+    plain literal the data required whose arguments include all of ``kept``'s. Not from
+    another kept literal: two kept literals implying each other would both be dropped,
+    with nothing left in the rule that implies either."""
     # over the action's own arguments only: a literal over an effect variable is a
     # filter on its bindings, and bindings are tried in an order the literals set
     if kept.exists or not set(kept.atom.args) <= {v for v, _ in rule.parameters[:rule.arity]}:
         return
-    for premise in rule.precondition:
-        if premise == kept or not premise.positive or premise.exists:
+    for premise in rule.required_precondition:
+        if not premise.positive or premise.exists:
             continue
         args = premise.atom.args
         if all(a in args for a in kept.atom.args):
