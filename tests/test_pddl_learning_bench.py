@@ -231,6 +231,8 @@ def test_a_noisy_sweep_corrupts_the_training_data_only_and_says_so(
     assert "transport K=5 seed 0 intersect: " in capsys.readouterr().out
     table = (out / "learning-pddl.md").read_text()
     assert "Training data noisy (atoms=0.05,failures=0; held-out walks clean)." in table
-    # a learner that refuses noisy data is a row that says why, and the sweep goes on
+    # a learner that refuses noisy data is a row that says why, and the sweep goes on:
+    # flipped atoms over objects drive does not name make its effect unliftable
     (row,) = (out / "learning-pddl.csv").read_text().splitlines()[1:]
-    assert row.startswith("transport,5,0,intersect,6,")
+    assert row.startswith("transport,5,0,intersect,6,,,")
+    assert '"failed: drive(' in row and "such effects cannot be lifted" in row

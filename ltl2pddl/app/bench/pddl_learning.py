@@ -79,7 +79,7 @@ from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError, Ltl2pddlError, UnknownName
 from ltl2pddl.io.files import atomic_write_text
 
-__all__ = ["LEARNERS", "OURS", "PEERS", "QUICK_WALKS", "TEST_DOMAINS", "WALKS", "Case",
+__all__ = ["LEARNERS", "OURS", "PEERS", "TEST_DOMAINS", "WALKS", "Case",
            "Evaluation", "LearnerFailed", "Noise", "Row", "SweepOptions", "collect", "evaluate",
            "held_out_data", "ipc_case", "learn", "markdown", "prefix", "readings",
            "ready_peers", "rows_csv", "run_sweep", "by_k", "suite_case", "sweep_case", "table_line",
@@ -91,7 +91,6 @@ OURS = ("lnn", "lnn-unsafe", "intersect")
 PEERS = ("sam", "macq")
 LEARNERS = OURS + PEERS
 WALKS = (5, 10, 20, 50, 100)
-QUICK_WALKS = (5, 20, 50)
 STEPS = 100
 TRAINING_PROBLEMS = 3
 HELD_OUT_WALKS = 5
