@@ -74,6 +74,7 @@ def test_true_model_predicts_simulator(domain: str, pddl_files: ProblemFiles) ->
         else:
             inapplicable += 1
             assert result.state == before
+            assert not world.simulator_applicable(action), f"{action}: UP would apply it"
         assert result.cost == 1.0
     assert applicable > 50 and inapplicable > 50
     assert state_from_up(problem, world.up_state) == world.labels()
@@ -297,3 +298,42 @@ def test_random_walk_local_only_never_fails(pddl_files: ProblemFiles) -> None:
     assert data.metadata["failed_steps"] == 0
     with pytest.raises(ValueError, match="local_probability"):
         random_walk_dataset(pddl_files.read("blocks"), 1, 1, seed=0, local_probability=1.5)
+
+
+def test_world_agrees_with_up_on_degenerate_groundings() -> None:
+    """The world evaluates preconditions itself; on groundings UP's grounder treats
+    specially it must still give UP's answer. ``move(a,a)`` deletes and adds ``on(a)``
+    (the add wins); ``look`` has no effects (a successful no-op, as ``model_from_up``
+    says); ``clash`` needs ``on(x)`` and ``¬on(x)`` (never applicable)."""
+    problem, on, thing = _tiny_problem()
+    move = InstantaneousAction("move", x=thing, y=thing)
+    x, y = move.parameters
+    move.add_precondition(on(x))
+    move.add_effect(on(x), False)
+    move.add_effect(on(y), True)
+    look = InstantaneousAction("look", x=thing)
+    look.add_precondition(on(look.parameters[0]))
+    clash = InstantaneousAction("clash", x=thing)
+    clash.add_precondition(on(clash.parameters[0]))
+    clash.add_precondition(Not(on(clash.parameters[0])))
+    clash.add_effect(on(clash.parameters[0]), True)
+    problem.add_actions([move, look, clash])
+    problem.set_initial_value(on(problem.object("a")), True)
+    model = model_from_up(problem)
+    world = UPWorld(problem)
+    start = world.reset()
+    assert world.local_actions() == [GroundAction("move", ("a", "a")),
+                                     GroundAction("move", ("a", "b")),
+                                     GroundAction("look", ("a",))]
+    assert world.local_actions() == world.check_local_actions()
+    for action in (GroundAction("clash", ("a",)), GroundAction("look", ("a",)),
+                   GroundAction("move", ("a", "a")), GroundAction("move", ("a", "b"))):
+        expected = model.predict(world.labels(), action, world.universe)
+        assert world.simulator_applicable(action) == (action in world.local_actions())
+        result = world.execute(action)
+        assert result.state == expected, action
+        assert result.success == (action.operator != "clash"), action
+        assert state_from_up(problem, world.up_state) == world.labels()
+    assert start == frozenset({Atom("on", ("a",))})
+    assert world.labels() == frozenset({Atom("on", ("b",))})
+    assert world.local_actions() == world.check_local_actions()

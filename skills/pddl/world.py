@@ -40,6 +40,26 @@ class _Grounding:
     effects: tuple[tuple[Atom, FNode], ...]
 
 
+@dataclass(frozen=True)
+class _Check:
+    """One candidate's precondition, ground: what must be in the state and what must not.
+
+    ``some`` holds an existential literal as the set of ground atoms it ranges over,
+    with its sign: ``∃Z p(a,Z)`` holds when the state meets that set.
+    """
+
+    present: frozenset[Atom]
+    absent: frozenset[Atom]
+    some: tuple[tuple[frozenset[Atom], bool], ...]
+
+    def holds(self, state: State) -> bool:
+        return (
+            self.present <= state
+            and self.absent.isdisjoint(state)
+            and all((not options.isdisjoint(state)) == positive for options, positive in self.some)
+        )
+
+
 class UPWorld(WorldBase):
     """A ``SymbolicWorld`` whose transitions are decided by UP's ``SequentialSimulator``.
 
@@ -47,20 +67,26 @@ class UPWorld(WorldBase):
     Our ``State`` is updated from the simulator's successor by reading back only the
     fluents the action's effects touch, which keeps a step cheap.
 
-    ``local_actions`` asks the simulator (``is_applicable``) about the groundings not
-    ruled out by *static* predicates (those no action changes: a false static
-    precondition is false forever) — the pruning UP's own grounder does. We prune
-    ourselves because UP 1.3's ``get_applicable_actions`` crashes on logistics (its
-    pruning removes an object twice when a parameter occurs in two static
-    preconditions). Applicability is then kept up to date incrementally: after a
-    step only the groundings whose precondition mentions a changed atom are asked
-    again (lazily, at the next ``local_actions``), since UP's answer depends on
-    nothing else. ``check_local_actions`` asks about every candidate, for tests of
-    that bookkeeping.
+    Candidates are the groundings not ruled out by *static* predicates (those no
+    action changes: a false static precondition is false forever) — the pruning UP's
+    own grounder does. We prune ourselves because UP 1.3's ``get_applicable_actions``
+    crashes on logistics (its pruning removes an object twice when a parameter occurs
+    in two static preconditions).
 
-    UP counts a grounding its grounder finds meaningless (no effects at all) as
-    inapplicable; ``model_from_up`` would call it a successful no-op. No IPC domain
-    here has such an action.
+    Applicability is decided here, not by asking UP's ``is_applicable`` per grounding
+    and state: that call re-grounds and re-evaluates expressions and cost 90% of a
+    random walk (5 walks on depot p02: 14.5 s that way, 1.2 s this way; the walks are
+    the same). What ``pddl_reader`` accepts is a conjunction of literals, so a
+    candidate's precondition grounds once into atoms that must be present or absent
+    (``_Check``) and holds when our ``State`` says so.
+    Whatever UP's grounder alone decides (it may call a grounding meaningless, hence
+    never applicable, e.g. when its conditions simplify to false) is asked of UP once
+    per candidate whose literals first hold. Every successful step still runs through
+    UP's simulator, which must agree (a disagreement raises). After a step only the
+    candidates whose precondition mentions a changed atom are evaluated again
+    (lazily, at the next ``local_actions``). ``check_local_actions`` and
+    ``simulator_applicable`` ask UP itself, for the tests that hold the two to the
+    same answers (an action without effects is a successful no-op in both).
     """
 
     def __init__(self, problem: Problem) -> None:
@@ -87,6 +113,9 @@ class UPWorld(WorldBase):
             for op in self._signature.operators
         ]
         self._candidates = self._static_candidates()
+        self._index = {g: i for i, g in enumerate(self._candidates)}
+        self._checks = [self._check(g) for g in self._candidates]
+        self._meaningful: list[bool | None] = [None] * len(self._candidates)
         self._watch_atoms: dict[Atom, list[int]] = {}
         self._watch_predicates: dict[str, list[int]] = {}
         for i, ground in enumerate(self._candidates):
@@ -136,18 +165,25 @@ class UPWorld(WorldBase):
     def local_actions(self) -> list[GroundAction]:
         """The ground actions applicable now, in a fixed order (reproducible sampling)."""
         if self._applicable is None:
-            self._applicable = [self._is_applicable(g) for g in self._candidates]
+            self._applicable = [self._applicable_at(i) for i in range(len(self._candidates))]
             if self._state is self._initial_state:
                 self._initial_applicable = list(self._applicable)
         elif self._dirty:
             for i in self._dirty:
-                self._applicable[i] = self._is_applicable(self._candidates[i])
+                self._applicable[i] = self._applicable_at(i)
         self._dirty.clear()
         return [g for g, ok in zip(self._candidates, self._applicable, strict=True) if ok]
 
     def check_local_actions(self) -> list[GroundAction]:
-        """``local_actions`` recomputed from scratch by the simulator (slow; for tests)."""
-        return [g for g in self._candidates if self._is_applicable(g)]
+        """``local_actions`` recomputed from scratch by UP's simulator (slow; for tests)."""
+        return [g for g in self._candidates if self.simulator_applicable(g)]
+
+    def simulator_applicable(self, ground: GroundAction) -> bool:
+        """UP's own answer for ``ground`` in the current state (the oracle tests compare to)."""
+        grounding = self._grounding(ground)
+        return bool(
+            self._simulator.is_applicable(self._up_state, grounding.action, grounding.parameters)
+        )
 
     def all_actions(self) -> list[GroundAction]:
         """Every type-consistent grounding (built on first use: 10^5-10^6 for untyped depot)."""
@@ -160,16 +196,20 @@ class UPWorld(WorldBase):
     def execute(self, action: GroundAction) -> ExecutionResult:
         """Apply through the simulator; an inapplicable action leaves the world as it was."""
         grounding = self._grounding(action)
+        index = self._index.get(action)
+        if index is None or not self._applicable_at(index):
+            return ExecutionResult(self._state, False, 1.0)
         try:
             successor = self._simulator.apply(
                 self._up_state, grounding.action, grounding.parameters
             )
         except UPInvalidActionError:
-            # UP raises (rather than returning None) for groundings its grounder
-            # pruned, e.g. ones whose static preconditions are false.
             successor = None
         if successor is None:
-            return ExecutionResult(self._state, False, 1.0)
+            raise RuntimeError(
+                f"{action}: UP's simulator rejects an action whose precondition holds "
+                f"in {sorted(map(str, self._state))}"
+            )
         before = self._state
         atoms = set(before)
         for atom, fexp in grounding.effects:
@@ -205,11 +245,42 @@ class UPWorld(WorldBase):
         raise IndexError("action index out of range")
 
     # -- internals ----------------------------------------------------------
-    def _is_applicable(self, ground: GroundAction) -> bool:
-        grounding = self._grounding(ground)
-        return bool(
-            self._simulator.is_applicable(self._up_state, grounding.action, grounding.parameters)
-        )
+    def _applicable_at(self, index: int) -> bool:
+        if not self._checks[index].holds(self._state):
+            return False
+        meaningful = self._meaningful[index]
+        if meaningful is None:
+            # UP raises for a grounding its grounder calls meaningless; that depends
+            # on the grounding alone, so one question per candidate settles it.
+            grounding = self._grounding(self._candidates[index])
+            try:
+                self._simulator.get_unsatisfied_conditions(
+                    self._up_state, grounding.action, grounding.parameters
+                )
+                meaningful = True
+            except UPInvalidActionError:
+                meaningful = False
+            self._meaningful[index] = meaningful
+        return meaningful
+
+    def _check(self, ground: GroundAction) -> _Check:
+        op = self._signature.operator(ground.operator)
+        binding = {v: o for (v, _), o in zip(op.parameters, ground.args, strict=True)}
+        present: set[Atom] = set()
+        absent: set[Atom] = set()
+        some: list[tuple[frozenset[Atom], bool]] = []
+        for literal in self._preconditions[ground.operator]:
+            if not literal.exists:
+                (present if literal.positive else absent).add(literal.atom.ground(binding))
+                continue
+            options: set[Atom] = set()
+            bindings = [dict(binding)]
+            for var, type_name in literal.exists:
+                objects = self._universe.of_type(type_name)
+                bindings = [b | {var: o} for b in bindings for o in objects]
+            options.update(literal.atom.ground(b) for b in bindings)
+            some.append((frozenset(options), literal.positive))
+        return _Check(frozenset(present), frozenset(absent), tuple(some))
 
     def _mark_dirty(self, changed: frozenset[Atom]) -> None:
         """Remember whose applicability may have changed; asked on the next local_actions."""
