@@ -31,7 +31,7 @@ from learners.preconditions.base import PreconditionLearner
 from learners.preconditions.intersect import IntersectLearner
 from learners.preconditions.lnn.learner import LogicNetworkLearner
 from ltl2pddl.core.model import LearnedModel
-from ltl2pddl.core.rules import LiftedAtom, Literal, Outcome, Rule, StateIndex
+from ltl2pddl.core.rules import Binding, LiftedAtom, Literal, Outcome, Rule, StateIndex
 from ltl2pddl.core.symbols import Atom, GroundAction, Signature, State, Transition, Universe
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError, UnknownName, expect_int, expect_type
@@ -51,8 +51,8 @@ class ClusterReport:
     false_negatives: int
     false_positives: int
     noisy: int = 0
-    """Transitions the effect explains only up to flipped atoms, left out of its examples
-    (``learners.effects``): how much of the data was judged noise."""
+    """Transitions the effect explains only up to flipped atoms (``learners.effect_noise``):
+    how much of the data was judged noise."""
 
 
 def make_learner(
@@ -119,7 +119,8 @@ def learn_model(
                disable=not progress, unit="cluster")
     rules, reports = _learn_rules(bar, _Evidence(samples, indexes, signature), learner,
                                   completes, safe)
-    rules = _estimate_outcomes(rules, samples, indexes, signature)
+    noisy = any(c.noise is not None for group in clusters.values() for c in group)
+    rules = _estimate_outcomes(rules, samples, indexes, signature, noisy)
     elapsed = time.perf_counter() - started
     metadata = {
         "method": method,
@@ -452,15 +453,20 @@ def _estimate_outcomes(
     samples: Sequence[Sample],
     indexes: dict[tuple[int, State], StateIndex],
     signature: Signature,
+    noisy: bool = False,
 ) -> list[Rule]:
     """Merge rules with equal conditions into one stochastic rule, then count outcomes.
 
     Each rule's outcome probability is the share of the transitions it fires on
     (first match, as the model predicts) that its effect explains; the rest is the
-    chance that the operator does nothing.
+    chance that the operator does nothing. Where the data are ``noisy`` (the clustering
+    found flipped atoms), a transition no outcome explains exactly counts for the
+    outcome nearest to it, if nearer than doing nothing: most transitions show a flip
+    somewhere, and counting only exact matches put doors' ``pass`` at p = 0.29 at 5% of
+    atoms flipped, though it never fails in the world.
     """
     model = LearnedModel(signature, tuple(_merge_equal_conditions(rules)))
-    fired, explained = _count_outcomes(model, samples, indexes)
+    fired, explained = _count_outcomes(model, samples, indexes, noisy)
     return [_reweighted(rule, fired[rule.name], explained) for rule in model.rules]
 
 
@@ -472,9 +478,13 @@ def _merge_equal_conditions(rules: Sequence[Rule]) -> list[Rule]:
         key = (rule.operator, rule.parameters, frozenset(rule.precondition))
         if key in merged:
             host = merged[key]
+            # clusters whose deletes differ only in optional atoms have one effect: one
+            # outcome, not two that split its probability
+            effects = {o.effect for o in host.outcomes}
+            fresh = tuple(o for o in rule.outcomes if o.effect not in effects)
             merged[key] = Rule(
                 host.name, host.operator, host.parameters, host.arity, host.precondition,
-                host.outcomes + rule.outcomes, host.support + rule.support,
+                host.outcomes + fresh, host.support + rule.support,
                 # a literal one effect's failures required is required of the merged rule
                 tuple(lit for lit in host.kept_for_safety if lit in rule.kept_for_safety),
             )
@@ -487,9 +497,11 @@ def _count_outcomes(
     model: LearnedModel,
     samples: Sequence[Sample],
     indexes: dict[tuple[int, State], StateIndex],
+    noisy: bool = False,
 ) -> tuple[dict[str, int], dict[tuple[str, int], int]]:
     """Per rule, the transitions it fires on (first match, as the model predicts), and per
-    (rule, outcome index) how many of those the outcome's effect explains."""
+    (rule, outcome index) how many of those the outcome's effect explains (exactly, or,
+    where the data are ``noisy``, best: see ``_estimate_outcomes``)."""
     fired: dict[str, int] = defaultdict(int)
     explained: dict[tuple[str, int], int] = defaultdict(int)
     for sample in samples:
@@ -500,11 +512,28 @@ def _count_outcomes(
             if not bindings:
                 continue
             fired[rule.name] += sample.count
+            exact = False
             for k, outcome in enumerate(rule.outcomes):
                 ok = any(outcome.effect.apply(t.state, b) == t.next_state for b in bindings)
                 explained[(rule.name, k)] += sample.count * ok
+                exact |= ok
+            if noisy and not exact:
+                nearest = _nearest_outcome(rule, t, bindings)
+                if nearest is not None:
+                    explained[(rule.name, nearest)] += sample.count
             break
     return fired, explained
+
+
+def _nearest_outcome(rule: Rule, t: Transition, bindings: Sequence[Binding]) -> int | None:
+    """The outcome whose prediction differs from ``t``'s successor in the fewest atoms,
+    if fewer than the state before (doing nothing) does."""
+    best, best_distance = None, len(t.state ^ t.next_state)
+    for k, outcome in enumerate(rule.outcomes):
+        distance = min(len(outcome.effect.apply(t.state, b) ^ t.next_state) for b in bindings)
+        if distance < best_distance:
+            best, best_distance = k, distance
+    return best
 
 
 def _reweighted(rule: Rule, total: int, explained: Mapping[tuple[str, int], int]) -> Rule:

@@ -8,10 +8,11 @@ cluster into a larger one when the data explain it as that cluster's transitions
 through flipped atoms: the flips it needs are seen as often elsewhere (in other
 clusters, of any operator, where they are one flip away from a larger cluster), so
 that the cluster is no bigger than chance would make it. Its transitions become the
-host's *noisy* members: left out of the host's examples (neither positives, whose
-states would be suspect, nor negatives, which they are not). On clean data no flip is
-seen anywhere, so nothing is folded as noise, and a rare effect seen more often than
-its flips explain (Room's key pickup) stays a cluster of its own.
+host's *noisy* members: positives of the host's precondition under their nearest
+binding (``learners.labels``). On clean data no flip is seen anywhere (or too few to
+tell from an effect, ``NOISE_MIN_EVIDENCE``), so nothing is folded as noise, and a rare
+effect seen more often than its flips explain (Room's key pickup) stays a cluster of
+its own.
 """
 
 from __future__ import annotations
@@ -41,6 +42,12 @@ NOISE_RATE_HOSTS = 8
 """The largest clusters of each operator against which flip rates are measured."""
 NOISE_SAMPLE = 25
 """How many members of a cluster are asked for its flips against a host."""
+NOISE_MIN_EVIDENCE = 20
+"""The fewest transitions one flip from a larger cluster (credibly noise) for the data to
+be read as noisy at all. With fewer, chance explains any pattern of small clusters, and
+the clean reading, one deterministic effect whose parts are sometimes already true (or
+deletes already false), is preferred: a pointer that comes from B deletes ``AtB()``,
+which two transitions in thirty show, is an effect, not two flips."""
 NOISE_FAMILY_SAMPLE = 400
 """How many of a cluster's noisy transitions are asked for their flips, to measure rates."""
 
@@ -99,6 +106,19 @@ def nearest_flips(cluster: EffectCluster, t: Transition, universe: Universe) -> 
     """The fewest flips by which ``t`` differs from ``cluster``'s effect, over its one-to-one
     bindings; its effect variables are tried first on the objects ``t`` changed, where
     the effect's own atoms would be."""
+    return nearest(cluster, t, universe)[0]
+
+
+def nearest_binding(cluster: EffectCluster, t: Transition,
+                    universe: Universe) -> dict[str, str] | None:
+    """The binding under which ``cluster``'s effect is fewest flips from ``t`` (None when
+    there are too few objects for a one-to-one binding): the one a noisy member had."""
+    return nearest(cluster, t, universe)[1]
+
+
+def nearest(cluster: EffectCluster, t: Transition,
+            universe: Universe) -> tuple[list[Flip], dict[str, str] | None]:
+    """``nearest_flips`` with the binding that gives them."""
     params = [v for v, _ in cluster.parameters[: cluster.operator.arity]]
     base = dict(zip(params, t.action.args, strict=True))
     named = set(t.action.args)
@@ -108,17 +128,20 @@ def nearest_flips(cluster: EffectCluster, t: Transition, universe: Universe) -> 
         objects = [o for o in universe.of_type(type_name) if o not in named]
         domains.append([o for o in objects if o in touched] or objects)
     best: list[Flip] | None = None
+    chosen: dict[str, str] | None = None
     for combo in itertools.product(*domains):
         if len(set(combo)) < len(combo):
             continue
         binding = {**base, **{v: o for (v, _), o in zip(cluster.extra, combo, strict=True)}}
         found = flips(cluster.effect, cluster.optional, t, binding)
         if best is None or len(found) < len(best):
-            best = found
+            best, chosen = found, binding
             if not best:
                 break
-    # no one-to-one binding (too few objects): nothing the effect says can be checked
-    return best if best is not None else [("-", "", "", ())] * (NOISE_MAX_FLIPS + 1)
+    if best is None:
+        # no one-to-one binding (too few objects): nothing the effect says can be checked
+        return [("-", "", "", ())] * (NOISE_MAX_FLIPS + 1), None
+    return best, chosen
 
 
 def _typical_flips(cluster: EffectCluster, host: EffectCluster) -> list[Flip]:
@@ -267,13 +290,34 @@ class FlipRates:
         """Whether any flip is credibly noise."""
         return any(n for c in self.seen.values() for n in c.values())
 
-    def hidden(self, predicate: str, named: tuple[bool, ...]) -> float:
-        """The chance that noise flips an atom of ``predicate`` (``named``: which of its
-        arguments the action names) that the effect leaves alone in both states of one
-        transition, so that no flip shows: its rate in the state before (a ``"+"`` flip,
-        missing there but not after) times its rate in the state after (``"-"``)."""
+    @cached_property
+    def evidence(self) -> float:
+        """How many transitions the flips credibly noise stand for."""
+        return sum(n for c in self.seen.values() for n in c.values())
+
+    def mimicked(self, effect: Effect, optional: frozenset[LiftedAtom],
+                 parameters: frozenset[str]) -> float:
+        """The chance that noise makes a failure of the action look like ``effect``: each
+        atom it must delete (``optional`` ones aside) missing after, each it adds
+        appearing, all left alone by the failure (``parameters``: the variables the
+        action names). A failed unlock whose successor lost ``locked(k)`` reads as a
+        successful unlock from a state where unlocking was impossible; where failures
+        outnumber successes, such pseudo-successes are a sizeable share of them."""
+        if effect.is_empty():
+            return 0.0
+        chance = 1.0
+        for sign, atoms in (("-", effect.delete - optional - effect.add), ("+", effect.add)):
+            for atom in atoms:
+                named = tuple(a in parameters for a in atom.args)
+                chance *= self.rate((sign, "", atom.predicate, named), (), 0)
+        return chance
+
+    def misread(self, predicate: str, named: tuple[bool, ...]) -> float:
+        """An upper bound on the chance that one observed state is wrong about an atom of
+        ``predicate`` the effect leaves alone: either flip shape's rate, each of which
+        pools a flip in the state before with one in the state after."""
         return (self.rate(("+", "", predicate, named), (), 0)
-                * self.rate(("-", "", predicate, named), (), 0))
+                + self.rate(("-", "", predicate, named), (), 0))
 
 
 def _flip_rates(by_op: Mapping[str, Sequence[EffectCluster]], chances: _Chances) -> FlipRates:
@@ -404,7 +448,13 @@ def fold_noise(
     member of the kept cluster it is fewest flips from; elsewhere it is refused as before.
     """
     chances = _Chances()
-    first = _fold_noise_with(by_op, _flip_rates(by_op, chances), chances)
+    initial = _flip_rates(by_op, chances)
+    if initial.evidence < NOISE_MIN_EVIDENCE:
+        for samples in unliftable.values():
+            if samples:
+                raise samples[0][1]
+        return {op: list(clusters) for op, clusters in by_op.items()}, FlipRates({}, {})
+    first = _fold_noise_with(by_op, initial, chances)
     rates = _family_rates(first, chances)
     result = _fold_noise_with(by_op, rates, chances)
     for op, kept in result.items():

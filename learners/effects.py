@@ -70,11 +70,11 @@ class EffectCluster:
     optional: frozenset[LiftedAtom] = frozenset()
     """Deletes that need not hold (merged in from clusters that deleted other atoms)."""
     noisy: tuple[Sample, ...] = ()
-    """Transitions the effect explains only up to flipped atoms (``_fold_noise``): left
-    out of the cluster's examples, since their states cannot be trusted either."""
+    """Transitions the effect explains only up to flipped atoms (``fold_noise``):
+    positives under their nearest binding (``learners.labels``)."""
     noise: FlipRates | None = field(default=None, compare=False)
     """The flip rates the data show, where they show noise (None on clean data): what
-    the precondition's completion may allow for (``FlipRates.hidden``)."""
+    the precondition's completion may allow for (``learners.labels.read_through_noise``)."""
 
     @property
     def parameters(self) -> tuple[tuple[str, str], ...]:

@@ -9,11 +9,13 @@ Judging each binding separately also forces the rule to pin down its effect
 variables: "some room holds a key" is not enough, it must be *this* key.
 
 The cluster's *noisy* members (its effect seen through flipped atoms, see
-``learners.effects``) are left out altogether: they are not failures of the effect, so
-not negatives, and their states are as noisy as their successors, so not positives.
-Its members can still be wrong about an atom their effect leaves alone, where noise
-flipped it in both states: ``read_through_noise`` allows for that in what the
-completion reads as having held at every success.
+``learners.effect_noise``) are positives under the binding nearest to their effect, and
+only under it: at 5% of atoms flipped, 214 of lift's 231 observed ``enter``s show a flip
+somewhere, and on the 17 clean ones alone the network required "nobody wants floor f",
+true in all 17 by chance, and found no plan for the larger problems. Their states are
+noisy, as the negatives' are; the network's loss tolerates that, and
+``read_through_noise`` allows for it in what the completion reads as having held at
+every success.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from learners.effect_noise import noise_allowance
+from learners.effect_noise import nearest_binding, noise_allowance
 from learners.effects import EffectCluster, Sample, explains
 from learners.features import FeatureSpace
 from ltl2pddl.core.rules import StateIndex
@@ -62,9 +64,15 @@ def build_examples(
     width = len(space)
     for sample in samples:
         t = sample.transition
-        if t.action.operator != cluster.operator.name or id(sample) in noisy:
+        if t.action.operator != cluster.operator.name:
             continue
         index = indexes[(id(sample.universe), t.state)]
+        if id(sample) in noisy:
+            binding = nearest_binding(cluster, t, sample.universe)
+            if binding is not None:
+                key = (space.row(index, binding).tobytes(), 1)
+                rows[key] = rows.get(key, 0) + sample.count
+            continue
         base = dict(zip(params, t.action.args, strict=True))
         own = member_binding.get(id(sample))
         domains = [sample.universe.of_type(tp) for _, tp in extra]
@@ -88,10 +96,8 @@ def build_examples(
 
 
 NOISE_POSITIVE_SHARE = 0.1
-"""Where the data show noise, the share of a cluster's successes that may lack a literal
-and still have it read as held at every success: a failure whose state noise gave the
-effect's deleted atom (``locked(k)`` added where the door was open) is a success of the
-effect with any state at all, and no flip shows it."""
+"""Where the data show noise, the least share of a cluster's successes that may lack a
+literal and still have it read as held at every success (``read_through_noise``)."""
 
 
 def read_through_noise(
@@ -101,29 +107,37 @@ def read_through_noise(
     explains read as holding in all of them (and one that holds in no more than that,
     as failing in all): for the completion, which keeps what held at every success.
 
-    A success whose effect shows no flip can still be wrong about an atom the effect
-    leaves alone, where noise flipped the atom in both its states (a missed detection
-    that lasted two frames); the chance is ``FlipRates.hidden``, and the positives it may
-    so account for are ``noise_allowance``'s, at the clustering's significance. Without
-    this, one such success takes a condition out of "held at every success": at 5% of
-    atoms flipped, 2 of porter's 175 clean picks missed ``robot-in(r)``, and the learned
-    ``pick`` took parcels from any room. On clean data the rates are 0 (``cluster.noise``
-    is None) and the examples are returned as they are.
+    A success's state can be wrong about an atom its effect leaves alone: at most at
+    ``FlipRates.misread`` per positive, and the positives that noise may so account for
+    are ``noise_allowance``'s, at the clustering's significance. A failure can also
+    pass for a success, when noise gave its successor the effect (a failed unlock whose
+    successor lost ``locked(k)``): ``FlipRates.mimicked`` per failure, so the negatives
+    bound how many positives may come from states where the action could not work. At
+    5% of atoms flipped, doors' random walks try ``unlock`` mostly where it fails, and a
+    quarter of its positives were such failures: ``at(from)`` and ``door(from,to,k)``
+    failed in them, were no longer "held at every success", and the learned ``unlock``
+    opened doors from anywhere. ``NOISE_POSITIVE_SHARE`` is the floor of all three.
+    Without this, one misread success takes a condition out of "held at every success":
+    at 5% of atoms flipped, 2 of porter's 175 clean picks missed ``robot-in(r)``, and
+    the learned ``pick`` took parcels from any room. On clean data the rates are 0
+    (``cluster.noise`` is None) and the examples are returned as they are.
     """
     noise = cluster.noise
     positive = examples.labels == 1
     if noise is None or not positive.any():
         return examples
-    params = {v for v, _ in cluster.parameters[: cluster.operator.arity]}
+    params = frozenset(v for v, _ in cluster.parameters[: cluster.operator.arity])
     counts = examples.counts[positive]
     rows = examples.features[positive].copy()
     total = float(counts.sum())
+    failures = float(examples.counts[~positive].sum())
+    pseudo = noise_allowance(failures * noise.mimicked(cluster.effect, cluster.optional, params))
+    floor = max(pseudo, int(NOISE_POSITIVE_SHARE * total))
     for i, lit in enumerate(space.literals):
         if lit.exists:
             continue
         named = tuple(a in params for a in lit.atom.args)
-        allowed = max(noise_allowance(total * noise.hidden(lit.atom.predicate, named)),
-                      int(NOISE_POSITIVE_SHARE * total))
+        allowed = max(noise_allowance(total * noise.misread(lit.atom.predicate, named)), floor)
         holds = rows[:, i] > 0.5
         failing, holding = float(counts[~holds].sum()), float(counts[holds].sum())
         if 0 < failing <= allowed and failing < holding:
