@@ -527,8 +527,10 @@ def _count_outcomes(
 
 def _nearest_outcome(rule: Rule, t: Transition, bindings: Sequence[Binding]) -> int | None:
     """The outcome whose prediction differs from ``t``'s successor in the fewest atoms,
-    if fewer than the state before (doing nothing) does."""
-    best, best_distance = None, len(t.state ^ t.next_state)
+    if no more than the state before (doing nothing) does: ``go(r,r)`` deletes and adds
+    ``robot-in(r)``, predicting what doing nothing does, and counts as its outcome, as on
+    clean data."""
+    best, best_distance = None, len(t.state ^ t.next_state) + 1
     for k, outcome in enumerate(rule.outcomes):
         distance = min(len(outcome.effect.apply(t.state, b) ^ t.next_state) for b in bindings)
         if distance < best_distance:

@@ -1,0 +1,73 @@
+"""Learning from noisy observations: flipped atoms must not split an effect into spurious
+rules a planner could exploit, nor take a condition out of a safe precondition.
+
+``ltl2pddl.data.noise.with_noise`` corrupts clean random walks of ``tests/pddl/porter.pddl``
+at known rates (seeded), so the learned rules can be held to the true domain's.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from learners import learn_model
+from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.data.noise import with_noise
+from ltl2pddl.engines.solve import solve, validate_plan
+from ltl2pddl.io.pddl_reader import (
+    goal_atoms_from_up,
+    initial_state_from_up,
+    model_from_up,
+    universe_from_up,
+)
+from ltl2pddl.io.pddl_writer import model_to_up_problem
+from ltl2pddl.io.plans import plan_to_ground_actions, up_plan_from_ground_actions
+from skills.pddl.world import random_walk_dataset
+from tests.pddl_problems import ProblemFiles
+
+RATE = 0.05
+
+
+@pytest.fixture(scope="module")
+def porter(tmp_path_factory: pytest.TempPathFactory) -> tuple[ProblemFiles, LearnedModel]:
+    """Ten walks of 100 steps on each of three porter problems, 5% of every observed
+    state's atoms flipped (as many false atoms added as true ones dropped)."""
+    files = ProblemFiles(tmp_path_factory.mktemp("pddl"), seed=0)
+    clean = [random_walk_dataset(files.read("porter", i), 10, 100, seed=i) for i in range(3)]
+    noisy = [with_noise(d, atoms=RATE, seed=100 + i) for i, d in enumerate(clean)]
+    changed = sum(t != u for d, e in zip(clean, noisy, strict=True)
+                  for t, u in zip(d.transitions, e.transitions, strict=True))
+    assert changed > len(clean[0].transitions), "the noise must touch most transitions"
+    return files, learn_model(noisy, method="lnn", seed=0, progress=False)
+
+
+def test_flipped_atoms_do_not_make_effects_of_their_own(
+    porter: tuple[ProblemFiles, LearnedModel],
+) -> None:
+    files, model = porter
+    true = model_from_up(files.read("porter", 0))
+    learned = {(r.operator, o.effect) for r in model.rules for o in r.outcomes}
+    assert learned == {(r.operator, r.outcomes[0].effect) for r in true.rules}
+    noisy = sum(c["noisy"] for c in model.metadata["clusters"])
+    assert noisy > 0, "the clustering must have judged some transitions noise"
+    for rule in model.rules:
+        # the effect happens whenever the rule fires: noise is not read as failures
+        assert sum(o.probability for o in rule.outcomes) > 0.85, rule.format()
+
+
+@pytest.mark.engines  # Fast Downward on the learned domain
+def test_noisy_domain_plans_are_valid_in_the_world(
+    porter: tuple[ProblemFiles, LearnedModel],
+) -> None:
+    files, model = porter
+    found = valid = 0
+    for i in range(6):
+        problem = files.read("porter", i)
+        exported = model_to_up_problem(model, universe_from_up(problem),
+                                       initial_state_from_up(problem),
+                                       goal_atoms_from_up(problem))
+        result = solve(exported.problem, "fast-downward", timeout=60)
+        if result.solved:
+            found += 1
+            plan = plan_to_ground_actions(exported, result.plan)
+            valid += validate_plan(problem, up_plan_from_ground_actions(problem, plan))[0]
+    assert valid == found >= 5
