@@ -27,6 +27,7 @@ from ltl2pddl.app.bench.learned_domain_eval import (
 from ltl2pddl.app.bench.pddl_learning import Row, by_k, prefix, readings, table_line
 from ltl2pddl.app.cli import main
 from ltl2pddl.core.symbols import Atom, GroundAction, Transition
+from ltl2pddl.errors import InputError
 from ltl2pddl.io.pddl_reader import read_pddl_text, universe_from_up
 from skills.pddl.world import random_walk_dataset
 from tests.pddl_problems import domain_file, suite
@@ -212,7 +213,8 @@ def test_bench_learning_writes_the_sweep_table_and_keeps_it(
 
 @pytest.mark.engines  # Fast Downward
 def test_a_noisy_sweep_corrupts_the_training_data_only_and_says_so(
-        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+        tmp_path: Path, capsys: pytest.CaptureFixture[str],
+        monkeypatch: pytest.MonkeyPatch) -> None:
     from ltl2pddl.data.noise import with_noise
 
     made = suite("porter", 0)[0]
@@ -231,8 +233,20 @@ def test_a_noisy_sweep_corrupts_the_training_data_only_and_says_so(
     assert "transport K=5 seed 0 intersect: " in capsys.readouterr().out
     table = (out / "learning-pddl.md").read_text()
     assert "Training data noisy (atoms=0.05,failures=0; held-out walks clean)." in table
-    # a learner that refuses noisy data is a row that says why, and the sweep goes on:
-    # flipped atoms over objects drive does not name make its effect unliftable
+    # flipped atoms are folded back into the effects they are noise of: a domain is learned
     (row,) = (out / "learning-pddl.csv").read_text().splitlines()[1:]
+    assert row.startswith("transport,5,0,intersect,6,")
+    assert ",ok," in row
+
+    # a learner that refuses the data is a row that says why, and the sweep goes on
+    import learners
+
+    def refuse(*args: object, **kwargs: object) -> None:
+        raise InputError("drive(truck1,town1,hub) changes 5 objects it does not name")
+
+    monkeypatch.setattr(learners, "learn_model", refuse)
+    refused = tmp_path / "refused"
+    assert main(argv[:-1] + [str(refused)]) == 0
+    (row,) = (refused / "learning-pddl.csv").read_text().splitlines()[1:]
     assert row.startswith("transport,5,0,intersect,6,,,")
-    assert '"failed: drive(' in row and "such effects cannot be lifted" in row
+    assert '"failed: drive(truck1,town1,hub) changes 5 objects' in row

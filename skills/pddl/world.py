@@ -21,7 +21,7 @@ from ltl2pddl.core.symbols import (
 from ltl2pddl.core.world import ExecutionResult, WorldBase
 from ltl2pddl.data.collect import collect_dataset
 from ltl2pddl.data.dataset import Dataset
-from ltl2pddl.errors import InputError
+from ltl2pddl.errors import EngineError, InputError
 from ltl2pddl.io.pddl_reader import (
     action_precondition,
     atom_of,
@@ -206,7 +206,7 @@ class UPWorld(WorldBase):
         except UPInvalidActionError:
             successor = None
         if successor is None:
-            raise RuntimeError(
+            raise EngineError(
                 f"{action}: UP's simulator rejects an action whose precondition holds "
                 f"in {sorted(map(str, self._state))}"
             )
