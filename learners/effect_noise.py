@@ -34,6 +34,10 @@ NOISE_MAX_FLIPS = 16
 """The most flipped atoms a cluster may need to be explained as a larger one's noise."""
 NOISE_SIGNIFICANCE = 1e-3
 """A cluster bigger than its flips explain with this probability is an effect of its own."""
+NOISE_NORMAL_FROM = 100.0
+"""Past this many expected events, ``noise_allowance`` takes the normal approximation."""
+NOISE_NORMAL_QUANTILE = 3.09
+"""The standard normal's quantile at 1 - ``NOISE_SIGNIFICANCE``."""
 NOISE_RATE_SLACK = 2.0
 """How far above its estimate a cluster's expected count under noise may be: a flip's
 rate pools the atoms of its shape, true in some states and false in others, which noise
@@ -266,7 +270,7 @@ class FlipRates:
     for noise, a cluster is in ``seen`` only if already judged noise on other evidence."""
 
     def rate(self, flip: Flip, own: Sequence[Flip], support: int,
-             leave_out: str | None = None) -> float:
+             leave_out: str | None = None, *, smooth: bool = True) -> float:
         """The rate of ``flip``, leaving out the cluster being judged (``own`` flips,
         ``support``, where ``counts_own``), so that no cluster is the evidence of its own
         noise, or all the data of operator ``leave_out``, then unsmoothed.
@@ -282,7 +286,7 @@ class FlipRates:
             seen -= support
         if not chances:
             return 0.0
-        smoothing = 0.5 if self.noisy and leave_out is None else 0.0
+        smoothing = 0.5 if smooth and self.noisy and leave_out is None else 0.0
         return (max(seen, 0) + smoothing) / chances
 
     @cached_property
@@ -309,15 +313,16 @@ class FlipRates:
         for sign, atoms in (("-", effect.delete - optional - effect.add), ("+", effect.add)):
             for atom in atoms:
                 named = tuple(a in parameters for a in atom.args)
-                chance *= self.rate((sign, "", atom.predicate, named), (), 0)
+                chance *= min(1.0, self.rate((sign, "", atom.predicate, named), (), 0,
+                                             smooth=False))
         return chance
 
     def misread(self, predicate: str, named: tuple[bool, ...]) -> float:
         """An upper bound on the chance that one observed state is wrong about an atom of
         ``predicate`` the effect leaves alone: either flip shape's rate, each of which
         pools a flip in the state before with one in the state after."""
-        return (self.rate(("+", "", predicate, named), (), 0)
-                + self.rate(("-", "", predicate, named), (), 0))
+        return min(1.0, self.rate(("+", "", predicate, named), (), 0, smooth=False)
+                   + self.rate(("-", "", predicate, named), (), 0, smooth=False))
 
 
 def _flip_rates(by_op: Mapping[str, Sequence[EffectCluster]], chances: _Chances) -> FlipRates:
@@ -420,6 +425,10 @@ def noise_allowance(expected: float) -> int:
     are expected."""
     if expected <= 0.0:
         return 0
+    if expected > NOISE_NORMAL_FROM:
+        # exp(-expected) underflows past about 745, and the sum below would never reach
+        # 1 - NOISE_SIGNIFICANCE; the Poisson is as good as normal long before
+        return math.ceil(expected + NOISE_NORMAL_QUANTILE * math.sqrt(expected))
     k, term, below = 0, math.exp(-expected), 0.0
     while 1.0 - below - term >= NOISE_SIGNIFICANCE:  # P(X >= k + 1)
         below += term
