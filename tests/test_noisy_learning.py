@@ -7,6 +7,8 @@ at known rates (seeded), so the learned rules can be held to the true domain's.
 
 from __future__ import annotations
 
+import math
+
 import pytest
 
 from learners import learn_model
@@ -71,3 +73,18 @@ def test_noisy_domain_plans_are_valid_in_the_world(
             plan = plan_to_ground_actions(exported, result.plan)
             valid += validate_plan(problem, up_plan_from_ground_actions(problem, plan))[0]
     assert valid == found >= 5
+
+
+def test_noise_allowance_bounds_chance_at_every_scale() -> None:
+    """How many events noise may explain where ``expected`` are expected: never fewer than
+    expected, within a few standard deviations, growing with it; also past the point
+    where exp(-expected) underflows (a fold on 5% noise met expectations in the
+    thousands, and the exact Poisson sum never ended)."""
+    from learners.effect_noise import noise_allowance
+
+    scales = [0.5, 5.0, 50.0, 99.0, 100.0, 101.0, 1_000.0, 100_000.0]
+    allowances = [noise_allowance(e) for e in scales]
+    assert allowances == sorted(allowances)
+    for expected, allowed in zip(scales, allowances, strict=True):
+        assert expected <= allowed <= expected + 4 * math.sqrt(expected) + 5
+    assert noise_allowance(0.0) == 0
