@@ -14,16 +14,11 @@ import pytest
 from learners import learn_model
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.data.noise import with_noise
-from ltl2pddl.engines.solve import solve, validate_plan
 from ltl2pddl.io.pddl_reader import (
-    goal_atoms_from_up,
-    initial_state_from_up,
     model_from_up,
-    universe_from_up,
 )
-from ltl2pddl.io.pddl_writer import model_to_up_problem
-from ltl2pddl.io.plans import plan_to_ground_actions, up_plan_from_ground_actions
 from skills.pddl.world import random_walk_dataset
+from tests.learned_plans import plans_found_valid
 from tests.pddl_problems import ProblemFiles
 
 RATE = 0.05
@@ -61,17 +56,7 @@ def test_noisy_domain_plans_are_valid_in_the_world(
     porter: tuple[ProblemFiles, LearnedModel],
 ) -> None:
     files, model = porter
-    found = valid = 0
-    for i in range(6):
-        problem = files.read("porter", i)
-        exported = model_to_up_problem(model, universe_from_up(problem),
-                                       initial_state_from_up(problem),
-                                       goal_atoms_from_up(problem))
-        result = solve(exported.problem, "fast-downward", timeout=60)
-        if result.solved:
-            found += 1
-            plan = plan_to_ground_actions(exported, result.plan)
-            valid += validate_plan(problem, up_plan_from_ground_actions(problem, plan))[0]
+    found, valid = plans_found_valid(model, files, "porter")
     assert valid == found >= 5
 
 

@@ -16,12 +16,11 @@ import pytest
 from learners import learn_model
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.rules import LiftedAtom, Literal, Rule
-from ltl2pddl.engines.solve import solve, validate_plan
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.pddl_reader import goal_atoms_from_up, initial_state_from_up, universe_from_up
 from ltl2pddl.io.pddl_writer import model_to_up_problem, write_pddl
-from ltl2pddl.io.plans import plan_to_ground_actions, up_plan_from_ground_actions
 from skills.pddl.world import random_walk_dataset
+from tests.learned_plans import plans_found_valid
 from tests.pddl_problems import ProblemFiles
 
 NOT_FULL = Literal(LiftedAtom("full", ("v",)), positive=False)
@@ -37,23 +36,6 @@ def transport(tmp_path_factory: pytest.TempPathFactory) -> tuple[ProblemFiles, l
     return files, train
 
 
-def _plans(model: LearnedModel, files: ProblemFiles) -> tuple[int, int]:
-    """(found, valid on the true domain) over the six problems, Fast Downward on the
-    learned domain."""
-    found = valid = 0
-    for i in range(6):
-        problem = files.read("transport", i)
-        exported = model_to_up_problem(model, universe_from_up(problem),
-                                       initial_state_from_up(problem),
-                                       goal_atoms_from_up(problem))
-        result = solve(exported.problem, "fast-downward", timeout=60)
-        if result.solved:
-            found += 1
-            plan = plan_to_ground_actions(exported, result.plan)
-            valid += validate_plan(problem, up_plan_from_ground_actions(problem, plan))[0]
-    return found, valid
-
-
 def _load(model: LearnedModel) -> Rule:
     (rule,) = model.rules_for("load")
     return rule
@@ -66,7 +48,7 @@ def test_unsafe_completion_hands_out_a_domain_whose_plans_load_a_full_truck(
     files, train = transport
     model = learn_model(train, seed=0, progress=False, safe=False)
     assert NOT_FULL not in _load(model).precondition
-    found, valid = _plans(model, files)
+    found, valid = plans_found_valid(model, files, "transport")
     assert found == 6 and valid < found
     assert model.metadata["safe"] is False
 
@@ -80,7 +62,7 @@ def test_safe_completion_keeps_what_held_at_every_success_and_says_so(
     load = _load(model)
     assert NOT_FULL in load.kept_for_safety  # no failure required it: kept, and named
     assert NOT_FULL not in load.required_precondition
-    assert _plans(model, files) == (6, 6)
+    assert plans_found_valid(model, files, "transport") == (6, 6)
     assert model.metadata["safe"] is True
     assert "¬full(v)" in load.format().split("; kept for safety ")[1].split("; eff")[0]
     # at a glance, the kept ones are counted, not listed
