@@ -52,6 +52,11 @@ class _Check:
     absent: frozenset[Atom]
     some: tuple[tuple[frozenset[Atom], bool], ...]
 
+    @property
+    def atoms(self) -> frozenset[Atom]:
+        """Every atom the answer depends on: what a step must change to change it."""
+        return self.present | self.absent | frozenset().union(*(o for o, _ in self.some))
+
     def holds(self, state: State) -> bool:
         return (
             self.present <= state
@@ -116,14 +121,10 @@ class UPWorld(WorldBase):
         self._index = {g: i for i, g in enumerate(self._candidates)}
         self._checks = [self._check(g) for g in self._candidates]
         self._meaningful: list[bool | None] = [None] * len(self._candidates)
-        self._watch_atoms: dict[Atom, list[int]] = {}
-        self._watch_predicates: dict[str, list[int]] = {}
-        for i, ground in enumerate(self._candidates):
-            atoms, predicates = self._precondition_keys(ground)
-            for atom in atoms:
-                self._watch_atoms.setdefault(atom, []).append(i)
-            for predicate in predicates:
-                self._watch_predicates.setdefault(predicate, []).append(i)
+        self._watch: dict[Atom, list[int]] = {}
+        for i, check in enumerate(self._checks):
+            for atom in check.atoms:
+                self._watch.setdefault(atom, []).append(i)
         self._initial_applicable: list[bool] | None = None
         self._applicable: list[bool] | None = None
         self._dirty: set[int] = set()
@@ -285,21 +286,7 @@ class UPWorld(WorldBase):
     def _mark_dirty(self, changed: frozenset[Atom]) -> None:
         """Remember whose applicability may have changed; asked on the next local_actions."""
         for atom in changed:
-            self._dirty.update(self._watch_atoms.get(atom, ()))
-            self._dirty.update(self._watch_predicates.get(atom.predicate, ()))
-
-    def _precondition_keys(self, ground: GroundAction) -> tuple[set[Atom], set[str]]:
-        """The atoms (and, for existential literals, predicates) UP's answer depends on."""
-        op = self._signature.operator(ground.operator)
-        binding = {v: o for (v, _), o in zip(op.parameters, ground.args, strict=True)}
-        atoms: set[Atom] = set()
-        predicates: set[str] = set()
-        for literal in self._preconditions[ground.operator]:
-            if literal.exists:
-                predicates.add(literal.atom.predicate)
-            else:
-                atoms.add(literal.atom.ground(binding))
-        return atoms, predicates
+            self._dirty.update(self._watch.get(atom, ()))
 
     def _grounding(self, ground: GroundAction) -> _Grounding:
         cached = self._groundings.get(ground)
