@@ -9,8 +9,8 @@ depots, the hub, two trucks, a cart and nine crates: 30 objects, 1,350 grounding
 each from scratch in this process (torch is imported before the first timing, as a session
 that learns more than once has it), and the figures are printed and drawn in
 ``learning_time.png``. The walks are saved as ``walks.jsonl`` and read back on the next run
-(collecting 100,000 transitions through unified-planning's simulator takes minutes), so a
-second run times the learning only. The learned rules must be the true ones at every size:
+(collecting 100,000 transitions takes about 16 s here), so a second run times the learning
+only. The learned rules must be the true ones at every size:
 one rule per operator with the true effect, whose precondition holds every true condition
 and requires (by a failure) none but true ones; the rest is kept for safety (with few walks,
 ``¬full(v)`` is kept because it held at every load, before a failure shows it required;
