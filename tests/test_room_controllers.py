@@ -6,6 +6,7 @@ for the file format, freshly built untrained networks.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 from pathlib import Path
@@ -296,3 +297,17 @@ def test_remembered_outcomes_replay_exactly_what_walking_does(
                 assert got == want
                 assert remembered.get_snapshot() == walked.get_snapshot()
     assert replays > 500  # the memory was used, not only filled
+
+
+def test_training_leaves_no_logger_folder_in_the_temp_directory(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """SB3's default logger makes an empty ``SB3-<date>`` folder in the temp directory on
+    every ``learn``; our models carry a logger without outputs instead."""
+    import tempfile
+
+    from skills.room.training import DqnSettings, train_room_controller
+
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    train_room_controller(steps=64, progress=False,
+                          settings=dataclasses.replace(DqnSettings(), learning_starts=32))
+    assert not list(tmp_path.glob("SB3-*"))

@@ -45,6 +45,7 @@ from skills.blocks.arm import (
 from skills.blocks.bullet import p, pybullet_data
 from skills.common.policy_files import check_target
 from skills.common.progress import progress_callback
+from skills.common.sb3_logger import silence
 
 if TYPE_CHECKING:
     from stable_baselines3 import SAC
@@ -246,10 +247,10 @@ def train_reach_policy(steps: int = 40_000, seed: int = 0, path: Path | str = DE
     check_target(target, overwrite)
     torch.set_num_threads(threads)
     env = PandaReachEnv(threshold=threshold)
-    model = SAC("MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer,
+    model = silence(SAC("MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer,
                 replay_buffer_kwargs={"n_sampled_goal": 4, "goal_selection_strategy": "future"},
                 learning_starts=1000, policy_kwargs={"net_arch": [256, 256]}, gamma=0.95,
-                seed=seed, verbose=0)
+                seed=seed, verbose=0))
     start = time.perf_counter()
     bar = progress_callback(steps, "training reach (SAC+HER)", window=50) if progress else None
     model.learn(steps, callback=bar)

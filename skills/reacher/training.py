@@ -57,6 +57,7 @@ import numpy as np
 
 from ltl2pddl.errors import expect_int
 from skills.common.progress import progress_callback
+from skills.common.sb3_logger import silence
 from skills.reacher.encoding import encode, encoded_space, goal_distance
 from skills.reacher.env import (
     SETTLE_TOLERANCE,
@@ -151,7 +152,7 @@ def make_model(env: ReacherGoalEnv, seed: int = 0, settings: SacSettings = DEFAU
     """An untrained SAC + HER model on ``env`` with ``settings``."""
     from stable_baselines3 import SAC, HerReplayBuffer
 
-    return SAC(
+    return silence(SAC(
         "MultiInputPolicy", env, replay_buffer_class=HerReplayBuffer,
         replay_buffer_kwargs={"n_sampled_goal": settings.n_sampled_goal,
                               "goal_selection_strategy": "future",
@@ -159,7 +160,7 @@ def make_model(env: ReacherGoalEnv, seed: int = 0, settings: SacSettings = DEFAU
         learning_starts=settings.learning_starts, buffer_size=settings.buffer_size,
         batch_size=settings.batch_size, tau=settings.tau, gamma=settings.gamma,
         learning_rate=settings.learning_rate, policy_kwargs={"net_arch": list(NET_ARCH)},
-        seed=seed, device="cpu", verbose=0)
+        seed=seed, device="cpu", verbose=0))
 
 
 def train_reacher_policy(steps: int = DEFAULT_STEPS, seed: int = 0, progress: bool = True,

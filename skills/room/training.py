@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 
 from ltl2pddl.errors import InputError
 from skills.common.progress import progress_callback
+from skills.common.sb3_logger import silence
 from skills.room.exit_env import RoomExitEnv
 
 if TYPE_CHECKING:
@@ -83,7 +84,7 @@ def train_room_controller(steps: int = DEFAULT_STEPS, seed: int = 0, progress: b
         torch.set_num_threads(threads)
     env = make_vec_env(RoomExitEnv, n_envs=settings.n_envs, seed=seed,
                        env_kwargs={"blocked": settings.blocked})
-    model = DQN(
+    model = silence(DQN(
         "MlpPolicy", env, gamma=settings.gamma, seed=seed, device="cpu", verbose=0,
         policy_kwargs={"net_arch": list(NET_ARCH), "optimizer_kwargs": {"foreach": True}},
         learning_rate=_linear(settings.learning_rate, settings.final_learning_rate),
@@ -93,7 +94,7 @@ def train_room_controller(steps: int = DEFAULT_STEPS, seed: int = 0, progress: b
         target_update_interval=settings.target_update_interval,
         exploration_fraction=settings.exploration_fraction,
         exploration_final_eps=settings.exploration_final_eps,
-    )
+    ))
     bar = progress_callback(steps, "training room controller (DQN)") if progress else None
     callbacks = [c for c in (callback, bar) if c is not None]
     model.learn(steps, callback=callbacks or None)
