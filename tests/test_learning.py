@@ -11,6 +11,7 @@ import pytest
 from learners import LNNConfig, learn_model
 from ltl2pddl.app.cli import build_parser
 from ltl2pddl.app.domains import room_model
+from ltl2pddl.app.reports import noise_line
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.rules import Rule
 from ltl2pddl.core.symbols import Atom, GroundAction
@@ -65,6 +66,9 @@ def test_room_rules_match_the_paper_and_predict_held_out_data(
     assert len(held_out) == 1000
     assert sum(not t.changed for t in held_out) > 100  # failed operators are part of it
     assert model.accuracy(held_out.transitions, held_out.universe) == 1.0
+    # clean data: nothing is read as noise, and `ltl2pddl learn` says nothing of it
+    assert all(c["noisy"] == 0 for c in model.metadata["clusters"])
+    assert noise_line(model.metadata) is None
 
 
 def test_learning_is_reproducible_and_survives_a_round_trip(tmp_path: Path) -> None:

@@ -12,6 +12,7 @@ import math
 import pytest
 
 from learners import learn_model
+from ltl2pddl.app.reports import noise_line
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.data.noise import with_noise
 from ltl2pddl.io.pddl_reader import (
@@ -46,6 +47,9 @@ def test_flipped_atoms_do_not_make_effects_of_their_own(
     assert learned == {(r.operator, r.outcomes[0].effect) for r in true.rules}
     noisy = sum(c["noisy"] for c in model.metadata["clusters"])
     assert noisy > 0, "the clustering must have judged some transitions noise"
+    # what `ltl2pddl learn` tells the user about it
+    line = noise_line(model.metadata)
+    assert line is not None and line.startswith(f"{noisy} of 3000 transitions (")
     for rule in model.rules:
         # the effect happens whenever the rule fires: noise is not read as failures
         assert sum(o.probability for o in rule.outcomes) > 0.85, rule.format()

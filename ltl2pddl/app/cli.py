@@ -146,6 +146,9 @@ def _learn(args: argparse.Namespace) -> int:
     print(f"\nlearned {len(model.rules)} rules in {model.metadata['learning_seconds']:.1f} s "
           f"({args.method}):")
     print("  " + rules.replace("\n", "\n  "))
+    noise = reports.noise_line(model.metadata)
+    if noise:
+        print(noise)
 
     exported = model_to_up_problem(model, world.universe, init, goal, name=f"{args.domain}-task")
     dataset.save(out / "dataset.jsonl", overwrite=args.force)

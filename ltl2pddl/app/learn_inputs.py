@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ltl2pddl.app import arguments
+from ltl2pddl.app.reports import noise_line
 from ltl2pddl.core.symbols import Atom, Object, State, Universe
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError
@@ -301,6 +302,9 @@ def _learn(datasets: Sequence[Dataset], args: argparse.Namespace) -> LearnedMode
     print(f"\nlearned {len(model.rules)} rules in {model.metadata['learning_seconds']:.1f} s "
           f"({args.method}):")
     print("  " + model.format_rules().replace("\n", "\n  "))
+    noise = noise_line(model.metadata)
+    if noise:
+        print(noise)
     return model
 
 

@@ -1,4 +1,5 @@
-"""Lines that ``solve``, ``run`` and ``solve --pddl`` print alike about automata and time."""
+"""Lines the commands print alike: automata and time (``solve``, ``run``, ``solve --pddl``),
+noise read in the data (every ``learn``)."""
 
 from __future__ import annotations
 
@@ -27,3 +28,14 @@ def no_time_to_plan(planner: str, started: float, timeout: float) -> str:
     return (f"{planner}: timeout after {time.monotonic() - started:.1f} s (the time was up "
             f"before planning: --timeout {timeout:g} s covers the automaton, the product and "
             f"the planner)")
+
+
+def noise_line(metadata: dict[str, Any]) -> str | None:
+    """How much of the data the clustering read as noise, for a user whose labels may miss
+    or invent atoms; None where none was (clean data)."""
+    noisy = sum(int(c.get("noisy", 0)) for c in metadata.get("clusters", []))
+    total = int(metadata.get("transitions", 0))
+    if not noisy or not total:
+        return None
+    return (f"{noisy} of {total} transitions ({100 * noisy / total:.1f}%) showed flipped "
+            "atoms: each was read as its rule's effect seen through them")
