@@ -273,7 +273,9 @@ class FlipRates:
              leave_out: str | None = None, *, smooth: bool = True) -> float:
         """The rate of ``flip``, leaving out the cluster being judged (``own`` flips,
         ``support``, where ``counts_own``), so that no cluster is the evidence of its own
-        noise, or all the data of operator ``leave_out``, then unsmoothed.
+        noise, or all the data of operator ``leave_out``, then unsmoothed. ``smooth=False``
+        gives the plain estimate, for the completion's allowances (``misread``,
+        ``mimicked``), where half a sighting over few chances could pass 1.
 
         Where the data show noise at all, a flip never seen alone gets half a sighting:
         with thousands of shapes some are never seen alone by chance, and a rate of 0
@@ -290,14 +292,14 @@ class FlipRates:
         return (max(seen, 0) + smoothing) / chances
 
     @cached_property
-    def noisy(self) -> bool:
-        """Whether any flip is credibly noise."""
-        return any(n for c in self.seen.values() for n in c.values())
-
-    @cached_property
     def evidence(self) -> float:
         """How many transitions the flips credibly noise stand for."""
         return sum(n for c in self.seen.values() for n in c.values())
+
+    @property
+    def noisy(self) -> bool:
+        """Whether any flip is credibly noise."""
+        return self.evidence > 0
 
     def mimicked(self, effect: Effect, optional: frozenset[LiftedAtom],
                  parameters: frozenset[str]) -> float:
