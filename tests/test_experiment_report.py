@@ -34,7 +34,7 @@ def test_the_table_gives_each_baselines_ratio_and_a_lower_bound_where_censored()
     lines = summary_table(OURS, BASELINES).splitlines()
     assert lines[0] == ("| domain | family | ours-ltl2pddl-vi: data to 90% | "
                         "ours-ltl2pddl-vi: unseen, final success | q-learning: training to 90% "
-                        "| q-learning: unseen, re-training to 90% | q-learning / ours |")
+                        "| q-learning: unseen, re-training to 90% | q-learning / ours (training) |")
     # ours: 100 operators, 95% on unseen tasks; Q-learning: 500 (5.0x), never on unseen
     assert lines[2] == "| room | sequential | 100 | 95% | 500 | > 500 (30% there) | 5.0x |"
 
@@ -63,5 +63,12 @@ def test_pybullet_rows_are_compared_with_the_twins_where_both_ran_the_same() -> 
     twin = [row("qrm", "train", 500, 5, 5), row("qrm", "train", 2000, 1, 5),
             row("qrm", "new", 500, 5, 5), row("q-learning", "new", 500, 5, 5)]
     assert twin_agreement(physical, twin).splitlines()[1:] == [
-        "- blocks: 2 of 3 comparable checkpoints at the twin's success rate (not: qrm "
+        "- blocks: 2 of 3 comparable checkpoints with the twin's outcomes (not: qrm "
         "sequential task 2 train at 2000: 0/3 in PyBullet, 1/5 on the twin)"]
+    # episode by episode where the rows say: the twin's first three are PyBullet's three
+    physical[0]["outcomes"], twin[0]["outcomes"] = "sfs", "sfsff"  # 2/3 and 2/5: the same
+    physical[1]["outcomes"], twin[1]["outcomes"] = "ssf", "sfsss"  # differ in episode 2
+    physical[2]["outcomes"], twin[2]["outcomes"] = "sss", "sssss"
+    assert twin_agreement(physical, twin).splitlines()[1:] == [
+        "- blocks: 2 of 3 comparable checkpoints with the twin's outcomes (not: qrm "
+        "sequential task 2 train at 2000: ssf in PyBullet, sfs on the twin)"]

@@ -3,6 +3,7 @@ run gives the CSVs an uninterrupted run gives."""
 
 from __future__ import annotations
 
+import csv
 import os
 import signal
 import subprocess
@@ -27,12 +28,20 @@ def test_an_interrupted_sweep_resumes_to_the_uninterrupted_csvs(tmp_path: Path) 
     assert {line.split(",")[1] for line in ours[1:]} == {"ours-ltl2pddl-vi"}
     baselines = (whole / "baselines.csv").read_text().splitlines()
     assert {line.split(",")[1] for line in baselines[1:]} == {"q-learning", "qrm"}
+    # the log-spaced grid: the first checkpoints lie well below 500 operators
+    with (whole / "baselines.csv").open(newline="") as handle:
+        counts = {int(row["steps"]) for row in csv.DictReader(handle)}
+    assert counts >= {0, 25, 50, 100, 200}
     summary = (whole / "summary.md").read_text().splitlines()
     assert summary[0].startswith("| domain | family | ours-ltl2pddl-vi: data to 90% |")
-    table = [row for row in summary[2:] if row.startswith("|")]
+    table = summary[2:summary.index("")]
     assert [row.split(" | ")[1] for row in table] == ["or_sequential", "recursive", "sequential"]
+    spent = summary.index(next(line for line in summary if line.startswith("Operators to solve")))
+    assert summary[spent + 2].startswith("| domain | family | tasks | ours-ltl2pddl-vi: "
+                                         "operators to solve them (solved) |")
     assert "Planner timeouts in our method's episodes: 0 of 12 (0%)." in summary
     assert (whole / "reacher.png").read_bytes()[:4] == b"\x89PNG"
+    assert (whole / "reacher_generalisation.png").read_bytes()[:4] == b"\x89PNG"
 
     env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parent.parent))
     run = subprocess.Popen([sys.executable, "-m", "ltl2pddl.app.cli", *SMALL, "--out",

@@ -29,3 +29,28 @@ def test_ours_follows_the_first_tasks_in_pybullet_from_its_own_data() -> None:
         (f, s, 0) for f in ("sequential", "or_sequential", "recursive") for s in ("train", "new")]
     assert all(r["steps"] == 100 for r in rows)
     assert sum(r["successes"] for r in rows) == len(rows)
+
+
+
+def test_the_blocks_twin_is_the_panda_in_pybullet() -> None:
+    """The blocks twin's failure rate is zero because the Panda's skills failed 0 of 3,000
+    times in random walks (``ltl2pddl bench twin-rates``). So, step by step, a random walk
+    over the groundings (mostly applicable ones, so that the arm moves) has the same
+    outcomes and labels in PyBullet as on the twin the experiments run on."""
+    import random
+
+    from ltl2pddl.app.experiments.domains import BLOCKS_MEASURED_FAILURE_RATE, twin_world, world_of
+
+    assert BLOCKS_MEASURED_FAILURE_RATE == 0.0
+    rng = random.Random(0)
+    moved = 0
+    with world_of("blocks", True) as physics, twin_world("blocks") as twin:
+        for episode in range(2):
+            assert physics.reset(episode) == twin.reset(episode)
+            for _ in range(15):
+                offered = physics.local_actions() if rng.random() < 0.8 else physics.all_actions()
+                action = rng.choice(offered)
+                real, symbolic = physics.execute(action), twin.execute(action)
+                assert (real.success, real.state) == (symbolic.success, symbolic.state), action
+                moved += real.success
+    assert moved >= 15

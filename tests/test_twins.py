@@ -65,3 +65,20 @@ def test_failing_skills_fail_at_the_rate_and_change_nothing() -> None:
     assert outcomes[0] == outcomes[1]  # an episode is reproducible from its seed
     with pytest.raises(InputError, match="failure_rate"):
         FailingSkills(BlocksWorld(4), failure_rate=1.5)
+
+
+def test_failing_skills_take_a_rate_per_operator() -> None:
+    world = FailingSkills(BlocksWorld(4), {"Pick": 0.5, "Place": 0.0}, seed=0)
+    rng = random.Random(2)
+    tried = {"Pick": 0, "Place": 0, "PutOnTable": 0}
+    failed = dict.fromkeys(tried, 0)
+    for episode in range(300):
+        world.reset(episode)
+        for _ in range(6):
+            action = rng.choice(world.local_actions())
+            tried[action.operator] += 1
+            failed[action.operator] += not world.execute(action).success
+    assert tried["Pick"] > 500 and abs(failed["Pick"] / tried["Pick"] - 0.5) < 0.06
+    assert failed["Place"] == failed["PutOnTable"] == 0  # 0, and not named: never fail
+    with pytest.raises(InputError, match="failure rate of Place"):
+        FailingSkills(BlocksWorld(4), {"Place": -0.1})

@@ -403,6 +403,9 @@ class EvaluationResult:
     episodes: int
     successes: int
     steps: int
+    outcomes: tuple[bool, ...] = ()
+    """Each episode's success, in the order of its starts (``seed + i``): two runs from
+    the same starts compare episode by episode, also when one ran fewer."""
 
     @property
     def success_rate(self) -> float:
@@ -464,6 +467,15 @@ class TabularLearner(ABC):
         self.training_steps = 0
         self.episodes = 0
         self.accepted = 0
+
+    def forget_experiences(self) -> None:
+        """Empty the replay buffer, keeping the tables, counters and generator.
+
+        For a new task: every experience holds the old automaton's states, rewards and
+        terminal flags, which mean nothing under another automaton, so replaying them
+        would train the new task on the old one's targets. The tables carry over (the
+        warm start); the buffer is refilled from the new task's own steps."""
+        self.buffer = ReplayBuffer(self.config.buffer_size)
 
     # ---------------------------------------------------------------- what subclasses give
 
@@ -554,7 +566,8 @@ class TabularLearner(ABC):
             raise InputError(f"evaluate: env must be a TaskEnv, got {type(env).__name__}")
         episodes = expect_int(episodes, "evaluate: episodes", minimum=1)
         seed = expect_int(seed, "evaluate: seed")
-        successes = steps = 0
+        steps = 0
+        outcomes = []
         for i in range(episodes):
             reset_undecided(env, seed + i)
             accepted = False
@@ -562,8 +575,8 @@ class TabularLearner(ABC):
                 t = env.step(self.greedy_action(env.z, env.s, env.actions()))
                 steps += 1
                 accepted = t.accepted
-            successes += accepted
-        return EvaluationResult(episodes, successes, steps)
+            outcomes.append(accepted)
+        return EvaluationResult(episodes, sum(outcomes), steps, tuple(outcomes))
 
     # ---------------------------------------------------------------- state
 

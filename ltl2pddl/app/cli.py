@@ -734,6 +734,16 @@ def _bench_skills(args: argparse.Namespace) -> int:
         policy=args.policy, progress=not args.quiet))
 
 
+def _bench_twin_rates(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.bench import blocks_twin_rates
+
+    return blocks_twin_rates.run(_bench_options(
+        args, blocks_twin_rates.TwinRatesOptions(), blocks_twin_rates.QUICK,
+        trajectories=args.trajectories, max_steps=args.max_steps, blocks=args.blocks,
+        controller=args.controller, workers=args.workers, backend=args.backend,
+        progress=not args.quiet))
+
+
 def _bench_room_skills(args: argparse.Namespace) -> int:
     from ltl2pddl.app.bench import room_skills
 
@@ -1023,6 +1033,7 @@ def _bench_parser(sub: Any) -> None:
     _add_bench_learning(what)
     _add_bench_skills(what)
     _add_bench_blocks_learning(what)
+    _add_bench_twin_rates(what)
     _add_bench_blocks_tasks(what)
     _add_bench_reacher_learning(what)
     _add_bench_reacher_tasks(what)
@@ -1210,6 +1221,23 @@ def _add_bench_blocks_learning(what: Any) -> None:
     _quiet_argument(blearn)
 
 
+def _add_bench_twin_rates(what: Any) -> None:
+    rates = _bench_command(what, "twin-rates", "how often the Panda's skills fail in random "
+                           "walks in PyBullet where the true semantics says they succeed: the "
+                           "blocks twin's failure rates (twin_rates.md, twin_rates.json)",
+                           _bench_twin_rates)
+    rates.add_argument("--trajectories", type=COUNT, default=None,
+                       help="random walks, one job each (default 40, quick 2)")
+    rates.add_argument("--max-steps", type=COUNT, default=None,
+                       help="applicable operators per walk (default 50, quick 10)")
+    rates.add_argument("--blocks", type=arguments.int_range(3, 6), default=None,
+                       help="cubes, 3..6 (default 4)")
+    rates.add_argument("--controller", choices=("learned", "ik"), default=None)
+    rates.add_argument("--workers", type=WORKERS, default=None, help="processes (default 2)")
+    _backend_argument(rates)
+    _quiet_argument(rates)
+
+
 def _add_bench_blocks_tasks(what: Any) -> None:
     tasks = _bench_command(what, "blocks-tasks", "random LTL tasks per family executed in "
                            "PyBullet (50, quick 2): blocks_tasks.{md,csv}", _bench_blocks_tasks)
@@ -1343,12 +1371,28 @@ def _add_experiments_parser(sub: Any) -> None:
     exp.add_argument("--domains", nargs="*", choices=DOMAINS, default=None)
     exp.add_argument("--tasks", type=COUNT, default=None, help="per family (default 20)")
     exp.add_argument("--seeds", type=arguments.int_range(1, 1000), default=None,
-                     help="default 3")
+                     help="seeds per domain (default 5 on the twins, 3 in Room)")
     exp.add_argument("--seed", type=arguments.seed, default=0, help="the first seed")
     exp.add_argument("--train-steps", type=COUNT, default=None,
-                     help="baselines' training operators per task (default 20000)")
+                     help="baselines' training operators per task (default 20000); also the "
+                     "counter-example's budget unless --counterexample-steps is given")
     exp.add_argument("--new-steps", type=COUNT, default=None,
                      help="baselines' operators on each unseen task (default 10000)")
+    exp.add_argument("--every", type=COUNT, default=None,
+                     help="evaluate the baselines every N operators (default: the log-spaced "
+                     "grid 25, 50, 100, 200, 300, 500, 750, 1000, then every 500 up to 5000 "
+                     "and every 1000 after)")
+    exp.add_argument("--baseline-actions", choices=("all", "local"), default=None,
+                     help="the baselines choose among every grounding (all, the default, as "
+                     "the paper) or among the operators the skills offer where the agent "
+                     "stands (local: the preconditions for free)")
+    exp.add_argument("--counterexample-steps", type=COUNT, nargs="+", default=None,
+                     help="the baselines' training budgets on the counter-example (default "
+                     "1000 2000 5000 10000 20000)")
+    exp.add_argument("--sensitivity-tasks", type=arguments.int_range(0, 1000), default=None,
+                     help="the sensitivity part: the baselines at the reference "
+                     "implementation's settings on the first N tasks per family, first seed "
+                     "(default 5; 0: none)")
     exp.add_argument("--physical-tasks", type=arguments.int_range(0, 1000), default=None,
                      help="the PyBullet subset of the Reacher and blocks: the first N tasks "
                      "per family, one seed, drawn over the twin's curves (default 3; 0: "
@@ -1361,6 +1405,9 @@ def _add_experiments_parser(sub: Any) -> None:
     _backend_argument(exp)
     exp.add_argument("--out", default=None,
                      help="default: out/experiments (with --quick: out/experiments_quick)")
+    exp.add_argument("--report-only", action="store_true",
+                     help="run nothing: redraw summary.md and the figures from the CSVs --out "
+                     "holds (plain or .csv.gz)")
     _quiet_argument(exp)
     exp.set_defaults(func=_experiments)
 
@@ -1369,10 +1416,16 @@ def _experiments(args: argparse.Namespace) -> int:
     from ltl2pddl.app.experiments import sweep
 
     base = sweep.QUICK if args.quick else sweep.SweepOptions()
+    if args.report_only:
+        return _experiments_report(args, base)
     out = arguments.output_dir(Path(args.out) if args.out else base.out, "--out")
+    counter = (tuple(args.counterexample_steps) if args.counterexample_steps
+               else (args.train_steps,) if args.train_steps is not None else None)
     given = {"domains": tuple(args.domains) if args.domains else None, "tasks": args.tasks,
              "seeds": args.seeds, "train_steps": args.train_steps,
-             "new_steps": args.new_steps, "workers": args.workers,
+             "new_steps": args.new_steps, "workers": args.workers, "every": args.every,
+             "actions": args.baseline_actions, "counterexample_steps": counter,
+             "sensitivity_tasks": args.sensitivity_tasks,
              "physical_tasks": args.physical_tasks, "backend": args.backend,
              "parts": tuple(dict.fromkeys(args.parts)) if args.parts else None}
     options = dataclasses.replace(base, out=out, seed=args.seed, progress=not args.quiet,
@@ -1383,7 +1436,34 @@ def _experiments(args: argparse.Namespace) -> int:
         result = part.sweep
         print(f"{name}: {result.ran} jobs run, {result.skipped} finished before, "
               f"{part.seconds:.0f} s; wrote {result.csv}")
-    table, figures = write_report(out, options.domains)
+    return _print_report(*write_report(out, options.domains), out)
+
+
+def _experiments_report(args: argparse.Namespace, base: Any) -> int:
+    """``--report-only``: the summary and figures of the CSVs a folder holds."""
+    from ltl2pddl.app.experiments.report import REPORTED, write_report
+
+    ran = [name for name in ("tasks", "seeds", "train_steps", "new_steps", "every",
+                             "baseline_actions", "counterexample_steps", "sensitivity_tasks",
+                             "physical_tasks", "parts", "workers")
+           if getattr(args, name) is not None]
+    if ran:
+        named = ", ".join("--" + n.replace("_", "-") for n in ran)
+        raise InputError(f"--report-only runs nothing, so {named} would change nothing; "
+                         "leave it out")
+    out = Path(args.out) if args.out else base.out
+    if not out.is_dir():
+        raise InputError(f"--report-only: {out} is not a folder of a sweep")
+    if not any((out / n).exists() or (out / f"{n}.gz").exists() for n in REPORTED):
+        raise InputError(f"--report-only: {out} holds none of {', '.join(REPORTED)} "
+                         "(plain or .gz); run the sweep into it first")
+    from ltl2pddl.app.experiments.domains import DOMAINS
+
+    domains = tuple(args.domains) if args.domains else DOMAINS
+    return _print_report(*write_report(out, domains), out)
+
+
+def _print_report(table: str, figures: list[Path], out: Path) -> int:
     print("\nthe summary (operators to 90% success: means over tasks and seeds):\n" + table)
     print(f"\nwrote {out / 'summary.md'}" + "".join(f", {f}" for f in figures))
     return 0

@@ -7,7 +7,9 @@ and never mentions the key. The paper claims QRM's greedy policy is sub-optimal 
 it fetches the key within the 1→4 subtask instead of on the way from 2 to 1. Each job
 measures one method on one seed from the layout's fixed start (r6): the operators its
 greedy behaviour takes to satisfy the instruction, against BFS over the explicit product
-of the learned model (exact, the optimum for unit costs).
+of the learned model (exact, the optimum for unit costs). Each baseline runs at several
+training budgets, since a sub-optimality that a short training shows may be gone after a
+long one.
 """
 
 from __future__ import annotations
@@ -17,7 +19,8 @@ from typing import Any
 
 FORMULA = "F(At(r3) & F(At(r2) & F(At(r1) & F At(r4))))"
 LAYOUT = "counterexample"
-METHODS = ("ours-ltl2pddl-vi", "q-learning", "qrm")
+OURS = "ours-ltl2pddl-vi"
+METHODS = (OURS, "q-learning", "qrm")
 
 
 @dataclass(frozen=True)
@@ -25,16 +28,23 @@ class CounterexampleJob:
     method: str
     seed: int
     train_steps: int
-    """Training operators of a baseline (ours: the K = 50 trajectories of the paper)."""
+    """Training operators of a baseline (ours: 0, it learns from the K = 50 trajectories
+    of the paper)."""
+    actions: str = "all"
+    """The baseline's operators (``BaselineJob.actions``)."""
 
     @property
     def key(self) -> str:
-        return f"counterexample_{self.method}_seed={self.seed}"
+        if self.method == OURS:
+            return f"counterexample_{self.method}_seed={self.seed}"
+        return (f"counterexample_{self.method}-{self.actions}_steps={self.train_steps}_"
+                f"seed={self.seed}")
 
 
 def run_counterexample(job: CounterexampleJob) -> list[dict[str, Any]]:
     from learners import learn_model
     from learners.baselines import TaskEnv
+    from learners.baselines.task_env import ActionSet
     from ltl2pddl.app.domains import room_dataset
     from ltl2pddl.app.experiments.baselines import make_learner
     from ltl2pddl.engines.bfs import shortest_plan
@@ -57,9 +67,10 @@ def run_counterexample(job: CounterexampleJob) -> list[dict[str, Any]]:
                 str(s.action) for s in result.steps]
         else:
             learner = make_learner(job.method, job.seed)
-            learner.train(TaskEnv(world, automaton, actions="local"), job.train_steps)
+            actions: ActionSet = job.actions  # type: ignore[assignment]  # TaskEnv checks it
+            learner.train(TaskEnv(world, automaton, actions=actions), job.train_steps)
             steps = job.train_steps
-            env = TaskEnv(judge, automaton, actions="local")
+            env = TaskEnv(judge, automaton, actions=actions)
             env.reset(0)
             route, accepted = [], False
             while not env.over:
@@ -67,6 +78,7 @@ def run_counterexample(job: CounterexampleJob) -> list[dict[str, Any]]:
                 route.append(str(t.a))
                 accepted = t.accepted
             length = len(route)
-    return [{"method": job.method, "seed": job.seed, "training_operators": steps,
+    return [{"method": job.method, "actions": "" if job.method == OURS else job.actions,
+             "seed": job.seed, "training_operators": steps,
              "satisfied": accepted, "operators": length, "optimal": optimal,
              "route": " ".join(route)}]

@@ -27,8 +27,12 @@ BLOCKS = 4
 """Cubes in the blocks experiments (the PyBullet benchmarks' four)."""
 
 BLOCKS_MEASURED_FAILURE_RATE = 0.0
-"""The Panda's learned skills failed 0 of 300 times in ``ltl2pddl bench skills`` (Pick,
-Place and PutOnTable, 100 each, README); the twin uses that measured rate."""
+"""The Panda's learned skills never failed where the true semantics says they succeed:
+0 of 3,000 operators in 60 random walks of 50 (``ltl2pddl bench twin-rates``: Pick 0 of
+1,500, Place 0 of 944, PutOnTable 0 of 556; the 95% upper bound on the rate is 0.12%),
+and 0 of 300 in ``ltl2pddl bench skills`` (100 trials each from random configurations).
+The twin uses that measured rate, zero; ``tests/test_physical_experiments.py`` checks
+that a walk has the same outcomes in PyBullet as on the twin."""
 
 
 def _check(domain: str) -> str:

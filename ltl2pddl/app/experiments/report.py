@@ -7,8 +7,18 @@ normal interval over the (task, seed) runs, each run's success rate being one sa
 
 *Steps to 90%* is the first operator count at which the mean reaches 0.9, ``None`` when
 it never does within the sweep's budget (a lower bound is then all one can say: the
-sweep's last count). Ours needs no operators on unseen tasks, since its model is reused:
-its generalisation figure is 0 when its final model satisfies 90% of them.
+sweep's last count). No value between two checkpoints is interpolated.
+
+Two ratios, named apart:
+
+* the *training ratio*: a baseline's training operators to 90% on the training tasks,
+  over ours' data operators to 90% on them;
+* the *generalisation measure*, as the paper means it: the environment operators each
+  method spends to solve every task of a family, the training tasks and the unseen ones,
+  at 90% (``generalisation``). Ours pays for its data once and reuses the model; a
+  baseline pays its training on each training task and its re-training on each unseen
+  one. A task counts as solved at the first checkpoint where its success, averaged over
+  the seeds, reaches 90%.
 """
 
 from __future__ import annotations
@@ -70,7 +80,7 @@ def summary_table(ours: Sequence[Mapping[str, str]], baselines: Sequence[Mapping
         header += [f"{m}: data to 90%", f"{m}: unseen, final success"]
     for m in methods:
         header += [f"{m}: training to 90%", f"{m}: unseen, re-training to 90%",
-                   f"{m} / ours"]
+                   f"{m} / ours (training)"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     cells = sorted({(k[0], k[1]) for k in (*ours_curves, *base_curves)})
     for domain, family in cells:
@@ -94,6 +104,138 @@ def summary_table(ours: Sequence[Mapping[str, str]], baselines: Sequence[Mapping
     return "\n".join(lines)
 
 
+@dataclass(frozen=True)
+class Spending:
+    """What one method spent on the tasks of one (domain, family)."""
+
+    tasks: int
+    """Training and unseen tasks."""
+    solved: int
+    """Of those, how many it solved at 90%."""
+    operators: int
+    """Environment operators to solve the ``solved`` ones (ours: its data), plus, for a
+    baseline, the whole budget of every task it did not solve (then a lower bound)."""
+    curve: tuple[tuple[int, int], ...]
+    """``(operators, tasks solved)`` points of the cumulative curve."""
+
+    @property
+    def complete(self) -> bool:
+        return self.solved == self.tasks
+
+
+def _task_curves(rows: Sequence[Mapping[str, str]]
+                 ) -> dict[tuple[str, str, str], dict[tuple[str, str], list[Point]]]:
+    """``(domain, family, method) -> {(split, task): points}``, means over seeds."""
+    keyed = [{**r, "family": f"{r['family']}\x00{r['split']}\x00{r['task']}"} for r in rows]
+    result: dict[tuple[str, str, str], dict[tuple[str, str], list[Point]]] = defaultdict(dict)
+    for (domain, joined, _, method), points in curves(keyed).items():
+        family, split, task = joined.split("\x00")
+        result[(domain, family, method)][(split, task)] = points
+    return result
+
+
+def generalisation(ours: Sequence[Mapping[str, str]], baselines: Sequence[Mapping[str, str]]
+                   ) -> dict[tuple[str, str, str], Spending]:
+    """``(domain, family, method) -> Spending``.
+
+    Ours: at each data budget, the tasks its model solves at 90%; its cost is the budget,
+    once, however many tasks. A baseline: each task's first checkpoint at 90% (training
+    operators on a training task, re-training operators on an unseen one), summed. The
+    baseline is charged only up to that checkpoint, as if it stopped there, and its curve
+    takes the tasks cheapest first: the most favourable reading for it."""
+    result: dict[tuple[str, str, str], Spending] = {}
+    for (domain, family, method), tasks in _task_curves(ours).items():
+        budgets = sorted({p.steps for points in tasks.values() for p in points})
+        curve = []
+        for budget in budgets:
+            solved = sum(any(p.steps == budget and p.mean >= TARGET for p in points)
+                         for points in tasks.values())
+            curve.append((budget, solved))
+        best = max((n for _, n in curve), default=0)
+        first = next((b for b, n in curve if n == best), 0)
+        result[(domain, family, method)] = Spending(len(tasks), best, first, tuple(curve))
+    for (domain, family, method), tasks in _task_curves(baselines).items():
+        costs, unsolved = [], 0
+        for points in tasks.values():
+            reach = steps_to(points)
+            if reach is None:
+                unsolved += points[-1].steps if points else 0
+            else:
+                costs.append(reach)
+        costs.sort()
+        curve, total = [(0, 0)], 0
+        for i, cost in enumerate(costs, 1):
+            total += cost
+            curve.append((total, i))
+        result[(domain, family, method)] = Spending(len(tasks), len(costs), total + unsolved,
+                                                    tuple(curve))
+    return result
+
+
+def generalisation_table(ours: Sequence[Mapping[str, str]],
+                         baselines: Sequence[Mapping[str, str]]) -> str:
+    """Markdown: per domain and family, the operators each method spends to solve the
+    training and the unseen tasks at 90%, and each baseline's total over ours'."""
+    spent = generalisation(ours, baselines)
+    ours_methods = sorted({m for (_, _, m) in spent if m.startswith("ours")})
+    methods = sorted({m for (_, _, m) in spent if not m.startswith("ours")})
+    header = ["domain", "family", "tasks"]
+    header += [f"{m}: operators to solve them (solved)" for m in ours_methods]
+    for m in methods:
+        header += [f"{m}: operators to solve them (solved)", f"{m} / ours (all tasks)"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for domain, family in sorted({(d, f) for (d, f, _) in spent}):
+        mine = [spent.get((domain, family, m)) for m in (*ours_methods, *methods)]
+        tasks = max((x.tasks for x in mine if x is not None), default=0)
+        row = [domain, family, str(tasks)]
+        reference = spent.get((domain, family, ours_methods[0])) if ours_methods else None
+        for m in ours_methods:
+            row.append(_spending(spent.get((domain, family, m))))
+        for m in methods:
+            mine_m = spent.get((domain, family, m))
+            row += [_spending(mine_m), _ratio(mine_m, reference)]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
+def _spending(spending: Spending | None) -> str:
+    if spending is None:
+        return "–"
+    bound = "" if spending.complete else "> "
+    return f"{bound}{spending.operators} ({spending.solved}/{spending.tasks})"
+
+
+def _ratio(baseline: Spending | None, ours: Spending | None) -> str:
+    """Totals over all tasks; a lower bound where the baseline left some unsolved, none
+    where ours did (its total would then be no bound at all)."""
+    if baseline is None or ours is None or not ours.complete or not ours.operators:
+        return "–"
+    return f"{'' if baseline.complete else '> '}{baseline.operators / ours.operators:.1f}x"
+
+
+def sensitivity_table(sensitivity: Sequence[Mapping[str, str]],
+                      baselines: Sequence[Mapping[str, str]]) -> str:
+    """Markdown: the baselines at the reference implementation's settings beside ours
+    (the tuned ones), on the same (task, seed) runs: operators to 90% and the success at
+    the end of each phase."""
+    runs = {(r["domain"], r["family"], r["task"], r["seed"]) for r in sensitivity}
+    tuned = [r for r in baselines if (r["domain"], r["family"], r["task"], r["seed"]) in runs]
+    every = curves([*tuned, *sensitivity])
+    methods = sorted({k[3] for k in every})
+    header = ["domain", "family"]
+    for m in methods:
+        header += [f"{m}: training to 90%", f"{m}: unseen, re-training to 90%"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for domain, family in sorted({(k[0], k[1]) for k in every}):
+        row = [domain, family]
+        for m in methods:
+            train = every.get((domain, family, "train", m), [])
+            new = every.get((domain, family, "new", m), [])
+            row += [_count(steps_to(train), train), _count(steps_to(new), new)]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
 def timeouts_line(ours: Sequence[Mapping[str, str]]) -> str:
     """How many of our episodes failed because the planner ran out of time: the one
     outcome that depends on the machine's load rather than on the seed."""
@@ -105,13 +247,15 @@ def timeouts_line(ours: Sequence[Mapping[str, str]]) -> str:
 
 def twin_agreement(physical: Sequence[Mapping[str, str]],
                    twin: Sequence[Mapping[str, str]]) -> str:
-    """Per domain, how many of the PyBullet subset's checkpoints have the twin's success
-    rate on the same task, method and seed, and which do not.
+    """Per domain, how many of the PyBullet subset's checkpoints have the twin's outcomes
+    on the same task, method and seed, and which do not.
 
     Comparable are the training checkpoints (the same operators from the same seed) and
     QRM's re-training, which starts from scratch in both. Q-learning re-trains warm, from
-    a shorter training in PyBullet than on the twin, so its re-training is left out. The
-    twin evaluates more episodes per checkpoint, from the same first starts."""
+    a shorter training in PyBullet than on the twin, so its re-training is left out. Both
+    evaluate from the same starts (``seed + i``); the twin runs more episodes, so the
+    PyBullet episodes are compared with the twin's first as many, episode by episode
+    (rows without per-episode ``outcomes``, from older sweeps, by success rate)."""
     rates = {(r["domain"], r["family"], r["task"], r["method"], r["seed"], r["split"],
               r["steps"]): r for r in twin}
     lines = []
@@ -124,16 +268,24 @@ def twin_agreement(physical: Sequence[Mapping[str, str]],
                                r["split"], r["steps"]))
             if other is None:
                 continue
-            if float(r["success_rate"]) == float(other["success_rate"]):
+            mine, theirs = r.get("outcomes") or "", other.get("outcomes") or ""
+            if mine and theirs:
+                agree = theirs.startswith(mine)
+                shown = f"{mine} in PyBullet, {theirs[:len(mine)]} on the twin"
+            else:
+                agree = float(r["success_rate"]) == float(other["success_rate"])
+                shown = (f"{r['successes']}/{r['episodes']} in PyBullet, "
+                         f"{other['successes']}/{other['episodes']} on the twin")
+            if agree:
                 same += 1
             else:
                 differ.append(f"{r['method']} {r['family']} task {r['task']} {r['split']} at "
-                              f"{r['steps']}: {r['successes']}/{r['episodes']} in PyBullet, "
-                              f"{other['successes']}/{other['episodes']} on the twin")
-        line = (f"- {domain}: {same} of {same + len(differ)} comparable checkpoints at the "
-                f"twin's success rate")
+                              f"{r['steps']}: {shown}")
+        line = (f"- {domain}: {same} of {same + len(differ)} comparable checkpoints with the "
+                f"twin's outcomes")
         lines.append(line + (f" (not: {'; '.join(differ)})" if differ else ""))
-    return "PyBullet against the twin, same tasks, methods and seed:\n" + "\n".join(lines)
+    return ("PyBullet against the twin, same tasks, methods, seed and starts:\n"
+            + "\n".join(lines))
 
 
 def counterexample_table(rows: Sequence[Mapping[str, str]]) -> str:
@@ -141,8 +293,8 @@ def counterexample_table(rows: Sequence[Mapping[str, str]]) -> str:
     and in how many operators, against the optimum (BFS over the explicit product)."""
     lines = ["| method | training operators | satisfied | operators (mean, per seed) | "
              "optimal |", "|---|---|---|---|---|"]
-    for method in dict.fromkeys(r["method"] for r in rows):
-        mine = [r for r in rows if r["method"] == method]
+    for method, steps in dict.fromkeys((r["method"], r["training_operators"]) for r in rows):
+        mine = [r for r in rows if (r["method"], r["training_operators"]) == (method, steps)]
         done = [r for r in mine if r["satisfied"] == "True"]
         lengths = [int(r["operators"]) for r in done]
         mean = f"{sum(lengths) / len(lengths):.1f} ({', '.join(map(str, lengths))})" \
@@ -163,7 +315,8 @@ def _count(reach: int | None, points: Sequence[Point]) -> str:
 def plot(ours: Sequence[Mapping[str, str]], baselines: Sequence[Mapping[str, str]],
          domain: str, path: Path, physical: Sequence[Mapping[str, str]] = ()) -> Path:
     """The paper's layout for one domain: training curves per family (top row) and
-    generalisation curves (bottom row); operators on a log axis, bands shaded. Rows of
+    generalisation curves (bottom row); operators on a symmetric-log axis (linear below
+    10, so that the checkpoint at 0 operators is drawn at 0), bands shaded. Rows of
     the PyBullet subset (``physical``) are drawn over the twin's curves, dashed, with
     hollow markers and no band (three tasks and one seed make no interval worth
     shading)."""
@@ -186,7 +339,7 @@ def plot(ours: Sequence[Mapping[str, str]], baselines: Sequence[Mapping[str, str
                     ax.axhline(points[-1].mean, ls=":", lw=2, color=_colour(method),
                                label=f"{method}: model reused, 0 new operators")
                     continue
-                xs = [max(p.steps, 1) for p in points]
+                xs = [p.steps for p in points]
                 ax.plot(xs, [p.mean for p in points], marker=".", label=method,
                         color=_colour(method))
                 ax.fill_between(xs, [p.low for p in points], [p.high for p in points],
@@ -199,10 +352,10 @@ def plot(ours: Sequence[Mapping[str, str]], baselines: Sequence[Mapping[str, str
                     ax.axhline(points[-1].mean, ls=(0, (1, 3)), lw=1, color=_colour(method),
                                label=f"{label}: model reused")
                     continue
-                ax.plot([max(p.steps, 1) for p in points], [p.mean for p in points],
+                ax.plot([p.steps for p in points], [p.mean for p in points],
                         ls="--", marker="o", mfc="none", ms=4, color=_colour(method),
                         label=label)
-            ax.set_xscale("log")
+            _operator_axis(ax)
             ax.set_ylim(-0.02, 1.02)
             ax.axhline(TARGET, color="grey", lw=0.5, ls="--")
             ax.set_title(f"{domain}, {family}: {'training' if split == 'train' else 'unseen'}")
@@ -219,30 +372,104 @@ def plot(ours: Sequence[Mapping[str, str]], baselines: Sequence[Mapping[str, str
     return path
 
 
+def _operator_axis(ax: object) -> None:
+    """Operators on a log scale that still shows 0: linear below 10, logarithmic above."""
+    ax.set_xscale("symlog", linthresh=10)  # type: ignore[attr-defined]
+    ax.set_xlim(left=0)  # type: ignore[attr-defined]
+
+
+def plot_generalisation(ours: Sequence[Mapping[str, str]],
+                        baselines: Sequence[Mapping[str, str]], domain: str,
+                        path: Path) -> Path:
+    """Per family, tasks solved at 90% (training and unseen together) against the total
+    environment operators spent on them (``generalisation``): ours a step per data
+    budget, a baseline its tasks cheapest first."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from ltl2pddl.ltl.samplers import FAMILIES
+
+    spent = generalisation(ours, baselines)
+    fig, axes = plt.subplots(1, len(FAMILIES), figsize=(5 * len(FAMILIES), 3.8), squeeze=False)
+    for ax, family in zip(axes[0], FAMILIES, strict=True):
+        for (d, f, method), spending in sorted(spent.items()):
+            if (d, f) != (domain, family):
+                continue
+            xs, ys = zip(*spending.curve, strict=True) if spending.curve else ((), ())
+            ax.step(xs, ys, where="post", marker=".", color=_colour(method),
+                    label=f"{method}: {_spending(spending)}")
+            ax.axhline(spending.tasks, color="grey", lw=0.5, ls="--")
+        _operator_axis(ax)
+        ax.set_title(f"{domain}, {family}: training and unseen tasks")
+        ax.set_xlabel("total environment operators (ours: data, once)")
+        ax.set_ylabel("tasks solved at 90%")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
 def _colour(method: str) -> str:
     """One colour per method in every panel."""
-    return "C0" if method.startswith("ours") else {"q-learning": "C1", "qrm": "C2"}.get(
-        method, "C3")
+    return "C0" if method.startswith("ours") else {
+        "q-learning": "C1", "qrm": "C2", "q-learning-reference": "C3",
+        "qrm-reference": "C4"}.get(method, "C5")
+
+
+REPORTED = ("ours.csv", "baselines.csv", "counterexample.csv", "sensitivity.csv",
+            "physical_ours.csv", "physical_baselines.csv")
+"""The CSVs a report is drawn from; each may also be kept gzipped (``<name>.gz``)."""
+
+
+def read_reported(out: Path, name: str) -> list[dict[str, str]]:
+    """The rows of ``out/name``, or of ``out/name.gz`` (how the committed CSVs are kept),
+    or none when the part has not run."""
+    import csv
+    import gzip
+    import io
+
+    from ltl2pddl.app.experiments.jobs import read_rows
+
+    if (out / name).exists():
+        return read_rows(out / name)
+    packed = out / f"{name}.gz"
+    if packed.exists():
+        with gzip.open(packed, "rt", encoding="utf-8", newline="") as handle:
+            return list(csv.DictReader(io.StringIO(handle.read())))
+    return []
 
 
 def write_report(out: Path, domains: Sequence[str]) -> tuple[str, list[Path]]:
-    """``summary.md`` and one ``<domain>.png`` per domain with rows, from whichever of the
-    sweep's CSVs ``out`` holds (a part not run yet is left out)."""
-    from ltl2pddl.app.experiments.jobs import read_rows
+    """``summary.md``, one ``<domain>.png`` and one ``<domain>_generalisation.png`` per
+    domain with rows, from whichever of the sweep's CSVs ``out`` holds (a part not run yet
+    is left out). Runs nothing: ``ltl2pddl experiments --report-only`` is this alone."""
     from ltl2pddl.io.files import atomic_write_text
 
-    def rows(name: str) -> list[dict[str, str]]:
-        return read_rows(out / name) if (out / name).exists() else []
-
-    ours, baselines = rows("ours.csv"), rows("baselines.csv")
-    physical_ours, physical_baselines = rows("physical_ours.csv"), rows("physical_baselines.csv")
+    ours, baselines = read_reported(out, "ours.csv"), read_reported(out, "baselines.csv")
+    physical_ours = read_reported(out, "physical_ours.csv")
+    physical_baselines = read_reported(out, "physical_baselines.csv")
+    sensitivity = read_reported(out, "sensitivity.csv")
+    counter = read_reported(out, "counterexample.csv")
     parts = []
     if ours or baselines:
         parts.append(summary_table(ours, baselines))
+        parts.append("Operators to solve every task of a family, training and unseen, at 90% "
+                     "(ours: its data, once; a baseline: each task's training or "
+                     "re-training up to its first checkpoint at 90%, and the whole budget "
+                     "of a task it never solved):\n\n" + generalisation_table(ours, baselines))
     if ours or physical_ours:
         parts.append(timeouts_line(ours + physical_ours))
-    if (out / "counterexample.csv").exists():
-        parts.append(counterexample_table(read_rows(out / "counterexample.csv")))
+    if counter:
+        parts.append(counterexample_table(counter))
+    if sensitivity:
+        parts.append("The baselines at the reference implementation's settings (-reference) "
+                     "beside ours, on the same tasks and seed:\n\n"
+                     + sensitivity_table(sensitivity, baselines))
     if physical_ours or physical_baselines:
         parts.append("In PyBullet (the subset: first tasks of each family, one seed):\n\n"
                      + summary_table(physical_ours, physical_baselines))
@@ -252,6 +479,11 @@ def write_report(out: Path, domains: Sequence[str]) -> tuple[str, list[Path]]:
     atomic_write_text(out / "summary.md", table + "\n", overwrite=True)
     physical = physical_ours + physical_baselines
     present = {r["domain"] for r in (*ours, *baselines, *physical)}
-    figures = [plot(ours, baselines, domain, out / f"{domain}.png", physical)
-               for domain in domains if domain in present]
+    figures = []
+    for domain in domains:
+        if domain in present:
+            figures.append(plot(ours, baselines, domain, out / f"{domain}.png", physical))
+        if domain in {r["domain"] for r in (*ours, *baselines)}:
+            figures.append(plot_generalisation(ours, baselines, domain,
+                                               out / f"{domain}_generalisation.png"))
     return table, figures

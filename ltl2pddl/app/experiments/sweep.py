@@ -23,7 +23,8 @@ from ltl2pddl.app.experiments.ours import OursJob, run_ours
 from ltl2pddl.errors import InputError
 from ltl2pddl.ltl.samplers import FAMILIES
 
-PART_NAMES = ("ours", "baselines", "counterexample", "physical-ours", "physical-baselines")
+PART_NAMES = ("ours", "baselines", "counterexample", "sensitivity", "physical-ours",
+              "physical-baselines")
 """The sweep's parts, in the order they run (``PARTS``)."""
 
 
@@ -32,21 +33,30 @@ class SweepOptions:
     domains: tuple[str, ...] = DOMAINS
     tasks: int = 20
     """Training tasks per family (and as many unseen ones)."""
-    seeds: int = 3
+    seeds: int | None = None
+    """Seeds per domain (None: ``DEFAULT_SEEDS``, 5 on the twins and 3 in Room)."""
     seed: int = 0
     """The first seed; runs use ``seed .. seed + seeds - 1``."""
     methods: tuple[str, ...] = METHODS
     train_steps: int = 20_000
     new_steps: int = 10_000
-    every: int = 500
+    every: int | None = None
+    """Baselines' operators between evaluations (None: the log-spaced grid,
+    ``baselines.checkpoint_grid``)."""
     episodes: int = 5
     budgets: tuple[int, ...] = (10, 20, 50, 100, 200, 500, 1000)
     """Our method's data budgets, in operators."""
     ours_episodes: int = 2
     planner: str = "ltl2pddl-vi"
-    actions: str = "local"
-    counterexample_steps: int = 20_000
-    """Training operators of each baseline on the counter-example (0: skip it)."""
+    actions: str = "all"
+    """The baselines' operators: every grounding (``all``, as the paper) or those the
+    skills offer where the agent stands (``local``)."""
+    counterexample_steps: tuple[int, ...] = (1000, 2000, 5000, 10_000, 20_000)
+    """Training operators of each baseline on the counter-example, one job per budget
+    (empty: skip it)."""
+    sensitivity_tasks: int = 5
+    """The sensitivity part: the baselines at the reference implementation's settings on
+    the first this many tasks of each family, the first seed (0: skip it)."""
     physical_tasks: int = 3
     """The PyBullet subset: the first this many tasks of each family's lists, one seed
     (0: no subset)."""
@@ -68,9 +78,12 @@ PHYSICAL_DOMAINS = ("reacher", "blocks")
 """The domains whose curves run on a twin, so that a subset runs in PyBullet too (Room's
 curves run in its real world already)."""
 
+DEFAULT_SEEDS = {"room": 3, "reacher": 5, "blocks": 5}
+"""Seeds per domain: the twins are cheap, Room's real world is not."""
+
 QUICK = SweepOptions(domains=("reacher",), tasks=2, seeds=1, train_steps=1000, new_steps=500,
-                     every=500, episodes=3, budgets=(10, 100), ours_episodes=1,
-                     counterexample_steps=0, physical_tasks=0,
+                     episodes=3, budgets=(10, 100), ours_episodes=1,
+                     counterexample_steps=(), sensitivity_tasks=0, physical_tasks=0,
                      out=Path("out/experiments_quick"))
 """A check that every part runs (well under 3 minutes on 2 cores), not a measurement."""
 
@@ -89,13 +102,27 @@ def check(options: SweepOptions) -> None:
         raise InputError(f"unknown baseline(s) {', '.join(bad)}; use: {', '.join(METHODS)}")
     for name in ("tasks", "seeds", "every", "episodes", "ours_episodes", "workers",
                  "physical_episodes"):
-        if getattr(options, name) < 1:
+        value = getattr(options, name)
+        if value is not None and value < 1:
             raise InputError(f"--{name.replace('_', '-')} must be at least 1")
+    if options.actions not in ("all", "local"):
+        raise InputError(f"--baseline-actions must be all or local, got {options.actions!r}")
+    if not 0 <= options.sensitivity_tasks <= options.tasks:
+        raise InputError(f"--sensitivity-tasks must be between 0 and --tasks "
+                         f"({options.tasks}), got {options.sensitivity_tasks}")
+    if any(steps < 1 for steps in options.counterexample_steps):
+        raise InputError("--counterexample-steps must be positive operator counts")
     if not 0 <= options.physical_tasks <= options.tasks:
         raise InputError(f"--physical-tasks must be between 0 and --tasks ({options.tasks}), "
                          f"got {options.physical_tasks}")
     if not options.budgets or min(options.budgets) < 1:
         raise InputError("--budgets must be positive operator counts")
+
+
+def seeds_of(options: SweepOptions, domain: str) -> range:
+    """The seeds a domain runs: ``--seeds`` of them if given, else its ``DEFAULT_SEEDS``."""
+    count = options.seeds if options.seeds is not None else DEFAULT_SEEDS[domain]
+    return range(options.seed, options.seed + count)
 
 
 def baseline_jobs(options: SweepOptions) -> list[BaselineJob]:
@@ -104,14 +131,24 @@ def baseline_jobs(options: SweepOptions) -> list[BaselineJob]:
                         options.episodes, actions=options.actions)
             for domain in options.domains for family in FAMILIES
             for task in range(options.tasks) for method in options.methods
-            for seed in range(options.seed, options.seed + options.seeds)]
+            for seed in seeds_of(options, domain)]
+
+
+def sensitivity_jobs(options: SweepOptions) -> list[BaselineJob]:
+    """The baselines at the reference implementation's settings, on the first tasks and
+    seed: the same (task, seed) runs as the main part's, so the two compare run by run."""
+    return [BaselineJob(domain, family, task, method, options.seed, options.tasks,
+                        options.train_steps, options.new_steps, options.every,
+                        options.episodes, actions=options.actions, settings="reference")
+            for domain in options.domains for family in FAMILIES
+            for task in range(options.sensitivity_tasks) for method in options.methods]
 
 
 def ours_jobs(options: SweepOptions) -> list[OursJob]:
     return [OursJob(domain, seed, (budget,), options.tasks, options.ours_episodes,
                     options.planner)
             for domain in options.domains
-            for seed in range(options.seed, options.seed + options.seeds)
+            for seed in seeds_of(options, domain)
             for budget in sorted(set(options.budgets))]
 
 
@@ -138,11 +175,16 @@ def physical_ours_jobs(options: SweepOptions) -> list[OursJob]:
 
 
 def counterexample_jobs(options: SweepOptions) -> list[counterexample.CounterexampleJob]:
+    """Ours once per seed (its data do not depend on a budget); each baseline once per
+    seed and training budget. Room's seeds."""
     if not options.counterexample_steps:
         return []
-    return [counterexample.CounterexampleJob(method, seed, options.counterexample_steps)
-            for method in counterexample.METHODS
-            for seed in range(options.seed, options.seed + options.seeds)]
+    seeds = seeds_of(options, "room")
+    jobs = [counterexample.CounterexampleJob(counterexample.OURS, seed, 0) for seed in seeds]
+    return jobs + [counterexample.CounterexampleJob(method, seed, steps, options.actions)
+                   for steps in sorted(set(options.counterexample_steps))
+                   for method in counterexample.METHODS if method != counterexample.OURS
+                   for seed in seeds]
 
 
 @dataclass(frozen=True)
@@ -160,6 +202,7 @@ PARTS = (
     Part("baselines", baseline_jobs, run_baseline, "baselines.csv"),
     Part("counterexample", counterexample_jobs, counterexample.run_counterexample,
          "counterexample.csv"),
+    Part("sensitivity", sensitivity_jobs, run_baseline, "sensitivity.csv"),
     Part("physical-ours", physical_ours_jobs, run_ours, "physical_ours.csv"),
     Part("physical-baselines", physical_baseline_jobs, run_baseline, "physical_baselines.csv"),
 )
