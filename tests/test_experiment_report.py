@@ -72,3 +72,18 @@ def test_pybullet_rows_are_compared_with_the_twins_where_both_ran_the_same() -> 
     assert twin_agreement(physical, twin).splitlines()[1:] == [
         "- blocks: 2 of 3 comparable checkpoints with the twin's outcomes (not: qrm "
         "sequential task 2 train at 2000: ssf in PyBullet, sfs on the twin)"]
+
+
+def test_skill_failures_are_counted_at_each_phases_last_checkpoint() -> None:
+    from ltl2pddl.app.experiments.report import skill_failures_line
+
+    def row(split: str, steps: int, failures: str, domain: str = "blocks") -> dict[str, str]:
+        return {"domain": domain, "method": "qrm", "family": "sequential", "task": "0",
+                "seed": "0", "split": split, "steps": str(steps), "skill_failures": failures}
+
+    rows = [row("train", 0, "0"), row("train", 2000, "3"), row("train", 500, "1"),
+            row("new", 1000, "1"), row("new", 1000, "", domain="room")]
+    assert skill_failures_line(rows, "in PyBullet") == (
+        "Skill failures met by the baselines' training in PyBullet: blocks 4 of 3000 "
+        "operators.")
+    assert skill_failures_line([row("new", 10, "", domain="room")], "here") is None

@@ -1227,7 +1227,7 @@ def _add_bench_twin_rates(what: Any) -> None:
                            "blocks twin's failure rates (twin_rates.md, twin_rates.json)",
                            _bench_twin_rates)
     rates.add_argument("--trajectories", type=COUNT, default=None,
-                       help="random walks, one job each (default 40, quick 2)")
+                       help="random walks, one job each (default 60, quick 2)")
     rates.add_argument("--max-steps", type=COUNT, default=None,
                        help="applicable operators per walk (default 50, quick 10)")
     rates.add_argument("--blocks", type=arguments.int_range(3, 6), default=None,

@@ -37,7 +37,7 @@ OPERATORS = ("Pick", "Place", "PutOnTable")
 
 @dataclass(frozen=True)
 class TwinRatesOptions:
-    trajectories: int = 40
+    trajectories: int = 60
     max_steps: int = 50
     """Operators per trajectory (each one a physics rollout)."""
     blocks: int = 4

@@ -2,6 +2,7 @@
 
 A job trains the method on one training task, evaluating its greedy policy (exploration
 off, fresh episodes from the starts every method is evaluated from) at every checkpoint,
+with each episode's outcome and the skill failures the training has met so far,
 then measures generalisation on the unseen task of the same index: Q-learning carries on
 from the tables it has (warm start; the paper's re-training) with an empty replay buffer,
 since the old experiences hold the old automaton's states, rewards and terminal flags;
@@ -150,6 +151,7 @@ def _phase(job: BaselineJob, learner: Any, world: SymbolicWorld, judge: Symbolic
     env = TaskEnv(world, automaton, max_steps=job.max_steps, actions=actions)
     evaluation = TaskEnv(judge, automaton, max_steps=job.max_steps, actions=actions)
     first = learner.training_steps
+    failures_before = skill_failures(world)
     start = evaluation_seed(job.seed, job.family, split, job.task)
     rows: list[dict[str, Any]] = []
 
@@ -163,6 +165,8 @@ def _phase(job: BaselineJob, learner: Any, world: SymbolicWorld, judge: Symbolic
             "successes": result.successes, "success_rate": result.success_rate,
             "outcomes": "".join("s" if ok else "f" for ok in result.outcomes),
             "evaluation_operators": result.steps,
+            "skill_failures": ("" if failures_before is None
+                               else (skill_failures(world) or 0) - failures_before),
         })
 
     checkpoint()
@@ -172,3 +176,14 @@ def _phase(job: BaselineJob, learner: Any, world: SymbolicWorld, judge: Symbolic
         done = count
         checkpoint()
     return rows
+
+
+def skill_failures(world: SymbolicWorld) -> int | None:
+    """How many operators the world's skills have failed so far although their
+    precondition held: PyBullet's ``stats["effect_failed"]``, the twin's injected
+    failures; None where the world does not count them (Room)."""
+    stats = getattr(world, "stats", None)
+    if isinstance(stats, dict) and isinstance(stats.get("effect_failed"), int):
+        return int(stats["effect_failed"])
+    injected = getattr(world, "injected", None)
+    return injected if isinstance(injected, int) else None

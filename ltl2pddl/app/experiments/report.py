@@ -288,6 +288,28 @@ def twin_agreement(physical: Sequence[Mapping[str, str]],
             + "\n".join(lines))
 
 
+def skill_failures_line(rows: Sequence[Mapping[str, str]], where: str) -> str | None:
+    """Per domain, the training operators whose skill failed although its precondition
+    held (``skill_failures`` at each phase's last checkpoint), of all training operators:
+    the failure rate the twin stands for, measured in the runs themselves."""
+    last: dict[tuple[str, ...], Mapping[str, str]] = {}
+    for r in rows:
+        if r.get("skill_failures", "") == "":
+            continue
+        key = (r["domain"], r["method"], r["family"], r["task"], r["seed"], r["split"])
+        if key not in last or int(r["steps"]) >= int(last[key]["steps"]):
+            last[key] = r
+    if not last:
+        return None
+    totals: dict[str, list[int]] = defaultdict(lambda: [0, 0])
+    for (domain, *_), r in last.items():
+        totals[domain][0] += int(r["skill_failures"])
+        totals[domain][1] += int(r["steps"])
+    return (f"Skill failures met by the baselines' training {where}: " + "; ".join(
+        f"{domain} {failed} of {operators} operators" for domain, (failed, operators)
+        in sorted(totals.items())) + ".")
+
+
 def counterexample_table(rows: Sequence[Mapping[str, str]]) -> str:
     """Markdown: per method, how many seeds' greedy behaviour satisfied the counter-example
     and in how many operators, against the optimum (BFS over the explicit product)."""
@@ -475,6 +497,10 @@ def write_report(out: Path, domains: Sequence[str]) -> tuple[str, list[Path]]:
                      + summary_table(physical_ours, physical_baselines))
     if physical_baselines and baselines:
         parts.append(twin_agreement(physical_baselines, baselines))
+    for rows, where in ((physical_baselines, "in PyBullet"), (baselines, "on the twins")):
+        line = skill_failures_line(rows, where)
+        if line:
+            parts.append(line)
     table = "\n\n".join(parts) if parts else "(no finished part of the sweep in this folder)"
     atomic_write_text(out / "summary.md", table + "\n", overwrite=True)
     physical = physical_ours + physical_baselines
