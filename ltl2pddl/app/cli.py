@@ -1054,13 +1054,16 @@ def _bench_command(what: Any, name: str, help: str, func: Callable[[argparse.Nam
 
 
 def _encoding_argument(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--encoding", choices=("auto", "single", "parallel"), default="auto",
-                        help="how the instruction's automaton goes into the product: one "
-                        "minimal automaton (single), or one per top-level conjunct run side "
-                        "by side (parallel: linear in the conjuncts where one automaton needs "
-                        "2^n states); auto (default) runs conjunctions (a problem's PDDL3 "
-                        "constraints too) side by side once one automaton could reach 32 "
-                        "states")
+    from ltl2pddl.ltl.conjunction import ENCODINGS
+
+    parser.add_argument("--encoding", choices=ENCODINGS, default="auto",
+                        help="how the instruction goes into the product: one minimal automaton "
+                        "(single, Spot's), one per top-level conjunct run side by side "
+                        "(parallel), or the formula's alternating automaton (linear: size "
+                        "linear in the formula, no Spot; co-safe formulas by their syntax, or "
+                        "LTLf); auto (default) takes linear for more than 10 atoms, parallel "
+                        "for conjunctions (a problem's PDDL3 constraints too) once one "
+                        "automaton could reach 32 states, single otherwise")
 
 
 def _quiet_argument(parser: argparse.ArgumentParser) -> None:

@@ -47,19 +47,17 @@ from unified_planning.model.metrics import MinimizeActionCosts
 from unified_planning.plans import ActionInstance, SequentialPlan
 from unified_planning.shortcuts import And, BoolType, Fluent, InstantaneousAction, Int, Not
 
+from ltl2pddl.compile.timeouts import ProductTimeout
 from ltl2pddl.core.symbols import Atom
-from ltl2pddl.errors import EngineError, InputError
+from ltl2pddl.errors import InputError
 from ltl2pddl.ltl.conjunction import ConjunctionAutomaton
 from ltl2pddl.ltl.liveness import AutomatonLike, live_states
+from ltl2pddl.ltl.progression import ProgressionAutomaton
 
 __all__ = ["CompiledAutomaton", "ProductTimeout", "compile_automaton", "guard_atoms"]
 
 Resolver = Callable[[Atom, str], Any]
 """(ground atom, where it stood) -> the UP fluent expression of the atom."""
-
-
-class ProductTimeout(EngineError):
-    """Compiling the product ran past the caller's deadline."""
 
 
 @dataclass(frozen=True)
@@ -112,7 +110,10 @@ class CompiledAutomaton:
 
 def guard_atoms(automaton: AutomatonLike) -> tuple[Atom, ...]:
     """Every atom the automaton's guards read (of every conjunct's automaton), in the order
-    of the edges (a set's order would change from run to run)."""
+    of the edges (a set's order would change from run to run); a progression automaton's
+    atoms in sorted order."""
+    if isinstance(automaton, ProgressionAutomaton):
+        return tuple(sorted(automaton.atoms))
     parts = automaton.components if isinstance(automaton, ConjunctionAutomaton) else (automaton,)
     return tuple(dict.fromkeys(atom for part in parts for _, guard, _ in part.edges
                                for conjunction in guard for atom, _ in conjunction))
@@ -170,6 +171,9 @@ def compile_automaton(
             raise InputError(f"action {action.name!r} is a {type(action).__name__}; the "
                              f"product takes instantaneous actions only (classical planning)")
     expressions = _Expressions(resolve)
+    if isinstance(automaton, ProgressionAutomaton):
+        return _compile_linear(problem, product, automaton, fresh, expressions, start,
+                               keep_goal, deadline)
     if start is not None:
         q_init = start
     if isinstance(automaton, ConjunctionAutomaton):
@@ -215,6 +219,29 @@ def compile_automaton(
                 f"of the instruction ({sizes} live states): after every domain action "
                 f"sync1-* tracks the first, then sync2-* the second, and so on")
     return CompiledAutomaton(product, problem, automaton, q_init, live_states(automaton),
+                             len(syncs), frozenset(syncs), keep_goal, note)
+
+
+def _compile_linear(problem: Problem, product: Problem, automaton: ProgressionAutomaton,
+                    fresh: Callable[[str], str], expressions: _Expressions,
+                    start: int | None, keep_goal: bool, deadline: float | None
+                    ) -> CompiledAutomaton:
+    """The linear encoding (``ltl2pddl.compile.linear``) of a formula's alternating
+    automaton, in place of an automaton's states and edges."""
+    from ltl2pddl.compile.linear import compile_linear
+
+    if not keep_goal:
+        product.clear_goals()
+    encoding, reached = compile_linear(
+        product, automaton, expressions, fresh,
+        lambda atom: _initially_true(problem, expressions(atom)), start=start,
+        deadline=deadline)
+    syncs = list(encoding.sync_actions)
+    _price_syncs(product, syncs)
+    note = (f"linear encoding of the formula's alternating automaton: {encoding.stages} "
+            f"sub-formulas, {encoding.fluents} fluents, {len(syncs)} ltl-* actions; after "
+            f"every domain action they process the obligations stage by stage")
+    return CompiledAutomaton(product, problem, automaton, reached, automaton.live,
                              len(syncs), frozenset(syncs), keep_goal, note)
 
 

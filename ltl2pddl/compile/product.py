@@ -44,6 +44,7 @@ from ltl2pddl.io.pddl_writer import (
 )
 from ltl2pddl.ltl.conjunction import ConjunctionAutomaton
 from ltl2pddl.ltl.liveness import AutomatonLike
+from ltl2pddl.ltl.progression import ProgressionAutomaton
 
 __all__ = ["ProductProblem", "ProductTimeout", "compile_product"]
 
@@ -126,23 +127,28 @@ def _check_arguments(
     expect_type(init, (frozenset, set), f"{where}: init", "a frozenset of Atoms (a State)")
     for atom in init:
         _check_atom(atom, universe, f"{where}: init")
-    if not isinstance(automaton, ConjunctionAutomaton) and not all(
+    if not isinstance(automaton, ConjunctionAutomaton | ProgressionAutomaton) and not all(
             hasattr(automaton, member) for member in _AUTOMATON_MEMBERS):  # (edges: listed)
         raise ArgumentTypeError(f"{where}: automaton must be an Automaton (what "
                                 f"ltl_to_automaton returns), got {kind_of(automaton)}")
     guard_atoms: set[Atom] = set()
-    if isinstance(automaton, ConjunctionAutomaton):  # its own edges are never listed
-        states: Set[int] | range = automaton.states
+    states: Set[int] | range
+    if isinstance(automaton, ProgressionAutomaton):  # no edges: its formula's atoms
+        states = automaton.states
+        guard_atoms.update(automaton.atoms)
+    elif isinstance(automaton, ConjunctionAutomaton):  # its own edges are never listed
+        states = automaton.states
         for component in automaton.components:
             for _, component_guard, _ in component.edges:
                 guard_atoms.update(atom for conjunction in component_guard
                                    for atom, _ in conjunction)
     else:
-        states = set(getattr(automaton, "states", ())) | {automaton.initial}
+        listed = set(getattr(automaton, "states", ())) | {automaton.initial}
         for src, guard, dst in automaton.edges:
-            states.update((src, dst))
+            listed.update((src, dst))
             for conjunction in guard:
                 guard_atoms.update(atom for atom, _ in conjunction)
+        states = listed
     for atom in guard_atoms:  # once each: a large automaton repeats its few atoms a lot
         _check_atom(atom, universe, f"{where}: automaton")
     expect_type(name, str, f"{where}: name")

@@ -28,16 +28,26 @@ import itertools
 import math
 from collections.abc import Iterator, Sequence, Set
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 from ltl2pddl.core.symbols import Atom
 from ltl2pddl.errors import InputError
 from ltl2pddl.ltl.automaton import Automaton, Guard, ltl_to_automaton
 from ltl2pddl.ltl.formula import And, Formula, Semantics
 
-ENCODINGS = ("auto", "single", "parallel")
+if TYPE_CHECKING:
+    from ltl2pddl.ltl.progression import ProgressionAutomaton
+
+ENCODINGS = ("auto", "single", "parallel", "linear")
 """How an instruction's automaton goes into the product: ``single`` (one deterministic
-automaton, minimal), ``parallel`` (one per top-level conjunct, run side by side) or
-``auto`` (parallel where the single automaton could be large, see ``PARALLEL_FROM``)."""
+automaton, minimal), ``parallel`` (one per top-level conjunct, run side by side),
+``linear`` (the formula's alternating automaton, ``ltl2pddl.compile.linear``: size linear
+in the formula, no Spot) or ``auto`` (``choose_encoding``)."""
+
+SPOT_ATOMS = 10
+"""``auto`` asks Spot for a formula (or a conjunct) of at most this many distinct atoms:
+Spot's translation grows with them (12 ordered visits 0.09 s, 16 took 1.9 s, 32 did not
+finish in 60 s), while the linear encoding needs no translation at all."""
 
 PARALLEL_FROM = 32
 """``auto`` runs the conjuncts side by side when the product of their automata's sizes,
@@ -175,18 +185,42 @@ def conjuncts(formula: Formula) -> tuple[Formula, ...]:
     return (formula,)
 
 
+def _needs_linear(formula: Formula, parts: Sequence[Formula], semantics: Semantics) -> bool:
+    """Too many atoms for Spot, and the linear encoding reads the formula."""
+    from ltl2pddl.ltl.progression import check_linear
+
+    if len(formula.atoms()) <= SPOT_ATOMS:
+        return False
+    if len(parts) >= 2 and all(len(p.atoms()) <= SPOT_ATOMS for p in parts):
+        return False  # side by side, each conjunct small for Spot
+    try:
+        check_linear(formula, semantics)
+    except InputError:  # co-safe only semantically: Spot's automaton is the one route
+        return False
+    return True
+
+
 def instruction_automaton(
     formula: Formula, semantics: Semantics = "cosafe", encoding: str = "auto",
     seconds: float | None = None,
-) -> Automaton | ConjunctionAutomaton:
+) -> Automaton | ConjunctionAutomaton | ProgressionAutomaton:
     """The automaton an instruction is compiled with, by ``encoding`` (see ``ENCODINGS``).
 
-    ``parallel`` needs a conjunction; ``auto`` picks it for a conjunction whose components'
-    sizes multiply to ``PARALLEL_FROM`` or more, and the single minimal automaton otherwise.
-    ``seconds`` bounds each of Spot's translations."""
+    ``parallel`` needs a conjunction; ``linear`` a formula the alternating automaton reads
+    (``progression.check_linear``). ``auto`` decides before calling Spot: the linear
+    encoding for a formula with more than ``SPOT_ATOMS`` atoms (unless it is a conjunction
+    of small conjuncts, which run side by side), Spot otherwise, and among Spot's routes
+    the parallel one for a conjunction whose components' sizes multiply to
+    ``PARALLEL_FROM`` or more. ``seconds`` bounds each of Spot's translations."""
+    from ltl2pddl.ltl.progression import ProgressionAutomaton
+
     if encoding not in ENCODINGS:
         raise InputError(f"unknown encoding {encoding!r}; use one of {', '.join(ENCODINGS)}")
     parts = conjuncts(formula)
+    if encoding == "linear":
+        return ProgressionAutomaton(formula, semantics)
+    if encoding == "auto" and _needs_linear(formula, parts, semantics):
+        return ProgressionAutomaton(formula, semantics)
     if encoding == "single" or (encoding == "auto" and len(parts) < 2):
         return ltl_to_automaton(formula, semantics=semantics, seconds=seconds)
     if len(parts) < 2:
