@@ -23,7 +23,6 @@ from ltl2pddl.ltl import formula as ltl
 from ltl2pddl.ltl import ltl_to_automaton, parse_formula
 from ltl2pddl.ltl.conjunction import instruction_automaton
 from ltl2pddl.ltl.progression import ProgressionAutomaton, nnf, not_syntactically_cosafe
-from ltl2pddl.ltl.samplers import sample_tasks
 from skills.room import RoomWorld
 
 ATOMS = [Atom("p"), Atom("q"), Atom("r")]
@@ -148,7 +147,7 @@ def test_the_product_grows_linearly_and_spot_is_never_asked(
         formula: ltl.Formula = ltl.Eventually(ltl.Prop(chain[-1]))
         for atom in reversed(chain[:-1]):
             formula = ltl.Eventually(ltl.And((ltl.Prop(atom), formula)))
-        automaton = instruction_automaton(formula, "cosafe", "auto" if n > 10 else "linear")
+        automaton = instruction_automaton(formula, "cosafe", "linear")
         assert isinstance(automaton, ProgressionAutomaton)
         product = compile_product(room_model, world.universe, init, automaton)
         sizes[n] = (len(product.problem.fluents), len(product.problem.actions))
@@ -169,13 +168,52 @@ def test_the_linear_encoding_names_what_it_cannot_read() -> None:
                           ProgressionAutomaton)  # Spot's automaton reads it
 
 
+def _sequence(atoms: list[Atom]) -> ltl.Formula:
+    formula: ltl.Formula = ltl.Eventually(ltl.Prop(atoms[-1]))
+    for atom in reversed(atoms[:-1]):
+        formula = ltl.Eventually(ltl.And((ltl.Prop(atom), formula)))
+    return formula
+
+
 def test_auto_takes_the_linear_encoding_past_ten_atoms() -> None:
     atoms = [Atom("At", (f"r{i}",)) for i in range(1, 17)]
-    (task,) = sample_tasks("sequential", atoms, 1, seed=0)
-    small = ltl.Eventually(ltl.And((ltl.Prop(atoms[0]), ltl.Eventually(ltl.Prop(atoms[1])))))
+    small = ltl.Or((_sequence(atoms[:2]), _sequence(atoms[2:4])))
     assert not isinstance(instruction_automaton(small, "cosafe", "auto"), ProgressionAutomaton)
-    chain: ltl.Formula = ltl.Eventually(ltl.Prop(atoms[-1]))
-    for atom in reversed(atoms[:-1]):
-        chain = ltl.Eventually(ltl.And((ltl.Prop(atom), chain)))
-    assert isinstance(instruction_automaton(chain, "cosafe", "auto"), ProgressionAutomaton)
-    assert task.formula.atoms()  # the sampler's tasks are over these atoms too
+    large = ltl.Or((_sequence(atoms[:8]), _sequence(atoms[8:])))  # 16 atoms, no conjunction
+    assert isinstance(instruction_automaton(large, "cosafe", "auto"), ProgressionAutomaton)
+    side_by_side = ltl.And(tuple(ltl.Eventually(ltl.Prop(a)) for a in atoms))
+    assert not isinstance(instruction_automaton(side_by_side, "cosafe", "auto"),
+                          ProgressionAutomaton)  # conjuncts of one atom each: parallel
+
+
+@pytest.mark.parametrize("semantics", ["cosafe", "ltlf"])
+def test_ordered_visits_get_their_chain_automaton_without_spot(
+        semantics: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The chain is Spot's automaton: the same acceptance on random traces (repeated
+    subgoals included), the same number of states; and building it asks Spot nothing."""
+    from ltl2pddl.ltl.automaton import Automaton
+    from ltl2pddl.ltl.chains import chain_automaton
+
+    rng = random.Random(5)
+    for _ in range(40):
+        chain = [rng.choice(ATOMS) for _ in range(rng.randint(1, 5))]
+        formula: ltl.Formula = ltl.Eventually(ltl.Prop(chain[-1]))
+        for atom in reversed(chain[:-1]):
+            formula = ltl.Eventually(ltl.And((ltl.Prop(atom), formula)))
+        built = chain_automaton(formula, semantics)  # type: ignore[arg-type]
+        spot = ltl_to_automaton(formula, semantics=semantics)  # type: ignore[arg-type]
+        assert isinstance(built, Automaton) and len(built.states) == len(spot.states), formula
+        for _ in range(30):
+            trace = [rng.choice(LABELS) for _ in range(rng.randint(1, 7))]
+            assert built.accepts(trace) == spot.accepts(trace), (formula, trace)
+    assert chain_automaton(ltl.Eventually(ltl.Or((ltl.Prop(ATOMS[0]), ltl.Prop(ATOMS[1])))),
+                           "cosafe") is None  # not a sequence of atoms
+    import ltl2pddl.ltl.automaton as automaton_module
+
+    monkeypatch.setattr(automaton_module, "translate", lambda *_, **__: 1 / 0)
+    sixteen = [Atom("At", (f"r{i}",)) for i in range(1, 17)]
+    formula = ltl.Eventually(ltl.Prop(sixteen[-1]))
+    for atom in reversed(sixteen[:-1]):
+        formula = ltl.Eventually(ltl.And((ltl.Prop(atom), formula)))
+    automaton = instruction_automaton(formula, semantics, "auto")  # type: ignore[arg-type]
+    assert isinstance(automaton, Automaton) and len(automaton.states) == 17

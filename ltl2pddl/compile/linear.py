@@ -108,7 +108,7 @@ def choices(f: ltl.Formula) -> list[_Choice]:
     elif isinstance(f, ltl.WeakNext):
         out = [_choice((), ((f.operand, False),))]
     elif isinstance(f, ltl.Eventually):
-        out = [_choice((f.operand,)), _choice((), ((f, True),))]
+        out = [_choice((f.operand,))] + _waits(f)
     elif isinstance(f, ltl.Always):
         out = [_choice((f.operand,), ((f, False),))]
     elif isinstance(f, ltl.Until | ltl.WeakUntil):
@@ -119,6 +119,22 @@ def choices(f: ltl.Formula) -> list[_Choice]:
     else:
         raise InputError(f"{f} is not in negation normal form")
     return [c for c in out if c is not None]
+
+
+def _waits(f: ltl.Eventually) -> list[_Choice | None]:
+    """Waiting choices of ``F α``: the obligation stays for the next step.
+
+    Where ``α`` is literals and eventualities (``a``, ``a & F β``: every sequence of the
+    samplers' families), fulfilling it as soon as its literals hold never hurts: what
+    ``F β`` asks from now on, waiting would ask again later. So waiting is offered only
+    where a literal of ``α`` is false, one choice per literal: the planner never explores
+    the detour of passing a subgoal by."""
+    parts = f.operand.operands if isinstance(f.operand, ltl.And) else (f.operand,)
+    literals = [lit for lit in map(_literal, parts) if lit is not None]
+    rest = [g for g in parts if _literal(g) is None]
+    if not literals or not all(isinstance(g, ltl.Eventually) for g in rest):
+        return [_choice((), ((f, True),))]
+    return [_Choice(((atom, not positive),), (), ((f, True),)) for atom, positive in literals]
 
 
 @dataclass(frozen=True)

@@ -211,7 +211,10 @@ def instruction_automaton(
     encoding for a formula with more than ``SPOT_ATOMS`` atoms (unless it is a conjunction
     of small conjuncts, which run side by side), Spot otherwise, and among Spot's routes
     the parallel one for a conjunction whose components' sizes multiply to
-    ``PARALLEL_FROM`` or more. ``seconds`` bounds each of Spot's translations."""
+    ``PARALLEL_FROM`` or more. Ordered visits (``F(a & F(b & F c))``) get their chain
+    automaton (``chains.chain_automaton``) under ``single`` and ``auto``, never Spot.
+    ``seconds`` bounds each of Spot's translations."""
+    from ltl2pddl.ltl.chains import chain_automaton
     from ltl2pddl.ltl.progression import ProgressionAutomaton
 
     if encoding not in ENCODINGS:
@@ -219,6 +222,9 @@ def instruction_automaton(
     parts = conjuncts(formula)
     if encoding == "linear":
         return ProgressionAutomaton(formula, semantics)
+    chain = chain_automaton(formula, semantics) if encoding in ("auto", "single") else None
+    if chain is not None:  # ordered visits: the minimal automaton, built without Spot
+        return chain
     if encoding == "auto" and _needs_linear(formula, parts, semantics):
         return ProgressionAutomaton(formula, semantics)
     if encoding == "single" or (encoding == "auto" and len(parts) < 2):
