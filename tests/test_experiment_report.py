@@ -87,3 +87,28 @@ def test_skill_failures_are_counted_at_each_phases_last_checkpoint() -> None:
         "Skill failures met by the baselines' training in PyBullet: blocks 4 of 3000 "
         "operators.")
     assert skill_failures_line([row("new", 10, "", domain="room")], "here") is None
+
+
+def test_generalisation_charges_ours_its_data_once_and_a_baseline_every_task() -> None:
+    """Two training and two unseen tasks. Ours solves all four from 100 operators of data;
+    the baseline needs 200 + 300 on the training tasks and 50 on one unseen task, and
+    never solves the other within its 1,000: a total of at least 1,550."""
+    from ltl2pddl.app.experiments.report import generalisation, generalisation_table
+
+    def row(method: str, split: str, task: int, steps: int, rate: float) -> dict[str, str]:
+        return {"domain": "room", "family": "sequential", "method": method, "split": split,
+                "task": str(task), "seed": "0", "steps": str(steps),
+                "success_rate": str(rate), "episodes": "5", "successes": str(int(5 * rate))}
+
+    ours = [row("ours-ltl2pddl-vi", split, task, budget, 1.0 if budget == 100 or task else 0.5)
+            for split in ("train", "new") for task in (0, 1) for budget in (10, 100)]
+    costs = {("train", 0): 200, ("train", 1): 300, ("new", 0): 50, ("new", 1): None}
+    base = [row("qrm", split, task, steps, 1.0 if cost is not None and steps >= cost else 0.2)
+            for (split, task), cost in costs.items() for steps in (0, 50, 200, 300, 1000)]
+    spent = generalisation(ours, base)
+    assert spent[("room", "sequential", "ours-ltl2pddl-vi")].curve == ((10, 2), (100, 4))
+    qrm = spent[("room", "sequential", "qrm")]
+    assert (qrm.solved, qrm.tasks, qrm.operators) == (3, 4, 1550) and not qrm.complete
+    assert qrm.curve == ((0, 0), (50, 1), (250, 2), (550, 3))  # cheapest first
+    assert generalisation_table(ours, base).splitlines()[2] == (
+        "| room | sequential | 4 | 100 (4/4) | > 1550 (3/4) | > 15.5x |")

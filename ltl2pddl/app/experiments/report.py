@@ -49,19 +49,21 @@ def curves(rows: Sequence[Mapping[str, str]]
     for row in rows:
         key = (row["domain"], row["family"], row["split"], row["method"])
         samples[key][int(row["steps"])].append(float(row["success_rate"]))
-    result = {}
-    for key, by_steps in samples.items():
-        points = []
-        for steps in sorted(by_steps):
-            values = by_steps[steps]
-            mean = sum(values) / len(values)
-            spread = (math.sqrt(sum((v - mean) ** 2 for v in values) / (len(values) - 1))
-                      if len(values) > 1 else 0.0)
-            half = 1.96 * spread / math.sqrt(len(values))
-            points.append(Point(steps, mean, max(0.0, mean - half), min(1.0, mean + half),
-                                len(values)))
-        result[key] = points
-    return result
+    return {key: _points(by_steps) for key, by_steps in samples.items()}
+
+
+def _points(by_steps: Mapping[int, Sequence[float]]) -> list[Point]:
+    """One point per operator count: the mean of the runs and its 95% normal interval."""
+    points = []
+    for steps in sorted(by_steps):
+        values = by_steps[steps]
+        mean = sum(values) / len(values)
+        spread = (math.sqrt(sum((v - mean) ** 2 for v in values) / (len(values) - 1))
+                  if len(values) > 1 else 0.0)
+        half = 1.96 * spread / math.sqrt(len(values))
+        points.append(Point(steps, mean, max(0.0, mean - half), min(1.0, mean + half),
+                            len(values)))
+    return points
 
 
 def steps_to(points: Sequence[Point], target: float = TARGET) -> int | None:
@@ -126,12 +128,14 @@ class Spending:
 def _task_curves(rows: Sequence[Mapping[str, str]]
                  ) -> dict[tuple[str, str, str], dict[tuple[str, str], list[Point]]]:
     """``(domain, family, method) -> {(split, task): points}``, means over seeds."""
-    keyed = [{**r, "family": f"{r['family']}\x00{r['split']}\x00{r['task']}"} for r in rows]
-    result: dict[tuple[str, str, str], dict[tuple[str, str], list[Point]]] = defaultdict(dict)
-    for (domain, joined, _, method), points in curves(keyed).items():
-        family, split, task = joined.split("\x00")
-        result[(domain, family, method)][(split, task)] = points
-    return result
+    samples: dict[tuple[str, str, str], dict[tuple[str, str], dict[int, list[float]]]] = (
+        defaultdict(lambda: defaultdict(lambda: defaultdict(list))))
+    for row in rows:
+        task = samples[(row["domain"], row["family"], row["method"])][(row["split"],
+                                                                       row["task"])]
+        task[int(row["steps"])].append(float(row["success_rate"]))
+    return {key: {task: _points(by_steps) for task, by_steps in tasks.items()}
+            for key, tasks in samples.items()}
 
 
 def generalisation(ours: Sequence[Mapping[str, str]], baselines: Sequence[Mapping[str, str]]
