@@ -28,8 +28,10 @@ comes after the ones that contain it:
 * the goal: ``¬sync-pending`` and no strong obligation left; a weak one may stay (LTLf:
   the trace may end with a ``G`` pending; co-safe formulas have no weak ones).
 
-Sizes: ``2m + 4·(obligation kinds) + m + 3`` fluents, and per sub-formula a handful of
-actions, each with a few conditions: linear in the formula. The fixed stage order means
+Sizes: for ``m`` sub-formulas that can be due and ``k`` kinds of next-step obligation,
+``2m + 2k + 3`` fluents (one ``now`` and one stage each, two parities per kind, the last
+stage, ``ltl-odd``, ``sync-pending``), and per sub-formula a handful of actions with a few
+conditions each: linear in the formula. The fixed stage order means
 the planner never explores two orders of the same bookkeeping, only the choices.
 Replanning from an automaton state (a disjunction of configurations of obligations)
 starts with those obligations due at the next step, one ``ltl-start-k`` action per
@@ -172,9 +174,12 @@ def compile_linear(
     staged = [f for f in automaton.sub_formulas() if f in due]
     index = {f: i for i, f in enumerate(staged)}
 
+    added: list[Any] = []
+
     def new_fluent(name: str) -> Any:
         fluent = Fluent(fresh(name), BoolType())
         product.add_fluent(fluent, default_initial_value=False)
+        added.append(fluent)
         return fluent
 
     pending = new_fluent("sync-pending")
@@ -284,8 +289,7 @@ def compile_linear(
                 add(act)
             goal.append(started())
     product.add_goal(And(*goal))
-    fluents = 3 + len(stage) + len(now) + len(later)
-    return LinearEncoding(tuple(names), fluents, len(staged)), reached
+    return LinearEncoding(tuple(names), len(added), len(staged)), reached
 
 
 def _due(later: dict[tuple[ltl.Formula, bool, int], Any], obligation: Obligation) -> Any:
