@@ -59,6 +59,7 @@ from ltl2pddl.ltl.formula import (
     WeakNext,
     WeakUntil,
 )
+from ltl2pddl.ltl.trace import holds_on_trace
 
 Label = frozenset[Atom]
 
@@ -219,22 +220,10 @@ def _propositional(f: Formula) -> Formula:
     atoms = sorted(f.atoms())
     if len(atoms) > PROPOSITIONAL_CHECK_ATOMS:
         return f
-    values = {_holds(f, frozenset(a for a, bit in zip(atoms, bits, strict=True) if bit))
+    values = {holds_on_trace(f, [frozenset(a for a, bit in zip(atoms, bits, strict=True)
+                                           if bit)])
               for bits in itertools.product((False, True), repeat=len(atoms))}
     return f if len(values) == 2 else (TRUE if values == {True} else FALSE)
-
-
-def _holds(f: Formula, label: Label) -> bool:
-    if isinstance(f, Constant):
-        return f.value
-    if isinstance(f, Prop):
-        return f.atom in label
-    if isinstance(f, Not):
-        return not _holds(f.operand, label)
-    if isinstance(f, And):
-        return all(_holds(g, label) for g in f.operands)
-    assert isinstance(f, Or)
-    return any(_holds(g, label) for g in f.operands)
 
 
 def not_syntactically_cosafe(formula: Formula) -> Formula | None:
