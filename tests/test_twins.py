@@ -82,3 +82,20 @@ def test_failing_skills_take_a_rate_per_operator() -> None:
     assert failed["Place"] == failed["PutOnTable"] == 0  # 0, and not named: never fail
     with pytest.raises(InputError, match="failure rate of Place"):
         FailingSkills(BlocksWorld(4), {"Place": -0.1})
+
+
+def test_the_twin_rates_interval_is_the_exact_binomial_one() -> None:
+    """No failure in n trials bounds the rate by 1 - 0.025^(1/n) (3,000 trials: 0.12%);
+    a symmetric count gives a symmetric interval; the two ends are the binomial tails."""
+    import math
+
+    from ltl2pddl.app.bench.blocks_twin_rates import _at_least, _at_most, clopper_pearson
+
+    low, high = clopper_pearson(0, 3000)
+    assert low == 0.0 and math.isclose(high, 1 - 0.025 ** (1 / 3000), rel_tol=1e-9)
+    low, high = clopper_pearson(50, 100)
+    assert math.isclose(low + high, 1.0, rel_tol=1e-9) and 0.39 < low < 0.40
+    low, high = clopper_pearson(3, 100)
+    assert math.isclose(_at_least(3, 100, low), 0.025, rel_tol=1e-6)
+    assert math.isclose(_at_most(3, 100, high), 0.025, rel_tol=1e-6)
+    assert clopper_pearson(7, 7)[1] == 1.0 and clopper_pearson(0, 0) == (0.0, 1.0)

@@ -326,7 +326,7 @@ def accepts_here(state: DNF) -> bool:
 
 
 def describe_dnf(state: DNF) -> str:
-    """``X[F b] & W[G !c] | X[...]``, for people (X: strong, W: weak); ``true``/``false``."""
+    """``X[F b] & WX[G !c] | X[...]``, for people (X: strong, WX: weak); ``true``/``false``."""
     if not state:
         return "false"
     cubes = []

@@ -22,8 +22,9 @@ rate and its 95% Clopper-Pearson interval).
 from __future__ import annotations
 
 import json
+import math
 import random
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -63,15 +64,42 @@ class WalkCounts:
 
 
 def clopper_pearson(k: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
-    """The exact binomial interval: with 0 failures seen the rate is bounded, not zero."""
-    from scipy.stats import beta
-
+    """The exact binomial interval: with 0 failures seen the rate is bounded, not zero.
+    Each bound solves its binomial tail equation by bisection (no SciPy needed)."""
     if n == 0:
         return 0.0, 1.0
-    alpha = 1 - confidence
-    low = 0.0 if k == 0 else float(beta.ppf(alpha / 2, k, n - k + 1))
-    high = 1.0 if k == n else float(beta.ppf(1 - alpha / 2, k + 1, n - k))
+    tail = (1 - confidence) / 2
+    low = 0.0 if k == 0 else _solve(lambda p: _at_least(k, n, p) - tail)
+    high = 1.0 if k == n else _solve(lambda p: tail - _at_most(k, n, p))
     return low, high
+
+
+def _at_most(k: int, n: int, p: float) -> float:
+    """P(X <= k) for X ~ Binomial(n, p), summed in log space (n is thousands)."""
+    if p <= 0.0:
+        return 1.0
+    if p >= 1.0:
+        return 1.0 if k >= n else 0.0
+    logs = [math.lgamma(n + 1) - math.lgamma(i + 1) - math.lgamma(n - i + 1)
+            + i * math.log(p) + (n - i) * math.log1p(-p) for i in range(k + 1)]
+    top = max(logs)
+    return min(1.0, math.exp(top) * sum(math.exp(x - top) for x in logs))
+
+
+def _at_least(k: int, n: int, p: float) -> float:
+    return 1.0 - _at_most(k - 1, n, p) if k > 0 else 1.0
+
+
+def _solve(increasing: Callable[[float], float]) -> float:
+    """The root in [0, 1] of a function that grows with p."""
+    low, high = 0.0, 1.0
+    for _ in range(100):
+        mid = (low + high) / 2
+        if increasing(mid) < 0:
+            low = mid
+        else:
+            high = mid
+    return (low + high) / 2
 
 
 def walk(world: Any, seed: int, steps: int) -> WalkCounts:
