@@ -53,90 +53,14 @@ from ltl2pddl.compile.timeouts import ProductTimeout
 from ltl2pddl.core.symbols import Atom
 from ltl2pddl.errors import InputError
 from ltl2pddl.ltl import formula as ltl
-from ltl2pddl.ltl.progression import Obligation, ProgressionAutomaton, configurations
+from ltl2pddl.ltl.progression import (
+    Obligation,
+    ProgressionAutomaton,
+    choices,
+    configurations,
+)
 
 Resolver = Callable[[Atom, str], Any]
-
-
-@dataclass(frozen=True)
-class _Choice:
-    """One way to fulfil an obligation now: literals of the current state, sub-formulas
-    that must hold now too, and obligations for the next step."""
-
-    literals: tuple[tuple[Atom, bool], ...]
-    now: tuple[ltl.Formula, ...]
-    later: tuple[tuple[ltl.Formula, bool], ...]
-
-
-def _literal(f: ltl.Formula) -> tuple[Atom, bool] | None:
-    if isinstance(f, ltl.Prop):
-        return (f.atom, True)
-    if isinstance(f, ltl.Not) and isinstance(f.operand, ltl.Prop):
-        return (f.operand.atom, False)
-    return None
-
-
-def _choice(now: tuple[ltl.Formula, ...], later: tuple[tuple[ltl.Formula, bool], ...] = ()
-            ) -> _Choice | None:
-    """A choice with literal and constant sub-formulas folded in; None if impossible."""
-    literals: dict[Atom, bool] = {}
-    rest: list[ltl.Formula] = []
-    for f in now:
-        lit = _literal(f)
-        if lit is not None:
-            if literals.setdefault(lit[0], lit[1]) != lit[1]:
-                return None
-        elif f == ltl.FALSE:
-            return None
-        elif f != ltl.TRUE and f not in rest:
-            rest.append(f)
-    return _Choice(tuple(sorted(literals.items(), key=lambda x: (str(x[0]), x[1]))),
-                   tuple(rest), later)
-
-
-def choices(f: ltl.Formula) -> list[_Choice]:
-    """The alternating automaton's transition of ``f`` as a list of choices."""
-    out: list[_Choice | None]
-    if isinstance(f, ltl.Constant):
-        out = [_choice(())] if f.value else []
-    elif _literal(f) is not None:
-        out = [_choice((f,))]
-    elif isinstance(f, ltl.And):
-        out = [_choice(f.operands)]
-    elif isinstance(f, ltl.Or):
-        out = [_choice((g,)) for g in f.operands]
-    elif isinstance(f, ltl.Next):
-        out = [_choice((), ((f.operand, True),))]
-    elif isinstance(f, ltl.WeakNext):
-        out = [_choice((), ((f.operand, False),))]
-    elif isinstance(f, ltl.Eventually):
-        out = [_choice((f.operand,))] + _waits(f)
-    elif isinstance(f, ltl.Always):
-        out = [_choice((f.operand,), ((f, False),))]
-    elif isinstance(f, ltl.Until | ltl.WeakUntil):
-        out = [_choice((f.right,)), _choice((f.left,), ((f, isinstance(f, ltl.Until)),))]
-    elif isinstance(f, ltl.Release | ltl.StrongRelease):
-        strong = isinstance(f, ltl.StrongRelease)
-        out = [_choice((f.right, f.left)), _choice((f.right,), ((f, strong),))]
-    else:
-        raise InputError(f"{f} is not in negation normal form")
-    return [c for c in out if c is not None]
-
-
-def _waits(f: ltl.Eventually) -> list[_Choice | None]:
-    """Waiting choices of ``F α``: the obligation stays for the next step.
-
-    Where ``α`` is literals and eventualities (``a``, ``a & F β``: every sequence of the
-    samplers' families), fulfilling it as soon as its literals hold never hurts: what
-    ``F β`` asks from now on, waiting would ask again later. So waiting is offered only
-    where a literal of ``α`` is false, one choice per literal: the planner never explores
-    the detour of passing a subgoal by."""
-    parts = f.operand.operands if isinstance(f.operand, ltl.And) else (f.operand,)
-    literals = [lit for lit in map(_literal, parts) if lit is not None]
-    rest = [g for g in parts if _literal(g) is None]
-    if not literals or not all(isinstance(g, ltl.Eventually) for g in rest):
-        return [_choice((), ((f, True),))]
-    return [_Choice(((atom, not positive),), (), ((f, True),)) for atom, positive in literals]
 
 
 @dataclass(frozen=True)

@@ -271,39 +271,102 @@ def _pending(formula: Formula, strong: bool) -> DNF:
     return frozenset({frozenset({Obligation(formula, strong)})})
 
 
-def transition(f: Formula, label: Label) -> DNF:
-    """δ(f, label) of an NNF sub-formula (module docstring)."""
-    if isinstance(f, Constant):
-        return DNF_TRUE if f.value else DNF_FALSE
+@dataclass(frozen=True)
+class Choice:
+    """One way to fulfil an obligation now: literals of the current state, sub-formulas
+    that must hold now too, and obligations for the next step."""
+
+    literals: tuple[tuple[Atom, bool], ...]
+    now: tuple[Formula, ...]
+    later: tuple[tuple[Formula, bool], ...]
+
+
+def _literal(f: Formula) -> tuple[Atom, bool] | None:
     if isinstance(f, Prop):
-        return DNF_TRUE if f.atom in label else DNF_FALSE
-    if isinstance(f, Not):
-        assert isinstance(f.operand, Prop), "not in negation normal form"
-        return DNF_FALSE if f.operand.atom in label else DNF_TRUE
-    if isinstance(f, And):
-        result = DNF_TRUE
-        for g in f.operands:
-            result = _and(result, transition(g, label))
-            if not result:
-                return DNF_FALSE
-        return result
-    if isinstance(f, Or):
-        return minimal(frozenset().union(*(transition(g, label) for g in f.operands)))
-    if isinstance(f, Next):
-        return _pending(f.operand, True)
-    if isinstance(f, WeakNext):
-        return _pending(f.operand, False)
-    if isinstance(f, Eventually):
-        return minimal(transition(f.operand, label) | _pending(f, True))
-    if isinstance(f, Always):
-        return _and(transition(f.operand, label), _pending(f, False))
-    if isinstance(f, Until | WeakUntil):
-        wait = _and(transition(f.left, label), _pending(f, isinstance(f, Until)))
-        return minimal(transition(f.right, label) | wait)
-    if isinstance(f, Release | StrongRelease):
-        hold = minimal(transition(f.left, label) | _pending(f, isinstance(f, StrongRelease)))
-        return _and(transition(f.right, label), hold)
-    raise InputError(f"{f} is not in negation normal form")
+        return (f.atom, True)
+    if isinstance(f, Not) and isinstance(f.operand, Prop):
+        return (f.operand.atom, False)
+    return None
+
+
+def _choice(now: tuple[Formula, ...], later: tuple[tuple[Formula, bool], ...] = ()
+            ) -> Choice | None:
+    """A choice with literal and constant sub-formulas folded in; None if impossible."""
+    literals: dict[Atom, bool] = {}
+    rest: list[Formula] = []
+    for f in now:
+        lit = _literal(f)
+        if lit is not None:
+            if literals.setdefault(lit[0], lit[1]) != lit[1]:
+                return None
+        elif f == FALSE:
+            return None
+        elif f != TRUE and f not in rest:
+            rest.append(f)
+    return Choice(tuple(sorted(literals.items(), key=lambda x: (str(x[0]), x[1]))),
+                   tuple(rest), later)
+
+
+def choices(f: Formula) -> list[Choice]:
+    """The alternating automaton's transition of ``f`` as a list of choices."""
+    out: list[Choice | None]
+    if isinstance(f, Constant):
+        out = [_choice(())] if f.value else []
+    elif _literal(f) is not None:
+        out = [_choice((f,))]
+    elif isinstance(f, And):
+        out = [_choice(f.operands)]
+    elif isinstance(f, Or):
+        out = [_choice((g,)) for g in f.operands]
+    elif isinstance(f, Next):
+        out = [_choice((), ((f.operand, True),))]
+    elif isinstance(f, WeakNext):
+        out = [_choice((), ((f.operand, False),))]
+    elif isinstance(f, Eventually):
+        out = [_choice((f.operand,))] + _waits(f)
+    elif isinstance(f, Always):
+        out = [_choice((f.operand,), ((f, False),))]
+    elif isinstance(f, Until | WeakUntil):
+        out = [_choice((f.right,)), _choice((f.left,), ((f, isinstance(f, Until)),))]
+    elif isinstance(f, Release | StrongRelease):
+        strong = isinstance(f, StrongRelease)
+        out = [_choice((f.right, f.left)), _choice((f.right,), ((f, strong),))]
+    else:
+        raise InputError(f"{f} is not in negation normal form")
+    return [c for c in out if c is not None]
+
+
+def _waits(f: Eventually) -> list[Choice | None]:
+    """Waiting choices of ``F α``: the obligation stays for the next step.
+
+    Where ``α`` is literals and eventualities (``a``, ``a & F β``: every sequence of the
+    samplers' families), fulfilling it as soon as its literals hold never hurts: what
+    ``F β`` asks from now on, waiting would ask again later. So waiting is offered only
+    where a literal of ``α`` is false, one choice per literal: the planner never explores
+    the detour of passing a subgoal by."""
+    parts = f.operand.operands if isinstance(f.operand, And) else (f.operand,)
+    literals = [lit for lit in map(_literal, parts) if lit is not None]
+    rest = [g for g in parts if _literal(g) is None]
+    if not literals or not all(isinstance(g, Eventually) for g in rest):
+        return [_choice((), ((f, True),))]
+    return [Choice(((atom, not positive),), (), ((f, True),)) for atom, positive in literals]
+
+
+def transition(f: Formula, label: Label) -> DNF:
+    """δ(f, label) of an NNF sub-formula: the disjunction of its ``choices`` whose
+    literals ``label`` satisfies (the one statement of the transition, which the linear
+    encoding compiles as it is)."""
+    result: set[Configuration] = set()
+    for choice in choices(f):
+        if not all((atom in label) == positive for atom, positive in choice.literals):
+            continue
+        reached: DNF = frozenset({frozenset(Obligation(g, strong) for g, strong in choice.later)})
+        for g in choice.now:
+            reached = _and(reached, transition(g, label))
+            if not reached:
+                break
+        result |= reached
+    return minimal(result)
 
 
 def step_dnf(state: DNF, label: Label) -> DNF:
@@ -459,4 +522,4 @@ def configurations(state: DNF) -> Iterator[tuple[Obligation, ...]]:
 
 __all__ = ["DNF", "Obligation", "ProgressionAutomaton", "accepts_here", "check_linear",
            "configurations", "describe_dnf", "minimal", "nnf", "ordered_subformulas",
-           "simplify", "step_dnf", "transition"]
+           "Choice", "choices", "simplify", "step_dnf", "transition"]
