@@ -26,7 +26,9 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 
 from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.mutexes import without_mutex_implied
 from ltl2pddl.core.rules import LiftedAtom, Literal, Outcome, Rule
+from ltl2pddl.core.sorts import without_sort_implied
 from ltl2pddl.core.symbols import Atom, State
 
 
@@ -49,7 +51,15 @@ class Implication:
 
 def without_implied(model: LearnedModel, start: State) -> LearnedModel:
     """``model`` without the kept-for-safety literals its invariants imply from ``start``;
-    the model itself when there are none."""
+    the model itself when there are none. Three kinds of invariant, each proven on what
+    the one before leaves: sorts (``core.sorts``: a truck is never a place), mutual
+    exclusions (``core.mutexes``: a hoist available lifts nothing), and the implications
+    below (Room's ``At(X) → Visited(X)``)."""
+    model = without_mutex_implied(without_sort_implied(model, start), start)
+    return _without_implications(model, start)
+
+
+def _without_implications(model: LearnedModel, start: State) -> LearnedModel:
     proven: dict[Implication, bool] = {}
     rules = []
     changed = False

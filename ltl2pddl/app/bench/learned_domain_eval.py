@@ -61,7 +61,7 @@ from ltl2pddl.core.symbols import Atom, GroundAction, State, Transition, Univers
 from ltl2pddl.errors import InputError, Ltl2pddlError, UnknownName
 
 __all__ = ["LearnedDomain", "PlanOutcome", "SuccessorModel", "TrueProblem", "Unreadable",
-           "domain_size", "exported_domain", "first_failure", "pair", "plan_outcome",
+           "domain_size", "exported_domain", "first_failure", "for_problem", "pair", "plan_outcome",
            "successor_accuracy", "to_true_plan"]
 
 
@@ -79,6 +79,9 @@ class LearnedDomain:
 
     text: str
     actions: Mapping[str, str] = field(default_factory=dict)
+    model: LearnedModel | None = field(default=None, compare=False, repr=False)
+    """Ours: the model the text was exported from, so that each problem is planned on it
+    without what that problem's invariants make redundant (``for_problem``)."""
 
     def true_name(self, action: str) -> str:
         return self.actions.get(action.lower(), action)
@@ -111,7 +114,23 @@ def exported_domain(model: LearnedModel, problem: Problem) -> LearnedDomain:
                                    frozenset())
     actions = {pddl.lower(): exported.actions[up].operator
                for pddl, up in exported.pddl_actions.items() if up in exported.actions}
-    return LearnedDomain(exported.domain_pddl, actions)
+    return LearnedDomain(exported.domain_pddl, actions, model)
+
+
+def for_problem(learned: LearnedDomain, true: TrueProblem) -> LearnedDomain:
+    """The domain a problem is planned on: ours without the kept literals the problem's
+    start makes redundant (``core.invariants.without_implied``, as ``compile_product``
+    does before every plan: the same plans, and a planner need not track depot's 470
+    negative conditions); a peer's text as it is."""
+    if learned.model is None:
+        return learned
+    from ltl2pddl.core.invariants import without_implied
+    from ltl2pddl.io.pddl_reader import initial_state_from_up
+
+    pruned = without_implied(learned.model, initial_state_from_up(true.problem))
+    if pruned is learned.model:
+        return learned
+    return exported_domain(pruned, true.problem)
 
 
 # ------------------------------------------------------------------------------ pairing

@@ -182,6 +182,7 @@ def _row(data: str, method: str, valid: int, solved: int, total: int, accuracy: 
 def ipc_row(folder: Path, method: str, problems: int | None = None) -> str:
     """Learn from walks on the first three problems of ``folder``, plan on its problems."""
     from learners import learn_model
+    from ltl2pddl.core.invariants import without_implied
     from ltl2pddl.engines.solve import solve, validate_plan
     from ltl2pddl.io.pddl_reader import (
         goal_atoms_from_up,
@@ -208,8 +209,10 @@ def ipc_row(folder: Path, method: str, problems: int | None = None) -> str:
         held = random_walk_dataset(problem, 5, 100, seed=99)
         hits += round(model.accuracy(held.transitions, held.universe) * len(held))
         total += len(held)
-        exported = model_to_up_problem(model, universe_from_up(problem),
-                                       initial_state_from_up(problem), goal_atoms_from_up(problem))
+        init = initial_state_from_up(problem)
+        # planned as compile_product plans: without what this start makes redundant
+        exported = model_to_up_problem(without_implied(model, init), universe_from_up(problem),
+                                       init, goal_atoms_from_up(problem))
         result = solve(exported.problem, "fast-downward", timeout=60)
         if result.solved:
             solved += 1

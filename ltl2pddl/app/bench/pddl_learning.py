@@ -71,6 +71,7 @@ from ltl2pddl.app.bench.learned_domain_eval import (
     Unreadable,
     domain_size,
     exported_domain,
+    for_problem,
     pair,
     plan_outcome,
     successor_accuracy,
@@ -353,7 +354,7 @@ def evaluate(learned: LearnedDomain, case: Case, held_out: Sequence[Dataset],
             paired.append(error)
     outcomes = tuple(
         PlanOutcome(true.name, "unreadable", failure=str(p)) if isinstance(p, Unreadable)
-        else plan_outcome(learned, p, true, planner, timeout)
+        else _planned(learned, p, true, planner, timeout)
         for p, true in zip(paired, case.problems, strict=True))
     training = [p for p in paired[: len(case.training)] if not isinstance(p, Unreadable)]
     if len(training) < len(case.training):
@@ -364,6 +365,19 @@ def evaluate(learned: LearnedDomain, case: Case, held_out: Sequence[Dataset],
                                             case.problems[0].problem)
     actions, literals = domain_size(training[0])
     return Evaluation(outcomes, accuracy, count, actions, literals)
+
+
+def _planned(learned: LearnedDomain, paired: Problem, true: TrueProblem, planner: str,
+             timeout: float) -> PlanOutcome:
+    """The plan on ``true`` with the domain ``for_problem`` gives; accuracy and size are
+    the whole domain's, as written."""
+    planned = for_problem(learned, true)
+    if planned is not learned:
+        try:
+            paired = pair(planned, true)
+        except Unreadable as error:
+            return PlanOutcome(true.name, "unreadable", failure=str(error))
+    return plan_outcome(planned, paired, true, planner, timeout)
 
 
 @dataclass(frozen=True)
