@@ -20,6 +20,7 @@ from ltl2pddl.execution.replay import replay
 from ltl2pddl.io.plans import plan_to_ground_actions
 from ltl2pddl.ltl import FAMILIES, Task, conj, ltl_to_automaton, parse_formula, sample_tasks
 from ltl2pddl.ltl.conjunction import ConjunctionAutomaton, conjuncts, instruction_automaton
+from ltl2pddl.ltl.progression import ProgressionAutomaton
 from skills.room import RoomWorld
 
 ROOMS = [Atom("At", (f"r{i}",)) for i in range(1, 17)]
@@ -65,7 +66,7 @@ def test_a_conjunction_of_twelve_eventualities_compiles_linearly(
     world = RoomWorld()
     init = world.reset(seed=0)
     formula = parse_formula(eventualities(12), world.universe)
-    automaton = instruction_automaton(formula)  # auto: 2^12 would be one automaton
+    automaton = instruction_automaton(formula, encoding="parallel")  # 2^12 in one
     assert isinstance(automaton, ConjunctionAutomaton) and automaton.size == 4096
     product = compile_product(room_model, world.universe, init, automaton)
     assert product.sync_actions == 12 * 3  # per conjunct: q0 stays, q0 -> q1, q1 stays
@@ -82,7 +83,7 @@ def test_fast_downward_solves_twelve_eventualities_as_short_as_bfs(
     world = RoomWorld()
     init = world.reset(seed=0)
     formula = parse_formula(eventualities(12), world.universe)
-    automaton = instruction_automaton(formula)
+    automaton = instruction_automaton(formula, encoding="parallel")
     product = compile_product(room_model, world.universe, init, automaton)
     result = solve(product.problem, "fast-downward-opt", timeout=120)
     assert result.solved, result.message
@@ -134,8 +135,12 @@ def test_auto_keeps_small_conjunctions_in_one_automaton_and_parallel_is_refused_
     world = RoomWorld()
     small = parse_formula(eventualities(2), world.universe)
     assert not isinstance(instruction_automaton(small), ConjunctionAutomaton)
+    # five eventualities: F, & and literals only, so witnesses (the linear encoding)
     assert isinstance(instruction_automaton(parse_formula(eventualities(5), world.universe)),
-                      ConjunctionAutomaton)  # 2^5 = 32 states
+                      ProgressionAutomaton)
+    untils = " & ".join(f"(!At(r{i}) U At(r{i + 5}))" for i in range(1, 6))
+    assert isinstance(instruction_automaton(parse_formula(untils, world.universe)),
+                      ConjunctionAutomaton)  # 2^5 = 32 states, and no witnesses for U
     assert conjuncts(parse_formula("(F At(r1) & F At(r2)) & F At(r3)", world.universe)) == \
         tuple(parse_formula(f"F At(r{i})", world.universe) for i in (1, 2, 3))
     sequence = parse_formula("F(At(r1) & F At(r2))", world.universe)

@@ -237,10 +237,21 @@ def _compile_linear(problem: Problem, product: Problem, automaton: ProgressionAu
         lambda atom: _initially_true(problem, expressions(atom)), start=start,
         deadline=deadline)
     syncs = list(encoding.sync_actions)
+    if encoding.kind == "witness" and not any(
+            isinstance(m, MinimizeActionCosts) for m in product.quality_metrics):
+        # a plan carries one witness per eventuality seen, more on one branch of an OR
+        # than on another: unpriced, an optimal planner would count them
+        product.add_quality_metric(MinimizeActionCosts({}, default=Int(1),
+                                                       environment=product.environment))
     _price_syncs(product, syncs)
-    note = (f"linear encoding of the formula's alternating automaton: {encoding.stages} "
-            f"sub-formulas, {encoding.fluents} fluents, {len(syncs)} ltl-* actions; after "
-            f"every domain action they process the obligations stage by stage")
+    if encoding.kind == "witness":
+        note = (f"linear encoding, witnesses: {encoding.stages} eventualities, "
+                f"{encoding.fluents} fluents, {len(syncs)} ltl-* actions, each run where "
+                f"its eventuality is seen; no step-by-step processing")
+    else:
+        note = (f"linear encoding of the formula's alternating automaton: {encoding.stages} "
+                f"sub-formulas, {encoding.fluents} fluents, {len(syncs)} ltl-* actions; "
+                f"after every domain action they process the obligations stage by stage")
     return CompiledAutomaton(product, problem, automaton, reached, automaton.live,
                              len(syncs), frozenset(syncs), keep_goal, note)
 

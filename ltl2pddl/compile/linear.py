@@ -49,6 +49,7 @@ from unified_planning.model import InstantaneousAction as UPInstantaneousAction
 from unified_planning.model import Problem
 from unified_planning.shortcuts import And, BoolType, Fluent, InstantaneousAction, Not
 
+from ltl2pddl.compile.monotone import compile_monotone
 from ltl2pddl.compile.timeouts import ProductTimeout
 from ltl2pddl.core.symbols import Atom
 from ltl2pddl.errors import InputError
@@ -70,6 +71,8 @@ class LinearEncoding:
     sync_actions: tuple[str, ...]
     fluents: int
     stages: int
+    """Sub-formulas processed at each step (staged), or witnesses (``compile.monotone``)."""
+    kind: str = "staged"
 
 
 def compile_linear(
@@ -80,9 +83,25 @@ def compile_linear(
     initially_true: Callable[[Atom], bool],
     start: int | None = None,
     deadline: float | None = None,
+    monotone: bool = True,
 ) -> tuple[LinearEncoding, int]:
     """Add the encoding to ``product`` (module docstring); returns what was added and the
-    automaton state after ``L(init)`` (the start, when given)."""
+    automaton state after ``L(init)`` (the start, when given). A formula of ``F``, ``&``,
+    ``|`` and literals, from the automaton's start, gets the witness encoding
+    (``compile.monotone``) instead: no step-by-step processing at all."""
+    if monotone:
+        fresh_start = start is None or start == automaton.initial
+        witness = compile_monotone(
+            product, automaton.normal, expression, fresh, initially_true, deadline,
+            start=None if start is None or fresh_start else automaton.dnf_states[start])
+        if witness is not None:
+            encoding = LinearEncoding(witness.actions, witness.fluents, witness.witnesses,
+                                      "witness")
+            if not fresh_start:
+                assert start is not None
+                return encoding, start
+            label = frozenset(a for a in automaton.atoms if initially_true(a))
+            return encoding, automaton.step(automaton.initial, label)
     domain_actions = list(product.actions)
     for action in domain_actions:
         if not isinstance(action, UPInstantaneousAction):

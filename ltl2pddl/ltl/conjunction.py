@@ -49,6 +49,13 @@ SPOT_ATOMS = 10
 Spot's translation grows with them (12 ordered visits 0.09 s, 16 took 1.9 s, 32 did not
 finish in 60 s), while the linear encoding needs no translation at all."""
 
+WITNESS_FROM = 5
+"""``auto`` compiles a formula of ``F``, ``&``, ``|`` and literals (``ltl.monotone``) with
+at least this many distinct atoms by witnesses (the linear encoding's route for them, no
+Spot): on Room, 8 conjuncts solve in 0.6 s against 1.3 s side by side, 32 ordered visits
+in 1.2 s against 7.3 s on the chain automaton (``examples/encodings.py``). Below it
+Spot's minimal automaton is tiny, and its fewer fluents guide a planner best."""
+
 PARALLEL_FROM = 32
 """``auto`` runs the conjuncts side by side when the product of their automata's sizes,
 the most the single automaton could have, reaches this: below it the single automaton
@@ -200,6 +207,20 @@ def _needs_linear(formula: Formula, parts: Sequence[Formula], semantics: Semanti
     return True
 
 
+def _witnessed(formula: Formula, semantics: Semantics) -> bool:
+    """Enough atoms, and a formula the witness encoding takes whole."""
+    from ltl2pddl.ltl.monotone import expands_within, in_fragment, witness_budget
+    from ltl2pddl.ltl.progression import check_linear
+
+    if len(formula.atoms()) < WITNESS_FROM:
+        return False
+    try:
+        normal = check_linear(formula, semantics)
+    except InputError:
+        return False
+    return in_fragment(normal) and expands_within(normal, witness_budget(normal))
+
+
 def instruction_automaton(
     formula: Formula, semantics: Semantics = "cosafe", encoding: str = "auto",
     seconds: float | None = None,
@@ -208,7 +229,9 @@ def instruction_automaton(
 
     ``parallel`` needs a conjunction; ``linear`` a formula the alternating automaton reads
     (``progression.check_linear``). ``auto`` decides before calling Spot: the linear
-    encoding for a formula with more than ``SPOT_ATOMS`` atoms (unless it is a conjunction
+    encoding for a formula of ``F``, ``&``, ``|`` and literals with ``WITNESS_FROM`` atoms
+    or more (it gets witnesses, ``compile.monotone``), and for any formula with more than
+    ``SPOT_ATOMS`` atoms (unless it is a conjunction
     of small conjuncts, which run side by side), Spot otherwise, and among Spot's routes
     the parallel one for a conjunction whose components' sizes multiply to
     ``PARALLEL_FROM`` or more. Ordered visits (``F(a & F(b & F c))``) get their chain
@@ -221,6 +244,8 @@ def instruction_automaton(
         raise InputError(f"unknown encoding {encoding!r}; use one of {', '.join(ENCODINGS)}")
     parts = conjuncts(formula)
     if encoding == "linear":
+        return ProgressionAutomaton(formula, semantics)
+    if encoding == "auto" and _witnessed(formula, semantics):
         return ProgressionAutomaton(formula, semantics)
     chain = chain_automaton(formula, semantics) if encoding in ("auto", "single") else None
     if chain is not None:  # ordered visits: the minimal automaton, built without Spot
