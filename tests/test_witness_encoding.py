@@ -1,4 +1,4 @@
-"""The witness encoding of ``F``/``&``/``|`` formulas (``compile.monotone``): a trace has a
+"""The witness encoding of ``F``/``&``/``|`` formulas (``compile.witness``): a trace has a
 plan through the product exactly when the formula holds on one of its prefixes, and the
 product stays linear in the formula with no step-by-step processing.
 
@@ -20,11 +20,11 @@ from unified_planning.plans import ActionInstance
 from unified_planning.shortcuts import BoolType, Fluent, InstantaneousAction
 
 from ltl2pddl.compile.automaton import compile_automaton
-from ltl2pddl.compile.monotone import compile_monotone
-from ltl2pddl.ltl.monotone import in_fragment, terms
+from ltl2pddl.compile.witness import compile_witnesses
 from ltl2pddl.core.symbols import Atom
 from ltl2pddl.ltl import formula as ltl
 from ltl2pddl.ltl.progression import ProgressionAutomaton, nnf
+from ltl2pddl.ltl.terms import in_fragment, terms
 from ltl2pddl.ltl.trace import holds_on_trace
 
 PROPS = ("p", "q", "r", "s")
@@ -116,7 +116,7 @@ def test_a_trace_has_a_plan_exactly_when_a_prefix_satisfies_the_formula(seed: in
                  for _ in range(rng.randint(1, 5))]
         problem, expressions = _trace_problem(trace)
         problem.add_goal(True)
-        compiled = compile_automaton(problem, automaton, lambda a, _: expressions[a],
+        compiled = compile_automaton(problem, automaton, lambda a, _, e=expressions: e[a],
                                      keep_goal=False)
         assert "witnesses" in compiled.note  # not the staged encoding
         expected = any(automaton.accepts(trace[:k]) for k in range(1, len(trace) + 1))
@@ -141,7 +141,7 @@ def test_the_encoding_is_linear_in_the_formula() -> None:
         used.add(f"{name}_{k}")
         return f"{name}_{k}"
 
-    encoding = compile_monotone(problem, nnf(formula, "cosafe"), lambda a: fluents[a](),
+    encoding = compile_witnesses(problem, nnf(formula, "cosafe"), lambda a: fluents[a](),
                                 fresh, lambda a: False)
     assert encoding is not None
     assert encoding.witnesses == 64 and len(encoding.actions) == 64
@@ -154,6 +154,6 @@ def test_a_formula_outside_the_fragment_gets_the_staged_encoding() -> None:
         trace = [frozenset({Atom("p")}), frozenset({Atom("q")})]
         problem, expressions = _trace_problem(trace)
         compiled = compile_automaton(problem, ProgressionAutomaton(formula, "cosafe"),
-                                     lambda a, _: expressions[a], keep_goal=False)
+                                     lambda a, _, e=expressions: e[a], keep_goal=False)
         assert "stage by stage" in compiled.note
         assert _solvable(compiled.problem)

@@ -1029,6 +1029,7 @@ def _bench_parser(sub: Any) -> None:
     _add_bench_routes(what)
     _add_bench_overhead(what)
     _add_bench_conjunctions(what)
+    _add_bench_formulas(what)
     _add_bench_pddl_goals(what)
     _add_bench_learning(what)
     _add_bench_skills(what)
@@ -1121,6 +1122,75 @@ def _add_bench_conjunctions(what: Any) -> None:
                           "conjunct side by side: conjunctions.md", _bench_conjunctions)
     conj.add_argument("--planner", default="fast-downward", help="default: %(default)s")
     _bench_timeout_argument(conj, "seconds per task, translation and compilation included")
+
+
+def _add_bench_formulas(what: Any) -> None:
+    from ltl2pddl.app.bench import formulas
+
+    p = _bench_command(what, "formulas", "instructions as they grow: families x n atoms "
+                       "(2 ... 64) on Room and blocks, every encoding and plan4past, LAMA "
+                       "and an optimal planner, every plan checked: formulas.{md,csv} and a "
+                       "plot per domain", _bench_formulas)
+    p.add_argument("--families", nargs="+", choices=formulas.FAMILIES, default=None,
+                   help="default: all")
+    p.add_argument("--sizes", type=arguments.int_list(2, 256), default=None,
+                   help="atoms per instruction, comma-separated (default "
+                   f"{','.join(map(str, formulas.SIZES))}; quick "
+                   f"{','.join(map(str, formulas.QUICK_SIZES))})")
+    p.add_argument("--domains", nargs="+", choices=formulas.DOMAINS, default=None,
+                   help="default: both (quick: room)")
+    p.add_argument("--no-plan4past", action="store_true",
+                   help="leave out plan4past (no venv is built)")
+    _bench_timeout_argument(p, "seconds per compilation and per planner call")
+
+
+def _bench_formulas(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.bench import formulas
+    from ltl2pddl.app.bench.plan4past_peer import ensure_venv
+
+    out = arguments.output_dir(args.out or BENCH_OUT, "--out")
+    domains = args.domains or (("room",) if args.quick else formulas.DOMAINS)
+    names = ("formulas.md", "formulas.csv", *(f"formulas_{d}.png" for d in domains))
+    _refuse_existing(out, names, args.force)
+    for planner in formulas.PLANNERS:
+        registry.require(planner)
+    timeout = _bench_timeout(args)
+    sizes = args.sizes or (formulas.QUICK_SIZES if args.quick else formulas.SIZES)
+    families = args.families or formulas.FAMILIES
+    python = None if args.no_plan4past else ensure_venv(out)
+    started = time.perf_counter()
+    records: list[formulas.FormulaRecord] = []
+    for domain in domains:
+        print(f"{domain}: learning the model and exporting its problem", flush=True)
+        tasks = formulas.tasks(formulas.instance(domain, args.seed), families, sizes)
+        for n, task in tasks:
+            print(f"{domain} {task.family} n={n}: {task.text[:90]}", flush=True)
+            records += formulas.run_task(n, task, timeout, python, lambda r: print(
+                f"    {r.route:14} {r.planner:28} {r.status:11} compile "
+                f"{formulas._cell(r.compile_seconds, 3)} s, plan "
+                f"{formulas._cell(r.plan_seconds)} s, length {formulas._cell(r.length)}",
+                flush=True))
+    minutes = (time.perf_counter() - started) / 60
+    targets = formulas.targets(records)
+    disagree = formulas.disagreements(records)
+    text = "\n".join([
+        f"# bench formulas ({'quick' if args.quick else 'full'}, seed {args.seed})", "",
+        f"Families {', '.join(families)}; n = {', '.join(map(str, sizes))}; domains "
+        f"{', '.join(domains)}; {timeout:g} s per compilation and per planner call; "
+        f"{minutes:.1f} min in all. plan4past: "
+        f"{'left out' if python is None else f'0.1.0 in its venv ({python})'}.", "",
+        "## Targets", "", *(f"- {t}" for t in targets), "",
+        "## Agreement", "",
+        "- optimal lengths: " + ("all routes agree" if not disagree
+                                 else "; ".join(disagree)), "",
+        "## All rows", "", formulas.table(records), ""])
+    atomic_write_text(out / names[0], text, overwrite=True)
+    formulas.write_csv(records, out / names[1])
+    for domain in domains:
+        formulas.plot(records, out / f"formulas_{domain}.png", domain)
+    print("\n".join(["", *targets, f"optimal lengths: {disagree or 'all agree'}",
+                     f"wrote {', '.join(str(out / n) for n in names)}"]))
+    return 1 if formulas.failures(records) or disagree else 0
 
 
 def _add_bench_pddl_goals(what: Any) -> None:

@@ -49,8 +49,8 @@ from unified_planning.model import InstantaneousAction as UPInstantaneousAction
 from unified_planning.model import Problem
 from unified_planning.shortcuts import And, BoolType, Fluent, InstantaneousAction, Not
 
-from ltl2pddl.compile.monotone import compile_monotone
 from ltl2pddl.compile.timeouts import ProductTimeout
+from ltl2pddl.compile.witness import compile_witnesses
 from ltl2pddl.core.symbols import Atom
 from ltl2pddl.errors import InputError
 from ltl2pddl.ltl import formula as ltl
@@ -71,7 +71,7 @@ class LinearEncoding:
     sync_actions: tuple[str, ...]
     fluents: int
     stages: int
-    """Sub-formulas processed at each step (staged), or witnesses (``compile.monotone``)."""
+    """Sub-formulas processed at each step (staged), or witnesses (``compile.witness``)."""
     kind: str = "staged"
 
 
@@ -83,15 +83,15 @@ def compile_linear(
     initially_true: Callable[[Atom], bool],
     start: int | None = None,
     deadline: float | None = None,
-    monotone: bool = True,
+    witnesses: bool = True,
 ) -> tuple[LinearEncoding, int]:
     """Add the encoding to ``product`` (module docstring); returns what was added and the
     automaton state after ``L(init)`` (the start, when given). A formula of ``F``, ``&``,
     ``|`` and literals, from the automaton's start, gets the witness encoding
-    (``compile.monotone``) instead: no step-by-step processing at all."""
-    if monotone:
+    (``compile.witness``) instead: no step-by-step processing at all."""
+    if witnesses:
         fresh_start = start is None or start == automaton.initial
-        witness = compile_monotone(
+        witness = compile_witnesses(
             product, automaton.normal, expression, fresh, initially_true, deadline,
             start=None if start is None or fresh_start else automaton.dnf_states[start])
         if witness is not None:

@@ -50,7 +50,7 @@ Spot's translation grows with them (12 ordered visits 0.09 s, 16 took 1.9 s, 32 
 finish in 60 s), while the linear encoding needs no translation at all."""
 
 WITNESS_FROM = 5
-"""``auto`` compiles a formula of ``F``, ``&``, ``|`` and literals (``ltl.monotone``) with
+"""``auto`` compiles a formula of ``F``, ``&``, ``|`` and literals (``ltl.terms``) with
 at least this many distinct atoms by witnesses (the linear encoding's route for them, no
 Spot): on Room, 8 conjuncts solve in 0.6 s against 1.3 s side by side, 32 ordered visits
 in 1.2 s against 7.3 s on the chain automaton (``examples/encodings.py``). Below it
@@ -209,8 +209,8 @@ def _needs_linear(formula: Formula, parts: Sequence[Formula], semantics: Semanti
 
 def _witnessed(formula: Formula, semantics: Semantics) -> bool:
     """Enough atoms, and a formula the witness encoding takes whole."""
-    from ltl2pddl.ltl.monotone import expands_within, in_fragment, witness_budget
     from ltl2pddl.ltl.progression import check_linear
+    from ltl2pddl.ltl.terms import expands_within, in_fragment, witness_budget
 
     if len(formula.atoms()) < WITNESS_FROM:
         return False
@@ -230,7 +230,7 @@ def instruction_automaton(
     ``parallel`` needs a conjunction; ``linear`` a formula the alternating automaton reads
     (``progression.check_linear``). ``auto`` decides before calling Spot: the linear
     encoding for a formula of ``F``, ``&``, ``|`` and literals with ``WITNESS_FROM`` atoms
-    or more (it gets witnesses, ``compile.monotone``), and for any formula with more than
+    or more (it gets witnesses, ``compile.witness``), and for any formula with more than
     ``SPOT_ATOMS`` atoms (unless it is a conjunction
     of small conjuncts, which run side by side), Spot otherwise, and among Spot's routes
     the parallel one for a conjunction whose components' sizes multiply to

@@ -387,6 +387,13 @@ def ours(task: GoalTask, encoding: str, timeout: float
          ) -> tuple[GoalRecord, InstructionProduct | None]:
     """Our route with ``encoding``: compiled, solved and checked on the original problem;
     the product too, which checks the other routes' plans."""
+    rows, product = ours_each(task, encoding, timeout, (PLANNER,))
+    return rows[0], product
+
+
+def ours_each(task: GoalTask, encoding: str, timeout: float, planners: Sequence[str]
+              ) -> tuple[list[GoalRecord], InstructionProduct | None]:
+    """Our route with ``encoding``, compiled once and solved by each of ``planners``."""
     from ltl2pddl.execution.pddl_plan import plan_instruction
 
     route = f"ours-{encoding}"
@@ -394,16 +401,21 @@ def ours(task: GoalTask, encoding: str, timeout: float
     try:
         product = _compile(task, encoding, timeout)
     except Ltl2pddlError as error:
-        return _record(task, route, PLANNER, _compile_failure(error),
-                       compile_seconds=time.perf_counter() - started,
-                       message=f"compiling: {_short(str(error))}"), None
+        return [_record(task, route, planner, _compile_failure(error),
+                        compile_seconds=time.perf_counter() - started,
+                        message=f"compiling: {_short(str(error))}")
+                for planner in planners], None
     seconds = time.perf_counter() - started
-    planned = plan_instruction(product, PLANNER, timeout, MEMORY_MB)
-    extra = (_solved(task, product, planned.plan)
-             if planned.solved and planned.plan is not None else {})
-    return _record(task, route, PLANNER, str(planned.status), compile_seconds=seconds,
-                   plan_seconds=planned.seconds, message=_short(planned.message),
-                   **_sizes(product.problem), **extra), product
+    rows = []
+    for planner in planners:
+        planned = plan_instruction(product, planner, timeout, MEMORY_MB)
+        extra = (_solved(task, product, planned.plan)
+                 if planned.solved and planned.plan is not None else {})
+        rows.append(_record(task, route, planner, str(planned.status),
+                            compile_seconds=seconds, plan_seconds=planned.seconds,
+                            message=_short(planned.message), **_sizes(product.problem),
+                            **extra))
+    return rows, product
 
 
 def _is_conjunction(task: GoalTask) -> bool:
@@ -560,6 +572,19 @@ def plan4past(task: GoalTask, checker: InstructionProduct | None, python: Path,
     """plan4past's compilation (in its venv, killed after ``timeout``), Fast Downward with
     A* and hmax, the plan mapped back and checked; None for a task it does not take (PDDL3
     constraints, or outside ``past_goal``'s fragment)."""
+    rows = plan4past_each(task, checker, python, timeout, ((P4P_PLANNER, P4P_SEARCH),))
+    return rows[0] if rows else None
+
+
+P4P_SATISFICING = ("fast-downward", None)
+"""plan4past's output planned by LAMA (the engine's own configuration)."""
+
+
+def plan4past_each(task: GoalTask, checker: InstructionProduct | None, python: Path,
+                   timeout: float, searches: Sequence[tuple[str, str | None]]
+                   ) -> list[GoalRecord]:
+    """plan4past's compilation once, then Fast Downward with each ``(name, search)`` (None:
+    the engine's default, LAMA); ``[]`` for a task it does not take."""
     from ltl2pddl.app.bench.plan4past_peer import (
         Plan4PastTimeout,
         compile_with_plan4past,
@@ -568,11 +593,11 @@ def plan4past(task: GoalTask, checker: InstructionProduct | None, python: Path,
     from ltl2pddl.engines.solve import InvalidPlan, solve
 
     if task.family == PDDL3 or task.formula is None or task.problem.trajectory_constraints:
-        return None
+        return []
     try:
         goal = past_goal(task.formula)
     except InputError:
-        return None
+        return []
     route, instance = "plan4past", task.instance
     started = time.perf_counter()
     try:
@@ -580,31 +605,39 @@ def plan4past(task: GoalTask, checker: InstructionProduct | None, python: Path,
                                           goal, timeout)
         problem = _read(compiled.domain_pddl, compiled.problem_pddl, "plan4past's output")
     except Plan4PastTimeout as error:
-        return _record(task, route, P4P_PLANNER, "timeout",
-                       compile_seconds=time.perf_counter() - started, message=str(error))
+        return [_record(task, route, name, "timeout",
+                        compile_seconds=time.perf_counter() - started, message=str(error))
+                for name, _ in searches]
     except Ltl2pddlError as error:
         status = "refused" if "failed reading" in str(error) else "error"
         hint = (" (pddl 0.3.1 reads the requirement :action-costs as :action)"
                 if status == "refused" and ":action-costs" in instance.domain_text.lower()
                 else "")
-        return _record(task, route, P4P_PLANNER, status,
-                       compile_seconds=time.perf_counter() - started,
-                       message=_short(_last_line(str(error)), 220) + hint)
+        return [_record(task, route, name, status,
+                        compile_seconds=time.perf_counter() - started,
+                        message=_short(_last_line(str(error)), 220) + hint)
+                for name, _ in searches]
     sizes = _sizes(problem)
-    params = {"fast_downward_search_config": P4P_SEARCH}
-    try:
-        answer = solve(problem, P4P_ENGINE, timeout, MEMORY_MB, params=params)
-    except InvalidPlan as error:
-        return _record(task, route, P4P_PLANNER, "invalid", compile_seconds=compiled.seconds,
-                       message=_short(str(error)), **sizes)
-    if not answer.solved or answer.plan is None:
-        return _record(task, route, P4P_PLANNER, str(answer.status),
-                       compile_seconds=compiled.seconds, plan_seconds=answer.seconds,
-                       message=_short(answer.message), **sizes)
-    plan, dropped = map_plan4past_plan(answer.plan, task.problem)
-    note = f"{dropped} plan4past action(s) dropped" if dropped else ""
-    return _checked(task, route, P4P_PLANNER, checker, plan, compile_seconds=compiled.seconds,
-                    plan_seconds=answer.seconds, message=note, **sizes)
+    rows = []
+    for name, search in searches:
+        params = {"fast_downward_search_config": search} if search else None
+        try:
+            answer = solve(problem, P4P_ENGINE, timeout, MEMORY_MB, params=params)
+        except InvalidPlan as error:
+            rows.append(_record(task, route, name, "invalid", compile_seconds=compiled.seconds,
+                                message=_short(str(error)), **sizes))
+            continue
+        if not answer.solved or answer.plan is None:
+            rows.append(_record(task, route, name, str(answer.status),
+                                compile_seconds=compiled.seconds, plan_seconds=answer.seconds,
+                                message=_short(answer.message), **sizes))
+            continue
+        plan, dropped = map_plan4past_plan(answer.plan, task.problem)
+        note = f"{dropped} plan4past action(s) dropped" if dropped else ""
+        rows.append(_checked(task, route, name, checker, plan,
+                             compile_seconds=compiled.seconds, plan_seconds=answer.seconds,
+                             message=note, **sizes))
+    return rows
 
 
 def _last_line(text: str) -> str:

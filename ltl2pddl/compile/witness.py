@@ -43,7 +43,8 @@ from unified_planning.shortcuts import BoolType, Fluent, InstantaneousAction, No
 from ltl2pddl.compile.timeouts import ProductTimeout
 from ltl2pddl.core.symbols import Atom
 from ltl2pddl.ltl import formula as ltl
-from ltl2pddl.ltl.monotone import (
+from ltl2pddl.ltl.progression import DNF, configurations
+from ltl2pddl.ltl.terms import (
     expands_within,
     guard_conjunctions,
     in_fragment,
@@ -51,7 +52,6 @@ from ltl2pddl.ltl.monotone import (
     terms,
     witness_budget,
 )
-from ltl2pddl.ltl.progression import DNF, configurations
 
 
 def _holds(guard: ltl.Formula, truth: Callable[[Atom], bool]) -> bool:
@@ -63,7 +63,7 @@ def _holds(guard: ltl.Formula, truth: Callable[[Atom], bool]) -> bool:
 
 
 @dataclass(frozen=True)
-class MonotoneEncoding:
+class WitnessEncoding:
     """What the compilation added, for the caller's report."""
 
     actions: tuple[str, ...]
@@ -71,7 +71,7 @@ class MonotoneEncoding:
     witnesses: int
 
 
-def compile_monotone(
+def compile_witnesses(
     product: Problem,
     normal: ltl.Formula,
     expression: Callable[[Atom], Any],
@@ -79,7 +79,7 @@ def compile_monotone(
     initially_true: Callable[[Atom], bool],
     deadline: float | None = None,
     start: DNF | None = None,
-) -> MonotoneEncoding | None:
+) -> WitnessEncoding | None:
     """Add the encoding of ``normal`` (an NNF formula) to ``product``, or return None,
     adding nothing, when the formula is outside the fragment or expands past the bounds.
 
@@ -107,7 +107,7 @@ def compile_monotone(
         values = [builder.all_of([builder.unit(o.formula, moved) for o in option])
                   for option in options]
     product.add_goal(builder.any_of(values))
-    return MonotoneEncoding(tuple(builder.names), builder.fluents, builder.witnesses)
+    return WitnessEncoding(tuple(builder.names), builder.fluents, builder.witnesses)
 
 
 class _Builder:
@@ -214,4 +214,4 @@ class _Builder:
         return either
 
 
-__all__ = ["MonotoneEncoding", "compile_monotone"]
+__all__ = ["WitnessEncoding", "compile_witnesses"]

@@ -1,0 +1,279 @@
+"""``ltl2pddl bench formulas``: every encoding, and plan4past, as instructions grow.
+
+Families (``formula_text``) over ``n`` atom occurrences, n = 2 … 64: ordered visits
+(``sequential``), an OR of two sequences (``or_sequences``), the paper's recursive family
+with two-way choices (``recursive``), conjunctions of eventualities (``conjunctions``), and
+a nested mix with an until in every group of four (``mixed``, which no witness takes and
+no pure-past goal says). Atoms are Room's ``At(r)`` (16 rooms) and the blocks' ``On(x,y)``
+(12 pairs), repeated past those, never twice in a row.
+
+Each task is the learned model's problem (Room: K = 50, seed 0; blocks: the symbolic
+world's), exported as PDDL and read back, as a user's would be (``pddl_goals.Instance``),
+its goal replaced by the instruction. Routes: ours with each encoding (``single``,
+``parallel`` for conjunctions, ``linear``, ``auto``), compiled once and planned by LAMA
+(``fast-downward``) and A* with LM-cut (``fast-downward-opt``); and plan4past on the
+pure-past equivalent where there is one (``plan4past_peer.past_goal``), planned by LAMA and
+by A* with hmax (its conditional effects). Every plan is checked on the original problem
+and through the instruction's automaton (``pddl_goals``); the optimal routes must agree on
+the length.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+from ltl2pddl.app.bench import pddl_goals
+from ltl2pddl.errors import InputError
+
+FAMILIES = ("sequential", "or_sequences", "recursive", "conjunctions", "mixed")
+SIZES = (2, 4, 8, 16, 32, 64)
+QUICK_SIZES = (2, 4, 8, 16)
+DOMAINS = ("room", "blocks")
+ENCODINGS = ("single", "parallel", "linear", "auto")
+PLANNERS = ("fast-downward", "fast-downward-opt")
+P4P_SEARCHES: tuple[tuple[str, str | None], ...] = (
+    pddl_goals.P4P_SATISFICING, (pddl_goals.P4P_PLANNER, pddl_goals.P4P_SEARCH))
+ROOMS = [f"r{i}" for i in (3, 7, 12, 5, 9, 14, 2, 11, 16, 6, 1, 10, 15, 4, 13, 8)]
+
+
+@dataclass(frozen=True)
+class FormulaRecord:
+    domain: str
+    family: str
+    n: int
+    route: str
+    planner: str
+    compile_seconds: float | None
+    actions: int | None
+    fluents: int | None
+    plan_seconds: float | None
+    status: str
+    length: int | None
+    message: str = ""
+
+
+def _atoms(domain: str) -> list[str]:
+    if domain == "room":
+        return [f"At({r})" for r in ROOMS]
+    blocks = ("red", "blue", "green", "yellow")
+    return [f"On({a},{b})" for a in blocks for b in blocks if a != b]
+
+
+def _sequence(atoms: Sequence[str]) -> str:
+    text = f"F {atoms[-1]}"
+    for atom in reversed(atoms[:-1]):
+        text = f"F({atom} & {text})"
+    return text
+
+
+def formula_text(family: str, n: int, atoms: Sequence[str]) -> str:
+    """The family's instruction over ``n`` atom occurrences drawn in turn from ``atoms``."""
+    if n < 2:
+        raise InputError(f"n = {n}: a family needs 2 atoms or more")
+    drawn = [atoms[i % len(atoms)] for i in range(n)]
+    if family == "sequential":
+        return _sequence(drawn)
+    if family == "or_sequences":
+        half = n // 2
+        return f"{_sequence(drawn[:half])} | {_sequence(drawn[half:])}"
+    if family == "recursive":
+        steps = [f"({drawn[i]} | {drawn[i + 1]})" for i in range(0, n - 1, 2)]
+        return _sequence(steps)
+    if family == "conjunctions":
+        return " & ".join(f"F {a}" for a in drawn)
+    if family == "mixed":
+        if n < 4:
+            return f"!{drawn[0]} U {drawn[1]}"
+        groups = [drawn[i:i + 4] for i in range(0, n - 3, 4)]
+        return " & ".join(f"(!{a} U {b}) & F({c} & F {d})" for a, b, c, d in groups)
+    raise InputError(f"unknown family {family!r}; use one of {', '.join(FAMILIES)}")
+
+
+def instance(domain: str, seed: int = 0) -> pddl_goals.Instance:
+    """The learned model's problem as PDDL texts, read back by UP."""
+    from ltl2pddl.app import domains
+    from ltl2pddl.io.pddl_writer import model_to_up_problem
+
+    if domain == "room":
+        from skills.room import RoomWorld
+
+        world: Any = RoomWorld()
+        model = domains.room_model(seed=seed)
+    elif domain == "blocks":
+        from skills.blocks import BlocksWorld
+
+        world = BlocksWorld()
+        model = domains.symbolic_blocks_model(seed=seed)
+    else:
+        raise InputError(f"unknown domain {domain!r}; use one of {', '.join(DOMAINS)}")
+    init = world.reset(seed=seed)
+    exported = model_to_up_problem(model, world.universe, init, ())
+    domain_text, problem_text = exported.domain_pddl, exported.problem_pddl
+    problem = pddl_goals._read(domain_text, problem_text, f"{domain} (learned)")
+    return pddl_goals.Instance(domain, domain, problem, domain_text, problem_text)
+
+
+def tasks(inst: pddl_goals.Instance, families: Sequence[str], sizes: Sequence[int]
+          ) -> list[tuple[int, pddl_goals.GoalTask]]:
+    from ltl2pddl.io.pddl_reader import universe_from_up
+    from ltl2pddl.ltl import parse_formula
+
+    universe = universe_from_up(inst.problem)
+    out = []
+    for family in families:
+        for n in sizes:
+            text = formula_text(family, n, [a.lower() for a in _atoms(inst.domain)])
+            formula = parse_formula(text, universe)
+            out.append((n, pddl_goals.GoalTask(inst, family, text, inst.problem, formula)))
+    return out
+
+
+def run_task(n: int, task: pddl_goals.GoalTask, timeout: float, python: Path | None,
+             progress: Callable[[FormulaRecord], None] | None = None) -> list[FormulaRecord]:
+    rows: list[pddl_goals.GoalRecord] = []
+    products = []
+    for encoding in ENCODINGS:
+        if encoding == "parallel" and task.family != "conjunctions":
+            continue
+        found, product = pddl_goals.ours_each(task, encoding, timeout, PLANNERS)
+        rows += found
+        products.append(product)
+    if python is not None:
+        checker = pddl_goals._checker(task, products, timeout)
+        rows += pddl_goals.plan4past_each(task, checker, python, timeout, P4P_SEARCHES)
+    records = [FormulaRecord(task.instance.domain, task.family, n, r.route, r.planner,
+                             r.compile_seconds, r.actions, r.fluents, r.plan_seconds,
+                             r.status, r.length, r.message) for r in rows]
+    for record in records:
+        if progress is not None:
+            progress(record)
+    return records
+
+
+def disagreements(records: Sequence[FormulaRecord]) -> list[str]:
+    """Tasks whose optimal routes found plans of different lengths."""
+    optimal = {"fast-downward-opt", pddl_goals.P4P_PLANNER}
+    lengths: dict[tuple[str, str, int], set[int]] = {}
+    for r in records:
+        if r.planner in optimal and r.status == "solved" and r.length is not None:
+            lengths.setdefault((r.domain, r.family, r.n), set()).add(r.length)
+    return [f"{d} {f} n={n}: lengths {sorted(v)}" for (d, f, n), v in lengths.items()
+            if len(v) > 1]
+
+
+def failures(records: Sequence[FormulaRecord]) -> list[FormulaRecord]:
+    """Rows that are wrong, not just slow: an invalid plan, an error."""
+    return [r for r in records if r.status in ("invalid", "error", "unchecked")]
+
+
+def _cell(value: float | int | None, digits: int = 2) -> str:
+    if value is None:
+        return "–"
+    return f"{value:.{digits}f}" if isinstance(value, float) else str(value)
+
+
+def table(records: Sequence[FormulaRecord]) -> str:
+    lines = ["| domain | family | n | route | planner | compile s | actions / fluents | "
+             "plan s | status | length |", "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in records:
+        size = (f"{r.actions} / {r.fluents}" if r.actions is not None else "–")
+        lines.append(f"| {r.domain} | {r.family} | {r.n} | {r.route} | {r.planner} | "
+                     f"{_cell(r.compile_seconds, 3)} | {size} | {_cell(r.plan_seconds)} | "
+                     f"{r.status} | {_cell(r.length)} |")
+    return "\n".join(lines)
+
+
+def targets(records: Sequence[FormulaRecord]) -> list[str]:
+    """Issue 27's targets, each with what was measured (``linear`` against plan4past and
+    the single automaton, same planner)."""
+    def worst(rows: list[FormulaRecord], field: str) -> float | None:
+        values = [getattr(r, field) for r in rows if getattr(r, field) is not None]
+        return max(values) if values else None
+
+    out = []
+    for n, limit in ((16, 0.05), (64, 1.0)):
+        rows = [r for r in records if r.route == "ours-linear" and r.n == n]
+        top = worst(rows, "compile_seconds")
+        if top is not None:
+            verdict = "met" if top <= limit else "NOT met"
+            out.append(f"compile ≤ {limit:g} s at n = {n} (linear, every family): worst "
+                       f"{top:.3f} s, {verdict}")
+    key = {(r.domain, r.family, r.n, r.planner): r for r in records if r.route == "plan4past"}
+    slower = []
+    compared = 0
+    for r in records:
+        if r.route != "ours-linear" or r.planner != "fast-downward":
+            continue
+        peer = key.get((r.domain, r.family, r.n, "fast-downward"))
+        if peer is None or peer.plan_seconds is None or peer.status != "solved":
+            continue
+        compared += 1
+        if r.status != "solved" or (r.plan_seconds or math.inf) > peer.plan_seconds:
+            slower.append(f"{r.domain} {r.family} n={r.n} ({_cell(r.plan_seconds)} s "
+                          f"against {peer.plan_seconds:.2f} s)")
+    if compared:
+        out.append(f"search time ≤ plan4past's (LAMA both): {compared - len(slower)} of "
+                   f"{compared} tasks" + (f"; slower: {', '.join(slower[:8])}"
+                                         if slower else ""))
+    return out
+
+
+def write_csv(records: Sequence[FormulaRecord], path: Path) -> None:
+    from ltl2pddl.io.files import atomic_write_text
+
+    buffer = io.StringIO()
+    fields = list(FormulaRecord.__dataclass_fields__)
+    writer = csv.DictWriter(buffer, fields, lineterminator="\n")
+    writer.writeheader()
+    for r in records:
+        writer.writerow(asdict(r))
+    atomic_write_text(path, buffer.getvalue(), overwrite=True)
+
+
+def plot(records: Sequence[FormulaRecord], path: Path, domain: str = "room") -> None:
+    """Compile and plan seconds (LAMA) against n, one column per family, log scales."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    families = [f for f in FAMILIES if any(r.family == f and r.domain == domain
+                                           for r in records)]
+    fig, axes = plt.subplots(2, len(families), figsize=(3.2 * len(families), 5.6),
+                             squeeze=False, sharex=True)
+    routes = sorted({r.route for r in records})
+    for col, family in enumerate(families):
+        for row, field in enumerate(("compile_seconds", "plan_seconds")):
+            ax = axes[row][col]
+            for route in routes:
+                pts = sorted((r.n, getattr(r, field)) for r in records
+                             if r.domain == domain and r.family == family and r.route == route
+                             and r.planner in ("fast-downward", pddl_goals.P4P_SATISFICING[0])
+                             and getattr(r, field) is not None
+                             and (field == "compile_seconds" or r.status == "solved"))
+                if pts:
+                    ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=route)
+            ax.set_xscale("log", base=2)
+            ax.set_yscale("log")
+            if row == 0:
+                ax.set_title(family)
+            if col == 0:
+                ax.set_ylabel("compile s" if row == 0 else "plan s (LAMA, solved)")
+            if row == 1:
+                ax.set_xlabel("atoms n")
+    axes[0][0].legend(fontsize=7)
+    fig.suptitle(f"bench formulas: {domain}")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+__all__ = ["DOMAINS", "ENCODINGS", "FAMILIES", "FormulaRecord", "SIZES", "disagreements",
+           "failures", "formula_text", "instance", "plot", "run_task", "table", "targets",
+           "tasks", "write_csv"]
