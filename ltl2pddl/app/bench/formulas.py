@@ -95,8 +95,9 @@ def formula_text(family: str, n: int, atoms: Sequence[str]) -> str:
     raise InputError(f"unknown family {family!r}; use one of {', '.join(FAMILIES)}")
 
 
-def instance(domain: str, seed: int = 0) -> pddl_goals.Instance:
-    """The learned model's problem as PDDL texts, read back by UP."""
+def instance(domain: str, seed: int = 0, model: Any = None) -> pddl_goals.Instance:
+    """The learned model's problem (``model``, or the one learned with ``seed``) as PDDL
+    texts, read back by UP."""
     from ltl2pddl.app import domains
     from ltl2pddl.io.pddl_writer import model_to_up_problem
 
@@ -104,12 +105,12 @@ def instance(domain: str, seed: int = 0) -> pddl_goals.Instance:
         from skills.room import RoomWorld
 
         world: Any = RoomWorld()
-        model = domains.room_model(seed=seed)
+        model = model or domains.room_model(seed=seed)
     elif domain == "blocks":
         from skills.blocks import BlocksWorld
 
         world = BlocksWorld()
-        model = domains.symbolic_blocks_model(seed=seed)
+        model = model or domains.symbolic_blocks_model(seed=seed)
     else:
         raise InputError(f"unknown domain {domain!r}; use one of {', '.join(DOMAINS)}")
     init = world.reset(seed=seed)
