@@ -1062,9 +1062,11 @@ def _encoding_argument(parser: argparse.ArgumentParser) -> None:
                         "(single, Spot's), one per top-level conjunct run side by side "
                         "(parallel), or the formula's alternating automaton (linear: size "
                         "linear in the formula, no Spot; co-safe formulas by their syntax, or "
-                        "LTLf); auto (default) takes linear for more than 10 atoms, parallel "
-                        "for conjunctions (a problem's PDDL3 constraints too) once one "
-                        "automaton could reach 32 states, single otherwise")
+                        "LTLf; a formula of F, &, | and literals gets one witness action per "
+                        "eventuality, no per-step bookkeeping); auto (default) takes linear "
+                        "for such formulas from 5 atoms and for any formula of more than 10, "
+                        "parallel for conjunctions (a problem's PDDL3 constraints too) once "
+                        "one automaton could reach 32 states, single otherwise")
 
 
 def _quiet_argument(parser: argparse.ArgumentParser) -> None:

@@ -222,6 +222,23 @@ def targets(records: Sequence[FormulaRecord]) -> list[str]:
         out.append(f"search time ≤ plan4past's (LAMA both): {compared - len(slower)} of "
                    f"{compared} tasks" + (f"; slower: {', '.join(slower[:8])}"
                                          if slower else ""))
+    single = {(r.domain, r.family, r.n, r.planner): r for r in records
+              if r.route == "ours-single" and r.status == "solved"}
+    behind, against = [], 0
+    for r in records:
+        if r.route != "ours-linear":
+            continue
+        ref = single.get((r.domain, r.family, r.n, r.planner))
+        if ref is None or ref.plan_seconds is None:
+            continue
+        against += 1
+        if r.status != "solved" or (r.plan_seconds or math.inf) > 2 * ref.plan_seconds:
+            behind.append(f"{r.domain} {r.family} n={r.n} {r.planner} "
+                          f"({_cell(r.plan_seconds)} s against {ref.plan_seconds:.2f} s)")
+    if against:
+        out.append(f"search time within 2x of the single automaton's where it solved: "
+                   f"{against - len(behind)} of {against}"
+                   + (f"; beyond: {', '.join(behind[:8])}" if behind else ""))
     return out
 
 
