@@ -811,7 +811,8 @@ def _bench_engines(args: argparse.Namespace) -> int:
     return engines_check.run(_bench_options(
         args, engines_check.EnginesOptions(), engines_check.QUICK, tasks=args.tasks,
         engines=tuple(args.engines) if args.engines else None, timeout=args.timeout,
-        progress=not args.quiet, backend=args.backend, workers=args.workers))
+        progress=not args.quiet, backend=args.backend, workers=args.workers,
+        encoding=args.encoding))
 
 
 BENCH_TIMEOUT, QUICK_TIMEOUT = 60.0, 20.0
@@ -1374,6 +1375,11 @@ def _add_bench_engines(what: Any) -> None:
                          help="seconds per planner call")
     engines.add_argument("--workers", type=WORKERS, default=None,
                          help="tasks at a time (default 1)")
+    from ltl2pddl.ltl.conjunction import ENCODINGS
+
+    engines.add_argument("--encoding", choices=ENCODINGS, default=None,
+                         help="how the instructions go into the products (default single; "
+                         "BFS, the reference, reads Spot's automaton)")
     _backend_argument(engines)
     _quiet_argument(engines)
 

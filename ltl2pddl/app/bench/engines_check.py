@@ -41,6 +41,8 @@ class EnginesOptions:
     """Where the tasks run (``ltl2pddl.backends``), one job per task."""
     workers: int = 1
     """Tasks at a time (1: no two planner calls share the machine)."""
+    encoding: str = "single"
+    """How the instructions go into the products (``ltl.conjunction.ENCODINGS``)."""
 
 
 QUICK = EnginesOptions(tasks=1)
@@ -73,7 +75,8 @@ def run(options: EnginesOptions = EnginesOptions()) -> int:
     tasks = [task for family in FAMILIES
              for task in sample_tasks(family, atoms, options.tasks, seed=options.seed)]
     outcomes = check_tasks(model, world.universe, init, tasks, options.engines,
-                           options.timeout, backend=backend(options.backend, options.workers),
+                           options.timeout, encoding=options.encoding,
+                           backend=backend(options.backend, options.workers),
                            progress=options.progress)
     table = summary_table(outcomes)
     print(table)

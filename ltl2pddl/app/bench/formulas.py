@@ -266,6 +266,7 @@ def plot(records: Sequence[FormulaRecord], path: Path, domain: str = "room") -> 
     fig, axes = plt.subplots(2, len(families), figsize=(3.2 * len(families), 5.6),
                              squeeze=False, sharex=True)
     routes = sorted({r.route for r in records})
+    colour = {route: f"C{i}" for i, route in enumerate(routes)}  # one per route, all panels
     for col, family in enumerate(families):
         for row, field in enumerate(("compile_seconds", "plan_seconds")):
             ax = axes[row][col]
@@ -276,7 +277,8 @@ def plot(records: Sequence[FormulaRecord], path: Path, domain: str = "room") -> 
                              and getattr(r, field) is not None
                              and (field == "compile_seconds" or r.status == "solved"))
                 if pts:
-                    ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=route)
+                    ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=route,
+                            color=colour[route])
             ax.set_xscale("log", base=2)
             ax.set_yscale("log")
             if row == 0:
@@ -285,9 +287,13 @@ def plot(records: Sequence[FormulaRecord], path: Path, domain: str = "room") -> 
                 ax.set_ylabel("compile s" if row == 0 else "plan s (LAMA, solved)")
             if row == 1:
                 ax.set_xlabel("atoms n")
-    axes[0][0].legend(fontsize=7)
-    fig.suptitle(f"bench formulas: {domain}")
-    fig.tight_layout()
+    handles: dict[str, Any] = {}
+    for ax in axes.flat:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
+    fig.legend(list(handles.values()), list(handles), loc="upper right", fontsize=8)
+    fig.suptitle(f"bench formulas: {domain} (LAMA; plan4past's own output)")
+    fig.tight_layout(rect=(0, 0, 0.93, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
