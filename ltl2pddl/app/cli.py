@@ -1186,6 +1186,7 @@ def _bench_formulas(args: argparse.Namespace) -> int:
         "## Agreement", "",
         "- optimal lengths: " + ("all routes agree" if not disagree
                                  else "; ".join(disagree)), "",
+        "## LAMA, each route", "", formulas.summary(records), "",
         "## All rows", "", formulas.table(records), ""])
     atomic_write_text(out / names[0], text, overwrite=True)
     formulas.write_csv(records, out / names[1])

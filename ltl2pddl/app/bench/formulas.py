@@ -190,6 +190,31 @@ def table(records: Sequence[FormulaRecord]) -> str:
     return "\n".join(lines)
 
 
+SUMMARY_ROUTES = ("ours-linear", "ours-auto", "ours-single", "ours-parallel", "plan4past")
+
+
+def summary(records: Sequence[FormulaRecord], planner: str = "fast-downward") -> str:
+    """One row per task: each route's compile and plan seconds with ``planner``, or its
+    status where it did not solve."""
+    routes = [r for r in SUMMARY_ROUTES if any(x.route == r for x in records)]
+    lines = ["| domain | family | n | " + " | ".join(f"{r}: compile / plan s" for r in routes)
+             + " |", "|---|---|---|" + "---|" * len(routes)]
+    keys = list(dict.fromkeys((r.domain, r.family, r.n) for r in records))
+    found = {(r.domain, r.family, r.n, r.route): r for r in records if r.planner == planner}
+    for key in keys:
+        cells = []
+        for route in routes:
+            r = found.get((*key, route))
+            if r is None:
+                cells.append("")
+            elif r.status == "solved":
+                cells.append(f"{_cell(r.compile_seconds, 3)} / {_cell(r.plan_seconds)}")
+            else:
+                cells.append(f"{_cell(r.compile_seconds, 3)} / {r.status}")
+        lines.append(f"| {key[0]} | {key[1]} | {key[2]} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def targets(records: Sequence[FormulaRecord]) -> list[str]:
     """Issue 27's targets, each with what was measured (``linear`` against plan4past and
     the single automaton, same planner)."""
@@ -299,5 +324,6 @@ def plot(records: Sequence[FormulaRecord], path: Path, domain: str = "room") -> 
 
 
 __all__ = ["DOMAINS", "ENCODINGS", "FAMILIES", "FormulaRecord", "SIZES", "disagreements",
-           "failures", "formula_text", "instance", "plot", "run_task", "table", "targets",
+           "failures", "formula_text", "instance", "plot", "run_task", "summary", "table",
+           "targets",
            "tasks", "write_csv"]
