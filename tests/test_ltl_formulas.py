@@ -310,6 +310,20 @@ def test_samplers_are_reproducible() -> None:
         assert first == sample_tasks(family, SUBGOALS, 30, seed=3)
 
 
+def test_ltlf_tasks_use_g_u_and_x_and_read_back_under_ltlf() -> None:
+    """The ``ltlf`` family exists for the engine check's finite-trace operators: all of
+    them come up, and each task reads back as written, over distinct atoms."""
+    seen: set[str] = set()
+    for task in sample_tasks("ltlf", SUBGOALS, 60, seed=5):
+        assert task.semantics == "ltlf" and task.family == "ltlf"
+        assert parse_formula(task.text, semantics="ltlf") == task.formula
+        kinds = {type(g).__name__ for g in task.formula.subformulas()}
+        seen |= kinds & {"Always", "Until", "Next"}
+        occurrences = sum(isinstance(g, Prop) for g in task.formula.subformulas())
+        assert len(task.formula.atoms()) == occurrences  # distinct atoms
+    assert seen == {"Always", "Until", "Next"}
+
+
 def test_sequential_shape() -> None:
     lengths: set[int] = set()
     for task in sample_tasks("sequential", SUBGOALS, 200, seed=1):

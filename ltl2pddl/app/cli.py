@@ -812,7 +812,7 @@ def _bench_engines(args: argparse.Namespace) -> int:
         args, engines_check.EnginesOptions(), engines_check.QUICK, tasks=args.tasks,
         engines=tuple(args.engines) if args.engines else None, timeout=args.timeout,
         progress=not args.quiet, backend=args.backend, workers=args.workers,
-        encoding=args.encoding))
+        encoding=args.encoding, families=tuple(args.families) if args.families else None))
 
 
 BENCH_TIMEOUT, QUICK_TIMEOUT = 60.0, 20.0
@@ -1381,6 +1381,10 @@ def _add_bench_engines(what: Any) -> None:
     engines.add_argument("--encoding", choices=ENCODINGS, default=None,
                          help="how the instructions go into the products (default single; "
                          "BFS, the reference, reads Spot's automaton)")
+    engines.add_argument("--families", nargs="+",
+                         choices=("sequential", "or_sequential", "recursive", "ltlf"),
+                         default=None, help="task families (default: the paper's three; "
+                         "ltlf: G, U and X under LTLf)")
     _backend_argument(engines)
     _quiet_argument(engines)
 

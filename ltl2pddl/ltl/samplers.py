@@ -11,6 +11,10 @@ Task families, over a list of subgoal atoms (``a, b, c`` below stand for distinc
   ``rec = rec & phi | phi``, ``phi = F(p & phi) | F p``, ``p = a | (a | b)``,
   each alternative chosen uniformly; the depth bounds both recursions: at depth 1 ``rec`` and
   ``phi`` must take their non-recursive alternative.
+
+And ``ltlf`` (not the paper's; ``LTLF_FAMILY``), read under LTLf: one of ``F a & G !b``,
+``!a U (b & F c)``, ``F a & G(b -> X c)``, ``F(a & X F b) & G !c`` over distinct atoms, so
+that checks against BFS cover ``G``, ``U`` and ``X`` on finite traces.
 """
 
 from __future__ import annotations
@@ -47,8 +51,10 @@ from ltl2pddl.ltl.formula import (
     is_cosafe,
 )
 
-Family = Literal["sequential", "or_sequential", "recursive"]
+Family = Literal["sequential", "or_sequential", "recursive", "ltlf"]
 FAMILIES: tuple[Family, ...] = ("sequential", "or_sequential", "recursive")
+"""The paper's families (co-safe)."""
+LTLF_FAMILY: Family = "ltlf"
 
 
 @dataclass(frozen=True)
@@ -58,6 +64,7 @@ class Task:
     family: Family
     formula: Formula
     text: str
+    semantics: Semantics = "cosafe"
 
 
 ROOM_SUBGOAL = "At"
@@ -153,6 +160,20 @@ def sample_recursive(
     return Task("recursive", formula, str(formula))
 
 
+def sample_ltlf(atoms: Sequence[Atom], seed: int | random.Random) -> Task:
+    """One task of the ``ltlf`` family (module docstring)."""
+    rng = _rng(seed)
+    a, b, c = (Prop(x) for x in _pick(rng, atoms, 3))
+    shapes = (
+        lambda: conj(Eventually(a), Always(Not(b))),
+        lambda: Until(Not(a), conj(b, Eventually(c))),
+        lambda: conj(Eventually(a), Always(Implies(b, Next(c)))),
+        lambda: conj(Eventually(conj(a, Next(Eventually(b)))), Always(Not(c))),
+    )
+    formula = rng.choice(shapes)()
+    return Task("ltlf", formula, str(formula), "ltlf")
+
+
 def sample_tasks(
     family: Family, atoms: Sequence[Atom], n: int, seed: int
 ) -> list[Task]:
@@ -161,9 +182,11 @@ def sample_tasks(
         "sequential": sample_sequential,
         "or_sequential": sample_or_sequential,
         "recursive": sample_recursive,
+        "ltlf": sample_ltlf,
     }
     if family not in samplers:
-        raise UnknownName(f"unknown task family {family!r}; use one of: {', '.join(FAMILIES)}")
+        raise UnknownName(f"unknown task family {family!r}; use one of: "
+                          f"{', '.join((*FAMILIES, LTLF_FAMILY))}")
     rng = random.Random(seed)
     return [samplers[family](atoms, rng) for _ in range(n)]
 

@@ -43,6 +43,8 @@ class EnginesOptions:
     """Tasks at a time (1: no two planner calls share the machine)."""
     encoding: str = "single"
     """How the instructions go into the products (``ltl.conjunction.ENCODINGS``)."""
+    families: tuple[str, ...] = ("sequential", "or_sequential", "recursive")
+    """Task families (``ltl.samplers``; ``ltlf`` adds G, U and X under LTLf)."""
 
 
 QUICK = EnginesOptions(tasks=1)
@@ -54,7 +56,7 @@ def run(options: EnginesOptions = EnginesOptions()) -> int:
     from ltl2pddl.app.bench.taskcheck import check_tasks, summary_table
     from ltl2pddl.app.domains import room_model
     from ltl2pddl.engines import registry
-    from ltl2pddl.ltl.samplers import FAMILIES, room_subgoals, sample_tasks
+    from ltl2pddl.ltl.samplers import room_subgoals, sample_tasks
     from skills.room import RoomWorld
 
     if options.tasks < 1 or not options.engines:
@@ -72,8 +74,9 @@ def run(options: EnginesOptions = EnginesOptions()) -> int:
     atoms = room_subgoals([f"r{i}" for i in range(1, 17)], options.subgoal)
     from ltl2pddl.backends import backend
 
-    tasks = [task for family in FAMILIES
-             for task in sample_tasks(family, atoms, options.tasks, seed=options.seed)]
+    tasks = [task for family in options.families
+             for task in sample_tasks(family, atoms, options.tasks,  # type: ignore[arg-type]
+                                      seed=options.seed)]
     outcomes = check_tasks(model, world.universe, init, tasks, options.engines,
                            options.timeout, encoding=options.encoding,
                            backend=backend(options.backend, options.workers),

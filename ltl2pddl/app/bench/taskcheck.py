@@ -113,10 +113,10 @@ def _check_task(state: object, job: tuple[LearnedModel, Universe, State, Task,
     from ltl2pddl.ltl.conjunction import instruction_automaton
 
     model, universe, init, task, engines, timeout, encoding = job
-    automaton = ltl_to_automaton(task.formula)
+    automaton = ltl_to_automaton(task.formula, semantics=task.semantics)
     bfs = shortest_plan(model, universe, init, automaton)
     bfs_length = len(bfs.plan) if bfs.plan is not None else None
-    compiled = instruction_automaton(task.formula, "cosafe", encoding)
+    compiled = instruction_automaton(task.formula, task.semantics, encoding)
     product = compile_product(model, universe, init, compiled)
     outcomes = []
     for engine in engines:
