@@ -44,10 +44,10 @@ def _left_nested(levels: int) -> str:
 
 
 @pytest.mark.parametrize(("text", "position"), [
-    ("(" * 200 + "a" + ")" * 200, MAX_FORMULA_DEPTH),
-    ("F " * 500 + "a", 2 * MAX_FORMULA_DEPTH),
-    ("!" * 300 + "a", MAX_FORMULA_DEPTH),
-    (" U ".join(["a"] * 500), 4 * MAX_FORMULA_DEPTH + 2),
+    ("(" * (2 * MAX_FORMULA_DEPTH) + "a" + ")" * (2 * MAX_FORMULA_DEPTH), MAX_FORMULA_DEPTH),
+    ("F " * (5 * MAX_FORMULA_DEPTH) + "a", 2 * MAX_FORMULA_DEPTH),
+    ("!" * (3 * MAX_FORMULA_DEPTH) + "a", MAX_FORMULA_DEPTH),
+    (" U ".join(["a"] * (5 * MAX_FORMULA_DEPTH)), 4 * MAX_FORMULA_DEPTH + 2),
 ])
 def test_deep_nesting_is_refused_at_its_position_not_with_a_recursion_error(
     text: str, position: int
@@ -61,9 +61,9 @@ def test_deep_nesting_is_refused_at_its_position_not_with_a_recursion_error(
 
 def test_a_tree_deeper_than_its_parentheses_is_refused_too() -> None:
     """Left operands open no parser level, so the tree's own depth is bounded as well."""
-    with pytest.raises(FormulaSyntaxError, match=f"101 operators deep here, past the limit of "
-                                                 f"{MAX_FORMULA_DEPTH}"):
-        parse_formula(_left_nested(40), semantics=None)
+    with pytest.raises(FormulaSyntaxError, match=f"{MAX_FORMULA_DEPTH + 1} operators deep "
+                                                 f"here, past the limit of {MAX_FORMULA_DEPTH}"):
+        parse_formula(_left_nested(2 * MAX_FORMULA_DEPTH // 5), semantics=None)
 
 
 @pytest.mark.parametrize("text", [

@@ -157,3 +157,20 @@ def test_a_formula_outside_the_fragment_gets_the_staged_encoding() -> None:
                                      lambda a, _, e=expressions: e[a], keep_goal=False)
         assert "stage by stage" in compiled.note
         assert _solvable(compiled.problem)
+
+
+def test_sixty_four_ordered_visits_parse_and_compile() -> None:
+    """129 levels deep: within the parser's limit, and every stage after it walks the tree
+    without a RecursionError (``bench formulas`` goes up to n = 64)."""
+    names = [f"v{i}" for i in range(64)]
+    text = f"F {names[-1]}"
+    for name in reversed(names[:-1]):
+        text = f"F({name} & {text})"
+    formula = ltl.parse_formula(text)
+    assert len(formula.atoms()) == 64
+    trace = [frozenset({Atom("v0")})]
+    problem, expressions = _trace_problem(trace)
+    automaton = ProgressionAutomaton(formula, "cosafe")
+    compiled = compile_automaton(problem, automaton, lambda a, _: expressions.get(a, False),
+                                 keep_goal=False)
+    assert "64 eventualities" in compiled.note

@@ -25,7 +25,9 @@ reads it over finite traces (the plan's own trace must satisfy it).
 
 from __future__ import annotations
 
+import contextlib
 import re
+import sys
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
@@ -507,11 +509,13 @@ def _glued_operator(predicate: str, universe: Universe) -> str:
     return ""
 
 
-# How deeply a formula may nest. Instructions nest a few levels (a sequence of n rooms is 2n);
-# the limit keeps the parser and every later stage that walks the tree recursively (printing,
-# Spot text, co-safety, MONA, PDDL3) far from Python's recursion limit, so that 500 nested
-# parentheses are refused with a position instead of a RecursionError.
-MAX_FORMULA_DEPTH = 100
+# How deeply a formula may nest. Instructions nest a few levels (a sequence of n rooms is 2n,
+# so 64 ordered visits, ``bench formulas``' largest, are 129 deep); the limit keeps the parser
+# and every later stage that walks the tree recursively (printing, Spot text, co-safety,
+# MONA, PDDL3, every encoding) from Python's recursion limit, so that 1000 nested
+# parentheses are refused with a position instead of a RecursionError. At the limit, chains
+# of F, X, !, U and sequences compile with every encoding under both semantics.
+MAX_FORMULA_DEPTH = 200
 
 
 def check_tree(formula: Formula, where: str = "formula") -> None:
@@ -728,10 +732,28 @@ def parse_formula(
     if canonical is not None and not callable(canonical):
         raise ArgumentTypeError(f"parse_formula: canonical must be a function from an Atom "
                                 f"to an Atom, or None; got {type(canonical).__name__}")
-    formula = _Parser(text, universe, canonical).parse()
+    with _recursion_room(PARSER_FRAMES_PER_LEVEL * MAX_FORMULA_DEPTH):
+        formula = _Parser(text, universe, canonical).parse()
     if semantics == "cosafe":
         check_cosafe(formula)
     return formula
+
+
+PARSER_FRAMES_PER_LEVEL = 12
+"""Python frames one nesting level of the parser can take (a parenthesis goes through
+every precedence level): at ``MAX_FORMULA_DEPTH`` levels, more than Python's default
+recursion limit of 1000 allows. Since 3.11 Python-to-Python calls use no C stack."""
+
+
+@contextlib.contextmanager
+def _recursion_room(frames: int) -> Iterator[None]:
+    """Python's recursion limit raised by ``frames`` for the block (never lowered)."""
+    before = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(before, before + frames))
+    try:
+        yield
+    finally:
+        sys.setrecursionlimit(before)
 
 
 # --------------------------------------------------------------------------------------------
