@@ -29,13 +29,13 @@ tried in an order the literals set).
 
 from __future__ import annotations
 
-import dataclasses
 import itertools
 from collections import deque
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 
 from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.pruning import prune_rule, with_rules
 from ltl2pddl.core.rules import LiftedAtom, Literal, Rule
 from ltl2pddl.core.sorts import static_predicates
 from ltl2pddl.core.symbols import State
@@ -291,22 +291,6 @@ def _redundant(lit: Literal, rest: Sequence[Literal], proven: Sequence[Invariant
     return False
 
 
-def _pruned_rule(rule: Rule, proven: Sequence[Invariant]) -> Rule:
-    own = {v for v, _ in rule.parameters[: rule.arity]}
-    precondition = list(rule.precondition)
-    for lit in rule.kept_for_safety:
-        if lit.exists or not set(lit.atom.args) <= own:
-            continue
-        rest = [x for x in precondition if x != lit]
-        if _redundant(lit, rest, proven):
-            precondition = rest
-    if len(precondition) == len(rule.precondition):
-        return rule
-    return dataclasses.replace(
-        rule, precondition=tuple(precondition),
-        kept_for_safety=tuple(x for x in rule.kept_for_safety if x in precondition))
-
-
 def without_mutex_implied(model: LearnedModel, start: State) -> LearnedModel:
     """``model`` without the kept negative literals its invariants imply from ``start``;
     the model itself when there are none."""
@@ -315,11 +299,8 @@ def without_mutex_implied(model: LearnedModel, start: State) -> LearnedModel:
     proven = invariants(model, start)
     if not proven:
         return model
-    rules = tuple(_pruned_rule(rule, proven) for rule in model.rules)
-    if rules == model.rules:
-        return model
-    order = tuple(r.name for op in model.signature.operators for r in model.rules_for(op.name))
-    return dataclasses.replace(model, rules=rules, trial_order=order)
+    return with_rules(model, [prune_rule(rule, lambda lit, rest: _redundant(lit, rest, proven))
+                              for rule in model.rules])
 
 
 __all__ = ["COUNTED", "Invariant", "Part", "invariants", "without_mutex_implied"]

@@ -33,10 +33,12 @@ quantified ones.
 from __future__ import annotations
 
 import dataclasses
+import functools
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 
 from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.pruning import prune_rule, with_rules
 from ltl2pddl.core.rules import Literal, Rule
 from ltl2pddl.core.symbols import State
 
@@ -137,22 +139,8 @@ def _redundant(lit: Literal, rest: Sequence[Literal], sorts: Sorts) -> bool:
     return False
 
 
-def _pruned_rule(rule: Rule, sorts: Sorts) -> Rule:
-    own = {v for v, _ in rule.parameters[: rule.arity]}
-    precondition = list(rule.precondition)
-    # negative literals first: a sort literal such as truck(x) is what rules out most of
-    # them (¬hoist(x), ¬at(x,x)), and once dropped would prove nothing
-    for lit in sorted(rule.kept_for_safety, key=lambda x: x.positive):
-        if lit.exists or not set(lit.atom.args) <= own:
-            continue
-        rest = [x for x in precondition if x != lit]
-        if _redundant(lit, rest, sorts):
-            precondition = rest
-    if len(precondition) == len(rule.precondition):
-        return rule
-    return dataclasses.replace(
-        rule, precondition=tuple(precondition),
-        kept_for_safety=tuple(x for x in rule.kept_for_safety if x in precondition))
+def _redundant_under(sorts: Sorts, lit: Literal, rest: Sequence[Literal]) -> bool:
+    return _redundant(lit, rest, sorts)
 
 
 def without_sort_implied(model: LearnedModel, start: State) -> LearnedModel:
@@ -162,16 +150,16 @@ def without_sort_implied(model: LearnedModel, start: State) -> LearnedModel:
     if not sorts.sorts:
         return model
     while True:
-        rules = tuple(_pruned_rule(rule, sorts) for rule in model.rules)
+        # negative literals first: a sort literal such as truck(x) is what rules out most
+        # of them (¬hoist(x), ¬at(x,x)), and once dropped would prove nothing
+        redundant = functools.partial(_redundant_under, sorts)
+        rules = tuple(prune_rule(rule, redundant, negatives_first=True)
+                      for rule in model.rules)
         closed = _closed(sorts, rules)
         if closed.allowed == sorts.allowed:
             break
         sorts = closed  # the pruned rules add more: redo from the whole model
-    if rules == model.rules:
-        return model
-    # rules are tried most specific first, by their number of literals: keep the order
-    order = tuple(r.name for op in model.signature.operators for r in model.rules_for(op.name))
-    return dataclasses.replace(model, rules=rules, trial_order=order)
+    return with_rules(model, rules)
 
 
 __all__ = ["Sorts", "sorts_from", "static_predicates", "without_sort_implied"]
