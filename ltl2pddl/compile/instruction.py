@@ -98,7 +98,10 @@ def compile_instruction(
     """The product of ``problem`` with the instruction ``formula`` (text or a tree over the
     problem's atoms) and, with ``constraints``, the problem's own PDDL3 constraints.
 
-    ``encoding`` is ``auto``, ``single`` or ``parallel`` (``instruction_automaton``);
+    ``encoding`` is ``auto``, ``single``, ``parallel`` or ``linear``
+    (``instruction_automaton``: ``linear`` is linear in the formula, by witnesses for a
+    formula of ``F``, ``&``, ``|`` and literals, ``compile.witness``, and by stages for the
+    rest, ``compile.linear``);
     ``keep_goal=False`` drops the problem's goal; ``start`` is an automaton state that has
     read the initial label already (replanning); ``deadline`` (``time.monotonic()``) stops a
     compilation that runs past it; ``seconds`` bounds Spot's translation.
