@@ -175,15 +175,19 @@ def _sequence(atoms: list[Atom]) -> ltl.Formula:
     return formula
 
 
-def test_auto_takes_the_linear_encoding_past_ten_atoms() -> None:
+def test_auto_takes_the_linear_encoding_for_witnesses_and_past_ten_atoms() -> None:
     atoms = [Atom("At", (f"r{i}",)) for i in range(1, 17)]
-    small = ltl.Or((_sequence(atoms[:2]), _sequence(atoms[2:4])))
+    small = ltl.Or((_sequence(atoms[:2]), _sequence(atoms[2:4])))  # 4 atoms: Spot's
     assert not isinstance(instruction_automaton(small, "cosafe", "auto"), ProgressionAutomaton)
     large = ltl.Or((_sequence(atoms[:8]), _sequence(atoms[8:])))  # 16 atoms, no conjunction
     assert isinstance(instruction_automaton(large, "cosafe", "auto"), ProgressionAutomaton)
     side_by_side = ltl.And(tuple(ltl.Eventually(ltl.Prop(a)) for a in atoms))
-    assert not isinstance(instruction_automaton(side_by_side, "cosafe", "auto"),
-                          ProgressionAutomaton)  # conjuncts of one atom each: parallel
+    assert isinstance(instruction_automaton(side_by_side, "cosafe", "auto"),
+                      ProgressionAutomaton)  # F, & and literals: witnesses
+    untils = ltl.And(tuple(ltl.Until(ltl.Not(ltl.Prop(a)), ltl.Prop(b))
+                           for a, b in zip(atoms[::2], atoms[1::2], strict=True)))
+    assert not isinstance(instruction_automaton(untils, "cosafe", "auto"),
+                          ProgressionAutomaton)  # 16 atoms, conjuncts of two: parallel
 
 
 @pytest.mark.parametrize("semantics", ["cosafe", "ltlf"])
@@ -215,5 +219,9 @@ def test_ordered_visits_get_their_chain_automaton_without_spot(
     formula = ltl.Eventually(ltl.Prop(sixteen[-1]))
     for atom in reversed(sixteen[:-1]):
         formula = ltl.Eventually(ltl.And((ltl.Prop(atom), formula)))
-    automaton = instruction_automaton(formula, semantics, "auto")  # type: ignore[arg-type]
+    # single builds the chain; auto gives 16 ordered visits to the witnesses
+    automaton = instruction_automaton(formula, semantics, "single")  # type: ignore[arg-type]
     assert isinstance(automaton, Automaton) and len(automaton.states) == 17
+    four = instruction_automaton(_sequence(sixteen[:4]), semantics,  # type: ignore[arg-type]
+                                 "auto")
+    assert isinstance(four, Automaton) and len(four.states) == 5

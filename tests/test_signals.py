@@ -66,10 +66,12 @@ def blocks_model_file(blocks_model: LearnedModel,
 
 
 def long_task(planner: str, room: Path, blocks: Path) -> list[str]:
+    # one automaton: the witnesses (auto's choice for ordered visits from 5 atoms) solve
+    # these in about a second
     if planner == "pyperplan":
-        return ["--model", str(room), "--formula", zigzag_formula()]
+        return ["--model", str(room), "--formula", zigzag_formula(), "--encoding", "single"]
     return ["--model", str(blocks), "--domain", "blocks", "--layout", str(len(TOWER)),
-            "--formula", tower_formula()]
+            "--formula", tower_formula(), "--encoding", "single"]
 
 
 def wait_for_worker(parent: int, seconds: float = 120.0) -> int:

@@ -21,6 +21,7 @@ from unified_planning.shortcuts import BoolType, Fluent, InstantaneousAction
 
 from ltl2pddl.compile.automaton import compile_automaton
 from ltl2pddl.compile.witness import compile_witnesses
+from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom
 from ltl2pddl.ltl import formula as ltl
 from ltl2pddl.ltl.progression import ProgressionAutomaton, nnf
@@ -174,3 +175,25 @@ def test_sixty_four_ordered_visits_parse_and_compile() -> None:
     compiled = compile_automaton(problem, automaton, lambda a, _: expressions.get(a, False),
                                  keep_goal=False)
     assert "64 eventualities" in compiled.note
+
+
+@pytest.mark.engines
+def test_an_engine_that_reads_no_costs_plans_on_witnesses(room_model: LearnedModel) -> None:
+    """The product's 0-cost witnesses come with a cost metric; pyperplan, satisficing and
+    blind to costs, gets the problem without it (the plan is validated as always)."""
+    from ltl2pddl.compile.product import compile_product
+    from ltl2pddl.engines.solve import solve
+    from ltl2pddl.io.plans import plan_to_ground_actions
+    from ltl2pddl.ltl.formula import parse_formula
+    from skills.room import RoomWorld
+
+    world = RoomWorld()
+    init = world.reset(seed=0)
+    text = "F(At(r3) & F(At(r7) & F(At(r12) & F(At(r5) & F At(r9)))))"
+    automaton = ProgressionAutomaton(parse_formula(text, world.universe), "cosafe")
+    product = compile_product(room_model, world.universe, init, automaton)
+    assert product.problem.quality_metrics  # the witnesses' prices
+    result = solve(product.problem, "pyperplan", timeout=60)
+    assert result.solved, result.message
+    plan = plan_to_ground_actions(product.exported, result.plan)
+    assert [a.args[1] for a in plan if a.args[1] in ("r3", "r7", "r12", "r5", "r9")][-1] == "r9"

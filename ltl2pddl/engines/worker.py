@@ -74,6 +74,33 @@ def _needed(problem: Any, engine: Any, compilation: str) -> bool:
     return any(f in features and f not in readable for f in FALLBACK_COMPILATIONS[compilation])
 
 
+def _unread_metrics(problem: Any, engine: Any) -> list[Any]:
+    """The quality metrics a satisficing engine that reads no action costs (pyperplan) is
+    spared: it would refuse the problem for them, and it optimises nothing anyway. The
+    witness encoding prices its bookkeeping at 0 with such a metric (``compile.witness``).
+    An optimal engine keeps them, and is refused: its optimum would be another one."""
+    from unified_planning.engines import OptimalityGuarantee
+
+    metrics = list(problem.quality_metrics)
+    if not metrics or engine.supported_kind().has_actions_cost():
+        return []
+    if engine.satisfies(OptimalityGuarantee.SOLVED_OPTIMALLY):
+        return []
+    return metrics if all(_bookkeeping(m) for m in metrics) else []
+
+
+def _bookkeeping(metric: Any) -> bool:
+    """A cost metric of unit costs but for 0-cost actions: the plan length without the
+    encoding's bookkeeping steps. A user's own costs are never dropped (the engine is
+    refused instead)."""
+    if not metric.is_minimize_action_costs():
+        return False
+    values = [metric.default, *metric.costs.values()]
+    return all(v is not None and v.is_constant() and v.constant_value() in (0, 1)
+               for v in values) and metric.default is not None \
+        and metric.default.constant_value() == 1
+
+
 def _check_costs_kept(problem: Any, compilation: str) -> None:
     """UP 1.3's negative-conditions remover rebuilds the cost metric without a default, so
     an action it did not map loses its cost, and the PDDL writer then fails on ``None``;
@@ -122,14 +149,30 @@ def solve_problem(problem: Any, request: dict[str, Any]) -> tuple[dict[str, Any]
     actions and objects. Both routes of ``solve`` hand it the caller's problem itself,
     not its PDDL text: on a learned product, writing and re-reading the PDDL cost
     several times the search."""
-    from unified_planning.engines import PlanGenerationResultStatus as Status
-    from unified_planning.shortcuts import OneshotPlanner, get_environment
+    from unified_planning.shortcuts import get_environment
 
     engine_name = request["engine"]
     engine_class = get_environment().factory.engine(engine_name)  # what it reads, asked once
     writer = None
     if _undefined_initial_values(problem, engine_class):
         problem, writer = _through_pddl(problem)
+    unread = _unread_metrics(problem, engine_class)
+    if unread:  # put back when done: the problem may be the caller's own
+        problem.clear_quality_metrics()
+    try:
+        return _solve_compiled(problem, request, engine_name, engine_class, writer)
+    finally:
+        if unread:
+            problem.clear_quality_metrics()
+            for metric in unread:
+                problem.add_quality_metric(metric)
+
+
+def _solve_compiled(problem: Any, request: dict[str, Any], engine_name: str,
+                    engine_class: Any, writer: Any) -> tuple[dict[str, Any], Any]:
+    from unified_planning.engines import PlanGenerationResultStatus as Status
+    from unified_planning.shortcuts import OneshotPlanner
+
     compiled, compilations = _compile(problem, engine_class, request.get("compilations", ()),
                                       engine_name)
     timeout = engine_timeout(request)
