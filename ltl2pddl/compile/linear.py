@@ -83,25 +83,23 @@ def compile_linear(
     initially_true: Callable[[Atom], bool],
     start: int | None = None,
     deadline: float | None = None,
-    witnesses: bool = True,
 ) -> tuple[LinearEncoding, int]:
     """Add the encoding to ``product`` (module docstring); returns what was added and the
     automaton state after ``L(init)`` (the start, when given). A formula of ``F``, ``&``,
     ``|`` and literals, from the automaton's start, gets the witness encoding
     (``compile.witness``) instead: no step-by-step processing at all."""
-    if witnesses:
-        fresh_start = start is None or start == automaton.initial
-        witness = compile_witnesses(
-            product, automaton.normal, expression, fresh, initially_true, deadline,
-            start=None if start is None or fresh_start else automaton.dnf_states[start])
-        if witness is not None:
-            encoding = LinearEncoding(witness.actions, witness.fluents, witness.witnesses,
-                                      "witness")
-            if not fresh_start:
-                assert start is not None
-                return encoding, start
-            label = frozenset(a for a in automaton.atoms if initially_true(a))
-            return encoding, automaton.step(automaton.initial, label)
+    fresh_start = start is None or start == automaton.initial
+    witness = compile_witnesses(
+        product, automaton.normal, expression, fresh, initially_true, deadline,
+        start=None if start is None or fresh_start else automaton.dnf_states[start])
+    if witness is not None:
+        encoding = LinearEncoding(witness.actions, witness.fluents, witness.witnesses,
+                                  "witness")
+        if not fresh_start:
+            assert start is not None
+            return encoding, start
+        label = frozenset(a for a in automaton.atoms if initially_true(a))
+        return encoding, automaton.step(automaton.initial, label)
     domain_actions = list(product.actions)
     for action in domain_actions:
         if not isinstance(action, UPInstantaneousAction):

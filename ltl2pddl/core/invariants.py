@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.mutexes import without_mutex_implied
+from ltl2pddl.core.pruning import with_rules
 from ltl2pddl.core.rules import LiftedAtom, Literal, Outcome, Rule
 from ltl2pddl.core.sorts import without_sort_implied
 from ltl2pddl.core.symbols import Atom, State
@@ -74,12 +75,7 @@ def _without_implications(model: LearnedModel, start: State) -> LearnedModel:
                 precondition=tuple(x for x in rule.precondition if x not in redundant),
                 kept_for_safety=tuple(x for x in rule.kept_for_safety if x not in redundant))
         rules.append(rule)
-    if not changed:
-        return model
-    # rules are tried most specific first, by their number of literals: the simpler
-    # rules are tried in the order of the model's
-    order = tuple(r.name for op in model.signature.operators for r in model.rules_for(op.name))
-    return dataclasses.replace(model, rules=tuple(rules), trial_order=order)
+    return with_rules(model, rules) if changed else model
 
 
 def _claims(rule: Rule, kept: Literal) -> Iterable[Implication]:

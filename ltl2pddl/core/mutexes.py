@@ -111,8 +111,13 @@ def _unifier(a: LiftedAtom, b: LiftedAtom) -> dict[str, str] | None:
     variables, so only a predicate or arity apart keeps them apart)."""
     if a.predicate != b.predicate or len(a.args) != len(b.args):
         return None
+    return _merged(zip(a.args, b.args, strict=True))
+
+
+def _merged(pairs: Iterable[tuple[str, str]]) -> dict[str, str]:
+    """Each variable to its class's representative, for the classes ``pairs`` join."""
     sub: dict[str, str] = {}
-    for x, y in zip(a.args, b.args, strict=True):
+    for x, y in pairs:
         rx, ry = _find(sub, x), _find(sub, y)
         if rx != ry:
             sub[max(rx, ry)] = min(rx, ry)
@@ -200,12 +205,7 @@ def _too_heavy(inv: Invariant, rule: Rule, invariants: Sequence[Invariant]) -> b
         added = [(atom, values) for atom in sorted(outcome.effect.add)
                  for values in inv.matches(atom)]
         for (a, va), (b, vb) in itertools.combinations(added, 2):
-            sub: dict[str, str] = {}
-            for x, y in zip(va, vb, strict=True):
-                rx, ry = _find(sub, x), _find(sub, y)
-                if rx != ry:
-                    sub[max(rx, ry)] = min(rx, ry)
-            merge = {v: _find(sub, v) for v in sub}
+            merge = _merged(zip(va, vb, strict=True))
             if _apply(merge, a) == _apply(merge, b):
                 continue
             if not _contradictory([_apply_literal(merge, lit) for lit in positive],
