@@ -103,6 +103,45 @@ def test_the_cli_refuses_a_deep_formula_without_a_traceback(
 
 
 # --------------------------------------------------------------------------------------------
+# Deep PDDL
+
+
+_DEEP_DOMAIN = ("(define (domain d) (:requirements :strips) (:predicates (p) (q))"
+                " (:action a :parameters () :precondition (p) :effect (q)))")
+
+
+def _deep_problem(levels: int) -> str:
+    goal = "(q)"
+    for _ in range(levels):
+        goal = f"(and {goal})"
+    return f"(define (problem x) (:domain d) (:init (p)) (:goal {goal}))"
+
+
+def test_pddl_nested_past_the_default_recursion_limit_is_read() -> None:
+    """plan4past's output for a 32-step sequence nests 69 parentheses; UP's reader alone
+    stops at about 50. What the reader takes, it reads whole: the plan solves the goal."""
+    from unified_planning.plans import ActionInstance, SequentialPlan
+    from unified_planning.shortcuts import PlanValidator
+
+    from ltl2pddl.io.pddl_reader import read_pddl_text
+
+    problem = read_pddl_text(_DEEP_DOMAIN, _deep_problem(300), "deep")
+    plan = SequentialPlan([ActionInstance(problem.action("a"))])
+    with PlanValidator(name="sequential_plan_validator") as validator:
+        assert validator.validate(problem, plan).status.name == "VALID"
+    assert validator.validate(problem, SequentialPlan([])).status.name == "INVALID"
+
+
+def test_pddl_nested_past_the_reader_limit_names_its_depth() -> None:
+    from ltl2pddl.io.pddl_reader import MAX_PDDL_DEPTH, read_pddl_text
+
+    deep = MAX_PDDL_DEPTH + 4  # the ands, inside define and :goal, around (q)
+    with pytest.raises(FileFormatError, match=f"deep problem nests {deep} parentheses deep; "
+                                              f"at most {MAX_PDDL_DEPTH}"):
+        read_pddl_text(_DEEP_DOMAIN, _deep_problem(MAX_PDDL_DEPTH + 1), "deep")
+
+
+# --------------------------------------------------------------------------------------------
 # Model files
 
 

@@ -81,6 +81,10 @@ TASKS = [
     ("!At(r4) U (At(r8) & F At(r4))", "ltlf"),
     ("F At(r4) & G(At(r5) -> X At(r9))", "ltlf"),
     ("F At(r2) & G !At(r8)", "ltlf"),
+    # conjuncts in the witness fragment get witnesses, the others stages (witness+staged)
+    ("(!At(r3) U At(r7)) & F(At(r12) & F At(r5)) & F At(r2)", "cosafe"),
+    ("G !At(r5) & F(At(r4) & F At(r2)) & F(At(r8) | At(r9))", "ltlf"),
+    ("(!At(r4) U At(r8)) & F(At(r3) & F At(r8))", "cosafe"),
 ]
 
 
@@ -188,6 +192,30 @@ def test_auto_takes_the_linear_encoding_for_witnesses_and_past_ten_atoms() -> No
                            for a, b in zip(atoms[::2], atoms[1::2], strict=True)))
     assert not isinstance(instruction_automaton(untils, "cosafe", "auto"),
                           ProgressionAutomaton)  # 16 atoms, conjuncts of two: parallel
+    mixed = ltl.And((*untils.operands[:2], _sequence(atoms[8:11]), _sequence(atoms[11:13])))
+    assert isinstance(instruction_automaton(mixed, "cosafe", "auto"),
+                      ProgressionAutomaton)  # 5 atoms under witnesses, the untils staged
+
+
+def test_a_conjunction_puts_witnesses_beside_the_stages(room_model: LearnedModel) -> None:
+    """Only the until is processed step by step: the conjuncts of F, & and | get
+    witnesses, and the sync has the stages of the until alone."""
+    world = RoomWorld()
+    init = world.reset(seed=0)
+
+    def names(text: str) -> tuple[list[str], list[str]]:
+        formula = parse_formula(text, world.universe)
+        problem = compile_product(room_model, world.universe, init,
+                                  ProgressionAutomaton(formula)).problem
+        return [a.name for a in problem.actions], [f.name for f in problem.fluents]
+
+    actions, fluents = names("(!At(r3) U At(r7)) & F(At(r12) & F At(r5)) & F At(r2)")
+    alone_actions, alone_fluents = names("!At(r3) U At(r7)")
+    assert sum(a.startswith("ltl-see") for a in actions) == 3  # r12, then r5; r2
+    stages = [f for f in fluents if f.startswith("ltl-stage")]
+    assert stages == [f for f in alone_fluents if f.startswith("ltl-stage")]
+    assert [a for a in actions if a.startswith("ltl-take")] == [
+        a for a in alone_actions if a.startswith("ltl-take")]
 
 
 @pytest.mark.parametrize("semantics", ["cosafe", "ltlf"])

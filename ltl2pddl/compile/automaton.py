@@ -237,10 +237,10 @@ def _compile_linear(problem: Problem, product: Problem, automaton: ProgressionAu
         lambda atom: _initially_true(problem, expressions(atom)), start=start,
         deadline=deadline)
     syncs = list(encoding.sync_actions)
-    if encoding.kind == "witness" and not any(
-            isinstance(m, MinimizeActionCosts) for m in product.quality_metrics):
+    if not any(isinstance(m, MinimizeActionCosts) for m in product.quality_metrics):
         # a plan carries one witness per eventuality seen, more on one branch of an OR
-        # than on another: unpriced, an optimal planner would count them
+        # than on another, and the staged sync takes more steps for some obligations than
+        # for others: unpriced, an optimal planner would count them
         product.add_quality_metric(MinimizeActionCosts({}, default=Int(1),
                                                        environment=product.environment))
     _price_syncs(product, syncs)
@@ -248,6 +248,11 @@ def _compile_linear(problem: Problem, product: Problem, automaton: ProgressionAu
         note = (f"linear encoding, witnesses: {encoding.stages} eventualities, "
                 f"{encoding.fluents} fluents, {len(syncs)} ltl-* actions, each run where "
                 f"its eventuality is seen; no step-by-step processing")
+    elif encoding.kind == "witness+staged":
+        note = (f"linear encoding: witnesses for {encoding.witnesses} eventualities, and the "
+                f"alternating automaton of the other conjuncts, {encoding.stages} "
+                f"sub-formulas processed stage by stage after every domain action; "
+                f"{encoding.fluents} fluents, {len(syncs)} ltl-* actions")
     else:
         note = (f"linear encoding of the formula's alternating automaton: {encoding.stages} "
                 f"sub-formulas, {encoding.fluents} fluents, {len(syncs)} ltl-* actions; "

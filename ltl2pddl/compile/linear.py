@@ -26,7 +26,10 @@ comes after the ones that contain it:
 * the initial state has ``ltl-now-0`` (the formula) and ``sync-pending``: the first sync
   reads ``L(s0)``, before any domain action;
 * the goal: ``¬sync-pending`` and no strong obligation left; a weak one may stay (LTLf:
-  the trace may end with a ``G`` pending; co-safe formulas have no weak ones).
+  the trace may end with a ``G`` pending; co-safe formulas have no weak ones). "None
+  left" is checked by a chain of ``ltl-check-j`` actions, one per sub-formula, that ends
+  in a positive goal fluent (``_accepted``: a goal of many negations is exponential in
+  Fast Downward's translator).
 
 Sizes: for ``m`` sub-formulas that can be due and ``k`` kinds of next-step obligation,
 ``2m + 2k + 3`` fluents (one ``now`` and one stage each, two parities per kind, the last
@@ -50,7 +53,7 @@ from unified_planning.model import Problem
 from unified_planning.shortcuts import And, BoolType, Fluent, InstantaneousAction, Not
 
 from ltl2pddl.compile.timeouts import ProductTimeout
-from ltl2pddl.compile.witness import compile_witnesses
+from ltl2pddl.compile.witness import WitnessEncoding, compile_witnesses
 from ltl2pddl.core.symbols import Atom
 from ltl2pddl.errors import InputError
 from ltl2pddl.ltl import formula as ltl
@@ -59,7 +62,9 @@ from ltl2pddl.ltl.progression import (
     ProgressionAutomaton,
     choices,
     configurations,
+    ordered_subformulas,
 )
+from ltl2pddl.ltl.terms import in_fragment
 
 Resolver = Callable[[Atom, str], Any]
 
@@ -73,6 +78,10 @@ class LinearEncoding:
     stages: int
     """Sub-formulas processed at each step (staged), or witnesses (``compile.witness``)."""
     kind: str = "staged"
+    """``staged``, ``witness``, or ``witness+staged``: a conjunction whose conjuncts in the
+    witness fragment have witnesses, and the others the staged encoding."""
+    witnesses: int = 0
+    """Witnesses beside the stages, in ``witness+staged``."""
 
 
 def compile_linear(
@@ -106,13 +115,26 @@ def compile_linear(
             raise InputError(f"action {action.name!r} is a {type(action).__name__}; the "
                              f"product takes instantaneous actions only (classical planning)")
     root = automaton.normal
-    transitions = {f: choices(f) for f in automaton.sub_formulas()}
+    witnessed: WitnessEncoding | None = None
+    if fresh_start and isinstance(root, ltl.And):
+        # conjuncts in the witness fragment get witnesses, the rest the staged encoding:
+        # the two read the same states and add their own goals, so the product accepts
+        # exactly the traces both accept; the sync then processes fewer sub-formulas
+        easy = [c for c in root.operands if in_fragment(c)]
+        hard = [c for c in root.operands if not in_fragment(c)]
+        if easy and hard:
+            witnessed = compile_witnesses(
+                product, ltl.conj(*easy), expression,
+                fresh, initially_true, deadline)
+            if witnessed is not None:
+                root = ltl.conj(*hard)
+    transitions = {f: choices(f) for f in ordered_subformulas(root)}
     # which sub-formulas can be due now, and which obligations for later can be made
     later_kinds: set[tuple[ltl.Formula, bool]] = {
         kind for cs in transitions.values() for c in cs for kind in c.later}
     due: set[ltl.Formula] = {root} | {f for f, _ in later_kinds}
     due |= {g for cs in transitions.values() for c in cs for g in c.now}
-    staged = [f for f in automaton.sub_formulas() if f in due]
+    staged = [f for f in transitions if f in due]
     index = {f: i for i, f in enumerate(staged)}
 
     added: list[Any] = []
@@ -201,8 +223,8 @@ def compile_linear(
         act.add_effect(odd(), not parity)
         add(act)
 
-    goal = [Not(pending())]
-    goal += [Not(fluent()) for (_, strong, _), fluent in later.items() if strong]
+    goal = [Not(pending()), *_accepted(fresh, new_fluent, add, domain_actions, pending,
+                                        later)]
     if start is None or start == automaton.initial:
         product.set_initial_value(now[root](), True)
         product.set_initial_value(pending(), True)
@@ -230,7 +252,42 @@ def compile_linear(
                 add(act)
             goal.append(started())
     product.add_goal(And(*goal))
+    if witnessed is not None:
+        return LinearEncoding(witnessed.actions + tuple(names), witnessed.fluents + len(added),
+                              len(staged), "witness+staged", witnessed.witnesses), reached
     return LinearEncoding(tuple(names), len(added), len(staged)), reached
+
+
+def _accepted(fresh: Callable[[str], str],
+              new_fluent: Callable[[str], Any], add: Callable[[InstantaneousAction], None],
+              domain_actions: list[Any], pending: Any,
+              later: dict[tuple[ltl.Formula, bool, int], Any]) -> list[Any]:
+    """The goal's "no strong obligation left", as a chain of checks ending in one
+    positive fluent.
+
+    Written as a goal of negated fluents, it is exponential for Fast Downward: its
+    translator groups the obligation fluents into multi-valued variables and multiplies a
+    negated value out into each of the others, for every obligation at once (mixed
+    formulas of 16 atoms did not finish translating in 120 s). One check per sub-formula,
+    ``ltl-accept-j`` (no ``j``-th obligation of either parity, after ``accept-j-1``), keeps
+    each operator's negations to two. The first check stops domain actions, so nothing
+    checked can come back."""
+    strong = list(dict.fromkeys(f for f, s, _ in later if s))  # in stage order
+    if not strong:
+        return []
+    checked = [new_fluent(f"ltl-accept-{j}") for j in range(len(strong))]
+    for action in domain_actions:
+        action.add_precondition(Not(checked[0]()))
+    for j, f in enumerate(strong):
+        act = InstantaneousAction(fresh(f"ltl-check-{j}"))
+        act.add_precondition(Not(pending()))
+        if j:
+            act.add_precondition(checked[j - 1]())
+        for parity in (0, 1):
+            act.add_precondition(Not(later[(f, True, parity)]()))
+        act.add_effect(checked[j](), True)
+        add(act)
+    return [checked[-1]()]
 
 
 def _due(later: dict[tuple[ltl.Formula, bool, int], Any], obligation: Obligation) -> Any:

@@ -29,6 +29,7 @@ from unified_planning.model import FNode, InstantaneousAction, Problem
 from unified_planning.model.fluent import get_all_fluent_exp
 
 from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.core.recursion import paren_depth, recursion_room
 from ltl2pddl.core.rules import Effect, LiftedAtom, Literal, Outcome, Rule
 from ltl2pddl.core.symbols import (
     OBJECT_TYPE,
@@ -143,6 +144,15 @@ def read_pddl_problem(
                           domain_path=domain_path, problem_path=problem_path)
 
 
+MAX_PDDL_DEPTH = 1000
+"""The deepest parenthesis nesting read: ten times plan4past's output for a 64-step
+sequence, and far below what would exhaust memory."""
+
+READER_FRAMES_PER_LEVEL = 25
+"""Python frames UP's reader (pyparsing) takes per parenthesis, with a margin: measured,
+fewer than 20 (plan4past's output nested 69 deep reads at a limit of 1,500)."""
+
+
 def read_pddl_text(domain_text: str, problem_text: str, label: str = "",
                    domain_path: Any = None, problem_path: Any = None) -> Problem:
     """``read_pddl_problem`` of texts; errors name the paths, or ``label`` where the texts
@@ -156,11 +166,18 @@ def read_pddl_text(domain_text: str, problem_text: str, label: str = "",
     except UnsupportedConstraint as error:
         raise UnsupportedConstraint(error.constraint, f"{error.reason} (in {problem_path})"
                                     ) from None
+    depths = {domain_path: paren_depth(domain_text), problem_path: paren_depth(problem_text)}
+    for path, deep in depths.items():
+        if deep > MAX_PDDL_DEPTH:
+            raise FileFormatError(f"{path} nests {deep} parentheses deep; at most "
+                                  f"{MAX_PDDL_DEPTH} levels are read")
+    depth = max(depths.values())
     try:
-        return PDDLReader().parse_problem_string(domain_text, problem_text)
+        with recursion_room(READER_FRAMES_PER_LEVEL * depth):
+            return PDDLReader().parse_problem_string(domain_text, problem_text)
     except RecursionError:
-        raise FileFormatError(f"{domain_path} or {problem_path} nests deeper than UP's PDDL "
-                              f"reader allows") from None
+        raise FileFormatError(f"{domain_path} or {problem_path} nests deeper ({depth} "
+                              f"parentheses) than UP's PDDL reader allows") from None
     except Exception as exc:  # noqa: BLE001 - pyparsing's, UP's and Python's errors alike
         culprit = problem_path
         try:

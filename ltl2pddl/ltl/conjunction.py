@@ -52,7 +52,8 @@ finish in 60 s), while the linear encoding needs no translation at all."""
 WITNESS_FROM = 5
 """``auto`` compiles a formula of ``F``, ``&``, ``|`` and literals (``ltl.terms``) with
 at least this many distinct atoms by witnesses (the linear encoding's route for them, no
-Spot): on Room, 8 conjuncts solve in 0.6 s against 1.3 s side by side, 32 ordered visits
+Spot), and so a conjunction whose conjuncts of that kind have as many: on Room, 8
+conjuncts solve in 0.6 s against 1.3 s side by side, 32 ordered visits
 in 1.2 s against 7.3 s on the chain automaton (``examples/encodings.py``). Below it
 Spot's minimal automaton is tiny, and its fewer fluents guide a planner best."""
 
@@ -208,7 +209,10 @@ def _needs_linear(formula: Formula, parts: Sequence[Formula], semantics: Semanti
 
 
 def _witnessed(formula: Formula, semantics: Semantics) -> bool:
-    """Enough atoms, and a formula the witness encoding takes whole."""
+    """Enough atoms under witnesses: a formula the witness encoding takes whole, or a
+    conjunction whose conjuncts in its fragment do (the others get the staged encoding,
+    ``compile.linear``)."""
+    from ltl2pddl.ltl.formula import conj
     from ltl2pddl.ltl.progression import check_linear
     from ltl2pddl.ltl.terms import expands_within, in_fragment, witness_budget
 
@@ -218,7 +222,9 @@ def _witnessed(formula: Formula, semantics: Semantics) -> bool:
         normal = check_linear(formula, semantics)
     except InputError:
         return False
-    return in_fragment(normal) and expands_within(normal, witness_budget(normal))
+    easy = normal if in_fragment(normal) else conj(
+        *(c for c in conjuncts(normal) if in_fragment(c)))
+    return len(easy.atoms()) >= WITNESS_FROM and expands_within(easy, witness_budget(easy))
 
 
 def instruction_automaton(

@@ -25,13 +25,12 @@ reads it over finite traces (the plan's own trace must satisfy it).
 
 from __future__ import annotations
 
-import contextlib
 import re
-import sys
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
+from ltl2pddl.core.recursion import recursion_room
 from ltl2pddl.core.symbols import Atom, Universe
 from ltl2pddl.errors import ArgumentTypeError, InputError, UnknownName, expect_type
 from ltl2pddl.io.atoms import AtomError, nearest, parse_atom
@@ -732,7 +731,7 @@ def parse_formula(
     if canonical is not None and not callable(canonical):
         raise ArgumentTypeError(f"parse_formula: canonical must be a function from an Atom "
                                 f"to an Atom, or None; got {type(canonical).__name__}")
-    with _recursion_room(PARSER_FRAMES_PER_LEVEL * MAX_FORMULA_DEPTH):
+    with recursion_room(PARSER_FRAMES_PER_LEVEL * MAX_FORMULA_DEPTH):
         formula = _Parser(text, universe, canonical).parse()
     if semantics == "cosafe":
         check_cosafe(formula)
@@ -743,17 +742,6 @@ PARSER_FRAMES_PER_LEVEL = 12
 """Python frames one nesting level of the parser can take (a parenthesis goes through
 every precedence level): at ``MAX_FORMULA_DEPTH`` levels, more than Python's default
 recursion limit of 1000 allows. Since 3.11 Python-to-Python calls use no C stack."""
-
-
-@contextlib.contextmanager
-def _recursion_room(frames: int) -> Iterator[None]:
-    """Python's recursion limit raised by ``frames`` for the block (never lowered)."""
-    before = sys.getrecursionlimit()
-    sys.setrecursionlimit(max(before, before + frames))
-    try:
-        yield
-    finally:
-        sys.setrecursionlimit(before)
 
 
 # --------------------------------------------------------------------------------------------

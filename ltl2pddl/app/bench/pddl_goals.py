@@ -41,7 +41,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from unified_planning.model import Problem
 from unified_planning.plans import SequentialPlan
@@ -51,6 +51,9 @@ from ltl2pddl.core.symbols import Atom
 from ltl2pddl.errors import InputError, Ltl2pddlError
 from ltl2pddl.ltl.formula import And, Eventually, Formula, Or, Prop
 from ltl2pddl.ltl.samplers import Family
+
+if TYPE_CHECKING:
+    from ltl2pddl.app.bench.plan4past_peer import Plan4PastResult
 
 __all__ = ["FAMILIES", "PDDL3", "ROUTES", "GoalRecord", "GoalTask", "Instance", "agreement",
            "failed", "header", "ipc_instances", "load_test_problems", "markdown",
@@ -603,7 +606,9 @@ def plan4past_each(task: GoalTask, checker: InstructionProduct | None, python: P
     try:
         compiled = compile_with_plan4past(python, instance.domain_text, instance.problem_text,
                                           goal, timeout)
+        read_from = time.perf_counter()
         problem = _read(compiled.domain_pddl, compiled.problem_pddl, "plan4past's output")
+        read = _read_note(compiled, time.perf_counter() - read_from)
     except Plan4PastTimeout as error:
         return [_record(task, route, name, "timeout",
                         compile_seconds=time.perf_counter() - started, message=str(error))
@@ -630,14 +635,29 @@ def plan4past_each(task: GoalTask, checker: InstructionProduct | None, python: P
         if not answer.solved or answer.plan is None:
             rows.append(_record(task, route, name, str(answer.status),
                                 compile_seconds=compiled.seconds, plan_seconds=answer.seconds,
-                                message=_short(answer.message), **sizes))
+                                message="; ".join(x for x in (read, _short(answer.message))
+                                                  if x), **sizes))
             continue
         plan, dropped = map_plan4past_plan(answer.plan, task.problem)
-        note = f"{dropped} plan4past action(s) dropped" if dropped else ""
+        note = "; ".join(x for x in (read, f"{dropped} plan4past action(s) dropped"
+                                     if dropped else "") if x)
         rows.append(_checked(task, route, name, checker, plan,
                              compile_seconds=compiled.seconds, plan_seconds=answer.seconds,
                              message=note, **sizes))
     return rows
+
+
+READ_NOTE_SECONDS = 1.0
+"""From how long a read of plan4past's output is worth a note in the row."""
+
+
+def _read_note(compiled: Plan4PastResult, seconds: float) -> str:
+    """A note on reading plan4past's output into UP when it took long: that time is in
+    neither the compile nor the plan column, and it grows with the output's size."""
+    if seconds < READ_NOTE_SECONDS:
+        return ""
+    size = len(compiled.domain_pddl) + len(compiled.problem_pddl)
+    return f"UP read its {size / 1e6:.1f} MB output in {seconds:.1f} s"
 
 
 def _last_line(text: str) -> str:
