@@ -1171,8 +1171,9 @@ def _bench_formulas(args: argparse.Namespace) -> int:
             records += formulas.run_task(n, task, timeout, python, lambda r: print(
                 f"    {r.route:14} {r.planner:28} {r.status:11} compile "
                 f"{formulas._cell(r.compile_seconds, 3)} s, plan "
-                f"{formulas._cell(r.plan_seconds)} s, length {formulas._cell(r.length)}",
-                flush=True))
+                f"{formulas._cell(r.plan_seconds)} s (search "
+                f"{formulas._cell(r.search_seconds, 3)} s), length "
+                f"{formulas._cell(r.length)}", flush=True))
     minutes = (time.perf_counter() - started) / 60
     targets = formulas.targets(records)
     disagree = formulas.disagreements(records)
@@ -1183,6 +1184,10 @@ def _bench_formulas(args: argparse.Namespace) -> int:
         f"{minutes:.1f} min in all. plan4past: "
         f"{'left out' if python is None else f'0.1.0 in its venv ({python})'}.", "",
         "## Targets", "", *(f"- {t}" for t in targets), "",
+        "Compile s: the instruction into the problem (ours in process; plan4past's own "
+        "work, in its venv). Plan s: the whole planner call, its process, Fast Downward's "
+        "translator and search. Search s: the search alone, as Fast Downward prints it, "
+        f"which the targets compare (ties within {formulas.TIE_SECONDS:g} s).", "",
         "## Agreement", "",
         "- optimal lengths: " + ("all routes agree" if not disagree
                                  else "; ".join(disagree)), "",

@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -56,6 +55,10 @@ class FormulaRecord:
     status: str
     length: int | None
     message: str = ""
+    search_seconds: float | None = None
+    """Fast Downward's own ``Search time`` (``pddl_goals.search_seconds_of``): what the
+    targets compare, since ``plan_seconds`` also holds the process start and the
+    translator, 0.4–0.5 s on every call here whatever the encoding."""
 
 
 def _atoms(domain: str) -> list[str]:
@@ -150,7 +153,7 @@ def run_task(n: int, task: pddl_goals.GoalTask, timeout: float, python: Path | N
         rows += pddl_goals.plan4past_each(task, checker, python, timeout, P4P_SEARCHES)
     records = [FormulaRecord(task.instance.domain, task.family, n, r.route, r.planner,
                              r.compile_seconds, r.actions, r.fluents, r.plan_seconds,
-                             r.status, r.length, r.message) for r in rows]
+                             r.status, r.length, r.message, r.search_seconds) for r in rows]
     for record in records:
         if progress is not None:
             progress(record)
@@ -181,12 +184,14 @@ def _cell(value: float | int | None, digits: int = 2) -> str:
 
 def table(records: Sequence[FormulaRecord]) -> str:
     lines = ["| domain | family | n | route | planner | compile s | actions / fluents | "
-             "plan s | status | length |", "|---|---|---|---|---|---|---|---|---|---|"]
+             "plan s | search s | status | length | note |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in records:
         size = (f"{r.actions} / {r.fluents}" if r.actions is not None else "–")
+        note = r.message.replace("|", "/") if r.status != "solved" or r.message else ""
         lines.append(f"| {r.domain} | {r.family} | {r.n} | {r.route} | {r.planner} | "
                      f"{_cell(r.compile_seconds, 3)} | {size} | {_cell(r.plan_seconds)} | "
-                     f"{r.status} | {_cell(r.length)} |")
+                     f"{_cell(r.search_seconds)} | {r.status} | {_cell(r.length)} | {note} |")
     return "\n".join(lines)
 
 
@@ -194,10 +199,11 @@ SUMMARY_ROUTES = ("ours-linear", "ours-auto", "ours-single", "ours-parallel", "p
 
 
 def summary(records: Sequence[FormulaRecord], planner: str = "fast-downward") -> str:
-    """One row per task: each route's compile and plan seconds with ``planner``, or its
-    status where it did not solve."""
+    """One row per task: each route's compile, plan and search seconds with ``planner``,
+    or its status where it did not solve."""
     routes = [r for r in SUMMARY_ROUTES if any(x.route == r for x in records)]
-    lines = ["| domain | family | n | " + " | ".join(f"{r}: compile / plan s" for r in routes)
+    lines = ["| domain | family | n | " + " | ".join(f"{r}: compile / plan / search s"
+                                                    for r in routes)
              + " |", "|---|---|---|" + "---|" * len(routes)]
     keys = list(dict.fromkeys((r.domain, r.family, r.n) for r in records))
     found = {(r.domain, r.family, r.n, r.route): r for r in records if r.planner == planner}
@@ -208,63 +214,71 @@ def summary(records: Sequence[FormulaRecord], planner: str = "fast-downward") ->
             if r is None:
                 cells.append("")
             elif r.status == "solved":
-                cells.append(f"{_cell(r.compile_seconds, 3)} / {_cell(r.plan_seconds)}")
+                cells.append(f"{_cell(r.compile_seconds, 3)} / {_cell(r.plan_seconds)} / "
+                             f"{_cell(r.search_seconds)}")
             else:
                 cells.append(f"{_cell(r.compile_seconds, 3)} / {r.status}")
         lines.append(f"| {key[0]} | {key[1]} | {key[2]} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
-def targets(records: Sequence[FormulaRecord]) -> list[str]:
-    """Issue 27's targets, each with what was measured (``linear`` against plan4past and
-    the single automaton, same planner)."""
-    def worst(rows: list[FormulaRecord], field: str) -> float | None:
-        values = [getattr(r, field) for r in rows if getattr(r, field) is not None]
-        return max(values) if values else None
+TIE_SECONDS = 0.01
+"""Search times closer than this count as equal: Fast Downward prints them to the
+millisecond, and on tasks that take milliseconds the order of two runs is noise."""
 
+
+def _search(r: FormulaRecord) -> float | None:
+    return r.search_seconds if r.search_seconds is not None else r.plan_seconds
+
+
+def targets(records: Sequence[FormulaRecord]) -> list[str]:
+    """Issue 27's targets, each with what was measured: the compile time of ``linear``
+    and ``auto``, and their search time (Fast Downward's own, ``search_seconds``) against
+    plan4past's with the same planner and against the single automaton's."""
     out = []
-    for n, limit in ((16, 0.05), (64, 1.0)):
-        rows = [r for r in records if r.route == "ours-linear" and r.n == n]
-        top = worst(rows, "compile_seconds")
-        if top is not None:
-            verdict = "met" if top <= limit else "NOT met"
-            out.append(f"compile ≤ {limit:g} s at n = {n} (linear, every family): worst "
-                       f"{top:.3f} s, {verdict}")
-    key = {(r.domain, r.family, r.n, r.planner): r for r in records if r.route == "plan4past"}
-    slower = []
-    compared = 0
+    for route in ("ours-linear", "ours-auto"):
+        for n, limit in ((16, 0.05), (64, 1.0)):
+            rows = [r for r in records if r.route == route and r.n == n
+                    and r.compile_seconds is not None]
+            if rows:
+                top = max(rows, key=lambda r: r.compile_seconds or 0.0)
+                verdict = "met" if (top.compile_seconds or 0.0) <= limit else "NOT met"
+                out.append(f"{route}: compile ≤ {limit:g} s at n = {n}, every family: worst "
+                           f"{top.compile_seconds:.3f} s ({top.domain} {top.family}), "
+                           f"{verdict}")
+        out.append(_compared(records, route, "plan4past", 1.0, "plan4past's (LAMA both)",
+                             planners=("fast-downward",)))
+        out.append(_compared(records, route, "ours-single", 2.0,
+                             "2x the single automaton's where it solved",
+                             planners=PLANNERS))
+    return [line for line in out if line]
+
+
+def _compared(records: Sequence[FormulaRecord], route: str, other: str, factor: float,
+              what: str, planners: Sequence[str]) -> str:
+    """``route``'s search time against ``other``'s times ``factor`` on every task both
+    ran with the same planner where ``other`` solved; the tasks beyond it named."""
+    ref = {(r.domain, r.family, r.n, r.planner): r for r in records
+           if r.route == other and r.status == "solved" and _search(r) is not None}
+    beyond, compared = [], 0
     for r in records:
-        if r.route != "ours-linear" or r.planner != "fast-downward":
-            continue
-        peer = key.get((r.domain, r.family, r.n, "fast-downward"))
-        if peer is None or peer.plan_seconds is None or peer.status != "solved":
+        peer = ref.get((r.domain, r.family, r.n, r.planner))
+        if r.route != route or r.planner not in planners or peer is None:
             continue
         compared += 1
-        if r.status != "solved" or (r.plan_seconds or math.inf) > peer.plan_seconds:
-            slower.append(f"{r.domain} {r.family} n={r.n} ({_cell(r.plan_seconds)} s "
-                          f"against {peer.plan_seconds:.2f} s)")
-    if compared:
-        out.append(f"search time ≤ plan4past's (LAMA both): {compared - len(slower)} of "
-                   f"{compared} tasks" + (f"; slower: {', '.join(slower[:8])}"
-                                         if slower else ""))
-    single = {(r.domain, r.family, r.n, r.planner): r for r in records
-              if r.route == "ours-single" and r.status == "solved"}
-    behind, against = [], 0
-    for r in records:
-        if r.route != "ours-linear":
-            continue
-        ref = single.get((r.domain, r.family, r.n, r.planner))
-        if ref is None or ref.plan_seconds is None:
-            continue
-        against += 1
-        if r.status != "solved" or (r.plan_seconds or math.inf) > 2 * ref.plan_seconds:
-            behind.append(f"{r.domain} {r.family} n={r.n} {r.planner} "
-                          f"({_cell(r.plan_seconds)} s against {ref.plan_seconds:.2f} s)")
-    if against:
-        out.append(f"search time within 2x of the single automaton's where it solved: "
-                   f"{against - len(behind)} of {against}"
-                   + (f"; beyond: {', '.join(behind[:8])}" if behind else ""))
-    return out
+        mine, theirs = _search(r), _search(peer)
+        assert theirs is not None
+        if r.status != "solved" or mine is None or mine > factor * theirs + TIE_SECONDS:
+            beyond.append(f"{r.domain} {r.family} n={r.n} {r.planner} "
+                          f"({_cell(mine, 3) if r.status == 'solved' else r.status} "
+                          f"against {theirs:.3f} s)")
+    if not compared:
+        return ""
+    verdict = "met" if not beyond else "NOT met"
+    return (f"{route}: search time ≤ {what}: {compared - len(beyond)} of {compared} tasks, "
+            f"{verdict}" + (f"; beyond: {', '.join(beyond[:10])}"
+                            + (f" and {len(beyond) - 10} more" if len(beyond) > 10 else "")
+                            if beyond else ""))
 
 
 def write_csv(records: Sequence[FormulaRecord], path: Path) -> None:

@@ -33,6 +33,7 @@ from __future__ import annotations
 import csv
 import importlib.util
 import random
+import re
 import statistics
 import sys
 import time
@@ -326,11 +327,25 @@ class GoalRecord:
     cost: float | None = None
     message: str = ""
     agreement: str = ""
+    search_seconds: float | None = None
+    """The engine's own search time, as Fast Downward prints it (``Search time``): the
+    part of ``plan_seconds`` that the encoding's heuristic guidance decides, without the
+    process start and the translator, which are the same for every route."""
 
     @property
     def value(self) -> float | None:
         """What the optimal planners minimise: the cost with a metric, else the length."""
         return self.cost if self.cost is not None else self.length
+
+
+_SEARCH_TIME = re.compile(r"Search time:\s*([0-9.]+)\s*s")
+
+
+def search_seconds_of(log: str) -> float | None:
+    """The last ``Search time: …s`` of a planner's log (Fast Downward's and SymK's), or
+    None when the log has none (another engine, or no search ran)."""
+    found = _SEARCH_TIME.findall(log or "")
+    return float(found[-1]) if found else None
 
 
 def _record(task: GoalTask, route: str, planner: str, status: str, **rest: Any) -> GoalRecord:
@@ -414,10 +429,11 @@ def ours_each(task: GoalTask, encoding: str, timeout: float, planners: Sequence[
         planned = plan_instruction(product, planner, timeout, MEMORY_MB)
         extra = (_solved(task, product, planned.plan)
                  if planned.solved and planned.plan is not None else {})
+        search = search_seconds_of(planned.result.log) if planned.result else None
         rows.append(_record(task, route, planner, str(planned.status),
                             compile_seconds=seconds, plan_seconds=planned.seconds,
                             message=_short(planned.message), **_sizes(product.problem),
-                            **extra))
+                            search_seconds=search, **extra))
     return rows, product
 
 
@@ -556,14 +572,21 @@ def _checked(task: GoalTask, route: str, planner: str, checker: InstructionProdu
     of the same task passes."""
     from ltl2pddl.execution.pddl_plan import check_original_plan
 
+    note = rest.pop("message", "")
+
+    def told(what: str) -> str:
+        return "; ".join(x for x in (what, note) if x)
+
     if checker is None:
         return _record(task, route, planner, "unchecked",
-                       message="no product of the task to check the plan with", **rest)
+                       message=told("no product of the task to check the plan with"), **rest)
     check = check_original_plan(checker, plan)
     if not check.valid:
         return _record(task, route, planner, "invalid",
-                       message=_short(f"{len(plan.actions)} steps: {check.reason}"), **rest)
-    return _record(task, route, planner, "solved", **rest, **_solved(task, checker, plan))
+                       message=told(_short(f"{len(plan.actions)} steps: {check.reason}")),
+                       **rest)
+    return _record(task, route, planner, "solved", message=note, **rest,
+                   **_solved(task, checker, plan))
 
 
 # --------------------------------------------------------------------------------------------
@@ -643,7 +666,8 @@ def plan4past_each(task: GoalTask, checker: InstructionProduct | None, python: P
                                      if dropped else "") if x)
         rows.append(_checked(task, route, name, checker, plan,
                              compile_seconds=compiled.seconds, plan_seconds=answer.seconds,
-                             message=note, **sizes))
+                             message=note, search_seconds=search_seconds_of(answer.log),
+                             **sizes))
     return rows
 
 
