@@ -79,7 +79,10 @@ def formula_text(family: str, n: int, atoms: Sequence[str]) -> str:
     """The family's instruction over ``n`` atom occurrences drawn in turn from ``atoms``."""
     if n < 2:
         raise InputError(f"n = {n}: a family needs 2 atoms or more")
-    drawn = [atoms[i % len(atoms)] for i in range(n)]
+    # each pass over the atoms starts one further on, so that groups (the mixed family's
+    # fours, the recursive family's pairs) repeated past the atoms are new groups, not
+    # copies the formula's simplification would merge
+    drawn = [atoms[(i + i // len(atoms)) % len(atoms)] for i in range(n)]
     if family == "sequential":
         return _sequence(drawn)
     if family == "or_sequences":
