@@ -253,3 +253,25 @@ def test_ordered_visits_get_their_chain_automaton_without_spot(
     four = instruction_automaton(_sequence(sixteen[:4]), semantics,  # type: ignore[arg-type]
                                  "auto")
     assert isinstance(four, Automaton) and len(four.states) == 5
+
+
+def test_an_until_waits_only_while_its_goal_is_false() -> None:
+    """``!a U (b & F c)``: once ``b`` holds, fulfilling is never worse than waiting, so
+    waiting requires ``!b``; ``a W (b & F c)`` may wait forever instead of meeting ``F c``,
+    so it keeps its plain wait, and so do both on random traces, by acceptance."""
+    from ltl2pddl.ltl.progression import choices
+
+    a, b, c = (ltl.Prop(Atom("p", (x,))) for x in ("a", "b", "c"))
+    until = ltl.Until(ltl.Not(a), ltl.And((b, ltl.Eventually(c))))
+    waits = [ch for ch in choices(until) if ch.later]
+    assert [ch.literals for ch in waits] == [((a.atom, False), (b.atom, False))]
+    weak = ltl.WeakUntil(a, ltl.And((b, ltl.Eventually(c))))
+    assert [ch.literals for ch in choices(weak) if ch.later] == [((a.atom, True),)]
+    rng = random.Random(3)
+    for formula in (until, weak):
+        linear = ProgressionAutomaton(formula, "ltlf")
+        spot = ltl_to_automaton(formula, semantics="ltlf")
+        for _ in range(300):
+            trace = [frozenset(x.atom for x in (a, b, c) if rng.random() < 0.5)
+                     for _ in range(rng.randint(1, 6))]
+            assert linear.accepts(trace) == spot.accepts(trace), (formula, trace)

@@ -327,7 +327,7 @@ def choices(f: Formula) -> list[Choice]:
     elif isinstance(f, Always):
         out = [_choice((f.operand,), ((f, False),))]
     elif isinstance(f, Until | WeakUntil):
-        out = [_choice((f.right,)), _choice((f.left,), ((f, isinstance(f, Until)),))]
+        out = [_choice((f.right,)), *_until_waits(f)]
     elif isinstance(f, Release | StrongRelease):
         strong = isinstance(f, StrongRelease)
         out = [_choice((f.right, f.left)), _choice((f.right,), ((f, strong),))]
@@ -350,6 +350,27 @@ def _waits(f: Eventually) -> list[Choice | None]:
     if not literals or not all(isinstance(g, Eventually) for g in rest):
         return [_choice((), ((f, True),))]
     return [Choice(((atom, not positive),), (), ((f, True),)) for atom, positive in literals]
+
+
+def _until_waits(f: Until | WeakUntil) -> list[Choice | None]:
+    """Waiting choices of ``α U β`` (``α W β``): ``α`` now, the obligation for the next step.
+
+    As for ``F`` (``_waits``): where ``β`` is literals and eventualities, a trace that
+    waits and meets ``β`` later also satisfies ``β``'s eventualities from now, so when
+    ``β``'s literals hold, fulfilling is never worse than waiting. Waiting is offered only
+    where a literal of ``β`` is false, one choice per literal; the planner does not
+    explore both. ``W`` may wait forever without meeting ``β``, so there ``β`` must be
+    literals alone: its eventualities would ask what that trace never does."""
+    strong = isinstance(f, Until)
+    later = ((f, strong),)
+    parts = f.right.operands if isinstance(f.right, And) else (f.right,)
+    literals = [lit for lit in map(_literal, parts) if lit is not None]
+    rest = [g for g in parts if _literal(g) is None]
+    if not literals or not all(isinstance(g, Eventually) for g in rest) or (
+            rest and not strong):
+        return [_choice((f.left,), later)]
+    return [_choice((f.left, Prop(atom) if not positive else Not(Prop(atom))), later)
+            for atom, positive in literals]
 
 
 def transition(f: Formula, label: Label) -> DNF:
