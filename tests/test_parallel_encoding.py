@@ -144,8 +144,13 @@ def test_auto_keeps_small_conjunctions_in_one_automaton_and_parallel_is_refused_
     assert conjuncts(parse_formula("(F At(r1) & F At(r2)) & F At(r3)", world.universe)) == \
         tuple(parse_formula(f"F At(r{i})", world.universe) for i in (1, 2, 3))
     sequence = parse_formula("F(At(r1) & F At(r2))", world.universe)
-    with pytest.raises(InputError, match="no conjunction: use --encoding single"):
+    with pytest.raises(InputError, match="no two distinct ones: use --encoding single"):
         instruction_automaton(sequence, encoding="parallel")
+    twice = parse_formula("F At(r1) & F At(r2) & F At(r1)", world.universe)
+    assert conjuncts(twice) == conjuncts(parse_formula("F At(r1) & F At(r2)", world.universe))
+    with pytest.raises(InputError, match="no two distinct ones"):
+        instruction_automaton(parse_formula("F At(r1) & F At(r1)", world.universe),
+                              encoding="parallel")
     with pytest.raises(InputError, match="unknown encoding 'both'"):
         instruction_automaton(small, encoding="both")
 

@@ -187,9 +187,11 @@ def _conjoin(guards: Sequence[Guard]) -> Guard:
 
 
 def conjuncts(formula: Formula) -> tuple[Formula, ...]:
-    """The top-level conjuncts of ``formula`` (itself alone if it is no conjunction)."""
+    """The distinct top-level conjuncts of ``formula`` (itself alone if it is no
+    conjunction), in their first order: a conjunct said twice runs once."""
     if isinstance(formula, And):
-        return tuple(part for operand in formula.operands for part in conjuncts(operand))
+        return tuple(dict.fromkeys(
+            part for operand in formula.operands for part in conjuncts(operand)))
     return (formula,)
 
 
@@ -263,7 +265,7 @@ def instruction_automaton(
     if len(parts) < 2:
         raise InputError(
             f"the parallel encoding runs the top-level conjuncts of a formula side by side; "
-            f"{formula} is no conjunction: use --encoding single")
+            f"{formula} has no two distinct ones: use --encoding single")
     components = tuple(ltl_to_automaton(part, semantics=semantics, seconds=seconds)
                        for part in parts)
     if encoding == "auto" and math.prod(len(a.states) for a in components) < PARALLEL_FROM:
