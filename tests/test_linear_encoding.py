@@ -190,8 +190,8 @@ def test_auto_takes_the_linear_encoding_for_witnesses_and_past_ten_atoms() -> No
                       ProgressionAutomaton)  # F, & and literals: witnesses
     untils = ltl.And(tuple(ltl.Until(ltl.Not(ltl.Prop(a)), ltl.Prop(b))
                            for a, b in zip(atoms[::2], atoms[1::2], strict=True)))
-    assert not isinstance(instruction_automaton(untils, "cosafe", "auto"),
-                          ProgressionAutomaton)  # 16 atoms, conjuncts of two: parallel
+    assert isinstance(instruction_automaton(untils, "cosafe", "auto"),
+                      ProgressionAutomaton)  # 16 atoms, conjuncts of two, 2^8 joint states
     mixed = ltl.And((*untils.operands[:2], _sequence(atoms[8:11]), _sequence(atoms[11:13])))
     assert isinstance(instruction_automaton(mixed, "cosafe", "auto"),
                       ProgressionAutomaton)  # 5 atoms under witnesses, the untils staged

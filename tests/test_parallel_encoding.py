@@ -140,7 +140,11 @@ def test_auto_keeps_small_conjunctions_in_one_automaton_and_parallel_is_refused_
                       ProgressionAutomaton)
     untils = " & ".join(f"(!At(r{i}) U At(r{i + 5}))" for i in range(1, 6))
     assert isinstance(instruction_automaton(parse_formula(untils, world.universe)),
-                      ConjunctionAutomaton)  # 2^5 = 32 states, and no witnesses for U
+                      ProgressionAutomaton)  # 2^5 = 32 states: the linear encoding reads it
+    # co-safe only semantically (F a | G F a is F a): Spot alone reads it, side by side
+    spot_only = " & ".join(f"(F At(r{i}) | G F At(r{i}))" for i in range(1, 6))
+    assert isinstance(instruction_automaton(parse_formula(spot_only, world.universe)),
+                      ConjunctionAutomaton)
     assert conjuncts(parse_formula("(F At(r1) & F At(r2)) & F At(r3)", world.universe)) == \
         tuple(parse_formula(f"F At(r{i})", world.universe) for i in (1, 2, 3))
     sequence = parse_formula("F(At(r1) & F At(r2))", world.universe)

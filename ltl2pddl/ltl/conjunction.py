@@ -58,9 +58,10 @@ in 1.2 s against 7.3 s on the chain automaton (``examples/encodings.py``). Below
 Spot's minimal automaton is tiny, and its fewer fluents guide a planner best."""
 
 PARALLEL_FROM = 32
-"""``auto`` runs the conjuncts side by side when the product of their automata's sizes,
-the most the single automaton could have, reaches this: below it the single automaton
-is small anyway, and minimal."""
+"""``auto`` leaves the single automaton when the product of the conjuncts' automata's
+sizes, the most the single automaton could have, reaches this (for the linear encoding,
+or the conjuncts side by side where only Spot reads the formula): below it the single
+automaton is small anyway, and minimal."""
 
 
 class _JointStates(Set[int]):
@@ -197,17 +198,11 @@ def conjuncts(formula: Formula) -> tuple[Formula, ...]:
 
 def _needs_linear(formula: Formula, parts: Sequence[Formula], semantics: Semantics) -> bool:
     """Too many atoms for Spot, and the linear encoding reads the formula."""
-    from ltl2pddl.ltl.progression import check_linear
-
     if len(formula.atoms()) <= SPOT_ATOMS:
         return False
     if len(parts) >= 2 and all(len(p.atoms()) <= SPOT_ATOMS for p in parts):
-        return False  # side by side, each conjunct small for Spot
-    try:
-        check_linear(formula, semantics)
-    except InputError:  # co-safe only semantically: Spot's automaton is the one route
-        return False
-    return True
+        return False  # each conjunct small for Spot: their sizes decide
+    return _linear_reads(formula, semantics)  # else Spot's automaton is the one route
 
 
 def _witnessed(formula: Formula, semantics: Semantics) -> bool:
@@ -239,11 +234,14 @@ def instruction_automaton(
     (``progression.check_linear``). ``auto`` decides before calling Spot: the linear
     encoding for a formula of ``F``, ``&``, ``|`` and literals with ``WITNESS_FROM`` atoms
     or more (it gets witnesses, ``compile.witness``), and for any formula with more than
-    ``SPOT_ATOMS`` atoms (unless it is a conjunction
-    of small conjuncts, which run side by side), Spot otherwise, and among Spot's routes
-    the parallel one for a conjunction whose components' sizes multiply to
-    ``PARALLEL_FROM`` or more. Ordered visits (``F(a & F(b & F c))``) get their chain
-    automaton (``chains.chain_automaton``) under ``single`` and ``auto``, never Spot.
+    ``SPOT_ATOMS`` atoms (unless it is a conjunction of small conjuncts), Spot's single
+    automaton otherwise, unless the formula is a conjunction whose components' sizes
+    multiply to ``PARALLEL_FROM`` or more: then the linear encoding where it reads the
+    formula, the components side by side where only Spot does (the ``bench formulas``
+    ``mixed`` family, n = 8: A* searched 0.02 s on the linear encoding, 0.08 s on the
+    single automaton and 0.44 s side by side). Ordered visits (``F(a & F(b & F c))``) get
+    their chain automaton (``chains.chain_automaton``) under ``single`` and ``auto``,
+    never Spot.
     ``seconds`` bounds each of Spot's translations."""
     from ltl2pddl.ltl.chains import chain_automaton
     from ltl2pddl.ltl.progression import ProgressionAutomaton
@@ -270,4 +268,17 @@ def instruction_automaton(
                        for part in parts)
     if encoding == "auto" and math.prod(len(a.states) for a in components) < PARALLEL_FROM:
         return ltl_to_automaton(formula, semantics=semantics, seconds=seconds)
+    if encoding == "auto" and _linear_reads(formula, semantics):
+        return ProgressionAutomaton(formula, semantics)
     return ConjunctionAutomaton(components, str(formula))
+
+
+def _linear_reads(formula: Formula, semantics: Semantics) -> bool:
+    """Does the alternating automaton read ``formula`` (co-safe by its syntax)?"""
+    from ltl2pddl.ltl.progression import check_linear
+
+    try:
+        check_linear(formula, semantics)
+    except InputError:
+        return False
+    return True
