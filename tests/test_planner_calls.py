@@ -179,6 +179,42 @@ def test_the_memory_limit_stops_an_engine_process(
     assert own_children() <= children
 
 
+def test_a_driver_is_unsolvable_only_by_its_own_verdict() -> None:
+    """Fast Downward's and SymK's exit codes, as their driver logs them, decide: UP reads
+    a driver's traceback (exit 1) as "no plan found", which would be told as unsolvable."""
+    from ltl2pddl.engines.worker import driver_verdict
+
+    no_plan = PlanStatus.UNSOLVABLE
+    crash = ("Traceback (most recent call last):\n  ...\nImportError: libc.so.6: failed to "
+             "map segment from shared object")
+    assert driver_verdict(no_plan, crash) is PlanStatus.ERROR
+    assert driver_verdict(no_plan, "translate exit code: 0\nsearch exit code: 11") is no_plan
+    assert driver_verdict(no_plan, "translate exit code: 10") is no_plan
+    assert driver_verdict(PlanStatus.ERROR, "preprocess exit code: 0\nsearch exit code: 22"
+                          ) is PlanStatus.MEMOUT
+    assert driver_verdict(no_plan, "translate exit code: 21") is PlanStatus.TIMEOUT
+    for code in (0, 1, 3, -9, 35):  # no plan, resources after a plan was due, a signal
+        assert driver_verdict(no_plan, f"translate exit code: 0\nsearch exit code: {code}"
+                              ) is PlanStatus.ERROR, code
+    assert driver_verdict(PlanStatus.SOLVED, "") is PlanStatus.SOLVED
+
+
+@pytest.mark.parametrize("engine", ["fast-downward", "fast-downward-opt", "symk-opt"])
+def test_a_starved_engine_is_never_unsolvable_on_a_solvable_task(
+        room_model: LearnedModel, engine: str) -> None:
+    """From a limit its driver cannot start in to one it solves in: out of memory or an
+    error, and a plan once there is room, never "no plan exists"."""
+    quiet_up()
+    product, *_ = product_for(room_model, ordered((3, 5)))
+    seen = set()
+    for mb in (16, 20, 30, 45, 70, 2048):
+        result = solve(product.problem, engine, timeout=60, memory_mb=mb)
+        assert result.status is not PlanStatus.UNSOLVABLE, (mb, result.message,
+                                                            result.log[-600:])
+        seen.add(result.status)
+    assert PlanStatus.MEMOUT in seen and PlanStatus.SOLVED in seen, seen
+
+
 def test_the_memory_limit_stops_an_engine_that_runs_in_the_child(
         room_model: LearnedModel, monkeypatch: pytest.MonkeyPatch) -> None:
     """An engine running in the child itself (pyperplan, value iteration, UP's compilers)

@@ -199,7 +199,8 @@ stop_workers = forked.stop_all
 atexit.register(stop_workers)
 
 
-_OUT_OF_MEMORY = ("MemoryError", "std::bad_alloc", "java.lang.OutOfMemoryError")
+_OUT_OF_MEMORY = ("MemoryError", "std::bad_alloc", "java.lang.OutOfMemoryError",
+                  "failed to map segment from shared object", "Cannot allocate memory")
 """What an engine's log holds when it ran out of memory."""
 
 

@@ -15,6 +15,7 @@ existential preconditions into axioms, which its admissible heuristics refuse.
 
 from __future__ import annotations
 
+import re
 import time
 import warnings
 from collections.abc import Sequence
@@ -185,6 +186,8 @@ def _solve_compiled(problem: Any, request: dict[str, Any], engine_name: str,
         engine_seconds = time.perf_counter() - started
     log = "\n".join(str(m.message) for m in (result.log_messages or []))[-20000:]
     status = PlanStatus.from_up(result.status)
+    if engine_name.startswith(DRIVER_ENGINES):
+        status = driver_verdict(status, log)
     plan = None
     if status is PlanStatus.SOLVED:
         plan = result.plan
@@ -202,6 +205,40 @@ def _solve_compiled(problem: Any, request: dict[str, Any], engine_name: str,
         "log": log,
         "compilations": [type(c).__name__ for c in compilations],
     }, plan
+
+
+DRIVER_ENGINES = ("fast-downward", "symk")
+"""Engines run by Fast Downward's driver (SymK is a fork), which logs each component's
+exit code (``search exit code: 11``)."""
+
+_EXIT_CODE = re.compile(r"\b(?:translate|preprocess|search) exit code: (-?\d+)")
+_PROVED_UNSOLVABLE = frozenset({10, 11, 12})  # translate, search; search space exhausted
+_OUT_OF_MEMORY = frozenset({20, 22, 24})
+_OUT_OF_TIME = frozenset({21, 23})
+
+
+def driver_verdict(status: PlanStatus, log: str) -> PlanStatus:
+    """The status a Fast Downward driver's exit codes support, not UP's reading of them.
+
+    UP reads exit codes 1–3 without a plan (out of memory or time after a plan was due,
+    and also a Python traceback in the driver, exit 1) as "no plan found", which we would
+    report as unsolvable: a driver that failed to load a shared library under a memory
+    limit was reported as "no plan exists" for a solvable task. Unsolvable needs the
+    component's own verdict (10, 11, 12); memory and time have theirs; anything else,
+    including a driver that never logged an exit code, is an error."""
+    if status is PlanStatus.SOLVED:
+        return status
+    codes = [int(code) for code in _EXIT_CODE.findall(log)]
+    if not codes:
+        return PlanStatus.ERROR if status is PlanStatus.UNSOLVABLE else status
+    last = codes[-1]
+    if last in _PROVED_UNSOLVABLE:
+        return PlanStatus.UNSOLVABLE
+    if last in _OUT_OF_MEMORY:
+        return PlanStatus.MEMOUT
+    if last in _OUT_OF_TIME:
+        return PlanStatus.TIMEOUT
+    return status if status in (PlanStatus.MEMOUT, PlanStatus.TIMEOUT) else PlanStatus.ERROR
 
 
 _UNDEFINED = frozenset({"UNDEFINED_INITIAL_SYMBOLIC", "UNDEFINED_INITIAL_NUMERIC"})
