@@ -212,9 +212,9 @@ DRIVER_ENGINES = ("fast-downward", "symk")
 exit code (``search exit code: 11``)."""
 
 _EXIT_CODE = re.compile(r"\b(?:translate|preprocess|search) exit code: (-?\d+)")
-_PROVED_UNSOLVABLE = frozenset({10, 11, 12})  # translate, search; search space exhausted
-_OUT_OF_MEMORY = frozenset({20, 22, 24})
-_OUT_OF_TIME = frozenset({21, 23})
+_PROVED_UNSOLVABLE_CODES = frozenset({10, 11, 12})  # translate, search; search space exhausted
+_OUT_OF_MEMORY_CODES = frozenset({20, 22, 24})
+_OUT_OF_TIME_CODES = frozenset({21, 23})
 
 
 def driver_verdict(status: PlanStatus, log: str) -> PlanStatus:
@@ -232,11 +232,11 @@ def driver_verdict(status: PlanStatus, log: str) -> PlanStatus:
     if not codes:
         return PlanStatus.ERROR if status is PlanStatus.UNSOLVABLE else status
     last = codes[-1]
-    if last in _PROVED_UNSOLVABLE:
+    if last in _PROVED_UNSOLVABLE_CODES:
         return PlanStatus.UNSOLVABLE
-    if last in _OUT_OF_MEMORY:
+    if last in _OUT_OF_MEMORY_CODES:
         return PlanStatus.MEMOUT
-    if last in _OUT_OF_TIME:
+    if last in _OUT_OF_TIME_CODES:
         return PlanStatus.TIMEOUT
     return status if status in (PlanStatus.MEMOUT, PlanStatus.TIMEOUT) else PlanStatus.ERROR
 

@@ -374,6 +374,11 @@ def _solved(task: GoalTask, checker: InstructionProduct, plan: SequentialPlan
     return {"length": len(plan.actions), "cost": cost}
 
 
+def _joined(*notes: str) -> str:
+    """A row's notes, the empty ones left out."""
+    return "; ".join(note for note in notes if note)
+
+
 def _short(message: str, limit: int = 160) -> str:
     line = " ".join(message.split())
     return line if len(line) <= limit else line[: limit - 1] + "…"
@@ -573,18 +578,13 @@ def _checked(task: GoalTask, route: str, planner: str, checker: InstructionProdu
     from ltl2pddl.execution.pddl_plan import check_original_plan
 
     note = rest.pop("message", "")
-
-    def told(what: str) -> str:
-        return "; ".join(x for x in (what, note) if x)
-
     if checker is None:
-        return _record(task, route, planner, "unchecked",
-                       message=told("no product of the task to check the plan with"), **rest)
+        return _record(task, route, planner, "unchecked", **rest, message=_joined(
+            "no product of the task to check the plan with", note))
     check = check_original_plan(checker, plan)
     if not check.valid:
-        return _record(task, route, planner, "invalid",
-                       message=told(_short(f"{len(plan.actions)} steps: {check.reason}")),
-                       **rest)
+        return _record(task, route, planner, "invalid", **rest, message=_joined(
+            _short(f"{len(plan.actions)} steps: {check.reason}"), note))
     return _record(task, route, planner, "solved", message=note, **rest,
                    **_solved(task, checker, plan))
 
@@ -658,12 +658,10 @@ def plan4past_each(task: GoalTask, checker: InstructionProduct | None, python: P
         if not answer.solved or answer.plan is None:
             rows.append(_record(task, route, name, str(answer.status),
                                 compile_seconds=compiled.seconds, plan_seconds=answer.seconds,
-                                message="; ".join(x for x in (read, _short(answer.message))
-                                                  if x), **sizes))
+                                message=_joined(read, _short(answer.message)), **sizes))
             continue
         plan, dropped = map_plan4past_plan(answer.plan, task.problem)
-        note = "; ".join(x for x in (read, f"{dropped} plan4past action(s) dropped"
-                                     if dropped else "") if x)
+        note = _joined(read, f"{dropped} plan4past action(s) dropped" if dropped else "")
         rows.append(_checked(task, route, name, checker, plan,
                              compile_seconds=compiled.seconds, plan_seconds=answer.seconds,
                              message=note, search_seconds=search_seconds_of(answer.log),
