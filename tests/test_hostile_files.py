@@ -118,8 +118,9 @@ def _deep_problem(levels: int) -> str:
 
 
 def test_pddl_nested_past_the_default_recursion_limit_is_read() -> None:
-    """plan4past's output for a 32-step sequence nests 69 parentheses; UP's reader alone
-    stops at about 50. What the reader takes, it reads whole: the plan solves the goal."""
+    """plan4past's output for a 32-step sequence nests 69 parentheses, which UP's reader
+    fails on at Python's default recursion limit. What the reader takes, it reads whole:
+    the plan solves the goal."""
     from unified_planning.plans import ActionInstance, SequentialPlan
     from unified_planning.shortcuts import PlanValidator
 
