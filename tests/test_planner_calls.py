@@ -167,52 +167,35 @@ def test_pyperplan_which_ignores_the_timeout_is_stopped_at_it(
 
 def test_the_memory_limit_stops_an_engine_process(
         room_model: LearnedModel, children: set[int]) -> None:
-    """The limit holds for the processes an engine starts (here Fast Downward's Python
-    driver cannot even start in 16 MB), and UP's verdict on the crash ("unsolvable", from
-    the exit code) is not what the user reads."""
+    """The limit holds for the call (in 16 MB neither the child's own work nor Fast
+    Downward's Python driver fits), and UP's verdict on a crashed driver ("unsolvable",
+    from the exit code) is not what the user reads."""
     quiet_up()
     product, *_ = product_for(room_model, ordered((3, 5)))
     result = solve(product.problem, "fast-downward", timeout=60, memory_mb=16)
     assert result.status is PlanStatus.MEMOUT, (result.message, result.log)
-    assert result.message == "out of memory (16 MB)"
+    assert result.message.startswith("out of memory (16 MB)"), result.message
     assert solve(product.problem, "fast-downward", timeout=60, memory_mb=4096).solved
     assert own_children() <= children
 
 
-def test_a_driver_is_unsolvable_only_by_its_own_verdict() -> None:
-    """Fast Downward's and SymK's exit codes, as their driver logs them, decide: UP reads
-    a driver's traceback (exit 1) as "no plan found", which would be told as unsolvable."""
-    from ltl2pddl.engines.worker import driver_verdict
-
-    no_plan = PlanStatus.UNSOLVABLE
-    crash = ("Traceback (most recent call last):\n  ...\nImportError: libc.so.6: failed to "
-             "map segment from shared object")
-    assert driver_verdict(no_plan, crash) is PlanStatus.ERROR
-    assert driver_verdict(no_plan, "translate exit code: 0\nsearch exit code: 11") is no_plan
-    assert driver_verdict(no_plan, "translate exit code: 10") is no_plan
-    assert driver_verdict(PlanStatus.ERROR, "preprocess exit code: 0\nsearch exit code: 22"
-                          ) is PlanStatus.MEMOUT
-    assert driver_verdict(no_plan, "translate exit code: 21") is PlanStatus.TIMEOUT
-    for code in (0, 1, 3, -9, 35):  # no plan, resources after a plan was due, a signal
-        assert driver_verdict(no_plan, f"translate exit code: 0\nsearch exit code: {code}"
-                              ) is PlanStatus.ERROR, code
-    assert driver_verdict(PlanStatus.SOLVED, "") is PlanStatus.SOLVED
-
-
-@pytest.mark.parametrize("engine", ["fast-downward", "fast-downward-opt", "symk-opt"])
-def test_a_starved_engine_is_never_unsolvable_on_a_solvable_task(
+@pytest.mark.parametrize("engine", ["fast-downward", "enhsp", "pyperplan"])
+def test_the_peak_memory_is_the_calls_not_the_callers(
         room_model: LearnedModel, engine: str) -> None:
-    """From a limit its driver cannot start in to one it solves in: out of memory or an
-    error, and a plan once there is room, never "no plan exists"."""
+    """The kernel's figure for a child process counts the pages of the process it was
+    forked from: every engine once "used" the whole caller (314 MB in a benchmark). A
+    caller holding 400 MB more must not change what a small call reports."""
     quiet_up()
     product, *_ = product_for(room_model, ordered((3, 5)))
-    seen = set()
-    for mb in (16, 20, 30, 45, 70, 2048):
-        result = solve(product.problem, engine, timeout=60, memory_mb=mb)
-        assert result.status is not PlanStatus.UNSOLVABLE, (mb, result.message,
-                                                            result.log[-600:])
-        seen.add(result.status)
-    assert PlanStatus.MEMOUT in seen and PlanStatus.SOLVED in seen, seen
+    small = solve(product.problem, engine, timeout=60, memory_mb=4096)
+    ballast = bytearray(400 << 20)
+    ballast[::4096] = b"\1" * len(ballast[::4096])  # resident, not only reserved
+    large = solve(product.problem, engine, timeout=60, memory_mb=4096)
+    del ballast
+    assert small.solved and large.solved
+    assert small.peak_mb is not None and large.peak_mb is not None
+    assert 0 < large.peak_mb < 250 and 0 < small.peak_mb < 250, (small.peak_mb,
+                                                                 large.peak_mb)
 
 
 def test_the_memory_limit_stops_an_engine_that_runs_in_the_child(

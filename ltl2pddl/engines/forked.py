@@ -18,6 +18,7 @@ pool, a progress bar's monitor) do not exist in the child, which does not use th
 from __future__ import annotations
 
 import contextlib
+import gc
 import json
 import os
 import shutil
@@ -30,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from ltl2pddl.engines.status import PlanStatus
+from ltl2pddl.engines.worker import logged_peak_kb
 from ltl2pddl.io.pipes import read_until
 
 GRACE_SECONDS = 0.5
@@ -79,11 +81,20 @@ def signals_held() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, previous)
 
 
+JVM_OWN_MB = 56
+"""What a Java VM holds besides its heap (code, classes, threads): ``java -version`` peaks
+at 35 MB resident here, ENHSP at 52 MB besides a full 16 MB heap."""
+
+JAVA_MIN_MB = JVM_OWN_MB + 16
+"""The smallest memory limit a Java engine is started under: below it, the VM alone
+would break the limit, so the call is a memory-out without starting it."""
+
+
 def java_heap_option(memory_mb: int) -> str:
     """A Java engine's memory limit, as a heap limit: the JVM reserves far more address
     space than it uses, so an address-space limit that is fair to the others makes it
-    fail at start-up."""
-    return f"-Xmx{max(256, memory_mb - 512)}m"
+    fail at start-up. The heap gets what the VM itself leaves of the limit."""
+    return f"-Xmx{max(16, memory_mb - JVM_OWN_MB)}m"
 
 
 def run(problem: Any, request: dict[str, Any], timeout: float, memory_mb: int | None,
@@ -105,8 +116,9 @@ def run(problem: Any, request: dict[str, Any], timeout: float, memory_mb: int | 
                 _child(problem, request, write_end, workdir, memory_mb, java)
             _LIVE_GROUPS.add(pid)
         os.close(write_end)
+        watch = _Watch(pid, workdir, memory_mb)
         try:
-            answer = read_until(read_end, kill_at)
+            answer = read_until(read_end, kill_at, watch)
         finally:
             os.close(read_end)
             with contextlib.suppress(ProcessLookupError, PermissionError):
@@ -115,6 +127,10 @@ def run(problem: Any, request: dict[str, Any], timeout: float, memory_mb: int | 
             with contextlib.suppress(ChildProcessError):
                 os.waitpid(pid, 0)
             _LIVE_GROUPS.discard(pid)
+        if answer is None and watch.held_kb is not None:
+            return {"status": PlanStatus.MEMOUT.value, "plan": [],
+                    "log": f"the planner process held {watch.held_kb / 1024:.0f} MB of its "
+                           f"own, over the limit of {memory_mb} MB, and was stopped"}
         if answer is None:
             return {"status": PlanStatus.TIMEOUT.value, "plan": [],
                     "log": "killed at the process-level timeout"}
@@ -123,10 +139,84 @@ def run(problem: Any, request: dict[str, Any], timeout: float, memory_mb: int | 
         except json.JSONDecodeError:
             return {"status": PlanStatus.ERROR.value, "plan": [],
                     "log": f"engine process died: {_last_line(workdir)}"}
-        return reply
+        return _with_peak(reply, watch)
     finally:
         shutil.rmtree(workdir, ignore_errors=True)
         _LIVE_DIRS.discard(workdir)
+
+
+class _Watch:
+    """What the call's processes hold, asked ten times a second while the child runs.
+
+    The child's own pages (written since the fork, copies of the caller's included, as
+    ``smaps_rollup`` counts them) against the memory limit: the address-space limit
+    (``_limit_own_growth``) alone is not enough, since a child of a large caller
+    inherits the caller's free heap and fills it without growing its address space
+    (pyperplan held 52 MB of its own under a 20 MB limit in the test process).
+
+    The engine processes' peak resident size (``VmHWM``, which a look before they end
+    keeps): the kernel's rusage figure for a child counts the pages of the process it
+    was forked from, here the whole caller (300 MB and more for any engine).
+
+    Each look costs about 2 ms."""
+
+    def __init__(self, pid: int, workdir: str, memory_mb: int | None) -> None:
+        self.rollup = f"/proc/{pid}/smaps_rollup"
+        self.listing = Path(workdir, ENGINE_PROCESSES)
+        self.limit_kb = None if memory_mb is None else memory_mb * 1024
+        self.held_kb: int | None = None
+        """What the child held when it was found over the limit."""
+        self.engine_peak_kb = 0
+        self.own_peak_kb = 0
+        """The most the child was seen to hold of its own."""
+
+    def __call__(self) -> bool:
+        self._look_at_engines()
+        held = _fields_kb(self.rollup, ("Private_Clean", "Private_Dirty", "Swap"))
+        if held is None:
+            return True
+        self.own_peak_kb = max(self.own_peak_kb, held)
+        if self.limit_kb is not None and held > self.limit_kb:
+            self.held_kb = held
+            return False
+        return True
+
+    def _look_at_engines(self) -> None:
+        try:
+            pids = self.listing.read_text(encoding="utf-8").split()
+        except OSError:
+            return
+        for pid in pids:
+            peak = _fields_kb(f"/proc/{pid}/status", ("VmHWM",))
+            if peak is not None:
+                self.engine_peak_kb = max(self.engine_peak_kb, peak)
+
+
+def _fields_kb(path: str, fields: tuple[str, ...]) -> int | None:
+    """The sum of ``fields`` (in kB) of a ``/proc`` file; None if it cannot be read (the
+    process is gone) or holds none of them."""
+    total, seen = 0, False
+    try:
+        with open(path, encoding="ascii", errors="replace") as lines:
+            for line in lines:
+                name, _, rest = line.partition(":")
+                if name in fields:
+                    total += int(rest.split()[0])
+                    seen = True
+    except (OSError, ValueError, IndexError):
+        return None
+    return total if seen else None
+
+
+def _with_peak(reply: dict[str, Any], watch: _Watch) -> dict[str, Any]:
+    """The reply, its peak memory the largest of what the child grew by (its own figure),
+    what the watch saw it and the engine processes hold, and what the engine logged of
+    its components (Fast Downward's translator and search, which the watch sees only if
+    they run long)."""
+    logged = logged_peak_kb(reply.get("log", "")) or 0
+    own_mb = float(reply.get("peak_mb") or 0.0)
+    watched = max(watch.own_peak_kb, watch.engine_peak_kb, logged)
+    return dict(reply, peak_mb=round(max(own_mb, watched / 1024.0), 1))
 
 
 def _last_line(workdir: str) -> str:
@@ -180,6 +270,9 @@ def _solve_here(problem: Any, request: dict[str, Any], workdir: str,
     from ltl2pddl.engines.worker import prepare, solve_problem
 
     os.setsid()
+    # The caller's objects are not this process's to collect: a full collection would
+    # touch, and so copy, every page of the caller's heap that holds one.
+    gc.freeze()
     for signum in _HELD_SIGNALS:  # the caller's handlers raise into the caller's code
         signal.signal(signum, signal.SIG_DFL)
     # Held while the caller forked; a blocked mask is inherited, and the engines this
@@ -196,21 +289,32 @@ def _solve_here(problem: Any, request: dict[str, Any], workdir: str,
     _redirect_output(workdir)
     engine_limit = None
     if memory_mb is not None:
+        if java and memory_mb < JAVA_MIN_MB:
+            return {"status": PlanStatus.MEMOUT.value, "plan": [],
+                    "log": f"a Java VM needs about {JVM_OWN_MB} MB besides its heap; this "
+                           f"engine was not started under {memory_mb} MB (give it at "
+                           f"least {JAVA_MIN_MB})"}
         if java:
             os.environ["JAVA_TOOL_OPTIONS"] = java_heap_option(memory_mb)
         else:
             engine_limit = memory_mb
             _limit_own_growth(memory_mb)
-    _record_engine_processes(Path(workdir) / ENGINE_PROCESSES, engine_limit)
+    started = _record_engine_processes(Path(workdir) / ENGINE_PROCESSES, engine_limit)
     baseline = _reset_peak()
     try:
         prepare()
         reply, plan = solve_problem(problem, request)
     except MemoryError:
         raise
+    except FileNotFoundError as exc:
+        return {"status": PlanStatus.ERROR.value, "plan": [],
+                "log": f"the engine could not start: {exc.filename or exc} is missing"}
     except Exception as exc:  # noqa: BLE001 - reported to the caller, which raises
         return {"status": PlanStatus.ERROR.value, "plan": [],
                 "log": f"{type(exc).__name__}: {exc}"}
+    ends = _signal_ends(started)
+    if ends and plan is None:  # its last line is what the user reads of a failure
+        reply = dict(reply, log="\n".join([reply.get("log", ""), *ends]).strip())
     steps: list[list[Any]] = []
     if plan is not None:
         for instance in plan.actions:
@@ -265,18 +369,39 @@ def _reset_peak() -> int:
 
 
 def _peak_mb(baseline_kb: int) -> float:
-    """Peak memory of the call: the engine processes this child waited for (their own
-    peak resident size), or what this process grew by, whichever is larger."""
-    import resource
-
-    children = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    """What this process's resident size grew by at its peak; the engine processes' own
+    peaks are added by the caller (``_with_engine_peak``)."""
     own = max(0, (_status_kb("VmHWM") or 0) - baseline_kb)
-    return round(max(children, own) / 1024.0, 1)  # Linux reports kilobytes
+    return round(own / 1024.0, 1)
 
 
-def _record_engine_processes(listing: Path, memory_mb: int | None) -> None:
+def _signal_ends(started: list[Any]) -> list[str]:
+    """How the engine processes that a signal ended were ended: UP's result says only
+    "internal error" of a planner killed by the kernel's out-of-memory killer or by a
+    user."""
+    ends = []
+    for process in started:
+        code = process.returncode
+        if code is not None and code < 0:
+            try:
+                name = signal.Signals(-code).name
+            except ValueError:
+                name = f"signal {-code}"
+            ends.append(f"the engine process {_program(process.args)} was killed by {name}")
+    return ends
+
+
+def _program(args: Any) -> str:
+    """The program a process ran, by name: the script, for a Python interpreter's."""
+    words = [str(a) for a in args] if isinstance(args, (list, tuple)) else [str(args)]
+    if len(words) > 1 and Path(words[0]).name.startswith("python"):
+        return Path(words[1]).name
+    return Path(words[0]).name
+
+
+def _record_engine_processes(listing: Path, memory_mb: int | None) -> list[Any]:
     """Note every process this child starts in ``listing``, and give each the memory
-    limit.
+    limit; the processes themselves are returned, to read how they ended.
 
     UP starts planners in sessions of their own (``start_new_session=True``), so killing
     this child's process group does not reach them; the caller reads the list and kills
@@ -296,7 +421,10 @@ def _record_engine_processes(listing: Path, memory_mb: int | None) -> None:
         if memory_mb is not None and kwargs.get("preexec_fn") is None:
             kwargs["preexec_fn"] = limit
         original(self, *args, **kwargs)
+        started.append(self)
         with listing.open("a", encoding="utf-8") as out:
             out.write(f"{self.pid}\n")
 
+    started: list[Any] = []
     subprocess.Popen.__init__ = init  # type: ignore[method-assign]
+    return started

@@ -19,6 +19,7 @@ line can name planners in ``--help`` and reject a misspelt one at once.
 from __future__ import annotations
 
 import difflib
+import shutil
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -124,6 +125,10 @@ def engine_class(name: str) -> type[Engine]:
     if spec.up_name not in factory.engines:
         raise PlannerNotAvailable(
             f"planner {name!r} is not installed; install it with `pip install {spec.package}`")
+    if spec.java and shutil.which("java") is None:
+        raise PlannerNotAvailable(
+            f"planner {name!r} runs on Java, and no `java` is on PATH; install a Java "
+            f"runtime (17 or later: `apt-get install -y default-jre-headless`)")
     cls: type[Engine] = factory.engine(spec.up_name)
     return cls
 

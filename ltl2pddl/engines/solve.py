@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 from ltl2pddl.engines import forked
 from ltl2pddl.engines.registry import EngineSpec, PlannerNotAvailable, require
 from ltl2pddl.engines.status import PlanStatus
+from ltl2pddl.engines.worker import OUT_OF_MEMORY_WORDS
 from ltl2pddl.errors import (
     ArgumentTypeError,
     EngineError,
@@ -98,7 +99,7 @@ def solve(
     The engine runs in a forked child of this process (``forked.run``), in its own
     process group, under a hard ``timeout`` (counted from the call, compilation
     included, and enforced by killing the group within ``forked.GRACE_SECONDS`` after
-    it) and an optional memory limit (the child's growth and each engine process's
+    it) and an optional memory limit (the child's own pages and each engine process's
     address space; a Java engine's heap), so an engine that ignores UP's timeout or eats
     memory cannot take the caller down with it. The fork costs milliseconds, and the
     child reads the problem itself, not its PDDL text. Engines that keep their own
@@ -199,11 +200,6 @@ stop_workers = forked.stop_all
 atexit.register(stop_workers)
 
 
-_OUT_OF_MEMORY = ("MemoryError", "std::bad_alloc", "java.lang.OutOfMemoryError",
-                  "failed to map segment from shared object", "Cannot allocate memory")
-"""What an engine's log holds when it ran out of memory."""
-
-
 def _failure(status: PlanStatus, reply: dict[str, Any], timeout: float,
              memory_mb: int | None) -> tuple[PlanStatus, str]:
     """What a user should read when there is no plan. An engine's own state limit (MEMOUT
@@ -212,10 +208,11 @@ def _failure(status: PlanStatus, reply: dict[str, Any], timeout: float,
     last = log.strip().splitlines()[-1][:300] if log.strip() else ""
     if status is PlanStatus.MEMOUT and "state_limit" in last:
         return PlanStatus.TOO_LARGE, last
-    if memory_mb is not None and any(word in log for word in _OUT_OF_MEMORY):
+    if status in (PlanStatus.ERROR, PlanStatus.UNSOLVABLE) and any(
+            word in log for word in OUT_OF_MEMORY_WORDS):
         # An engine process that hit its limit (Fast Downward's Python driver or its
         # translator, say) fails with a traceback, which UP reports as an internal error,
-        # or even as "unsolvable", from the exit code.
+        # or even as "unsolvable", from the exit code; so does a child that died of it.
         status, last = PlanStatus.MEMOUT, ""
     messages = {
         PlanStatus.UNSOLVABLE: "no plan exists",
@@ -223,10 +220,11 @@ def _failure(status: PlanStatus, reply: dict[str, Any], timeout: float,
         PlanStatus.MEMOUT: f"out of memory ({memory_mb} MB)" if memory_mb
         else "out of memory",
     }
-    message = messages.get(status, f"engine status {reply.get('engine_status', status)}")
+    engine_status = reply.get("engine_status")
+    message = messages.get(status, f"engine status {engine_status}" if engine_status else "")
     if status in (PlanStatus.ERROR, PlanStatus.MEMOUT) and last:
-        message += f": {last}"
-    return status, message
+        message = f"{message}: {last}" if message else last
+    return status, message or f"engine status {status}"
 
 
 def _run_here(problem: Problem, request: dict[str, Any], timeout: float

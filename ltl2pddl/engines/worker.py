@@ -185,9 +185,7 @@ def _solve_compiled(problem: Any, request: dict[str, Any], engine_name: str,
         result = engine.solve(compiled, timeout=timeout)
         engine_seconds = time.perf_counter() - started
     log = "\n".join(str(m.message) for m in (result.log_messages or []))[-20000:]
-    status = PlanStatus.from_up(result.status)
-    if engine_name.startswith(DRIVER_ENGINES):
-        status = driver_verdict(status, log)
+    status = verdict(engine_name, PlanStatus.from_up(result.status), log)
     plan = None
     if status is PlanStatus.SOLVED:
         plan = result.plan
@@ -197,7 +195,6 @@ def _solve_compiled(problem: Any, request: dict[str, Any], engine_name: str,
             plan = _plan_of(writer, plan)
     return {
         "status": status.value,
-        "peak_mb": peak_memory_mb(),
         "engine_status": result.status.name,
         "optimal": result.status == Status.SOLVED_OPTIMALLY,
         "engine_seconds": round(engine_seconds, 4),
@@ -215,6 +212,34 @@ _EXIT_CODE = re.compile(r"\b(?:translate|preprocess|search) exit code: (-?\d+)")
 _PROVED_UNSOLVABLE_CODES = frozenset({10, 11, 12})  # translate, search; search space exhausted
 _OUT_OF_MEMORY_CODES = frozenset({20, 22, 24})
 _OUT_OF_TIME_CODES = frozenset({21, 23})
+
+ENHSP_PROOF = "Problem unsolvable"
+"""What ENHSP prints when its search space is exhausted. UP's wrapper reads any run that
+exits 0 without a plan file as "unsolvable, proven", a JVM that caught its own
+OutOfMemoryError included."""
+
+OUT_OF_MEMORY_WORDS = ("MemoryError", "std::bad_alloc", "java.lang.OutOfMemoryError",
+                       "failed to map segment from shared object", "Cannot allocate memory")
+"""What an engine's log holds when it ran out of memory."""
+
+
+def verdict(engine: str, status: PlanStatus, log: str) -> PlanStatus:
+    """The status an engine's own output supports, not UP's reading of its exit.
+
+    "Unsolvable" needs the engine's proof: Fast Downward's and SymK's exit codes
+    (``driver_verdict``), ENHSP's own sentence; pyperplan and our value iteration run in
+    this process and say so only when their search space is exhausted. An unsolvable
+    claim next to an out-of-memory message is a memory-out."""
+    if status is PlanStatus.SOLVED:
+        return status
+    if engine.startswith(DRIVER_ENGINES):
+        status = driver_verdict(status, log)
+    elif engine == "enhsp" and status is PlanStatus.UNSOLVABLE and ENHSP_PROOF not in log:
+        status = PlanStatus.ERROR
+    if status in (PlanStatus.UNSOLVABLE, PlanStatus.ERROR) and any(
+            word in log for word in OUT_OF_MEMORY_WORDS):
+        return PlanStatus.MEMOUT
+    return status
 
 
 def driver_verdict(status: PlanStatus, log: str) -> PlanStatus:
@@ -285,10 +310,11 @@ def engine_timeout(request: dict[str, Any]) -> float | None:
     return left if timeout is None else min(float(timeout), left)
 
 
-def peak_memory_mb() -> float:
-    """Peak resident memory of this process or of any engine process it waited for."""
-    import resource
+_LOGGED_PEAK = re.compile(r"^(?:Translator peak memory|Peak memory): (\d+) KB", re.MULTILINE)
 
-    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    children = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    return round(max(own, children) / 1024.0, 1)  # Linux reports kilobytes
+
+def logged_peak_kb(log: str) -> int | None:
+    """The largest peak memory a Fast Downward (or SymK) component logged, in kB: they
+    run one after the other, and each logs its own."""
+    figures = [int(kb) for kb in _LOGGED_PEAK.findall(log)]
+    return max(figures) if figures else None
