@@ -150,9 +150,12 @@ def test_a_job_file_of_a_sweep_with_other_parameters_is_refused_not_reused(
     with pytest.raises(InputError, match=r"steps 1000 then, 20000 now.*another --out"):
         run_sweep([Sized(0, 20000)], sized, tmp_path, workers=1, progress=False)
     assert (tmp_path / "jobs" / "sized_seed=0.csv").read_text().splitlines()[1] == "0,1000"
-    # A job file from before parameters were recorded still counts as finished.
+    # A job file without its parameters may be another sweep's: used only on request.
     (tmp_path / "jobs" / "sized_seed=0.json").unlink()
-    assert run_sweep([Sized(0, 20000)], sized, tmp_path, workers=1, progress=False).ran == 0
+    with pytest.raises(InputError, match=r"has no parameters file .*--reuse-unrecorded"):
+        run_sweep([Sized(0, 20000)], sized, tmp_path, workers=1, progress=False)
+    assert run_sweep([Sized(0, 20000)], sized, tmp_path, workers=1, progress=False,
+                     reuse_unrecorded=True).ran == 0
 
 
 def test_a_recorded_ctrl_c_does_not_stop_the_work_after_its_command(tmp_path: Path) -> None:

@@ -1459,7 +1459,7 @@ def _add_experiments_parser(sub: Any) -> None:
                          "baselines.csv into --out.")
     exp.add_argument("--quick", action="store_true",
                      help="a small check that every part runs (under 3 minutes)")
-    exp.add_argument("--domains", nargs="*", choices=DOMAINS, default=None)
+    exp.add_argument("--domains", nargs="+", choices=DOMAINS, default=None)
     exp.add_argument("--tasks", type=COUNT, default=None, help="per family (default 20)")
     exp.add_argument("--seeds", type=arguments.int_range(1, 1000), default=None,
                      help="seeds per domain (default 5 on the twins, 3 in Room)")
@@ -1496,6 +1496,10 @@ def _add_experiments_parser(sub: Any) -> None:
     _backend_argument(exp)
     exp.add_argument("--out", default=None,
                      help="default: out/experiments (with --quick: out/experiments_quick)")
+    exp.add_argument("--reuse-unrecorded", action="store_true",
+                     help="use job files that have no parameters file beside them (written "
+                     "before parameters were recorded, or copied in): by default they are "
+                     "refused, since their rows may be another sweep's")
     exp.add_argument("--report-only", action="store_true",
                      help="run nothing: redraw summary.md and the figures from the CSVs --out "
                      "holds (plain or .csv.gz)")
@@ -1520,12 +1524,14 @@ def _experiments(args: argparse.Namespace) -> int:
              "physical_tasks": args.physical_tasks, "backend": args.backend,
              "parts": tuple(dict.fromkeys(args.parts)) if args.parts else None}
     options = dataclasses.replace(base, out=out, seed=args.seed, progress=not args.quiet,
+                                  reuse_unrecorded=args.reuse_unrecorded,
                                   **{k: v for k, v in given.items() if v is not None})
     from ltl2pddl.app.experiments.report import write_report
 
     for name, part in sweep.run(options).items():
         result = part.sweep
-        print(f"{name}: {result.ran} jobs run, {result.skipped} finished before, "
+        again = f" ({len(result.rerun)} of them again: damaged files)" if result.rerun else ""
+        print(f"{name}: {result.ran} jobs run{again}, {result.skipped} finished before, "
               f"{part.seconds:.0f} s; wrote {result.csv}")
     return _print_report(*write_report(out, options.domains), out)
 

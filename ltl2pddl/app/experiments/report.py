@@ -29,6 +29,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from ltl2pddl.errors import InputError
+
 TARGET = 0.9
 
 
@@ -454,20 +456,36 @@ REPORTED = ("ours.csv", "baselines.csv", "counterexample.csv", "sensitivity.csv"
 
 def read_reported(out: Path, name: str) -> list[dict[str, str]]:
     """The rows of ``out/name``, or of ``out/name.gz`` (how the committed CSVs are kept),
-    or none when the part has not run."""
+    or none when the part has not run. A file that does not read back as whole rows is
+    refused, naming the line: a report drawn from it would be wrong, or crash."""
     import csv
     import gzip
     import io
+    import zlib
 
-    from ltl2pddl.app.experiments.jobs import read_rows
+    path = out / name
+    if not path.exists():
+        path = out / f"{name}.gz"
+        if not path.exists():
+            return []
+    try:
+        data = path.read_bytes()
+        if path.suffix == ".gz":
+            data = gzip.decompress(data)
+        text = data.decode("utf-8")
+    except (OSError, EOFError, zlib.error, gzip.BadGzipFile, UnicodeDecodeError) as exc:
+        raise InputError(f"{path} cannot be read ({exc}); {_REBUILD}") from None
+    rows = list(csv.DictReader(io.StringIO(text, newline="")))
+    for number, row in enumerate(rows, start=2):
+        if None in row or None in row.values():
+            fields = len([v for v in row.values() if v is not None])
+            raise InputError(f"{path}, line {number}: not a whole row ({fields} fields, the "
+                             f"header {len(rows[0]) if rows else 0}); {_REBUILD}")
+    return rows
 
-    if (out / name).exists():
-        return read_rows(out / name)
-    packed = out / f"{name}.gz"
-    if packed.exists():
-        with gzip.open(packed, "rt", encoding="utf-8", newline="") as handle:
-            return list(csv.DictReader(io.StringIO(handle.read())))
-    return []
+
+_REBUILD = ("run the same sweep into the folder again to rebuild it from its job files, "
+            "which it checks")
 
 
 def write_report(out: Path, domains: Sequence[str]) -> tuple[str, list[Path]]:

@@ -18,7 +18,7 @@ from typing import Any
 from ltl2pddl.app.experiments import counterexample
 from ltl2pddl.app.experiments.baselines import METHODS, BaselineJob, run_baseline
 from ltl2pddl.app.experiments.domains import DOMAINS
-from ltl2pddl.app.experiments.jobs import SweepResult, run_sweep
+from ltl2pddl.app.experiments.jobs import SweepResult, run_sweep, to_run
 from ltl2pddl.app.experiments.ours import OursJob, run_ours
 from ltl2pddl.errors import InputError
 from ltl2pddl.ltl.samplers import FAMILIES
@@ -72,6 +72,8 @@ class SweepOptions:
     """Where the jobs run: ``local`` or ``ray`` (``ltl2pddl.backends``)."""
     out: Path = Path("out/experiments")
     progress: bool = True
+    reuse_unrecorded: bool = False
+    """Use job files that have no parameters file beside them (``jobs.to_run``)."""
 
 
 PHYSICAL_DOMAINS = ("reacher", "blocks")
@@ -224,12 +226,15 @@ def run(options: SweepOptions) -> dict[str, PartResult]:
     from ltl2pddl.backends import JobsFailed, backend
 
     check(options)
+    planned = [(part, part.jobs(options) if part.name in options.parts else [])
+               for part in PARTS]
+    for _, jobs in planned:  # every part's files, before any job runs
+        to_run(options.out, jobs, options.reuse_unrecorded)
     where = backend(options.backend, options.workers)
     results = {}
     failures: list[tuple[str, Any]] = []
     total = 0
-    for part in PARTS:
-        jobs = part.jobs(options) if part.name in options.parts else []
+    for part, jobs in planned:
         if not jobs:
             continue
         total += len(jobs)
@@ -237,7 +242,8 @@ def run(options: SweepOptions) -> dict[str, PartResult]:
         try:
             result = run_sweep(jobs, part.run, options.out, combined=part.combined,
                                workers=options.workers, progress=options.progress,
-                               description=part.name, backend=where)
+                               description=part.name, backend=where,
+                               reuse_unrecorded=options.reuse_unrecorded)
         except JobsFailed as exc:
             failures += exc.failures
             continue
