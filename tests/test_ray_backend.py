@@ -170,3 +170,46 @@ def test_the_room_and_reacher_skill_trials_give_the_same_reports_on_ray(
 
     assert rows(ray) == rows(local)
     assert "learned" in (local / report).read_text()
+
+
+def test_an_unreachable_cluster_address_is_refused_after_the_wait_not_retried_for_ever(
+        tmp_path: Path) -> None:
+    """Ray retries an address where nothing listens for ever, a warning every 5 s, also
+    with --quiet. After --ray-connect-timeout: one line naming the address, exit 2, and
+    nothing written."""
+    import subprocess
+    import sys
+
+    env = dict(os.environ, RAY_ADDRESS="127.0.0.1:1",
+               PYTHONPATH=str(Path(__file__).resolve().parent.parent))
+    out = tmp_path / "e"
+    run = subprocess.run([sys.executable, "-m", "ltl2pddl.app.cli", *QUICK, "--parts",
+                          "baselines", "--backend", "ray", "--ray-connect-timeout", "1",
+                          "--out", str(out)], env=env, capture_output=True, text=True,
+                         timeout=300)
+    assert run.returncode == 2, run.stderr
+    assert run.stderr.strip().splitlines() == [
+        "ltl2pddl: error: no Ray cluster answers at 127.0.0.1:1 (RAY_ADDRESS), tried for 1 s: "
+        "Connection refused; start one there (`ray start --head`), fix the address, or unset "
+        "RAY_ADDRESS for a local Ray (--ray-connect-timeout sets the wait)"]
+    assert not out.exists()
+
+
+def test_an_address_that_listens_is_let_through_and_the_wait_is_checked(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    import socket
+
+    from ltl2pddl.backends.base import BackendUnavailable
+    from ltl2pddl.backends.ray_backend import CONNECT_VARIABLE, connect_timeout, reachable
+
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen()
+        reachable(f"127.0.0.1:{server.getsockname()[1]}", 0)
+        reachable(f"ray://127.0.0.1:{server.getsockname()[1]}", 0)
+    reachable("auto", 0)  # Ray's own forms are Ray's to resolve
+    monkeypatch.setenv(CONNECT_VARIABLE, "soon")
+    with pytest.raises(BackendUnavailable, match="expected a number of seconds"):
+        connect_timeout()
+    monkeypatch.setenv(CONNECT_VARIABLE, "2.5")
+    assert connect_timeout() == 2.5

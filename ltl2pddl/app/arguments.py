@@ -89,6 +89,15 @@ def positive_seconds(text: str) -> float:
     return value
 
 
+def seconds_or_zero(text: str) -> float:
+    """A wait: finite, 0 or more, at most a week."""
+    value = _finite(text)
+    if not 0 <= value <= SECONDS_MAX:
+        raise argparse.ArgumentTypeError(
+            f"expected seconds from 0 to {SECONDS_MAX:g}, got {text!r}")
+    return value
+
+
 def probability(text: str) -> float:
     """A probability: a finite number from 0 to 1."""
     value = _finite(text)

@@ -1573,6 +1573,10 @@ def _backend_argument(parser: Any) -> None:
                         help="where the jobs run: local processes (default), or Ray: the "
                         "cluster at RAY_ADDRESS, else a local Ray (pip install "
                         "'ltl2pddl[ray]')")
+    parser.add_argument("--ray-connect-timeout", type=arguments.seconds_or_zero,
+                        default=None, metavar="SECONDS",
+                        help="with --backend ray and RAY_ADDRESS: how long to try the "
+                        "cluster's address before giving up (default 30)")
 
 
 def _add_learn_parser(sub: Any) -> None:
@@ -1743,6 +1747,10 @@ def main(argv: list[str] | None = None) -> int:
         try:
             if getattr(args, "policy", None) is not None:  # checked once, before any work
                 args.policy = _policy_argument(args)
+            if getattr(args, "ray_connect_timeout", None) is not None:
+                from ltl2pddl.backends.ray_backend import CONNECT_VARIABLE
+
+                os.environ[CONNECT_VARIABLE] = repr(args.ray_connect_timeout)
             code = int(args.func(args))
         except JobsFailed as exc:  # not the user's input: jobs that ran and failed
             print(f"ltl2pddl: error: {exc}", file=sys.stderr)

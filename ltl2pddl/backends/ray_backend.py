@@ -48,11 +48,15 @@ class RayBackend:
 
     name = "ray"
 
-    def __init__(self, address: str | None = None, num_cpus: int | None = None) -> None:
+    def __init__(self, address: str | None = None, num_cpus: int | None = None,
+                 connect_seconds: float | None = None) -> None:
         ray = _ray()
         if not ray.is_initialized():
             address = address or os.environ.get("RAY_ADDRESS") or None
             options: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
+            if address:
+                reachable(address, connect_timeout() if connect_seconds is None
+                          else connect_seconds)
             try:
                 if address:
                     ray.init(address=address, **options)
@@ -148,6 +152,58 @@ class RayBackend:
         finally:
             for actor in list(idle) + [a for a, _ in running.values()]:
                 ray.kill(actor)
+
+
+CONNECT_SECONDS = 30.0
+"""How long a cluster's address is tried before the backend gives up: Ray itself retries
+an unreachable one for ever, a warning every 5 s."""
+
+CONNECT_VARIABLE = "LTL2PDDL_RAY_CONNECT_TIMEOUT"
+"""Seconds to try a cluster's address instead (``--ray-connect-timeout`` sets it)."""
+
+
+def connect_timeout() -> float:
+    """``CONNECT_VARIABLE`` if set (a number of seconds, at least 0), else ``CONNECT_SECONDS``."""
+    text = os.environ.get(CONNECT_VARIABLE, "").strip()
+    if not text:
+        return CONNECT_SECONDS
+    try:
+        seconds = float(text)
+    except ValueError:
+        seconds = -1.0
+    if not 0 <= seconds < float("inf"):
+        raise BackendUnavailable(f"{CONNECT_VARIABLE}={text!r}: expected a number of seconds, "
+                                 f"at least 0")
+    return seconds
+
+
+def reachable(address: str, seconds: float) -> None:
+    """Wait up to ``seconds`` until something listens at ``address`` (``host:port``, or a
+    Ray Client's ``ray://host[:port]``); refuse it after that, naming it. ``auto`` and
+    other forms Ray resolves itself are left to Ray."""
+    import socket
+
+    target = address.removeprefix("ray://")
+    host, colon, port_text = target.rpartition(":")
+    if not colon:
+        host, port_text = (target, "10001") if address.startswith("ray://") else ("", "")
+    if not host or not port_text.isdigit():
+        return
+    port = int(port_text)
+    deadline = time.monotonic() + seconds
+    while True:
+        try:
+            with socket.create_connection((host.strip("[]"), port),
+                                          timeout=max(0.1, min(2.0, seconds))):
+                return
+        except OSError as exc:
+            if time.monotonic() >= deadline:
+                raise BackendUnavailable(
+                    f"no Ray cluster answers at {address} (RAY_ADDRESS), tried for "
+                    f"{seconds:g} s: {exc.strerror or exc}; start one there (`ray start "
+                    f"--head`), fix the address, or unset RAY_ADDRESS for a local Ray "
+                    f"(--ray-connect-timeout sets the wait)") from None
+        time.sleep(min(1.0, max(0.0, deadline - time.monotonic())))
 
 
 def _reason(exc: BaseException) -> str:
