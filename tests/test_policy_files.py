@@ -199,6 +199,12 @@ def _set(key: str, value: Any) -> Callable[[dict[str, Any]], None]:
     (_set("net_arch", {"pi": [16]}), "net_arch: expected a list of layer sizes or"),
     (_set("activation", "os.system"), "activation: expected 'ReLU'"),
     (_set("n_critics", True), "n_critics: expected a positive integer"),
+    (_set("n_critics", 1000), "n_critics: expected at most 16 critics, got 1000"),
+    (_set("net_arch", [1_000_000_000]),
+     r"net_arch\[0\]: expected a layer of at most 16384 units, got 1000000000"),
+    (_set("net_arch", {"pi": [16], "qf": [8] * 40}), "net_arch.qf: expected at most 32 layers"),
+    (_set("net_arch", [16384] * 32),
+     r"net_arch: expected a network of at most 50,000,000 weights; .* has at least 8,3"),
     (_set("share_features_extractor", "no"), "share_features_extractor: expected a boolean"),
     (_set("weights", "../other.pt"), "weights: expected a file name beside"),
     (lambda d: d.pop("n_critics"), "n_critics: missing"),
@@ -268,7 +274,7 @@ def test_missing_weights(saved: Path) -> None:
 
 def test_weights_that_are_no_state_dict_or_hold_objects_are_refused(saved: Path,
                                                                    tmp_path: Path) -> None:
-    _replace_weights(saved, lambda w: w.write_bytes(b"not torch"))
+    _replace_weights(saved, lambda w: w.write_bytes(b"not torch" * 1000))
     with pytest.raises(FileFormatError, match=r"p\.pt: not a plain torch state dict"):
         load_reach_policy(saved)
     marker = tmp_path / "pwned"
@@ -277,10 +283,24 @@ def test_weights_that_are_no_state_dict_or_hold_objects_are_refused(saved: Path,
         def __reduce__(self) -> tuple[Callable[..., Any], tuple[str, str]]:
             return (open, (str(marker), "w"))
 
-    _replace_weights(saved, lambda w: torch.save({"actor.mu.bias": Payload()}, w))
+    _replace_weights(saved, lambda w: torch.save({"actor.mu.bias": Payload(),
+                                                  "padding": torch.zeros(2000)}, w))
     with pytest.raises(FileFormatError, match="not a plain torch state dict"):
         load_reach_policy(saved)
+    with pytest.raises(FileFormatError, match="not a plain torch state dict"):
+        policy_argument(str(saved))  # at the door, not when a worker loads it
     assert not marker.exists()
+
+
+def test_a_network_the_weights_cannot_hold_is_refused_before_it_is_built(
+        saved: Path) -> None:
+    """Within the bounds, but far larger than the weights: refused from the file's size,
+    at the door, before torch allocates anything."""
+    _edit(saved, _set("net_arch", {"pi": [4096, 4096], "qf": [8]}))
+    for check in (load_reach_policy, lambda path: policy_argument(str(path))):
+        with pytest.raises(FileFormatError, match=r"p\.json: net_arch .* describes a network "
+                           r"of at least 16,8\d\d,\d\d\d weights .* and p\.pt holds"):
+            check(saved)
 
 
 def test_weights_of_the_wrong_shape_name_the_tensor(saved: Path) -> None:

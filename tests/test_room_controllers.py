@@ -96,7 +96,7 @@ def test_tampered_weights_are_refused(tmp_path: Path) -> None:
 def test_corrupt_weights_with_a_matching_checksum_are_refused(tmp_path: Path) -> None:
     path = _copy_policy(tmp_path)
     weights = path.with_suffix(".pt")
-    weights.write_bytes(b"not a state dict")
+    weights.write_bytes(b"not a state dict" * 20_000)
     description = json.loads(path.read_text())
     description["weights_sha256"] = hashlib.sha256(weights.read_bytes()).hexdigest()
     path.write_text(json.dumps(description))

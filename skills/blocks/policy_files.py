@@ -97,10 +97,21 @@ def read_description(path: Path | str) -> dict[str, Any]:
     share = f.boolean(f.get(data, "share_features_extractor", ""), "share_features_extractor")
     description.update(
         action_space=f.box(f.get(data, "action_space", ""), "action_space"),
-        n_critics=f.count(f.get(data, "n_critics", ""), "n_critics"),
+        n_critics=_critics(f, f.get(data, "n_critics", "")),
         share_features_extractor=share,
     )
     return description
+
+
+MAX_CRITICS = 16
+"""SAC uses 2; more than this is no policy we wrote, and each costs a network."""
+
+
+def _critics(f: Any, value: Any) -> int:
+    count = int(f.count(value, "n_critics"))
+    if count > MAX_CRITICS:
+        raise f.error("n_critics", f"at most {MAX_CRITICS} critics, got {count}")
+    return count
 
 
 def build(description: dict[str, Any]) -> SAC:
@@ -121,6 +132,7 @@ def load_policy(path: Path | str) -> tuple[SAC, dict[str, Any]]:
     """Rebuild the model described at ``path`` and load its weights without unpickling;
     also returns the description's ``skill`` settings."""
     description = read_description(path)
+    weights_file(description, path)  # sized against the network before it is built
     model = build(description)
     tensors = load_tensors(description, path, _weights(model))
     fill_policy(model, tensors, "critic", "critic_target")

@@ -329,17 +329,14 @@ def reach(arm: Arm, target: tuple[float, float, float] | np.ndarray, policy: SAC
 def policy_argument(path: str | None, trust: bool = False) -> str | None:
     """A command line's ``--policy``, checked before any work, as every process may load it.
 
-    A description is validated and its weights matched to it (cheap: torch is not needed);
+    A description is validated and its weights matched to it and read with torch's safe
+    loader (a pickle holding objects is refused here, not in a worker half a minute on);
     an SB3 zip is refused unless ``trust``, and then converted once into a private
     temporary folder, so that processes spawned later load the safe format and need no
     trust of their own. ``None`` stays ``None`` (the shipped policy).
     """
-    from skills.blocks.policy_files import (
-        UNTRUSTED_ZIP,
-        read_description,
-        trusted_copy,
-        weights_file,
-    )
+    from skills.blocks.policy_files import UNTRUSTED_ZIP, read_description, trusted_copy
+    from skills.common.policy_files import check_weights
 
     if path is None:
         return None
@@ -358,5 +355,5 @@ def policy_argument(path: str | None, trust: bool = False) -> str | None:
     if source.suffix != ".json":
         raise FileFormatError(f"--policy {path}: expected a policy description (.json) or, "
                               "with --trust-policy, an SB3 .zip")
-    weights_file(read_description(source), source)
+    check_weights(read_description(source), source)
     return str(source)

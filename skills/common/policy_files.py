@@ -50,6 +50,13 @@ VERSION = 1
 ACTIVATIONS = ("ReLU", "Tanh", "ELU", "LeakyReLU", "SiLU", "GELU")
 """``torch.nn`` activations a description may name (a name, never an importable path)."""
 
+MAX_LAYERS = 32
+MAX_LAYER_WIDTH = 16384
+MAX_PARAMETERS = 50_000_000
+"""Bounds on a described network, checked before anything is built: a description asking
+for ``[1000000000]`` had torch try to allocate 4.6 TB. Ours use two layers of 64-256
+(70,000 weights at most)."""
+
 UNTRUSTED_ZIP = ("its settings are Python pickles, which can run code when loaded; pass "
                  "--trust-policy (trust=True in Python) if you trust where it came from")
 
@@ -230,7 +237,14 @@ class Fields:
         def layers(items: Any, at: str) -> list[int]:
             if not isinstance(items, list):
                 raise self.error(at, "a list of layer sizes")
-            return [self.count(x, f"{at}[{i}]") for i, x in enumerate(items)]
+            if len(items) > MAX_LAYERS:
+                raise self.error(at, f"at most {MAX_LAYERS} layers, got {len(items)}")
+            sizes = [self.count(x, f"{at}[{i}]") for i, x in enumerate(items)]
+            for i, size in enumerate(sizes):
+                if size > MAX_LAYER_WIDTH:
+                    raise self.error(f"{at}[{i}]", f"a layer of at most {MAX_LAYER_WIDTH} "
+                                     f"units, got {size}")
+            return sizes
 
         if isinstance(value, dict) and heads:
             if set(value) != set(heads):
@@ -298,29 +312,58 @@ def read_common(path: Path | str, algorithms: tuple[str, ...],
         "weights": source.with_name(weights),
         "weights_sha256": digest,
     }
+    least = least_parameters(common)
+    if least > MAX_PARAMETERS:
+        raise f.error("net_arch", f"a network of at most {MAX_PARAMETERS:,} weights; "
+                      f"{common['net_arch']} has at least {least:,}")
     return f, data, common
 
 
 def weights_file(description: dict[str, Any], path: Path | str) -> Path:
-    """The weights a description names, refused if missing or not the ones it was saved
-    with (a ``.pt`` from another save would load, with the wrong behaviour)."""
+    """The weights a description names, refused if missing, not the ones it was saved
+    with (a ``.pt`` from another save would load, with the wrong behaviour), or too small
+    for the network it describes (checked before anything is built)."""
     weights: Path = description["weights"]
     if not weights.is_file():
         raise NoSuchFile(f"{weights}: no such file (the weights named by {path})")
     if sha256(weights) != description["weights_sha256"]:
         raise FileFormatError(f"{weights}: does not match {path} (weights_sha256 differs): "
                               "the two files come from different saves")
+    least = least_parameters(description)
+    size = weights.stat().st_size
+    if 4 * least > size:
+        raise FileFormatError(
+            f"{path}: net_arch {description['net_arch']} describes a network of at least "
+            f"{least:,} weights ({4 * least:,} bytes as float32), and {weights.name} holds "
+            f"{size:,} bytes: the description does not describe these weights")
     return weights
 
 
-def load_tensors(description: dict[str, Any], path: Path | str,
-                 expected: Mapping[str, torch.Tensor]) -> dict[str, torch.Tensor]:
-    """The described weights, read without unpickling and checked against ``expected``
-    (the tensors of the freshly built network): every one present with its shape, and
-    none that the network does not have."""
+def least_parameters(description: dict[str, Any]) -> int:
+    """A lower bound on the weights of the described network: each head's chain of layers
+    from the observation, counted once (critics, biases and output layers left out)."""
+    width = spaces.flatdim(description["observation_space"])
+    arch = description["net_arch"]
+    heads = arch.values() if isinstance(arch, dict) else [arch]
+    total = 0
+    for layers in heads:
+        sizes = [width, *layers]
+        total += sum(a * b for a, b in zip(sizes, sizes[1:], strict=False))
+    return total
+
+
+def check_weights(description: dict[str, Any], path: Path | str) -> Path:
+    """``weights_file``, and the weights read with torch's safe loader: a pickle that holds
+    objects is refused at the door, not when a worker loads it half a minute later."""
+    weights = weights_file(description, path)
+    safe_state_dict(weights)
+    return weights
+
+
+def safe_state_dict(weights: Path) -> dict[str, torch.Tensor]:
+    """The tensors of ``weights``, read without unpickling anything but tensors."""
     import torch
 
-    weights = weights_file(description, path)
     try:
         with warnings.catch_warnings():  # torch warns about pickle protocols on stderr
             warnings.simplefilter("ignore")
@@ -333,6 +376,18 @@ def load_tensors(description: dict[str, Any], path: Path | str,
                               f"safe loader refused it ({first[:200]})") from None
     if not isinstance(tensors, dict):
         raise FileFormatError(f"{weights}: expected a dict of tensors")
+    return tensors
+
+
+def load_tensors(description: dict[str, Any], path: Path | str,
+                 expected: Mapping[str, torch.Tensor]) -> dict[str, torch.Tensor]:
+    """The described weights, read without unpickling and checked against ``expected``
+    (the tensors of the freshly built network): every one present with its shape, and
+    none that the network does not have."""
+    import torch
+
+    weights = weights_file(description, path)
+    tensors = safe_state_dict(weights)
     for key, tensor in expected.items():
         got = tensors.get(key)
         if not isinstance(got, torch.Tensor) or got.shape != tensor.shape:

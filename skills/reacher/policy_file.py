@@ -109,12 +109,13 @@ def read_reacher_description(path: Path | str) -> dict[str, Any]:
 
 
 def check_policy_file(path: Path | str | None) -> Path:
-    """Refuse, without loading torch, a file that is not a Reacher policy or whose weights
-    are missing or from another save; the description's path if it is fine."""
-    from skills.common.policy_files import weights_file
+    """Refuse a file that is not a Reacher policy, or whose weights are missing, from
+    another save, too small for it or not a plain state dict (torch's safe loader reads
+    them, no network is built); the description's path if it is fine."""
+    from skills.common.policy_files import check_weights
 
     source = description_path(path)
-    weights_file(read_reacher_description(source), source)
+    check_weights(read_reacher_description(source), source)
     return source
 
 
@@ -129,6 +130,6 @@ def load_reacher_policy(path: Path | str | None = None) -> tuple[SAC, dict[str, 
 
 
 def reacher_policy_argument(path: str | None) -> str | None:
-    """A command line's ``--policy`` for the Reacher, checked before any work (cheap: torch
-    is not needed). ``None`` stays ``None`` (the shipped policy)."""
+    """A command line's ``--policy`` for the Reacher, checked before any work
+    (``check_policy_file``). ``None`` stays ``None`` (the shipped policy)."""
     return None if path is None else str(check_policy_file(path))

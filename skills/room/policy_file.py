@@ -23,6 +23,7 @@ from skills.common.policy_files import (
     SpacesOnly,
     activation_name,
     check_target,
+    check_weights,
     fill_policy,
     load_tensors,
     read_common,
@@ -116,6 +117,7 @@ def load_room_policy(path: Path | str | None = None) -> DQN:
     if source.suffix != ".json":
         raise FileFormatError(f"{source}: expected a policy description (.json)")
     description = read_room_description(source)
+    weights_file(description, source)  # sized against the network before it is built
     model = build(description)
     tensors = load_tensors(description, source, _weights(model))
     fill_policy(model, tensors, "q_net", "q_net_target")
@@ -124,7 +126,7 @@ def load_room_policy(path: Path | str | None = None) -> DQN:
 
 def room_policy_argument(path: str | None) -> str | None:
     """A command line's ``--policy`` for Room, checked before any work: a description of
-    this view's DQN with its weights beside it (cheap: torch is not needed). SB3 zips are
+    this view's DQN with its weights beside it (``check_policy_file``). SB3 zips are
     refused, trusted or not: a Room policy is only ever written by ``train-skill --domain
     room``, which writes the safe format. ``None`` stays ``None`` (the shipped policy)."""
     if path is None:
@@ -146,9 +148,10 @@ def room_policy_argument(path: str | None) -> str | None:
 
 
 def check_policy_file(path: Path | str) -> None:
-    """Refuse, without loading torch, a description that is not this view's DQN or whose
-    weights are missing (the weights' checksum is checked when they are loaded)."""
+    """Refuse a description that is not this view's DQN, or whose weights are missing,
+    from another save, too small for it or not a plain state dict (torch's safe loader
+    reads them; no network is built)."""
     source = Path(path)
     if source.suffix == ".pt":
         source = source.with_suffix(".json")
-    weights_file(read_room_description(source), source)
+    check_weights(read_room_description(source), source)
