@@ -12,6 +12,7 @@ after all the learning, ``run --frames FILE`` after the whole run.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import math
 import os
 from collections.abc import Callable
@@ -112,11 +113,39 @@ _SYSTEM_TREES = (Path("/proc"), Path("/sys"), Path("/dev"))
 
 
 def _refuse_system_tree(path: Path, option: str) -> Path:
+    _refuse_dangling(path, option)
     resolved = path.resolve()
+    closed = _closed_folder(resolved)
+    if closed is not None:
+        raise InputError(f"{option} {path}: cannot look into {closed} (permission denied)")
     for tree in _SYSTEM_TREES:
         if resolved == tree or tree in resolved.parents:
             raise InputError(f"{option} {path}: {tree} is not a place for outputs")
     return resolved
+
+
+def _refuse_dangling(path: Path, option: str) -> None:
+    """A symbolic link to nothing: writing through it would create its target somewhere
+    the user may not expect, and ``mkdir`` refuses it after the work."""
+    with contextlib.suppress(OSError):
+        if path.is_symlink() and not path.exists():
+            raise InputError(f"{option} {path} is a dangling symbolic link (to "
+                             f"{os.readlink(path)}); remove it, or give another path")
+
+
+def _closed_folder(path: Path) -> Path | None:
+    """The folder on the way to ``path`` that cannot be looked into, if there is one:
+    ``Path.exists`` raises ``PermissionError`` under it, after the work."""
+    last = None
+    for folder in (*reversed(path.parents), path):
+        try:
+            folder.stat()
+        except PermissionError:
+            return last
+        except OSError:
+            return None  # missing from here on: creatable or not, said elsewhere
+        last = folder
+    return None
 
 
 def _check_creatable(path: Path, option: str) -> None:

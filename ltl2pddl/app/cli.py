@@ -25,9 +25,16 @@ from ltl2pddl.app.interrupts import interrupted, signals_as_exceptions
 from ltl2pddl.backends.base import JobsFailed
 from ltl2pddl.engines import registry
 from ltl2pddl.errors import InputError, Ltl2pddlError
-from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
+from ltl2pddl.io.files import (
+    OutputNotWritten,
+    RefusingToOverwrite,
+    atomic_write_text,
+    file_set,
+)
 
 if TYPE_CHECKING:
+    from unified_planning.plans import SequentialPlan
+
     from ltl2pddl.app.bench.planners import Instance as PlannerInstance
     from ltl2pddl.app.bench.planners import Record as PlannerRecord
     from ltl2pddl.app.domains import DomainSpec
@@ -151,10 +158,11 @@ def _learn(args: argparse.Namespace) -> int:
         print(noise)
 
     exported = model_to_up_problem(model, world.universe, init, goal, name=f"{args.domain}-task")
-    dataset.save(out / "dataset.jsonl", overwrite=args.force)
-    model.save(out / "model.json", overwrite=args.force)
-    write_pddl(exported, out / "domain.pddl", out / "problem.pddl", overwrite=args.force)
-    atomic_write_text(out / "rules.txt", rules + "\n", overwrite=args.force)
+    with file_set(out, LEARN_OUTPUTS, overwrite=args.force) as stage:  # all five, or none
+        dataset.save(stage / "dataset.jsonl")
+        model.save(stage / "model.json")
+        write_pddl(exported, stage / "domain.pddl", stage / "problem.pddl")
+        atomic_write_text(stage / "rules.txt", rules + "\n")
     print(f"\ngoal of problem.pddl: {' & '.join(str(a) for a in goal)}")
     print(f"wrote {', '.join(LEARN_OUTPUTS)} to {out}/")
     return 0
@@ -273,25 +281,23 @@ def _solve(args: argparse.Namespace) -> int:
         _warn_order(formula, model)
         print(f"{_automaton_line(automaton)}, product adds {product.sync_actions} sync "
               f"actions")
-        if out is not None:
-            _write_product(product, formula, out, args.force)
         left = deadline - time.monotonic()
         if left <= 0:
             print(reports.no_time_to_plan(args.planner, started, args.timeout))
+            if out is not None:
+                _write_product(product, formula, out, args.force, None)
             return 3
         task = plan_task(model, product, args.planner, timeout=left)
         if not task.solved:
             print(f"{args.planner}: {task.status} after {task.seconds:.1f} s ({task.message})")
+            if out is not None:
+                _write_product(product, formula, out, args.force, None)
             # 1: the task has no plan; 3: the engine failed or ran out of time or memory
             return 1 if task.status is PlanStatus.UNSOLVABLE else 3
         _print_plan(task, automaton)
-        if out is not None and task.result is not None and task.result.plan is not None:
-            from ltl2pddl.io.plans import plan_to_pddl_text
-
-            atomic_write_text(out / "plan.txt", plan_to_pddl_text(product.exported,
-                                                                  task.result.plan),
-                              overwrite=args.force)
-            print(f"plan written to {out}/plan.txt (a plan of domain.pddl and problem.pddl)")
+        if out is not None:
+            _write_product(product, formula, out, args.force,
+                           task.result.plan if task.result is not None else None)
         if args.execute:
             return _execute_plan(world, automaton, task.actions, args.seed, domain_name)
     return 0
@@ -301,13 +307,25 @@ def _compile_command(args: argparse.Namespace) -> int:
     return pddl_commands.compile_command(args, _model_files)
 
 
-def _write_product(product: ProductProblem, formula: Formula, out: Path, force: bool) -> None:
+def _write_product(product: ProductProblem, formula: Formula, out: Path, force: bool,
+                   plan: SequentialPlan | None) -> None:
+    """The product's PDDL and, if there is one, its plan, as one set (``file_set``),
+    written once the planner has answered: a full disk costs the files, not the answer,
+    which is printed already."""
     from ltl2pddl.io.pddl_writer import write_pddl
+    from ltl2pddl.io.plans import plan_to_pddl_text
 
-    _remove_owned(out, [out / name for name in SOLVE_OUTPUTS])  # no old plan beside new PDDL
-    write_pddl(product.exported, out / "domain.pddl", out / "problem.pddl",
-               overwrite=force, comment=f"ltl2pddl product for: {formula}")
+    names = SOLVE_OUTPUTS if plan is not None else SOLVE_OUTPUTS[:2]
+    with file_set(out, names, overwrite=force) as stage:
+        write_pddl(product.exported, stage / "domain.pddl", stage / "problem.pddl",
+                   comment=f"ltl2pddl product for: {formula}")
+        if plan is not None:
+            atomic_write_text(stage / "plan.txt", plan_to_pddl_text(product.exported, plan))
+    if plan is None:  # no old plan beside the new PDDL
+        _remove_owned(out, [out / "plan.txt"])
     print(f"product PDDL written to {out}/domain.pddl and {out}/problem.pddl")
+    if plan is not None:
+        print(f"plan written to {out}/plan.txt (a plan of domain.pddl and problem.pddl)")
 
 
 def _print_plan(task: PlannedTask, automaton: Automaton) -> None:
@@ -1755,6 +1773,9 @@ def main(argv: list[str] | None = None) -> int:
         except JobsFailed as exc:  # not the user's input: jobs that ran and failed
             print(f"ltl2pddl: error: {exc}", file=sys.stderr)
             return 3
+        except OutputNotWritten as exc:  # the work was done and its answer printed
+            print(f"ltl2pddl: error: {exc}", file=sys.stderr)
+            return 1
         except Ltl2pddlError as exc:
             print(f"ltl2pddl: error: {exc}", file=sys.stderr)
             return 2

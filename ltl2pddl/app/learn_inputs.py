@@ -24,7 +24,7 @@ from __future__ import annotations
 import argparse
 import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -34,7 +34,7 @@ from ltl2pddl.app.reports import noise_line
 from ltl2pddl.core.symbols import Atom, Object, State, Universe
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError
-from ltl2pddl.io.files import atomic_write_text, read_text
+from ltl2pddl.io.files import atomic_write_text, file_set, read_text
 
 if TYPE_CHECKING:
     from unified_planning.model import Problem
@@ -190,11 +190,11 @@ def _learn_pddl(args: argparse.Namespace, out: Path) -> int:
     texts = _export(model, first.universe, initial_state_from_up(problems[0]), goal,
                     domain_name, problems[0].name or f"{domain_name}-task", _constants(first))
     unreadable = _unreadable(texts[0], problem_paths, out / "domain.pddl")
-    write_traces(datasets, out / TRACES_DATASET, overwrite=args.force)
     comment = (f"learned by ltl2pddl from {_count(walks, 'random walk')} in "
                + ("each of " if len(problem_paths) > 1 else "")
                + f"{', '.join(str(p) for p in problem_paths)} (domain file {domain_path})")
-    _write(out, args, model, texts, comment, extra=(TRACES_DATASET,))
+    _write(out, args, model, texts, comment,
+           extra={TRACES_DATASET: lambda path: write_traces(datasets, path)})
     if unreadable:
         for path, reason in unreadable:
             print(f"warning: {path} does not read against the learned domain: {reason}",
@@ -384,16 +384,23 @@ def _without_objects(text: str, names: set[str]) -> str:
 
 
 def _write(out: Path, args: argparse.Namespace, model: LearnedModel, texts: tuple[str, str],
-           comment: str, extra: tuple[str, ...] = ()) -> None:
+           comment: str, extra: Mapping[str, Callable[[Path], object]] | None = None) -> None:
+    """The outputs, as one set (``file_set``): an interruption or a full disk leaves the
+    folder as it was."""
     domain_text, problem_text = texts
     header = f"; {comment}\n"
-    model.save(out / "model.json", overwrite=args.force)
-    atomic_write_text(out / "rules.txt", model.format_rules() + "\n", overwrite=args.force)
-    atomic_write_text(out / "domain.pddl", header + domain_text, overwrite=args.force)
-    written = [*extra, "model.json", "rules.txt", "domain.pddl"]
+    written = [*(extra or {}), "model.json", "rules.txt", "domain.pddl"]
     if args.goal is not None:
-        atomic_write_text(out / PROBLEM_OUTPUT, header + problem_text, overwrite=args.force)
         written.append(PROBLEM_OUTPUT)
+    with file_set(out, written, overwrite=args.force) as stage:
+        for extra_name, write in (extra or {}).items():
+            write(stage / extra_name)
+        model.save(stage / "model.json")
+        atomic_write_text(stage / "rules.txt", model.format_rules() + "\n")
+        atomic_write_text(stage / "domain.pddl", header + domain_text)
+        if args.goal is not None:
+            atomic_write_text(stage / PROBLEM_OUTPUT, header + problem_text)
+    if args.goal is not None:
         print(f"\ngoal of problem.pddl: {args.goal}")
     name = re.search(r"\(domain\s+([^\s()]+)\)", domain_text)
     print(f"\nwrote {', '.join(written)} to {out}/"

@@ -7,11 +7,14 @@ is, rather than half-loaded.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
+import shutil
+import signal
 import sys
 import tempfile
-from collections.abc import Collection
+from collections.abc import Collection, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +36,66 @@ class UnreadableFile(Ltl2pddlError, OSError):
 
 class NoSuchFile(UnreadableFile, FileNotFoundError):
     """An input file does not exist; still a ``FileNotFoundError`` for callers that ask."""
+
+
+class OutputNotWritten(Ltl2pddlError, OSError):
+    """An output could not be written after the work was done (a full disk, a file size
+    limit, a folder that went away): the command line prints it and exits 1, the answer
+    already printed."""
+
+
+@contextlib.contextmanager
+def file_set(out: Path, names: Collection[str], *, overwrite: bool = False
+             ) -> Iterator[Path]:
+    """A staging folder inside ``out`` in which the caller writes the files ``names``;
+    on leaving, they move into ``out`` together (renames within one folder, with SIGINT
+    and SIGTERM held), so that an interruption or a full disk leaves the old set or the
+    new one, never a mixture. On any error the staging folder goes and ``out`` is as it
+    was; an OS error is an ``OutputNotWritten`` that names ``out`` and the cause."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        stage = Path(tempfile.mkdtemp(prefix=".ltl2pddl-staging-", dir=out))
+    except OSError as exc:
+        raise OutputNotWritten(f"cannot write into {out}: {exc.strerror or exc}") from None
+    try:
+        try:
+            yield stage
+            missing = [n for n in names if not (stage / n).is_file()]
+            if missing:
+                raise OSError(f"{', '.join(missing)} were not staged")
+            present = [n for n in names if (out / n).exists()]
+            if present and not overwrite:
+                raise RefusingToOverwrite(f"{out} now holds {', '.join(present)}; pass --force "
+                                          f"to replace them")
+            previous = signal.pthread_sigmask(signal.SIG_BLOCK, _HELD)
+            try:
+                for name in names:
+                    os.replace(stage / name, out / name)
+                _fsync_folder(out)
+            finally:
+                signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+        except OSError as exc:
+            if isinstance(exc, Ltl2pddlError):
+                raise
+            where = f" ({exc.filename})" if exc.filename else ""
+            raise OutputNotWritten(f"could not write the outputs into {out}: "
+                                   f"{exc.strerror or exc}{where}; nothing there was "
+                                   f"changed") from None
+    finally:
+        shutil.rmtree(stage, ignore_errors=True)
+
+
+_HELD = frozenset({signal.SIGINT, signal.SIGTERM})
+
+
+def _fsync_folder(folder: Path) -> None:
+    """Make the renames into ``folder`` durable (where the file system allows it)."""
+    with contextlib.suppress(OSError):
+        fd = os.open(folder, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
 
 
 def read_text(path: str | os.PathLike[str]) -> str:
