@@ -59,6 +59,12 @@ class EngineError(Ltl2pddlError, RuntimeError):
     tries). Not the caller's input as such, though other input may help."""
 
 
+class TimeUp(EngineError):
+    """The caller's time limit ran out before the work was done; the message says in
+    which step (Spot's translation, the product's compilation). The command line reads it
+    as a timeout (exit 3), not as a fault of the input."""
+
+
 class ArgumentTypeError(InputError, TypeError):
     """An argument of the wrong Python type (a str where a Formula belongs, a str for a
     number). Both an ``InputError`` and a ``TypeError``, so ``except TypeError`` catches it

@@ -13,7 +13,7 @@ from ltl2pddl.app import cli
 from ltl2pddl.compile.product import ProductTimeout, compile_product
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.ltl import ltl_to_automaton, parse_formula
-from ltl2pddl.ltl.spot_translate import AutomatonTooLarge
+from ltl2pddl.ltl.spot_translate import AutomatonTooLarge, TranslationTimeout
 from skills.room import RoomWorld
 
 
@@ -36,11 +36,32 @@ def test_a_product_compilation_past_its_deadline_stops_and_says_how_far_it_got(
     assert product.sync_actions == 27  # a deadline not reached changes nothing
 
 
-def test_spot_gets_the_seconds_it_is_given() -> None:
+def test_spot_gets_the_seconds_it_is_given_and_a_short_limit_is_a_timeout() -> None:
+    """Run out of a caller's short limit, the time was short (the formula may be fine);
+    run out of Spot's own 60 s, the automaton is too large to plan with."""
     world = RoomWorld()
     formula = parse_formula(conjunction(12), world.universe)
-    with pytest.raises(AutomatonTooLarge, match=r"within 0\.05 s"):
+    with pytest.raises(TranslationTimeout, match=r"while translating the formula: Spot had "
+                       r"0\.05 s"):
         ltl_to_automaton(formula, seconds=0.05)
+    assert not issubclass(TranslationTimeout, AutomatonTooLarge)
+
+
+@pytest.mark.parametrize(("formula", "timeout", "because"), [
+    (conjunction(12), "0.05", "the time was up while translating the formula"),
+    ("F Visited(r3)", "0.001", ""),  # whichever step the time ran out in
+])
+def test_a_tiny_timeout_is_a_timeout_not_the_formulas_fault(
+        room_model: LearnedModel, tmp_path: Path, capsys: pytest.CaptureFixture[str],
+        formula: str, timeout: str, because: str) -> None:
+    model = room_model.save(tmp_path / "model.json")
+    code = cli.main(["solve", "--model", str(model), "--formula", formula, "--encoding",
+                     "single", "--timeout", timeout])
+    captured = capsys.readouterr()
+    assert code == 3, captured
+    last = captured.out.strip().splitlines()[-1]
+    assert last.startswith("fast-downward: timeout after ") and because in last, last
+    assert "split" not in last and "too large" not in last and captured.err == ""
 
 
 def test_solve_timeout_covers_the_compilation_of_an_exploding_product(

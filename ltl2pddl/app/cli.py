@@ -24,7 +24,7 @@ from ltl2pddl.app import arguments, pddl_commands, reports
 from ltl2pddl.app.interrupts import interrupted, signals_as_exceptions
 from ltl2pddl.backends.base import JobsFailed
 from ltl2pddl.engines import registry
-from ltl2pddl.errors import InputError, Ltl2pddlError
+from ltl2pddl.errors import InputError, Ltl2pddlError, TimeUp
 from ltl2pddl.io.files import (
     OutputNotWritten,
     RefusingToOverwrite,
@@ -239,7 +239,7 @@ def _solve(args: argparse.Namespace) -> int:
     """Plan for an instruction on a learned model: compile the product, solve, check both
     ways, print the plan with the automaton's states, optionally execute it. With
     ``--pddl``, on the user's own PDDL problem (``pddl_commands.solve_pddl``)."""
-    from ltl2pddl.compile.product import ProductTimeout, compile_product
+    from ltl2pddl.compile.product import compile_product
     from ltl2pddl.engines.status import PlanStatus
     from ltl2pddl.execution.plan import plan_task
 
@@ -264,17 +264,13 @@ def _solve(args: argparse.Namespace) -> int:
         # and the planner each get what is left of it.
         started = time.monotonic()
         deadline = started + args.timeout
-        formula, automaton = _instruction(args, world, seconds=args.timeout)
-        if time.monotonic() > deadline:  # Spot kept to it; our minimisation may not have
-            print(f"{args.planner}: timeout after {time.monotonic() - started:.1f} s (the "
-                  f"time was up while building the automaton: {len(automaton.states)} "
-                  f"states; an instruction whose automaton is this large is better split "
-                  f"into smaller ones)")
-            return 3
         try:
+            formula, automaton = _instruction(args, world, seconds=args.timeout)
+            if time.monotonic() > deadline:  # Spot kept to it; our minimisation may not have
+                raise TimeUp(_late_automaton(automaton))
             product = compile_product(model, world.universe, init, automaton,
                                       name=f"{domain_name}-ltl", deadline=deadline)
-        except ProductTimeout as stop:
+        except TimeUp as stop:
             print(f"{args.planner}: timeout after {time.monotonic() - started:.1f} s ({stop})")
             return 3
         print(f"formula ({args.semantics}): {formula}")
@@ -305,6 +301,19 @@ def _solve(args: argparse.Namespace) -> int:
 
 def _compile_command(args: argparse.Namespace) -> int:
     return pddl_commands.compile_command(args, _model_files)
+
+
+def _late_automaton(automaton: Automaton) -> str:
+    """Why the time was up after the automaton was built: its size is to blame only if it
+    is large."""
+    states = len(automaton.states)
+    advice = ("; an instruction whose automaton is this large is better split into smaller "
+              "ones" if states > LARGE_AUTOMATON else "")
+    return f"the time was up while building the automaton ({states} states){advice}"
+
+
+LARGE_AUTOMATON = 100
+"""States past which the automaton, not the time limit, is the likely reason."""
 
 
 def _write_product(product: ProductProblem, formula: Formula, out: Path, force: bool,

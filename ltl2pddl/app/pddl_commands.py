@@ -27,7 +27,7 @@ from typing import TYPE_CHECKING, Any
 from ltl2pddl.app import arguments
 from ltl2pddl.app.reports import automaton_line, no_time_to_plan, state_name
 from ltl2pddl.engines import registry
-from ltl2pddl.errors import InputError
+from ltl2pddl.errors import InputError, TimeUp
 from ltl2pddl.io.files import FileFormatError, RefusingToOverwrite, atomic_write_text, read_text
 
 if TYPE_CHECKING:
@@ -100,7 +100,6 @@ def _describe(instruction: InstructionProduct) -> None:
 
 def solve_pddl(args: argparse.Namespace, model_files: ModelFiles) -> int:
     """``ltl2pddl solve --pddl``: plan, check on the original, print and write the plan."""
-    from ltl2pddl.compile.automaton import ProductTimeout
     from ltl2pddl.engines.status import PlanStatus
     from ltl2pddl.execution.pddl_plan import plan_instruction
 
@@ -113,7 +112,7 @@ def solve_pddl(args: argparse.Namespace, model_files: ModelFiles) -> int:
     source = read_source(args, model_files)
     try:
         instruction = _compile(args, source, deadline)
-    except ProductTimeout as stop:
+    except TimeUp as stop:
         print(f"{args.planner}: timeout after {time.monotonic() - started:.1f} s ({stop})")
         return 3
     _describe(instruction)

@@ -2,8 +2,8 @@
 
 from __future__ import annotations
 
-from ltl2pddl.errors import EngineError
+from ltl2pddl.errors import TimeUp
 
 
-class ProductTimeout(EngineError):
+class ProductTimeout(TimeUp):
     """Compiling the product ran past the caller's deadline."""

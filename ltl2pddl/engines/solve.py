@@ -216,7 +216,7 @@ def _failure(status: PlanStatus, reply: dict[str, Any], timeout: float,
         status, last = PlanStatus.MEMOUT, ""
     messages = {
         PlanStatus.UNSOLVABLE: "no plan exists",
-        PlanStatus.TIMEOUT: f"no plan within {timeout:g} s",
+        PlanStatus.TIMEOUT: f"no plan within {timeout:.3g} s",
         PlanStatus.MEMOUT: f"out of memory ({memory_mb} MB)" if memory_mb
         else "out of memory",
     }

@@ -15,7 +15,7 @@ import signal
 import time
 from typing import Any
 
-from ltl2pddl.errors import EngineError, InputError
+from ltl2pddl.errors import EngineError, InputError, TimeUp
 from ltl2pddl.io.pipes import read_until
 from ltl2pddl.ltl.formula import Semantics, _spot
 
@@ -28,7 +28,13 @@ TRANSLATE_SECONDS = 60.0
 
 
 class AutomatonTooLarge(InputError):
-    """The instruction's automaton is too large to build or to plan with."""
+    """The instruction's automaton is too large to build or to plan with: more states than
+    ``MAX_AUTOMATON_STATES``, or Spot did not finish within ``TRANSLATE_SECONDS``."""
+
+
+class TranslationTimeout(TimeUp):
+    """The caller's time limit (shorter than ``TRANSLATE_SECONDS``) ran out while Spot
+    translated: the formula may be fine, the time was short."""
 
 
 def translate(text: str, semantics: Semantics, *, max_states: int = MAX_AUTOMATON_STATES,
@@ -59,6 +65,9 @@ def translate(text: str, semantics: Semantics, *, max_states: int = MAX_AUTOMATO
             os.kill(pid, signal.SIGKILL)
         with contextlib.suppress(ChildProcessError):
             os.waitpid(pid, 0)
+    if answered is None and seconds < TRANSLATE_SECONDS:
+        raise TranslationTimeout(f"the time was up while translating the formula: Spot "
+                                 f"had {seconds:.3g} s of the time limit")
     if answered is None:
         raise AutomatonTooLarge(
             f"Spot did not finish translating {text!r} within {seconds:g} s: its deterministic "

@@ -10,7 +10,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ltl2pddl.ltl.spot_translate import MAX_AUTOMATON_STATES, AutomatonTooLarge
+from ltl2pddl.ltl.spot_translate import (
+    MAX_AUTOMATON_STATES,
+    AutomatonTooLarge,
+    TranslationTimeout,
+)
 
 COUNTS = (2, 4, 6, 8, 9, 10, 12)
 
@@ -67,7 +71,9 @@ def run(model: Any, counts: Sequence[int] = COUNTS, planner: str = "fast-downwar
                     length = len(task.actions) if task.solved else None
             except ProductTimeout:
                 built, status = time.monotonic() - started, "timeout (compiling)"
-            except AutomatonTooLarge as error:  # Spot's time or our state limit
+            except TranslationTimeout:
+                built, status = time.monotonic() - started, "timeout (Spot)"
+            except AutomatonTooLarge as error:  # Spot's own time cap or our state limit
                 built = time.monotonic() - started
                 status = ("timeout (Spot)" if "did not finish" in str(error)
                           else f"refused: over {MAX_AUTOMATON_STATES} automaton states")
