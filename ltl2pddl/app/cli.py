@@ -304,16 +304,12 @@ def _compile_command(args: argparse.Namespace) -> int:
 
 
 def _late_automaton(automaton: Automaton) -> str:
-    """Why the time was up after the automaton was built: its size is to blame only if it
-    is large."""
+    """Why the time was up after the automaton was built."""
+    from ltl2pddl.compile.timeouts import size_advice
+
     states = len(automaton.states)
-    advice = ("; an instruction whose automaton is this large is better split into smaller "
-              "ones" if states > LARGE_AUTOMATON else "")
-    return f"the time was up while building the automaton ({states} states){advice}"
-
-
-LARGE_AUTOMATON = 100
-"""States past which the automaton, not the time limit, is the likely reason."""
+    return f"the time was up while building the automaton ({states} states)" \
+        f"{size_advice(states)}"
 
 
 def _write_product(product: ProductProblem, formula: Formula, out: Path, force: bool,

@@ -47,7 +47,7 @@ from unified_planning.model.metrics import MinimizeActionCosts
 from unified_planning.plans import ActionInstance, SequentialPlan
 from unified_planning.shortcuts import And, BoolType, Fluent, InstantaneousAction, Int, Not
 
-from ltl2pddl.compile.timeouts import ProductTimeout
+from ltl2pddl.compile.timeouts import ProductTimeout, size_advice
 from ltl2pddl.core.symbols import Atom
 from ltl2pddl.errors import InputError
 from ltl2pddl.ltl.conjunction import ConjunctionAutomaton
@@ -326,8 +326,8 @@ def _add_sync_actions(
         if deadline is not None and time.monotonic() > deadline:
             raise ProductTimeout(
                 f"the time was up while compiling the product, after {done} of the "
-                f"automaton's {len(edges)} edges ({len(live)} live states); an instruction "
-                f"whose automaton is this large is better split into smaller ones")
+                f"automaton's {len(edges)} edges ({len(live)} live states)"
+                f"{size_advice(len(live))}")
         if src not in live or dst not in live:
             continue
         for k, conjunction in enumerate(guard):
