@@ -7,6 +7,7 @@ written here, since the IPC set is a benchmark input outside the project.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -166,3 +167,39 @@ def test_conjunctions_solves_every_size_side_by_side_where_one_automaton_is_refu
     assert by[2, "single"][6] == by[6, "single"][6] == "solved"
     assert by[12, "single"][6].startswith("refused: over 2000")
 
+
+
+@pytest.mark.parametrize(("make", "words"), [
+    (lambda root: root, ("no domain folders in it", "each with a domain.pddl")),
+    (lambda root: _garbage(root), ("domain.pddl: not PDDL that unified-planning can read",)),
+    (lambda root: _problemless(root), ("has a domain.pddl but no problem files",)),
+    (lambda root: Path("/proc"), ("--ipc /proc: not a folder of PDDL domains",)),
+])
+def test_a_bad_ipc_folder_is_refused_before_rooms_rows(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str], make: Any,
+        words: tuple[str, ...]) -> None:
+    """An empty folder, garbage PDDL, a domain without problems, ``/proc``: each was found
+    only after Room's learning had run."""
+    folder = make(tmp_path / "ipc")
+    if folder != Path("/proc"):
+        folder.mkdir(exist_ok=True)
+    assert main(["bench", "learning", "--ipc", str(folder), "--out",
+                 str(tmp_path / "out")]) == 2
+    captured = capsys.readouterr()
+    err = captured.err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("ltl2pddl: error: --ipc "), err
+    assert all(word in err for word in words), err
+    assert captured.out == "" and not (tmp_path / "out").exists()
+
+
+def _garbage(root: Path) -> Path:
+    (root / "dom").mkdir(parents=True)
+    (root / "dom" / "domain.pddl").write_text("(define garbage")
+    (root / "dom" / "p01.pddl").write_text("(define (problem p)")
+    return root
+
+
+def _problemless(root: Path) -> Path:
+    (root / "dom").mkdir(parents=True)
+    (root / "dom" / "domain.pddl").write_text(SWITCHES)
+    return root

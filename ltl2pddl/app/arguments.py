@@ -109,7 +109,8 @@ def probability(text: str) -> float:
 
 # ------------------------------------------------------------------------ paths
 
-_SYSTEM_TREES = (Path("/proc"), Path("/sys"), Path("/dev"))
+SYSTEM_TREES = (Path("/proc"), Path("/sys"), Path("/dev"))
+"""Not places for outputs, nor folders of inputs to search."""
 
 
 def _refuse_system_tree(path: Path, option: str) -> Path:
@@ -118,7 +119,7 @@ def _refuse_system_tree(path: Path, option: str) -> Path:
     closed = _closed_folder(resolved)
     if closed is not None:
         raise InputError(f"{option} {path}: cannot look into {closed} (permission denied)")
-    for tree in _SYSTEM_TREES:
+    for tree in SYSTEM_TREES:
         if resolved == tree or tree in resolved.parents:
             raise InputError(f"{option} {path}: {tree} is not a place for outputs")
     return resolved

@@ -32,7 +32,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ltl2pddl.core.model import LearnedModel
-from ltl2pddl.errors import InputError, UnknownName
+from ltl2pddl.errors import InputError, Ltl2pddlError, UnknownName
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
 
 if TYPE_CHECKING:
@@ -90,8 +90,38 @@ most of a sweep's time: with the peers, the quick run stays within 10 minutes)."
 
 def ipc_domains(ipc: Path) -> list[str]:
     """The domain folders of ``ipc`` (those holding a domain.pddl), in the README's order."""
-    found = sorted(p.name for p in ipc.iterdir() if (p / "domain.pddl").is_file())
+    try:
+        found = sorted(p.name for p in ipc.iterdir() if (p / "domain.pddl").is_file())
+    except OSError as exc:
+        raise InputError(f"--ipc {ipc}: cannot read the folder ({exc.strerror or exc})"
+                         ) from None
     return [d for d in IPC_ORDER if d in found] + [d for d in found if d not in IPC_ORDER]
+
+
+def _system(folder: Path) -> bool:
+    from ltl2pddl.app.arguments import SYSTEM_TREES
+
+    resolved = folder.resolve()
+    return any(resolved == tree or tree in resolved.parents for tree in SYSTEM_TREES)
+
+
+def _check_ipc(ipc: Path, folders: Sequence[str]) -> None:
+    """Before any work: ``ipc`` is a folder of domain folders, and each one used reads as
+    PDDL (its domain and the problems the benchmark takes), so that a wrong folder is
+    named now, not after Room's rows."""
+    from ltl2pddl.app.bench.pddl_learning import ipc_case
+
+    if not folders:
+        raise InputError(f"--ipc {ipc}: no domain folders in it; give a folder holding one "
+                         f"folder per domain, each with a domain.pddl and problem files "
+                         f"(as ../shared/benchmarks/ipc has them)")
+    for name in folders:
+        try:
+            ipc_case(ipc / name)
+        except Ltl2pddlError as exc:
+            raise InputError(f"--ipc {ipc}: {exc}") from None
+        except OSError as exc:
+            raise InputError(f"--ipc {ipc}: {ipc / name}: {exc.strerror or exc}") from None
 
 
 def _plan(options: LearningOptions) -> tuple[bool, list[str], list[str]]:
@@ -101,6 +131,8 @@ def _plan(options: LearningOptions) -> tuple[bool, list[str], list[str]]:
 
     if options.ipc is not None and not options.ipc.is_dir():
         raise InputError(f"--ipc {options.ipc}: no such directory")
+    if options.ipc is not None and _system(options.ipc):
+        raise InputError(f"--ipc {options.ipc}: not a folder of PDDL domains")
     # an IPC folder by the sweep's name for it (ipc/<folder>) or by the folder's own
     wanted = ([d.removeprefix("ipc/") for d in options.domains]
               if options.domains is not None else None)
@@ -115,6 +147,7 @@ def _plan(options: LearningOptions) -> tuple[bool, list[str], list[str]]:
         return room, [], tests
     available = ipc_domains(options.ipc)
     if wanted is None:
+        _check_ipc(options.ipc, available)
         return room, available, tests + [f"ipc/{d}" for d in available]
     missing = [d for d in wanted if d != "room" and d not in available
                and d not in TEST_DOMAINS]
@@ -123,6 +156,8 @@ def _plan(options: LearningOptions) -> tuple[bool, list[str], list[str]]:
                          f"(it has {', '.join(available) or 'none'}) nor one of the tests' "
                          f"domains ({', '.join(TEST_DOMAINS)})")
     folders = [d for d in wanted if d in available]
+    if folders:
+        _check_ipc(options.ipc, folders)
     return room, folders, tests + [f"ipc/{d}" for d in folders]
 
 
