@@ -8,6 +8,7 @@ outcome probabilities re-estimated by replaying the rules on the data.
 from __future__ import annotations
 
 import time
+import warnings
 from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import asdict, dataclass
@@ -132,6 +133,11 @@ def learn_model(
         "learning_seconds": round(elapsed, 3),
         "clusters": [r.__dict__ for r in reports],
     }
+    if not rules:
+        warnings.warn(f"learn_model learned no rules from {metadata['transitions']} "
+                      f"transitions: none of them changed the state, so no operator can be "
+                      f"planned with; collect more data, or check that the operators can "
+                      f"succeed", UserWarning, stacklevel=2)
     return LearnedModel(signature, tuple(rules), metadata)
 
 

@@ -335,3 +335,57 @@ def test_learn_pddl_dataset_is_what_learn_traces_reads_to_the_same_domain(
     (data,) = read_traces(first / "dataset.jsonl")
     assert data == Dataset.load(first / "dataset.jsonl")
     assert data.metadata["constants"] == ["hub"]
+
+
+def _only_failures_of(traces: Path, operators: tuple[str, ...]) -> Path:
+    """The ferry's traces with every step of ``operators`` turned into a failure."""
+    lines = []
+    for text in traces.read_text().splitlines():
+        line = json.loads(text)
+        if str(line.get("action", "")).startswith(operators):
+            line.pop("next", None)
+            line["failed"] = True
+        lines.append(json.dumps(line))
+    traces.write_text("\n".join(lines) + "\n")
+    return traces
+
+
+def test_an_operator_that_never_succeeded_is_named_on_screen_not_only_in_the_domain(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    traces = _only_failures_of(write_ferry_traces(tmp_path / "ferry.jsonl"), ("debark",))
+    assert main(["learn", "--traces", str(traces), "--out", str(tmp_path / "out"),
+                 "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "warning: no rule was learned for debark: no transition in the data applied it " \
+           "successfully, so the exported domain leaves it out" in err, err
+    assert "debark: no rules, not exported" in (tmp_path / "out" / "domain.pddl").read_text()
+
+
+def test_a_model_without_rules_is_said_so_by_learn_model_and_learn(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from learners import learn_model
+    from ltl2pddl.io.traces import read_traces
+
+    traces = _only_failures_of(write_ferry_traces(tmp_path / "ferry.jsonl"),
+                               ("sail", "board", "debark"))
+    with pytest.warns(UserWarning, match="learn_model learned no rules from .* transitions: "
+                      "none of them changed the state"):
+        learn_model(read_traces(traces)[0], progress=False)
+    assert main(["learn", "--traces", str(traces), "--out", str(tmp_path / "out"),
+                 "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "warning: the model has no rules, so no operator can be planned with" in err
+    assert "UserWarning" not in err  # the command line says it once, in its own words
+
+
+@pytest.mark.engines
+def test_solve_on_a_model_without_rules_says_why_no_plan_exists(
+        tmp_path: Path, room_model: LearnedModel, capsys: pytest.CaptureFixture[str]) -> None:
+    empty = LearnedModel(room_model.signature, (), room_model.metadata)
+    path = empty.save(tmp_path / "model.json")
+    assert main(["solve", "--model", str(path), "--formula", "F At(r3)", "--planner",
+                 "ltl2pddl-vi"]) == 1
+    captured = capsys.readouterr()
+    assert "warning: the model has no rules, so no operator can be planned with" in \
+        captured.err and str(path) in captured.err
+    assert "no plan exists" in captured.out

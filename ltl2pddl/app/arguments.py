@@ -160,9 +160,17 @@ def _check_creatable(path: Path, option: str) -> None:
         raise InputError(f"{option} {path}: cannot create it, {parent} is not writable")
 
 
+def _not_empty(path: str | os.PathLike[str], option: str, what: str) -> Path:
+    """``Path("")`` is the current folder: an empty option (a shell variable that was not
+    set) would write there."""
+    if not os.fspath(path).strip():
+        raise InputError(f"{option} is empty; give {what} (\".\" for the current folder)")
+    return Path(path)
+
+
 def output_dir(path: str | os.PathLike[str], option: str) -> Path:
     """A folder the command writes into: existing and writable, or creatable."""
-    target = Path(path)
+    target = _not_empty(path, option, "a folder")
     resolved = _refuse_system_tree(target, option)
     if resolved.exists():
         if not resolved.is_dir():
@@ -176,7 +184,7 @@ def output_dir(path: str | os.PathLike[str], option: str) -> Path:
 
 def output_file(path: str | os.PathLike[str], option: str) -> Path:
     """A file the command writes: absent in a creatable place, or a replaceable file."""
-    target = Path(path)
+    target = _not_empty(path, option, "a file name")
     resolved = _refuse_system_tree(target, option)
     if resolved.is_dir():
         raise InputError(f"{option} {target} is a folder; it must be a file name")

@@ -16,6 +16,7 @@ import re
 import signal
 import sys
 import time
+import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
@@ -156,6 +157,8 @@ def _learn(args: argparse.Namespace) -> int:
     noise = reports.noise_line(model.metadata)
     if noise:
         print(noise)
+    for warning in reports.rule_warnings(model):
+        print(warning, file=sys.stderr)
 
     exported = model_to_up_problem(model, world.universe, init, goal, name=f"{args.domain}-task")
     with file_set(out, LEARN_OUTPUTS, overwrite=args.force) as stage:  # all five, or none
@@ -220,6 +223,9 @@ def _model_in_world(args: argparse.Namespace
     args.layout = args.layout or origin.get("layout")
     with contextlib.closing(_world_factory(spec, args)()) as world:
         _check_vocabulary(model, world, args.model, domain_name)
+        if not model.rules:
+            for warning in reports.rule_warnings(model):
+                print(f"{warning} ({args.model})", file=sys.stderr)
         yield model, domain_name, world
 
 
@@ -445,6 +451,8 @@ def _run_model(spec: DomainSpec, args: argparse.Namespace,
     print(f"learned {len(model.rules)} rules in "
           f"{model.metadata['learning_seconds']:.1f} s, saved to {model_path}:")
     print("  " + model.format_rules().replace("\n", "\n  "))
+    for warning in reports.rule_warnings(model):
+        print(warning, file=sys.stderr)
     return model
 
 
@@ -1766,6 +1774,9 @@ def main(argv: list[str] | None = None) -> int:
     else is a bug and keeps its traceback. The codes are the README's "Errors and exit
     codes"."""
     args = build_parser().parse_args(argv)
+    # the commands say it in their own words (reports.rule_warnings), once
+    warnings.filterwarnings("ignore", message="learn_model learned no rules",
+                            category=UserWarning)
     with signals_as_exceptions() as received:
         try:
             if getattr(args, "policy", None) is not None:  # checked once, before any work

@@ -30,7 +30,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ltl2pddl.app import arguments
-from ltl2pddl.app.reports import noise_line
+from ltl2pddl.app.reports import noise_line, rule_warnings
 from ltl2pddl.core.symbols import Atom, Object, State, Universe
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError
@@ -305,6 +305,8 @@ def _learn(datasets: Sequence[Dataset], args: argparse.Namespace) -> LearnedMode
     noise = noise_line(model.metadata)
     if noise:
         print(noise)
+    for warning in rule_warnings(model):
+        print(warning, file=sys.stderr)
     return model
 
 

@@ -1,5 +1,5 @@
 """Lines the commands print alike: automata and time (``solve``, ``run``, ``solve --pddl``),
-noise read in the data (every ``learn``)."""
+noise read in the data and operators left without rules (every ``learn``)."""
 
 from __future__ import annotations
 
@@ -39,3 +39,21 @@ def noise_line(metadata: dict[str, Any]) -> str | None:
         return None
     return (f"{noisy} of {total} transitions ({100 * noisy / total:.1f}%) showed flipped "
             "atoms: each was read as its rule's effect seen through them")
+
+
+def rule_warnings(model: Any) -> list[str]:
+    """What a user should hear about a model's rules before planning on it: none at all
+    (nothing can be planned), or operators without one (the exported domain leaves them
+    out, which a comment in domain.pddl alone hides)."""
+    if not model.rules:
+        return ["warning: the model has no rules, so no operator can be planned with: no "
+                "transition in the data changed the state; collect more (--trajectories, "
+                "--max-steps) or check that the operators can succeed"]
+    missing = [op.name for op in model.signature.operators if not model.rules_for(op.name)]
+    if not missing:
+        return []
+    names = ", ".join(missing)
+    return [f"warning: no rule was learned for {names}: no transition in the data applied "
+            f"{'it' if len(missing) == 1 else 'them'} successfully, so the exported domain "
+            f"leaves {'it' if len(missing) == 1 else 'them'} out and no plan will use "
+            f"{'it' if len(missing) == 1 else 'them'}"]
