@@ -173,6 +173,24 @@ def test_a_valid_model_round_trips(room_model: LearnedModel, tmp_path: Path) -> 
     assert loaded == room_model and loaded.metadata == room_model.metadata
 
 
+def test_a_byte_order_mark_is_read_past_not_called_corruption(
+        room_model: LearnedModel, tmp_path: Path) -> None:
+    """Editors on some systems start UTF-8 files with one; JSON's reader called it a
+    syntax error at line 1, column 1, and the message "corrupt"."""
+    saved = room_model.save(tmp_path / "model.json")
+    saved.write_bytes(b"\xef\xbb\xbf" + saved.read_bytes())
+    assert LearnedModel.load(saved) == room_model
+    from ltl2pddl.io.pddl_reader import read_pddl_problem
+    from ltl2pddl.io.pddl_writer import model_to_up_problem
+
+    world = RoomWorld()
+    exported = model_to_up_problem(room_model, world.universe, world.reset(seed=0), None)
+    domain, problem = tmp_path / "domain.pddl", tmp_path / "problem.pddl"
+    domain.write_bytes(b"\xef\xbb\xbf" + exported.domain_pddl.encode())
+    problem.write_bytes(b"\xef\xbb\xbf" + exported.problem_pddl.encode())
+    assert len(read_pddl_problem(domain, problem).actions) == len(exported.problem.actions)
+
+
 def test_the_string_false_is_not_read_as_true(model_doc: dict[str, Any], tmp_path: Path) -> None:
     i, j = _rule_with_negation(model_doc)
     model_doc["rules"][i]["precondition"][j]["positive"] = "false"

@@ -99,7 +99,8 @@ def _fsync_folder(folder: Path) -> None:
 
 
 def read_text(path: str | os.PathLike[str]) -> str:
-    """The UTF-8 text of a user's input file, or an error that names the file."""
+    """The UTF-8 text of a user's input file (without a byte order mark), or an error
+    that names the file."""
     if not isinstance(path, str | os.PathLike):
         raise ArgumentTypeError(f"expected a file path (a str or os.PathLike), got "
                                 f"{type(path).__name__}")
@@ -108,7 +109,9 @@ def read_text(path: str | os.PathLike[str]) -> str:
         if source.exists() and not source.is_dir() and not source.is_file():
             # a FIFO or a device would block the read, or never end
             raise UnreadableFile(f"{source} is not a regular file (a pipe, socket or device)")
-        return source.read_text(encoding="utf-8")
+        # an editor's byte order mark is not part of the text (JSON and PDDL readers
+        # would call it a syntax error at line 1, column 1)
+        return source.read_text(encoding="utf-8").removeprefix("\ufeff")
     except FileNotFoundError:
         raise NoSuchFile(f"{source}: no such file") from None
     except IsADirectoryError:
