@@ -165,7 +165,9 @@ def test_conjunctions_solves_every_size_side_by_side_where_one_automaton_is_refu
     for n in (2, 6, 12):
         assert by[n, "parallel"][6] == "solved" and by[n, "parallel"][3] == str(3 * n)
     assert by[2, "single"][6] == by[6, "single"][6] == "solved"
-    assert by[12, "single"][6].startswith("refused: over 2000")
+    # Spot's 4096 states are refused, or, on a loaded machine, Spot runs out of the
+    # benchmark's time first: one automaton fails either way, side by side solves
+    assert by[12, "single"][6].startswith(("refused: over 2000", "timeout (Spot)"))
 
 
 

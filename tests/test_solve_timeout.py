@@ -68,9 +68,10 @@ def test_solve_timeout_covers_the_compilation_of_an_exploding_product(
         room_model: LearnedModel, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     """Nine conjuncts as one automaton: 512 states and 19,683 edges. The automaton takes
     about 3 s to build, the product far longer than the 8 s given; the command stops at
-    the limit with exit code 3, saying where the time went (on a loaded machine our own
-    minimisation of Spot's automaton, which cannot be interrupted, may be what ends past
-    it)."""
+    the limit with exit code 3, saying where the time went. On a loaded machine the time
+    may run out in the translation itself: Spot's, and our reading and minimising of its
+    automaton, run in a child that is killed at the limit, so that the limit holds
+    however slow the machine is (8.5 s beside eight CPU burners on 2 cores)."""
     model = room_model.save(tmp_path / "model.json")
     started = time.monotonic()
     code = cli.main(["solve", "--model", str(model), "--formula", conjunction(9),
@@ -79,6 +80,6 @@ def test_solve_timeout_covers_the_compilation_of_an_exploding_product(
     out = capsys.readouterr().out.strip().splitlines()
     assert code == 3, out
     assert out[-1].startswith("fast-downward: timeout after "), out[-1]
-    assert ("while compiling the product" in out[-1]
-            or "while building the automaton" in out[-1]), out[-1]
+    assert any(f"the time was up while {step}" in out[-1] for step in (
+        "translating the formula", "building the automaton", "compiling the product")), out[-1]
     assert took < 8 + 2, took

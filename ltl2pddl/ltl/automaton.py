@@ -241,12 +241,19 @@ def ltl_to_automaton(
                     raise type(error)(f"ltl_to_automaton: formula: {atom}: {error}") from None
     if semantics == "cosafe":
         check_cosafe(formula)
-    spot = _spot()
     names = formula.propositions()
     text = formula.to_spot_string()
     limit = TRANSLATE_SECONDS if seconds is None else min(
         TRANSLATE_SECONDS, expect_float(seconds, "ltl_to_automaton: seconds", above=0))
-    aut = translate(text, semantics, seconds=limit)
+    return translate(text, semantics,
+                     lambda aut: _from_spot(aut, names, semantics, text, str(formula)),
+                     seconds=limit)
+
+
+def _from_spot(aut: Any, names: Mapping[str, Atom], semantics: Semantics, text: str,
+               formula: str) -> Automaton:
+    """Our minimal automaton of Spot's ``aut`` (run in Spot's child: see ``translate``)."""
+    spot = _spot()
     if not spot.is_deterministic(aut):
         raise EngineError(f"Spot gave a nondeterministic automaton for {text!r}")
     if not (aut.acc().is_buchi() and aut.prop_state_acc().is_true()):
@@ -254,14 +261,14 @@ def ltl_to_automaton(
     graph = _SpotGraph(aut, names)
     if semantics == "cosafe":
         accepting = _universal_states(graph.out, graph.marked)
-        return graph.minimal_automaton(accepting, semantics, str(formula))
+        return graph.minimal_automaton(accepting, semantics, formula)
     # The acceptance of the initial state is never consulted (no trace is empty), so read from
     # a fresh copy of it and let that copy be accepting if this gives fewer states: `G a` then
     # needs 2 states instead of 3. (Not for co-safe: there accepting states must be absorbing.)
     fresh = graph.fresh_initial()
     variants = [
-        graph.minimal_automaton(graph.marked - {fresh}, semantics, str(formula)),
-        graph.minimal_automaton(graph.marked | {fresh}, semantics, str(formula)),
+        graph.minimal_automaton(graph.marked - {fresh}, semantics, formula),
+        graph.minimal_automaton(graph.marked | {fresh}, semantics, formula),
     ]
     return min(variants, key=lambda automaton: len(automaton.states))
 

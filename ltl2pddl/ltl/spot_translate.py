@@ -3,21 +3,25 @@
 Determinisation can explode: ``F p1 & ... & F pn`` needs ``2^n`` states, Spot takes 9 s
 for n = 12 and hours for n = 20, and it cannot be interrupted from Python (it is C++
 code). So the translation runs in a forked child that the caller kills when its time is
-up, and an automaton with more states than planning can use is refused. The child
-sends the automaton back as HOA text, which Spot reads exactly.
+up, and an automaton with more states than planning can use is refused. The child also
+reads and minimises Spot's automaton (the caller says how) and sends back the result.
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import pickle
 import signal
 import time
-from typing import Any
+from collections.abc import Callable
+from typing import Any, TypeVar
 
 from ltl2pddl.errors import EngineError, InputError, TimeUp
 from ltl2pddl.io.pipes import read_until
 from ltl2pddl.ltl.formula import Semantics, _spot
+
+T = TypeVar("T")
 
 MAX_AUTOMATON_STATES = 2000
 """More states than this and the product's automaton fluents and sync actions (one per
@@ -37,11 +41,17 @@ class TranslationTimeout(TimeUp):
     translated: the formula may be fine, the time was short."""
 
 
-def translate(text: str, semantics: Semantics, *, max_states: int = MAX_AUTOMATON_STATES,
-              seconds: float = TRANSLATE_SECONDS) -> Any:
-    """Spot's deterministic Büchi automaton (state-based acceptance) of ``text``."""
+def translate(text: str, semantics: Semantics, build: Callable[[Any], T], *,
+              max_states: int = MAX_AUTOMATON_STATES, seconds: float = TRANSLATE_SECONDS
+              ) -> T:
+    """``build`` of Spot's deterministic Büchi automaton (state-based acceptance) of
+    ``text``, both run in a forked child that is killed when ``seconds`` are up: our own
+    work on Spot's automaton (reading its edges, minimising) is as uninterruptible from
+    Python as Spot's, and a caller's time limit must hold for all of it. The child sends
+    ``build``'s result back pickled (it is this process's own code and data, never a
+    user's); an ``EngineError`` it raises is raised here."""
     if not hasattr(os, "fork"):  # no fork (Windows): translate here, without a time limit
-        return _checked(_translate(text, semantics), text, max_states)
+        return build(_checked(_translate(text, semantics), text, max_states))
     reader, writer = os.pipe()
     pid = os.fork()
     if pid == 0:  # the child: translate, answer, and leave without Python's clean-up
@@ -49,10 +59,15 @@ def translate(text: str, semantics: Semantics, *, max_states: int = MAX_AUTOMATO
         try:
             os.close(reader)
             aut = _translate(text, semantics)
-            answer = (f"states {aut.num_states()}\n" if aut.num_states() > max_states
-                      else aut.to_str("hoa"))
+            if aut.num_states() > max_states:
+                answer: tuple[str, Any] = ("states", aut.num_states())
+            else:
+                try:
+                    answer = ("built", build(aut))
+                except EngineError as error:
+                    answer = ("error", str(error))
             with os.fdopen(writer, "wb") as out:
-                out.write(answer.encode())
+                out.write(pickle.dumps(answer, protocol=pickle.HIGHEST_PROTOCOL))
             status = 0
         finally:
             os._exit(status)
@@ -73,14 +88,17 @@ def translate(text: str, semantics: Semantics, *, max_states: int = MAX_AUTOMATO
             f"Spot did not finish translating {text!r} within {seconds:g} s: its deterministic "
             f"automaton is too large to plan with (a conjunction of n eventualities needs 2^n "
             f"states); split the instruction into smaller ones")
-    answer = answered.decode()
-    if answer.startswith("states "):
-        raise AutomatonTooLarge(
-            f"the automaton of {text!r} has {answer.split()[1]} states, more than "
-            f"{max_states}; split the instruction into smaller ones")
-    if not answer.startswith("HOA:"):
+    if not answered:
         raise EngineError(f"Spot failed to translate {text!r}")
-    return _spot().automaton(answer)
+    kind, value = pickle.loads(answered)  # noqa: S301 - our own child's answer
+    if kind == "states":
+        raise AutomatonTooLarge(
+            f"the automaton of {text!r} has {value} states, more than {max_states}; split "
+            f"the instruction into smaller ones")
+    if kind == "error":
+        raise EngineError(value)
+    result: T = value
+    return result
 
 
 def _translate(text: str, semantics: Semantics) -> Any:
