@@ -370,7 +370,7 @@ def _reset_peak() -> int:
 
 def _peak_mb(baseline_kb: int) -> float:
     """What this process's resident size grew by at its peak; the engine processes' own
-    peaks are added by the caller (``_with_engine_peak``)."""
+    peaks are added by the caller (``_with_peak``)."""
     own = max(0, (_status_kb("VmHWM") or 0) - baseline_kb)
     return round(own / 1024.0, 1)
 
