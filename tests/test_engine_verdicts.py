@@ -104,7 +104,7 @@ STARVED = {
                  (16, 20, 30, 45, 70, 2048)),
     # 65,536 states in a chain: more than a 16 MB heap holds (72 MB less the VM's own).
     "enhsp": (lambda model: binary_counter(16), (20, 40, forked.JAVA_MIN_MB, 2048)),
-    "pyperplan": (lambda model: switches(200), (20, 2048)),
+    "pyperplan": (lambda model: switches(150), (20, 2048)),
     "ltl2pddl-vi": (lambda model: switches(14), (20, 2048)),
 }
 """For each engine, a solvable task and limits from one it cannot run in to one it solves

@@ -20,9 +20,17 @@ def test_an_automaton_over_the_state_limit_is_refused_with_its_size() -> None:
     assert translate(_eventualities(6), "cosafe").num_states() == 64
 
 
-def test_a_translation_that_takes_too_long_is_stopped_and_refused() -> None:
+def test_a_translation_that_takes_too_long_is_stopped_and_refused(
+        monkeypatch: pytest.MonkeyPatch) -> None:
     """Spot needs minutes for 14 eventualities (2^14 states) and cannot be interrupted; the
-    translation runs in a child process that is killed at the limit."""
+    translation runs in a child process that is killed at the limit. Spot's own cap
+    reached, the automaton is too large; a caller's shorter limit reached, the time was
+    short."""
+    from ltl2pddl.ltl import spot_translate
+
+    with pytest.raises(spot_translate.TranslationTimeout, match=r"Spot had 0.5 s"):
+        translate(_eventualities(14), "cosafe", seconds=0.5)
+    monkeypatch.setattr(spot_translate, "TRANSLATE_SECONDS", 0.5)
     with pytest.raises(AutomatonTooLarge, match=r"did not finish translating .* within 0.5 s"):
         translate(_eventualities(14), "cosafe", seconds=0.5)
 

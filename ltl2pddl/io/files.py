@@ -62,7 +62,8 @@ def file_set(out: Path, names: Collection[str], *, overwrite: bool = False
             yield stage
             missing = [n for n in names if not (stage / n).is_file()]
             if missing:
-                raise OSError(f"{', '.join(missing)} were not staged")
+                raise OutputNotWritten(f"{', '.join(missing)} were not written; nothing in "
+                                       f"{out} was changed")
             present = [n for n in names if (out / n).exists()]
             if present and not overwrite:
                 raise RefusingToOverwrite(f"{out} now holds {', '.join(present)}; pass --force "

@@ -41,15 +41,20 @@ class TranslationTimeout(TimeUp):
     translated: the formula may be fine, the time was short."""
 
 
-def translate(text: str, semantics: Semantics, build: Callable[[Any], T], *,
+def translate(text: str, semantics: Semantics, build: Callable[[Any], T] | None = None, *,
               max_states: int = MAX_AUTOMATON_STATES, seconds: float = TRANSLATE_SECONDS
-              ) -> T:
+              ) -> Any:
     """``build`` of Spot's deterministic Büchi automaton (state-based acceptance) of
-    ``text``, both run in a forked child that is killed when ``seconds`` are up: our own
-    work on Spot's automaton (reading its edges, minimising) is as uninterruptible from
-    Python as Spot's, and a caller's time limit must hold for all of it. The child sends
-    ``build``'s result back pickled (it is this process's own code and data, never a
-    user's); an ``EngineError`` it raises is raised here."""
+    ``text`` (without ``build``, Spot's automaton itself), both run in a forked child that
+    is killed when ``seconds`` are up: our own work on Spot's automaton (reading its
+    edges, minimising) is as uninterruptible from Python as Spot's, and a caller's time
+    limit must hold for all of it. The child sends ``build``'s result back pickled (it is
+    this process's own code and data, never a user's), Spot's automaton as HOA text; an
+    ``EngineError`` it raises is raised here."""
+    if build is None:
+        hoa = translate(text, semantics, lambda aut: aut.to_str("hoa"),
+                        max_states=max_states, seconds=seconds)
+        return _spot().automaton(hoa)
     if not hasattr(os, "fork"):  # no fork (Windows): translate here, without a time limit
         return build(_checked(_translate(text, semantics), text, max_states))
     reader, writer = os.pipe()
