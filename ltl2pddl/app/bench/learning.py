@@ -113,8 +113,8 @@ def _check_ipc(ipc: Path, folders: Sequence[str]) -> None:
 
     if not folders:
         raise InputError(f"--ipc {ipc}: no domain folders in it; give a folder holding one "
-                         f"folder per domain, each with a domain.pddl and problem files "
-                         f"(as ../shared/benchmarks/ipc has them)")
+                         f"folder per domain, each with a domain.pddl and problem files, "
+                         f"as the IPC benchmark sets are laid out")
     for name in folders:
         try:
             ipc_case(ipc / name)
