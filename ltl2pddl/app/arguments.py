@@ -109,8 +109,15 @@ def probability(text: str) -> float:
 
 # ------------------------------------------------------------------------ paths
 
-SYSTEM_TREES = (Path("/proc"), Path("/sys"), Path("/dev"))
-"""Not places for outputs, nor folders of inputs to search."""
+_SYSTEM_TREES = (Path("/proc"), Path("/sys"), Path("/dev"))
+
+
+def system_tree(path: Path) -> Path | None:
+    """The kernel's tree (``/proc``, ``/sys``, ``/dev``) that ``path`` lies in, if any: not a
+    place for outputs, nor a folder of inputs to search."""
+    resolved = path.resolve()
+    return next((tree for tree in _SYSTEM_TREES
+                 if resolved == tree or tree in resolved.parents), None)
 
 
 def _refuse_system_tree(path: Path, option: str) -> Path:
@@ -119,9 +126,9 @@ def _refuse_system_tree(path: Path, option: str) -> Path:
     closed = _closed_folder(resolved)
     if closed is not None:
         raise InputError(f"{option} {path}: cannot look into {closed} (permission denied)")
-    for tree in SYSTEM_TREES:
-        if resolved == tree or tree in resolved.parents:
-            raise InputError(f"{option} {path}: {tree} is not a place for outputs")
+    tree = system_tree(resolved)
+    if tree is not None:
+        raise InputError(f"{option} {path}: {tree} is not a place for outputs")
     return resolved
 
 

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ltl2pddl.app.arguments import system_tree
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.errors import InputError, Ltl2pddlError, UnknownName
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
@@ -98,13 +99,6 @@ def ipc_domains(ipc: Path) -> list[str]:
     return [d for d in IPC_ORDER if d in found] + [d for d in found if d not in IPC_ORDER]
 
 
-def _system(folder: Path) -> bool:
-    from ltl2pddl.app.arguments import SYSTEM_TREES
-
-    resolved = folder.resolve()
-    return any(resolved == tree or tree in resolved.parents for tree in SYSTEM_TREES)
-
-
 def _check_ipc(ipc: Path, folders: Sequence[str]) -> None:
     """Before any work: ``ipc`` is a folder of domain folders, and each one used reads as
     PDDL (its domain and the problems the benchmark takes), so that a wrong folder is
@@ -131,7 +125,7 @@ def _plan(options: LearningOptions) -> tuple[bool, list[str], list[str]]:
 
     if options.ipc is not None and not options.ipc.is_dir():
         raise InputError(f"--ipc {options.ipc}: no such directory")
-    if options.ipc is not None and _system(options.ipc):
+    if options.ipc is not None and system_tree(options.ipc) is not None:
         raise InputError(f"--ipc {options.ipc}: not a folder of PDDL domains")
     # an IPC folder by the sweep's name for it (ipc/<folder>) or by the folder's own
     wanted = ([d.removeprefix("ipc/") for d in options.domains]
