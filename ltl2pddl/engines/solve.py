@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 from ltl2pddl.engines import forked
 from ltl2pddl.engines.registry import EngineSpec, PlannerNotAvailable, require
 from ltl2pddl.engines.status import PlanStatus
-from ltl2pddl.engines.worker import OUT_OF_MEMORY_WORDS
+from ltl2pddl.engines.worker import out_of_memory
 from ltl2pddl.errors import (
     ArgumentTypeError,
     EngineError,
@@ -208,8 +208,7 @@ def _failure(status: PlanStatus, reply: dict[str, Any], timeout: float,
     last = log.strip().splitlines()[-1][:300] if log.strip() else ""
     if status is PlanStatus.MEMOUT and "state_limit" in last:
         return PlanStatus.TOO_LARGE, last
-    if status in (PlanStatus.ERROR, PlanStatus.UNSOLVABLE) and any(
-            word in log for word in OUT_OF_MEMORY_WORDS):
+    if status in (PlanStatus.ERROR, PlanStatus.UNSOLVABLE) and out_of_memory(log):
         # An engine process that hit its limit (Fast Downward's Python driver or its
         # translator, say) fails with a traceback, which UP reports as an internal error,
         # or even as "unsolvable", from the exit code; so does a child that died of it.

@@ -223,6 +223,12 @@ OUT_OF_MEMORY_WORDS = ("MemoryError", "std::bad_alloc", "java.lang.OutOfMemoryEr
 """What an engine's log holds when it ran out of memory."""
 
 
+def out_of_memory(log: str) -> bool:
+    """Does an engine's log (or a dead planner process's last words) say it ran out of
+    memory?"""
+    return any(word in log for word in OUT_OF_MEMORY_WORDS)
+
+
 def verdict(engine: str, status: PlanStatus, log: str) -> PlanStatus:
     """The status an engine's own output supports, not UP's reading of its exit.
 
@@ -236,8 +242,7 @@ def verdict(engine: str, status: PlanStatus, log: str) -> PlanStatus:
         status = driver_verdict(status, log)
     elif engine == "enhsp" and status is PlanStatus.UNSOLVABLE and ENHSP_PROOF not in log:
         status = PlanStatus.ERROR
-    if status in (PlanStatus.UNSOLVABLE, PlanStatus.ERROR) and any(
-            word in log for word in OUT_OF_MEMORY_WORDS):
+    if status in (PlanStatus.UNSOLVABLE, PlanStatus.ERROR) and out_of_memory(log):
         return PlanStatus.MEMOUT
     return status
 
