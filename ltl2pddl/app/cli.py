@@ -21,7 +21,7 @@ from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
 
-from ltl2pddl.app import arguments, pddl_commands, reports
+from ltl2pddl.app import adaptation, arguments, pddl_commands, reports, run_output
 from ltl2pddl.app.interrupts import interrupted, signals_as_exceptions
 from ltl2pddl.backends.base import JobsFailed
 from ltl2pddl.engines import registry
@@ -44,7 +44,6 @@ if TYPE_CHECKING:
     from ltl2pddl.core.symbols import GroundAction
     from ltl2pddl.core.world import SymbolicWorld
     from ltl2pddl.data.dataset import Dataset
-    from ltl2pddl.execution.follow import Observer, Step
     from ltl2pddl.execution.plan import PlannedTask
     from ltl2pddl.ltl import Automaton
     from ltl2pddl.ltl.formula import Formula
@@ -374,10 +373,13 @@ def _run(args: argparse.Namespace) -> int:
     """Follow an instruction in the domain's (simulated) world, end to end: load or learn
     the model, then plan, execute, watch and replan (``follow``), filming if asked."""
     from ltl2pddl.app.domains import domain
-    from ltl2pddl.engines.status import PlanStatus
     from ltl2pddl.execution.follow import follow
 
-    spec = domain(args.domain)
+    if args.pddl is not None:
+        from ltl2pddl.app.run_pddl import run_pddl
+
+        return run_pddl(args)
+    spec = domain(args.domain or "blocks")
     if spec.executes_in is not None:
         spec = domain(spec.executes_in)
     args.planner = args.planner or spec.planner
@@ -385,12 +387,14 @@ def _run(args: argparse.Namespace) -> int:
     gif = arguments.output_file(args.gif, "--gif") if args.gif else None
     frames = arguments.output_dir(args.frames, "--frames") if args.frames else None
     _refuse_recordings(gif, frames, args.force)
-    _check_run_model(spec, args)
+    model_path = _check_run_model(spec, args)
+    adaptation.check_outputs(args, model_path)
     _costs_choice(spec, args)  # a conflict with --planner is refused before any learning
     make_world = _world_factory(spec, args)
     with contextlib.closing(_world_factory(spec, args, args.disturb)()) as world:
         formula, automaton = _instruction(args, world)
         model = _run_model(spec, args, make_world, world)
+        adapt = adaptation.relearner(args, model_path, model)
         print(f"formula ({args.semantics}): {formula}")
         _warn_order(formula, model)
         if getattr(automaton, "components", None) is None:
@@ -406,17 +410,12 @@ def _run(args: argparse.Namespace) -> int:
                                 "every (re)plan" if costs is not None else "unit (plan length)"))
         result = follow(world, model, automaton, args.planner, seed=args.seed,
                         timeout=args.timeout, max_replans=args.max_replans,
-                        observer=_run_observer(args.planner, automaton, recorder), costs=costs)
-        verdict = "satisfied" if result.accepted else f"NOT satisfied: {result.failure}"
-        print(f"instruction {verdict} on the world's labels after {result.operators} "
-              f"operators, {result.replans} replans, {result.seconds:.1f} s "
-              f"({result.planning_seconds:.1f} s planning)")
+                        observer=run_output.observer(args.planner, automaton, recorder),
+                        costs=costs, adapt=adapt)
+        code = run_output.finish(result, model_path, args.force)
         if recorder is not None:
             _write_recording(recorder, world, result.accepted, gif, frames, args.force)
-    if result.accepted:
-        return 0
-    engine_failed = result.planner_status not in (None, PlanStatus.UNSOLVABLE)
-    return 3 if engine_failed else 1
+    return code
 
 
 def _refuse_recordings(gif: Path | None, frames: Path | None, force: bool) -> None:
@@ -433,6 +432,7 @@ def _run_model(spec: DomainSpec, args: argparse.Namespace,
     """The model at --model (or the domain's default path), learned and saved there first
     if it does not exist yet."""
     from learners import learn_model
+    from ltl2pddl.app.adaptation import DATA_NAME
     from ltl2pddl.core.model import LearnedModel
 
     model_path = Path(args.model or RUN_DEFAULT_MODEL.format(domain=spec.name))
@@ -447,9 +447,13 @@ def _run_model(spec: DomainSpec, args: argparse.Namespace,
     dataset = _collect(spec, args, make_world, world)
     model = learn_model(dataset, seed=args.seed, progress=not args.quiet)
     model.metadata["world"] = {"domain": spec.name, "layout": args.layout, "seed": args.seed}
-    model.save(model_path)
+    with file_set(model_path.parent, (model_path.name, DATA_NAME),
+                  overwrite=args.force) as stage:  # the model with its data, for --adapt
+        model.save(stage / model_path.name)
+        dataset.save(stage / DATA_NAME)
     print(f"learned {len(model.rules)} rules in "
-          f"{model.metadata['learning_seconds']:.1f} s, saved to {model_path}:")
+          f"{model.metadata['learning_seconds']:.1f} s, saved to {model_path} (its data: "
+          f"{model_path.parent / DATA_NAME}):")
     print("  " + model.format_rules().replace("\n", "\n  "))
     for warning in reports.rule_warnings(model):
         print(warning, file=sys.stderr)
@@ -470,39 +474,6 @@ def _recorder(world: SymbolicWorld, spec: DomainSpec, gif: Path | None,
     recorder = FrameRecorder()
     world.recorder = recorder
     return recorder
-
-
-def _run_observer(planner: str, automaton: Automaton, recorder: FrameRecorder | None
-                  ) -> Observer:
-    """Progress lines for every (re)plan and operator, and the film's captions."""
-    from ltl2pddl.execution.follow import Observer
-
-    def planned(plan: tuple[GroundAction, ...], seconds: float, replan: int) -> None:
-        what = "plan" if replan == 0 else f"replan {replan}"
-        print(f"{what}: {len(plan)} operators from {planner} in {seconds:.1f} s: "
-              + ", ".join(map(str, plan)))
-
-    def executed(step: Step) -> None:
-        accept = "  accepting" if step.automaton_state in automaton.accepting else ""
-        verdict = "ok" if not step.surprise else (
-            "SKILL FAILED, world restored" if not step.success else "UNEXPECTED OUTCOME")
-        print(f"  {str(step.action):<22} {verdict:<28} automaton "
-              f"{_state_name(automaton, step.automaton_state)}"
-              f"{accept}  ({step.seconds:.2f} s)", flush=True)
-        if step.surprise and step.success:
-            gained = sorted(map(str, step.observed - step.expected))
-            lost = sorted(map(str, step.expected - step.observed))
-            print("      the model expected otherwise: "
-                  + ", ".join([f"+{a}" for a in gained] + [f"-{a}" for a in lost]))
-        if recorder is not None:
-            recorder.caption = (f"after {step.action}: automaton "
-                                f"{_state_name(automaton, step.automaton_state)}{accept}")
-
-    def starting(action: GroundAction, q: int) -> None:
-        if recorder is not None:
-            recorder.caption = f"{action}   (automaton {_state_name(automaton, q)})"
-
-    return Observer(planned=planned, starting=starting, executed=executed)
 
 
 def _write_recording(recorder: FrameRecorder, world: SymbolicWorld, accepted: bool,
@@ -694,14 +665,22 @@ def _costs_choice(spec: DomainSpec, args: argparse.Namespace) -> str:
     return choice
 
 
-def _check_run_model(spec: DomainSpec, args: argparse.Namespace) -> None:
+def _check_run_model(spec: DomainSpec, args: argparse.Namespace) -> Path:
     """``run --model``: a readable file, or a place where the learned one can be saved
-    (checked before learning it, not after)."""
+    with its data (checked before learning it, not after); the model's path."""
+    from ltl2pddl.app.adaptation import DATA_NAME
+
     path = Path(args.model or RUN_DEFAULT_MODEL.format(domain=spec.name))
     if path.exists():
         arguments.input_file(path, "--model")
-    else:
-        arguments.output_file(path, "--model")
+        return path
+    arguments.output_file(path, "--model")
+    data = path.parent / DATA_NAME
+    if data.exists() and not args.force:
+        raise RefusingToOverwrite(
+            f"{data} exists but {path} does not: run would learn a model and save its "
+            f"training data there; pass --force to replace it, or --model elsewhere")
+    return path
 
 
 def _bench_options(args: argparse.Namespace, full: Any, quick: Any, **given: Any) -> Any:
@@ -1683,9 +1662,12 @@ def _add_solve_parser(sub: Any) -> None:
 def _add_run_parser(sub: Any) -> None:
     run = sub.add_parser("run", help="follow an LTL instruction in the (simulated) world: "
                          "learn or load the model, plan, execute with the skills, replan")
-    run.add_argument("--domain", default="blocks",
+    run.add_argument("--domain", default=None,
                      help="blocks (executed by the Panda in PyBullet, default), room or "
                      "reacher (the 2-link arm in PyBullet)")
+    run.add_argument("--pddl", nargs=2, default=None, metavar=("DOMAIN", "PROBLEM"),
+                     help="execute in UP's simulator of this PDDL problem instead: the true "
+                     "domain plays the world, --model is what was learned")
     run.add_argument("--formula", required=True,
                      help="LTL over the domain's atoms, e.g. 'F(On(red,blue) & F On(green,red))'")
     run.add_argument("--model", default=None,
@@ -1712,7 +1694,9 @@ def _add_run_parser(sub: Any) -> None:
                      "unit (shortest plan)")
     run.add_argument("--gif", default=None, help="write an animated GIF of the run here")
     run.add_argument("--frames", default=None, help="write the PNG frames into this folder")
-    run.add_argument("--force", action="store_true", help="replace an existing GIF or frames")
+    run.add_argument("--force", action="store_true",
+                     help="replace an existing GIF, frames or adapted model")
+    adaptation.add_arguments(run)
     _quiet_argument(run)
     _exploration_arguments(run, trajectories="learning: random trajectories K (default 100)",
                            max_steps="learning: steps per trajectory")

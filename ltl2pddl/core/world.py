@@ -24,11 +24,18 @@ class ExecutionResult:
     ``success`` is False when the operator could not do what it names; the world is
     then restored to the state before the attempt (the paper's convention), so
     ``state`` equals the state before. ``cost`` is the low-level effort (steps).
+
+    ``disturbed`` is the world's own report that the outcome is not the operator's
+    doing: a skill that slipped where the operator's conditions held (the world knows
+    its controller failed, not the rule), or someone else moving things after it. A
+    surprise so reported is replanned from but not learned from: an adapting run
+    (``execution.follow``) must not teach the model that the world is otherwise.
     """
 
     state: State
     success: bool
     cost: float = 1.0
+    disturbed: bool = False
 
 
 @runtime_checkable

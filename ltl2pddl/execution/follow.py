@@ -9,17 +9,27 @@ not a step of the trace (the world restored itself; in the product only operator
 apply are steps), so the automaton does not read it. A run ends when the automaton
 accepts, when it reaches a state from which acceptance is impossible (the instruction
 is violated for good), or when planning fails.
+
+Learning while acting. With an ``adapt`` (``learners.repair.Relearner``, which holds the
+model's training data), every executed operator is kept as data, and when the world
+contradicts the model (an operator the model allowed failed, or did something the model
+gives no probability) and the world does not report the surprise as a disturbance
+(``ExecutionResult.disturbed``: a skill that slipped, someone else moving things), that
+operator's rules are relearned from all the data before replanning, so the same wrong
+rule does not fail again. The run's result holds the adapted model and every revision.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterable, Sequence, Set
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Protocol
 
 from ltl2pddl.compile.product import compile_product
 from ltl2pddl.core.model import LearnedModel
-from ltl2pddl.core.symbols import GroundAction, State, Universe
+from ltl2pddl.core.revision import Revision
+from ltl2pddl.core.symbols import GroundAction, State, Transition, Universe
 from ltl2pddl.core.world import SymbolicWorld
 from ltl2pddl.engines.status import PlanStatus
 from ltl2pddl.execution.plan import PlannedTask, plan_task
@@ -37,10 +47,36 @@ class Step:
     success: bool
     automaton_state: int
     seconds: float
+    before: State | None = None
+    """The state the operator was attempted in."""
+    disturbed: bool = False
+    """The world reported the outcome as not the operator's doing
+    (``ExecutionResult.disturbed``)."""
+    foreseen: bool = True
+    """Whether the model gave the observed outcome a non-zero probability: a surprise it
+    foresaw (a rule with a known failure rate) teaches it nothing."""
 
     @property
     def surprise(self) -> bool:
         return self.observed != self.expected
+
+    @property
+    def contradicts_model(self) -> bool:
+        """A surprise to learn from: unforeseen, and not reported as a disturbance."""
+        return not self.foreseen and not self.disturbed
+
+
+class Adapter(Protocol):
+    """What ``follow`` needs to learn while acting (``learners.repair.Relearner``)."""
+
+    def observe(self, transition: Transition, universe: Universe) -> None:
+        """Keep one executed transition as data."""
+        ...
+
+    def relearn(self, model: LearnedModel, operator: str,
+                evidence: Sequence[Transition] = ()) -> Revision:
+        """``model`` with ``operator``'s rules relearned from all the data."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -56,6 +92,10 @@ class FollowResult:
     planner_status: PlanStatus | None = None
     """How the last planner call ended when the run stopped for want of a checked plan (an
     engine failure is not the world's answer, and commands exit differently on it)."""
+    model: LearnedModel | None = None
+    """The model the run ended with: the given one, or its adaptation."""
+    revisions: tuple[Revision, ...] = ()
+    """Every relearning, in order (only with ``adapt``)."""
 
     @property
     def replans(self) -> int:
@@ -74,6 +114,8 @@ class Observer:
     starting: Callable[[GroundAction, int], None] | None = None
     """Called before each operator with the automaton state so far."""
     executed: Callable[[Step], None] | None = None
+    relearned: Callable[[Revision], None] | None = None
+    """Called after an operator's rules were relearned from a surprise."""
 
 
 def follow(
@@ -86,12 +128,14 @@ def follow(
     max_replans: int = 10,
     observer: Observer | None = None,
     costs: Callable[[], Callable[[GroundAction], float]] | None = None,
+    adapt: Adapter | None = None,
 ) -> FollowResult:
     """Run the instruction from ``world.reset(seed)`` until it is satisfied or hopeless.
 
     ``costs``, when given, is asked for a cost function before every (re)plan, since
     what an operator costs depends on where things are now (see
-    ``skills.blocks.costs``); the planner then minimises the total cost.
+    ``skills.blocks.costs``); the planner then minimises the total cost. ``adapt``
+    learns while acting (module doc); ``FollowResult.model`` is then the adapted model.
     """
     started = time.perf_counter()
     run = _Run(world, model, automaton, world.universe, live_states(automaton),
@@ -101,14 +145,20 @@ def follow(
     q = q0
     steps: list[Step] = []
     plans: list[tuple[GroundAction, ...]] = []
+    revisions: list[Revision] = []
     planning = 0.0
 
     def result(accepted: bool, failure: str = "",
                status: PlanStatus | None = None) -> FollowResult:
         return FollowResult(accepted, tuple(steps), tuple(plans), q0, planning,
-                            time.perf_counter() - started, failure, status)
+                            time.perf_counter() - started, failure, status, run.model,
+                            tuple(revisions))
 
     while True:
+        if adapt is not None and steps and steps[-1].contradicts_model:
+            revision = _relearn(run, adapt, steps[-1])
+            revisions.append(revision)
+            run = replace(run, model=revision.model)
         verdict = _verdict(run, q, len(plans), max_replans)
         if verdict is not None:
             return result(*verdict)
@@ -120,8 +170,18 @@ def follow(
         plans.append(plan)
         if run.watch.planned is not None:
             run.watch.planned(plan, answer.seconds, len(plans) - 1)
-        executed, q, state = _execute_plan(run, plan, q, state)
+        executed, q, state = _execute_plan(run, plan, q, state, adapt)
         steps.extend(executed)
+
+
+def _relearn(run: _Run, adapt: Adapter, step: Step) -> Revision:
+    """The surprising operator's rules relearned, the run's observer told."""
+    assert step.before is not None
+    evidence = Transition(step.before, step.action, step.observed)
+    revision = adapt.relearn(run.model, step.action.operator, (evidence,))
+    if run.watch.relearned is not None:
+        run.watch.relearned(revision)
+    return revision
 
 
 @dataclass(frozen=True)
@@ -165,7 +225,7 @@ def _plan_from(
 
 
 def _execute_plan(
-    run: _Run, plan: Sequence[GroundAction], q: int, state: State
+    run: _Run, plan: Sequence[GroundAction], q: int, state: State, adapt: Adapter | None
 ) -> tuple[list[Step], int, State]:
     """Execute ``plan`` until the automaton accepts, becomes hopeless or the world surprises
     the model (the rest of the plan was made for a state not reached); the steps taken and
@@ -173,6 +233,8 @@ def _execute_plan(
     steps: list[Step] = []
     for action in plan:
         step = _execute_step(run, action, q, state)
+        if adapt is not None:
+            adapt.observe(Transition(state, action, step.observed), run.universe)
         steps.append(step)
         q, state = step.automaton_state, step.observed
         if q in run.automaton.accepting or q not in run.live or step.surprise:
@@ -183,14 +245,17 @@ def _execute_plan(
 def _execute_step(run: _Run, action: GroundAction, q: int, state: State) -> Step:
     """Execute one operator; a failed one restored the world and is no step of the trace,
     so the automaton reads only a successful one's outcome."""
-    expected = run.model.predict(state, action, run.universe)
+    distribution = run.model.distribution(state, action, run.universe)
+    expected = distribution[0][0]
     if run.watch.starting is not None:
         run.watch.starting(action, q)
     t = time.perf_counter()
     outcome = run.world.execute(action)
     if outcome.success:
         q = run.automaton.step(q, frozenset(outcome.state))
-    step = Step(action, expected, outcome.state, outcome.success, q, time.perf_counter() - t)
+    foreseen = any(s == outcome.state and p > 0 for s, p in distribution)
+    step = Step(action, expected, outcome.state, outcome.success, q, time.perf_counter() - t,
+                state, outcome.disturbed, foreseen)
     if run.watch.executed is not None:
         run.watch.executed(step)
     return step
@@ -208,6 +273,8 @@ class TaskRecord:
     seconds: float
     planning_seconds: float
     failure: str
+    relearns: int = 0
+    relearn_seconds: float = 0.0
 
 
 def follow_tasks(
@@ -220,8 +287,10 @@ def follow_tasks(
     max_replans: int = 10,
     progress: Callable[[TaskRecord], None] | None = None,
     costs: Callable[[], Callable[[GroundAction], float]] | None = None,
+    adapt: Adapter | None = None,
 ) -> list[TaskRecord]:
-    """Follow each task from its own start and record the outcome.
+    """Follow each task from its own start and record the outcome; with ``adapt``, each
+    task starts from the model the one before ended with.
 
     Task ``i`` starts from ``reset(seed + i)``, or from the next of ``seed + i + k * 7919``
     where the instruction is not already satisfied: a task that holds before the robot
@@ -239,10 +308,13 @@ def follow_tasks(
                 break
             start = seed + i + k * 7919
         run = follow(world, model, automaton, planner, seed=start, timeout=timeout,
-                     max_replans=max_replans, costs=costs)
+                     max_replans=max_replans, costs=costs, adapt=adapt)
+        if run.model is not None:
+            model = run.model
         record = TaskRecord(task.family, task.text, start, run.accepted, run.operators,
                             run.replans, sum(not s.success for s in run.steps), run.seconds,
-                            run.planning_seconds, run.failure)
+                            run.planning_seconds, run.failure, len(run.revisions),
+                            sum(r.seconds for r in run.revisions))
         records.append(record)
         if progress is not None:
             progress(record)

@@ -261,14 +261,17 @@ class BulletBlocksWorld(WorldBase):
         if after == expected:
             p.removeState(saved, **self._p)
             self.stats["success"] += 1
-            if self.disturbance and self._disturb_rng.random() < self.disturbance:
+            disturbed = bool(self.disturbance) and \
+                self._disturb_rng.random() < self.disturbance
+            if disturbed:
                 self._disturb()
                 after = self.labels()
-            return ExecutionResult(after, True, cost)
+            return ExecutionResult(after, True, cost, disturbed=disturbed)
         self._restore(saved, grasp_before)
         p.removeState(saved, **self._p)
         self.stats["effect_failed"] += 1
-        return ExecutionResult(self.labels(), False, cost)
+        # the operator's conditions held (``_expected``): the skill slipped, not the rule
+        return ExecutionResult(self.labels(), False, cost, disturbed=True)
 
     def _disturb(self) -> None:
         """Someone else moves a cube: a clear cube on a tower goes to a free table spot,

@@ -67,7 +67,7 @@ class FailingSkills(WorldBase):
                 else self.rates.get(action.operator, 0.0))
         if rate and self._rng.random() < rate:
             self.injected += 1
-            return ExecutionResult(self.world.labels(), False)
+            return ExecutionResult(self.world.labels(), False, disturbed=True)
         return self.world.execute(action)
 
     def close(self) -> None:

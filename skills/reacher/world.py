@@ -167,7 +167,8 @@ class ReacherWorld(ReacherLabels, WorldBase):
         p.removeState(saved, **self._p)
         self.visited, self.at = memory
         self.stats["locked" if locked else "effect_failed"] += 1
-        return ExecutionResult(self.labels(), False, cost)
+        # an unlocked ball missed is the controller's failure, not the precedence's
+        return ExecutionResult(self.labels(), False, cost, disturbed=not locked)
 
     def close(self) -> None:
         """Disconnect this world's physics client (others are untouched); idempotent.
