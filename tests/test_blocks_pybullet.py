@@ -95,12 +95,27 @@ def test_failed_effect_restores_poses_and_grasp(
     result = world.execute(act("Place", "blue", "yellow"))  # moves, releases beside yellow
     monkeypatch.undo()
     assert not result.success and result.cost > 0
+    assert result.disturbed  # the skill slipped where Place's conditions held: not the rule
     assert result.state == before == world.labels()
     for b in world.names:
         assert np.allclose(world.block_position(b), poses[b], atol=2e-3), b
     world.simulate(50)  # the grasp constraint was re-created: blue stays in the hand
     assert world.labels() == before
     assert world.execute(act("Place", "blue", "yellow")).success
+
+
+def test_someone_else_moving_a_cube_is_reported_as_a_disturbance(
+    world: BulletBlocksWorld, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The outcome then is not the operator's: an adapting run must not learn from it."""
+    world.reset(3)
+    symbolic = BlocksWorld(4)
+    symbolic.reset(3)
+    monkeypatch.setattr(world, "disturbance", 1.0)
+    action = sorted(world.local_actions(), key=str)[0]
+    got, want = world.execute(action), symbolic.execute(action)
+    assert got.success and got.disturbed and world.stats["disturbed"] >= 1
+    assert got.state != want.state  # a cube moved besides the operator's effect
 
 
 def test_random_walk_follows_the_symbolic_rules(world: BulletBlocksWorld) -> None:
@@ -120,6 +135,7 @@ def test_random_walk_follows_the_symbolic_rules(world: BulletBlocksWorld) -> Non
             got, want = world.execute(action), symbolic.execute(action)
             assert got.success == want.success, action
             assert got.state == want.state, action
+            assert not got.disturbed, action  # a refused operator is the rule's answer
             executed += 1
             succeeded += got.success
     assert world.stats["effect_failed"] == physical_failures

@@ -76,5 +76,6 @@ def test_a_failed_reach_is_seen_and_replanned(model_file: Path) -> None:
     assert result.accepted and result.replans == 1
     first = result.steps[0]
     assert first.surprise and not first.success  # seen on the labels, not assumed
+    assert first.disturbed  # the ball was unlocked: the controller missed, not the rule
     assert [str(s.action) for s in result.steps[1:]] == ["GoToWhite()", "GoToRed()"]
     assert world.stats["effect_failed"] == 1 and controller.reaches == 3

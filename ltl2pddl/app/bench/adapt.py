@@ -287,18 +287,43 @@ def _pddl_case(domain: str, seed: int, tasks: int) -> _Case:
 
 
 def walk_task(world: SymbolicWorld, problem: Any, rng: random.Random, together: bool,
-              steps: int = 100) -> str:
+              steps: int = 100, attempts: int = 20) -> str:
     """2 or 3 atoms a random walk of the true world made true, none of them true at the
     start: in the order the walk made them true (``F(a & F(b & F c))``), or, ``together``,
     atoms true at once at the walk's end (``F(a & b & c)``, of the predicates of the problem
     file's goal where the walk made some true: a goal that asks to move several things).
-    Satisfiable either way, since the walk satisfied it."""
+    Satisfiable either way, since the walk satisfied it. A goal of one atom is ``F a``; a
+    walk that made too few true (it ended where it began) is followed by another,
+    ``attempts`` at most."""
     from ltl2pddl.app.bench.pddl_tasks import deletable_fluents
     from ltl2pddl.io.pddl_reader import goal_atoms_from_up
     from ltl2pddl.ltl.formula import And, Eventually, Prop
     from ltl2pddl.ltl.samplers import sequence
 
     deletable = deletable_fluents(problem)
+    goal = {atom.predicate for atom in goal_atoms_from_up(problem)}
+    for _ in range(attempts):
+        made, end = _walk(world, rng, steps, deletable)
+        if together:  # a goal as the problem file's: its predicates, if the walk made any
+            made = [a for a in made if a in end]
+            made = [a for a in made if a.predicate in goal] or made
+        if together and len(made) == 1:  # one thing to move there (doors: at the cell)
+            return str(Eventually(Prop(made[0])))
+        if len(made) < 2:
+            continue
+        picks = [made[j] for j in sorted(rng.sample(range(len(made)), rng.choice((2, 3))
+                                                    if len(made) > 2 else 2))]
+        if together:
+            return str(Eventually(And(tuple(Prop(a) for a in picks))))
+        return str(sequence(picks))
+    raise InputError(f"{problem.name}: {attempts} random walks of {steps} steps each made "
+                     "fewer than two deletable atoms true; no task to draw")
+
+
+def _walk(world: SymbolicWorld, rng: random.Random, steps: int, deletable: frozenset[str]
+          ) -> tuple[list[Atom], frozenset[Atom]]:
+    """The atoms of ``deletable`` fluents one random walk made true that were not true at
+    the start, in the order it did, and the state it ended in."""
     start = world.reset()
     state = start
     made: list[Atom] = []
@@ -310,20 +335,7 @@ def walk_task(world: SymbolicWorld, problem: Any, rng: random.Random, together: 
         made += [a for a in sorted(outcome.state - state, key=str)
                  if a.predicate in deletable and a not in start and a not in made]
         state = outcome.state
-    if together:  # a goal as the problem file's: its predicates, if the walk made any
-        goal = {atom.predicate for atom in goal_atoms_from_up(problem)}
-        made = [a for a in made if a in state]
-        made = [a for a in made if a.predicate in goal] or made
-    if together and len(made) == 1:
-        return str(Eventually(Prop(made[0])))
-    if len(made) < 2:
-        raise InputError(f"{problem.name}: a random walk of {steps} steps made fewer than two "
-                         "deletable atoms true; no task to order")
-    k = min(len(made), rng.choice((2, 3)))
-    picks = [made[j] for j in sorted(rng.sample(range(len(made)), k))]
-    if together:
-        return str(Eventually(And(tuple(Prop(a) for a in picks))))
-    return str(sequence(picks))
+    return made, frozenset(state)
 
 
 def _room_case(seed: int, tasks: int) -> _Case:
