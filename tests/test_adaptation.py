@@ -212,3 +212,23 @@ def test_run_pddl_names_what_does_not_go_with_it(tmp_path: Path,
     assert "--gif films a rendered world" in capsys.readouterr().err
     assert main([*base, "--model", "m.json", "--no-adapt", "--data", "d.jsonl"]) == 2
     assert "--data is the training data adaptation relearns from" in capsys.readouterr().err
+
+
+def test_room_reports_a_controller_that_slipped_where_the_way_was_open() -> None:
+    """A failure where the shortest path would have gone through is the controller's (the
+    world reports it, and adaptation leaves the rules alone); into a wall it is the rule's."""
+    from ltl2pddl.core.symbols import GroundAction
+    from skills.room import RoomWorld
+    from skills.room.controllers import SkillResult
+
+    def dithers(env, source: str, target: str) -> SkillResult:  # type: ignore[no-untyped-def]
+        return SkillResult(False, 30, (env.pos,), "did not reach the door in time")
+
+    with RoomWorld(controller=dithers) as world:
+        start = world.reset(seed=0)
+        assert "At(r14)" in map(str, start) and "Connect(r14,r10)" in map(str, start)
+        open_way = world.execute(GroundAction("FromTo", ("r14", "r10")))
+        assert not open_way.success and open_way.disturbed
+        assert open_way.state == start == world.labels()  # the check moved nothing
+        wall = world.execute(GroundAction("FromTo", ("r14", "r15")))
+        assert not wall.success and not wall.disturbed

@@ -68,8 +68,9 @@ def finish(result: FollowResult, model_path: Path, force: bool) -> int:
     relearned = (f", {count} relearning{'' if count == 1 else 's'} "
                  f"({sum(r.seconds for r in result.revisions):.2f} s)"
                  if result.revisions else "")
+    replans = f"{result.replans} replan{'' if result.replans == 1 else 's'}"
     print(f"instruction {verdict} on the world's labels after {result.operators} "
-          f"operators, {result.replans} replans{relearned}, {result.seconds:.1f} s "
+          f"operators, {replans}{relearned}, {result.seconds:.1f} s "
           f"({result.planning_seconds:.1f} s planning)")
     if result.model is not None:
         saved = adaptation.save_adapted(model_path, result.model, result.revisions, force)

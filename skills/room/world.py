@@ -151,7 +151,21 @@ class RoomWorld(WorldBase):
         self.last_result = result
         if result.success:
             self.route.extend(result.cells[1:])
-        return ExecutionResult(self.labels(), result.success, float(result.steps))
+            return ExecutionResult(self.labels(), True, float(result.steps))
+        return ExecutionResult(self.labels(), False, float(result.steps),
+                               disturbed=self._passable(source, target))
+
+    def _passable(self, source: str, target: str) -> bool:
+        """Whether the shortest-path controller would have gone through where this one
+        failed: then the learned controller slipped (it can dither until its step limit in
+        a corner of a large room), and the world says so, since the rule was not wrong."""
+        if self.controller is run_from_to:
+            return False
+        snapshot = self.env.get_snapshot()
+        try:
+            return run_from_to(self.env, source, target).success
+        finally:
+            self.env.set_snapshot(snapshot)
 
 
 def _controller(controller: str | RoomController, policy: Path | str | None
