@@ -13,10 +13,9 @@ success are dropped, then literals that hold at every success are added, each th
 that excludes most of the remaining failures (``greedy_conjunction``'s order). Only when
 that does not fit the data exactly is the model's own learner (the logic network) trained
 on the operator's examples again. Completion then restores what held at every success, as
-``learn_model`` does. The repaired rule is what the network would also have to find, and
-it changes the rule by the fewest literals, which is what a user reads as "learned from
-one failed attempt"; relearning doors' ``pass`` on 10,000 transitions takes a second
-rather than the network's seven (``ltl2pddl bench adapt`` prints the figures).
+``learn_model`` does. The repaired rule changes the old one by the fewest literals, which
+is what a user reads as "learned from one failed attempt", and it spares the network's
+restarts (``ltl2pddl bench adapt`` times both ways on 10,000 transitions).
 
 The learner's own check: every transition of the operator, old and new, must be explained
 by the new rules (its successor has a non-zero probability); ``Revision.unexplained``

@@ -232,3 +232,33 @@ def test_room_reports_a_controller_that_slipped_where_the_way_was_open() -> None
         assert open_way.state == start == world.labels()  # the check moved nothing
         wall = world.execute(GroundAction("FromTo", ("r14", "r15")))
         assert not wall.success and not wall.disturbed
+
+
+@pytest.mark.engines
+def test_in_room_a_lock_the_model_forgot_is_learned_back_from_the_refused_door() -> None:
+    """The Room model with ``HasKey(C)`` taken out of its rule for locked doors plans
+    through the blue lock without the key; the shortest-path controller is refused there
+    (not a slip), and the relearned rule asks for the key again."""
+    from dataclasses import replace as replaced
+
+    from ltl2pddl.app.domains import room_world
+    from ltl2pddl.data.collect import collect_dataset
+
+    has_key = Literal(LiftedAtom("HasKey", ("C",)))
+    with room_world(None, controller="bfs") as world:
+        data = collect_dataset(world, 5, 100, seed=0)
+        learned = learn_model(data, seed=0, progress=False)
+        (lock_rule,) = [r for r in learned.rules if has_key in r.precondition]
+        broken = replaced(lock_rule, precondition=tuple(
+            lit for lit in lock_rule.precondition if lit != has_key), kept_for_safety=())
+        model = LearnedModel(learned.signature, tuple(
+            broken if r is lock_rule else r for r in learned.rules), learned.metadata)
+        task = ltl_to_automaton(parse_formula("F At(r11)", world.universe))
+        run = follow(world, model, task, seed=0, adapt=Relearner(data))
+    assert run.accepted
+    refused = [s for s in run.steps if not s.success]
+    assert [str(s.action) for s in refused] == ["FromTo(r10,r11)"]
+    assert not refused[0].disturbed
+    (revision,) = run.revisions
+    assert any(has_key in change.added for change in revision.changes)
+    assert revision.unexplained == 0
