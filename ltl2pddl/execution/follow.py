@@ -155,10 +155,6 @@ def follow(
                             tuple(revisions))
 
     while True:
-        if adapt is not None and steps and steps[-1].contradicts_model:
-            revision = _relearn(run, adapt, steps[-1])
-            revisions.append(revision)
-            run = replace(run, model=revision.model)
         verdict = _verdict(run, q, len(plans), max_replans)
         if verdict is not None:
             return result(*verdict)
@@ -172,6 +168,10 @@ def follow(
             run.watch.planned(plan, answer.seconds, len(plans) - 1)
         executed, q, state = _execute_plan(run, plan, q, state, adapt)
         steps.extend(executed)
+        if adapt is not None and executed and executed[-1].contradicts_model:
+            revision = _relearn(run, adapt, executed[-1])  # before the verdict: what was
+            revisions.append(revision)  # learned serves the next task even if this one ends
+            run = replace(run, model=revision.model)
 
 
 def _relearn(run: _Run, adapt: Adapter, step: Step) -> Revision:
