@@ -29,8 +29,6 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numpy as np
-
 from learners.api import (
     _cluster_effects,
     _estimate_outcomes,
@@ -44,7 +42,7 @@ from learners.config import LNNConfig
 from learners.effects import EffectCluster, state_indexes
 from learners.features import FeatureSpace, build_feature_space
 from learners.labels import ExampleSet, dnf_errors, literal_values
-from learners.preconditions.base import DNF, PreconditionLearner
+from learners.preconditions.base import DNF, PreconditionLearner, greedy_conjunction
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.revision import Revision, rule_changes
 from ltl2pddl.core.rules import Literal, Rule
@@ -195,28 +193,12 @@ class _WarmStart:
 
 def _repair(core: list[int], examples: ExampleSet, space: FeatureSpace) -> list[int] | None:
     """``core`` with its literals false at some success dropped and literals true at every
-    success added, most failures excluded first, until the examples are classified
-    exactly; None when no such repair fits."""
-    literals = literal_values(examples.features)
+    success added, most failures excluded first (``greedy_conjunction`` from ``core``),
+    until the examples are classified exactly; None when no such repair fits."""
     positive = examples.labels == 1
-    conj = [i for i in core if literals[positive, i].all()]
-    if dnf_errors(examples, [conj]) == (0, 0):
-        return conj
-    width = len(space)
-    candidates = [i for i in sorted(range(2 * width), key=lambda i: (
-        space.literals[i % width].exists, i >= width, i))
-        if i not in conj and literals[positive, i].all()]
-    negatives = np.where(positive, 0, examples.counts)
-    fires = literals[:, conj].all(axis=1) if conj else np.ones(len(examples), dtype=bool)
-    while True:
-        left = [(int(negatives[fires & ~literals[:, i]].sum()), i)
-                for i in candidates if i not in conj]
-        excluded, best = max(left, key=lambda pair: pair[0], default=(0, -1))
-        if excluded == 0:
-            break
-        conj.append(best)
-        fires &= literals[:, best]
-    return sorted(conj) if dnf_errors(examples, [conj]) == (0, 0) else None
+    holding = literal_values(examples.features)[positive].all(axis=0)
+    (conj,) = greedy_conjunction(examples, space, [i for i in core if holding[i]])
+    return conj if dnf_errors(examples, [conj]) == (0, 0) else None
 
 
 def _learned_core(old: Sequence[Rule], cluster: EffectCluster, space: FeatureSpace

@@ -100,10 +100,12 @@ def prune_for_noise(examples: ExampleSet, dnf: DNF, space: FeatureSpace) -> DNF:
     return current
 
 
-def greedy_conjunction(examples: ExampleSet, space: FeatureSpace) -> DNF:
+def greedy_conjunction(examples: ExampleSet, space: FeatureSpace,
+                       start: Sequence[int] = ()) -> DNF:
     """One conjunction of literals that hold in every positive example, grown a literal
-    at a time, each the one that excludes most negatives (counted by multiplicity), while
-    some literal excludes any.
+    at a time from ``start`` (an old rule being repaired, ``learners.repair``), each the
+    one that excludes most negatives (counted by multiplicity), while some literal
+    excludes any.
 
     A deterministic second opinion for when no restart of the network fits the data: on
     the Reacher's data the network can settle on ``GreenVisited()`` for ``GoToGreen``,
@@ -119,8 +121,8 @@ def greedy_conjunction(examples: ExampleSet, space: FeatureSpace) -> DNF:
     candidates = [i for i in sorted(range(2 * width), key=lambda i: (
         space.literals[i % width].exists, i >= width, i)) if literals[positive, i].all()]
     negative_counts = np.where(positive, 0, examples.counts)
-    fires = np.ones(len(examples), dtype=bool)
-    conj: list[int] = []
+    conj = list(start)
+    fires = literals[:, conj].all(axis=1) if conj else np.ones(len(examples), dtype=bool)
     while True:
         left = [(int(negative_counts[fires & ~literals[:, i]].sum()), i)
                 for i in candidates if i not in conj]
