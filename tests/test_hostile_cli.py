@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 from unified_planning.io import PDDLReader
 
-from ltl2pddl.app import cli
 from ltl2pddl.app.cli import main
+from ltl2pddl.app.commands import run as run_command
 from ltl2pddl.core.model import LearnedModel
 from skills.recording import FrameRecorder
 
@@ -209,7 +209,7 @@ def test_force_removes_old_frames_and_keeps_other_files(tmp_path: Path) -> None:
     (frames / "notes.txt").write_text("mine")
     recorder = FrameRecorder()
     recorder.add(np.zeros((20, 20, 3)), repeat=2)
-    cli._write_recording(recorder, world=object(), accepted=True,  # type: ignore[arg-type]
+    run_command._write_recording(recorder, world=object(), accepted=True,  # type: ignore[arg-type]
                          gif=None, frames=frames, force=True)
     names = sorted(p.name for p in frames.iterdir())
     assert names == ["frame_0000.png", "frame_0001.png", "notes.txt"]

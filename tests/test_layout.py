@@ -217,3 +217,34 @@ def test_the_circle_finder_names_circles(tmp_path: Path) -> None:
     assert describe(cycles[0], edges) == (
         "pkg.a -> pkg.b (line 1 of pkg.a) -> pkg.c (line 2 of pkg.b) -> pkg.a (line 1 of pkg.c)"
     )
+
+
+COMMANDS = "ltl2pddl.app.commands"
+
+
+def test_no_command_module_imports_another() -> None:
+    """A command is read in one file: what two commands share lives outside
+    ``app/commands/`` (``app/options.py``, ``app/worlds.py``)."""
+    bad = [f"{e.importer} imports {e.target} (line {e.line})" for e in import_edges(ROOT)
+           if e.importer.startswith(COMMANDS + ".") and e.target.startswith(COMMANDS + ".")]
+    assert not bad, "\n".join(bad)
+
+
+def test_only_the_commands_and_the_cli_build_parsers() -> None:
+    """Sub-commands are created in ``app/commands/`` (and the root parser in ``app/cli.py``),
+    so ``--help`` is what one module per command says."""
+    builders = ("add_subparsers(", ".add_parser(", "ArgumentParser(")
+    allowed = {ROOT / "ltl2pddl" / "app" / "cli.py"}
+    bad = []
+    for path in sorted((ROOT / "ltl2pddl").rglob("*.py")):
+        if path in allowed or (ROOT / "ltl2pddl" / "app" / "commands") in path.parents:
+            continue
+        text = path.read_text(encoding="utf-8")
+        bad += [f"{path.relative_to(ROOT)}: {b}" for b in builders if b in text]
+    assert not bad, "\n".join(bad)
+
+
+def test_the_command_line_is_assembled_not_written_in_one_file() -> None:
+    lines = (ROOT / "ltl2pddl" / "app" / "cli.py").read_text(encoding="utf-8").count("\n")
+    assert lines <= 300, f"ltl2pddl/app/cli.py has {lines} lines; a command belongs in " \
+        "ltl2pddl/app/commands/"

@@ -14,7 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from ltl2pddl.app.cli import LEARN_OUTPUTS, main
+from ltl2pddl.app.cli import main
+from ltl2pddl.app.commands.learn import LEARN_OUTPUTS
 from ltl2pddl.core.model import LearnedModel
 
 LEARN = ["learn", "--trajectories", "3", "--max-steps", "20", "--quiet"]

@@ -25,6 +25,7 @@ from typing import Any
 import pytest
 
 from ltl2pddl.app import cli
+from ltl2pddl.app.commands import solve as solve_command
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.engines import forked
 from ltl2pddl.engines import solve as planning
@@ -176,7 +177,7 @@ def test_main_turns_sigterm_into_one_line_and_exit_143(
             unwound.append(True)
         return 0
 
-    monkeypatch.setattr(cli, "_solve", command)
+    monkeypatch.setattr(solve_command, "_solve", command)
     before = signal.getsignal(signal.SIGTERM)
     assert cli.main(["solve", "--model", "m.json", "--formula", "true"]) == 143
     assert unwound == [True]
@@ -190,7 +191,7 @@ def test_main_turns_ctrl_c_into_one_line_and_exit_130(
     def command(args: Any) -> int:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli, "_solve", command)
+    monkeypatch.setattr(solve_command, "_solve", command)
     assert cli.main(["solve", "--model", "m.json", "--formula", "true"]) == 130
     assert capsys.readouterr().err.splitlines() == ["ltl2pddl: interrupted by SIGINT"]
 

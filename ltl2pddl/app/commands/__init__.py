@@ -1,0 +1,1 @@
+"""One module per command, each holding its parser and its handler; ``cli`` assembles them."""
