@@ -18,15 +18,11 @@ from ltl2pddl.app import arguments, reports
 from ltl2pddl.errors import InputError
 
 if TYPE_CHECKING:
-
     from ltl2pddl.app.domains import DomainSpec
     from ltl2pddl.core.model import LearnedModel
     from ltl2pddl.core.world import SymbolicWorld
     from ltl2pddl.data.dataset import Dataset
     from ltl2pddl.ltl.formula import Formula
-
-refuse_existing = arguments.refuse_existing
-
 
 def world_factory(spec: DomainSpec, args: argparse.Namespace, disturbance: float = 0.0
                    ) -> Callable[[], SymbolicWorld]:
@@ -105,10 +101,6 @@ def instruction(args: argparse.Namespace, world: SymbolicWorld,
 
     formula = parse_formula(args.formula, world.universe, semantics=args.semantics)
     return formula, instruction_automaton(formula, args.semantics, args.encoding, seconds)
-
-
-state_name = reports.state_name
-automaton_line = reports.automaton_line
 
 
 def warn_order(formula: Formula, model: LearnedModel) -> None:

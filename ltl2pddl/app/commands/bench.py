@@ -17,7 +17,6 @@ from ltl2pddl.io.files import (
 )
 
 if TYPE_CHECKING:
-
     from ltl2pddl.app.bench.planners import Instance as PlannerInstance
     from ltl2pddl.app.bench.planners import Record as PlannerRecord
 from ltl2pddl.app.options import (
@@ -32,7 +31,6 @@ from ltl2pddl.app.options import (
     planner_limits,
     quiet_argument,
 )
-from ltl2pddl.app.worlds import refuse_existing
 
 
 def _bench_options(args: argparse.Namespace, full: Any, quick: Any, **given: Any) -> Any:
@@ -191,7 +189,7 @@ def _bench_planners(args: argparse.Namespace) -> int:
     out = arguments.output_dir(args.out or BENCH_OUT, "--out")
     names = ("planners.csv", "planners.md", "planners.png")
     _check_engine_names(args.engines)
-    refuse_existing(out, names, args.force)
+    arguments.refuse_existing(out, names, args.force)
     targets = [out / n for n in names]
     instances = _planner_instances(args.seed, args.quick)
     engines = args.engines or list(registry.names())
@@ -249,7 +247,7 @@ def _bench_routes(args: argparse.Namespace) -> int:
 
     args.timeout = _bench_timeout(args)
     out = arguments.output_dir(args.out or BENCH_OUT, "--out")
-    refuse_existing(out, ("routes.md",), args.force)
+    arguments.refuse_existing(out, ("routes.md",), args.force)
     _check_engine_names(args.engines)
     target = out / "routes.md"
     room = room_model(args.seed)
@@ -277,7 +275,7 @@ def _bench_overhead(args: argparse.Namespace) -> int:
     from ltl2pddl.app.domains import room_model
 
     out = arguments.output_dir(args.out or BENCH_OUT, "--out")
-    refuse_existing(out, ("overhead.md",), args.force)
+    arguments.refuse_existing(out, ("overhead.md",), args.force)
     _check_engine_names(args.engines)
     engines = args.engines or [n for n in registry.names() if registry.installed(n)]
     sizes = (3, 4) if args.quick else overhead.SIZES
@@ -302,7 +300,7 @@ def _bench_conjunctions(args: argparse.Namespace) -> int:
     from ltl2pddl.app.domains import room_model
 
     out = arguments.output_dir(args.out or BENCH_OUT, "--out")
-    refuse_existing(out, ("conjunctions.md",), args.force)
+    arguments.refuse_existing(out, ("conjunctions.md",), args.force)
     registry.require(args.planner)
     counts = (2, 6, 12) if args.quick else conjunctions.COUNTS
     timeout = _bench_timeout(args)
@@ -326,7 +324,7 @@ def _bench_pddl_goals(args: argparse.Namespace) -> int:
 
     out = arguments.output_dir(args.out or BENCH_OUT, "--out")
     names = ("pddl_goals.md", "pddl_goals.csv")
-    refuse_existing(out, names, args.force)
+    arguments.refuse_existing(out, names, args.force)
     registry.require(pddl_goals.PLANNER)
     timeout = _bench_timeout(args)
     per_family = args.tasks or (1 if args.quick else 3)
@@ -472,7 +470,7 @@ def _bench_formulas(args: argparse.Namespace) -> int:
     out = arguments.output_dir(args.out or BENCH_OUT, "--out")
     domains = args.domains or (("room",) if args.quick else formulas.DOMAINS)
     names = ("formulas.md", "formulas.csv", *(f"formulas_{d}.png" for d in domains))
-    refuse_existing(out, names, args.force)
+    arguments.refuse_existing(out, names, args.force)
     for planner in formulas.PLANNERS:
         registry.require(planner)
     timeout = _bench_timeout(args)

@@ -9,7 +9,6 @@ from typing import TYPE_CHECKING
 from ltl2pddl.app import pddl_commands
 
 if TYPE_CHECKING:
-
     pass
 from typing import Any
 

@@ -15,7 +15,6 @@ from ltl2pddl.io.files import (
 )
 
 if TYPE_CHECKING:
-
     pass
 from ltl2pddl.app.options import (
     backend_argument,
@@ -23,7 +22,7 @@ from ltl2pddl.app.options import (
     exploration_arguments,
     quiet_argument,
 )
-from ltl2pddl.app.worlds import collect, refuse_existing, world_factory
+from ltl2pddl.app.worlds import collect, world_factory
 
 LEARN_OUTPUTS = ("dataset.jsonl", "model.json", "domain.pddl", "problem.pddl", "rules.txt")
 
@@ -41,7 +40,7 @@ def _learn(args: argparse.Namespace) -> int:
     args.domain = args.domain or "room"  # None when not given, so that --traces can refuse it
     spec = domain(args.domain)
     out = arguments.output_dir(args.out, "--out")
-    refuse_existing(out, LEARN_OUTPUTS, args.force)
+    arguments.refuse_existing(out, LEARN_OUTPUTS, args.force)
     make_world = world_factory(spec, args)
     world = make_world()
     init = world.reset(seed=args.seed)

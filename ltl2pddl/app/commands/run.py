@@ -20,7 +20,6 @@ from ltl2pddl.io.files import (
 )
 
 if TYPE_CHECKING:
-
     from ltl2pddl.app.domains import DomainSpec
     from ltl2pddl.core.model import LearnedModel
     from ltl2pddl.core.symbols import GroundAction
@@ -33,7 +32,6 @@ from ltl2pddl.app.options import (
     quiet_argument,
 )
 from ltl2pddl.app.worlds import (
-    automaton_line,
     check_vocabulary,
     collect,
     instruction,
@@ -82,7 +80,7 @@ def _run(args: argparse.Namespace) -> int:
             print(f"automaton: {len(automaton.states)} states, accepting "
                   f"{', '.join(f'q{q}' for q in sorted(automaton.accepting))}")
         else:
-            print(f"{automaton_line(automaton)}, accepting when every one accepts")
+            print(f"{reports.automaton_line(automaton)}, accepting when every one accepts")
         recorder = _recorder(world, spec, gif, frames)
         if recorder is not None:
             recorder.caption = f"{formula}"

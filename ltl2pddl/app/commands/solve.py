@@ -31,16 +31,7 @@ from ltl2pddl.app.options import (
     controller_argument,
     encoding_argument,
 )
-from ltl2pddl.app.worlds import (
-    automaton_line,
-    instruction,
-    model_files,
-    model_in_world,
-    refuse_existing,
-    remove_owned,
-    state_name,
-    warn_order,
-)
+from ltl2pddl.app.worlds import instruction, model_files, model_in_world, remove_owned, warn_order
 
 SOLVE_OUTPUTS = ("domain.pddl", "problem.pddl", "plan.txt")
 
@@ -67,7 +58,7 @@ def _solve(args: argparse.Namespace) -> int:
     registry.require(args.planner)  # a missing engine is reported before any work
     out = arguments.output_dir(args.out, "--out") if args.out else None
     if out is not None:
-        refuse_existing(out, SOLVE_OUTPUTS, args.force)
+        arguments.refuse_existing(out, SOLVE_OUTPUTS, args.force)
     with model_in_world(args) as (model, domain_name, world):
         init = world.reset(seed=args.seed)
         # --timeout bounds the whole task: Spot's translation, the product's compilation
@@ -85,7 +76,7 @@ def _solve(args: argparse.Namespace) -> int:
             return 3
         print(f"formula ({args.semantics}): {formula}")
         warn_order(formula, model)
-        print(f"{automaton_line(automaton)}, product adds {product.sync_actions} sync "
+        print(f"{reports.automaton_line(automaton)}, product adds {product.sync_actions} sync "
               f"actions")
         left = deadline - time.monotonic()
         if left <= 0:
@@ -145,10 +136,10 @@ def _print_plan(task: PlannedTask, automaton: Automaton) -> None:
     states = task.replay.automaton_states
     print(f"{task.planner}: plan of {len(task.actions)} operators in {task.seconds:.1f} s, "
           f"validated by UP's PlanValidator and by replay through the automaton")
-    print(f"   {'start':<20} automaton {state_name(automaton, states[0])}")
+    print(f"   {'start':<20} automaton {reports.state_name(automaton, states[0])}")
     for step, (action, q) in enumerate(zip(task.actions, states[1:], strict=True), 1):
         accept = "  (accepting)" if q in automaton.accepting else ""
-        print(f"{step:3d}. {str(action):<20} automaton {state_name(automaton, q)}{accept}")
+        print(f"{step:3d}. {str(action):<20} automaton {reports.state_name(automaton, q)}{accept}")
 
 
 def _execute_plan(world: SymbolicWorld, automaton: Automaton,
