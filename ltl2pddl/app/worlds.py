@@ -92,15 +92,28 @@ def check_vocabulary(model: LearnedModel, world: SymbolicWorld, path: str | Path
         )
 
 
-def instruction(args: argparse.Namespace, world: SymbolicWorld,
-                 seconds: float | None = None) -> tuple[Formula, Any]:
-    """The user's formula, checked against the world's atoms, and its automaton (Spot's
-    translation given ``seconds`` at most)."""
+def formula_of(args: argparse.Namespace, world: SymbolicWorld) -> Formula:
+    """``--formula`` checked against the world's atoms: a typo is answered here, before any
+    planner or automaton library is imported."""
     from ltl2pddl.ltl import parse_formula
+
+    return parse_formula(args.formula, world.universe, semantics=args.semantics)
+
+
+def automaton_of(formula: Formula, args: argparse.Namespace,
+                 seconds: float | None = None) -> Any:
+    """The checked formula's automaton (``--encoding``; Spot's translation given ``seconds``
+    at most)."""
     from ltl2pddl.ltl.conjunction import instruction_automaton
 
-    formula = parse_formula(args.formula, world.universe, semantics=args.semantics)
-    return formula, instruction_automaton(formula, args.semantics, args.encoding, seconds)
+    return instruction_automaton(formula, args.semantics, args.encoding, seconds)
+
+
+def instruction(args: argparse.Namespace, world: SymbolicWorld,
+                seconds: float | None = None) -> tuple[Formula, Any]:
+    """The user's formula, checked against the world's atoms, and its automaton."""
+    formula = formula_of(args, world)
+    return formula, automaton_of(formula, args, seconds)
 
 
 def warn_order(formula: Formula, model: LearnedModel) -> None:

@@ -25,10 +25,12 @@ import io
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ltl2pddl.app.bench import pddl_goals
 from ltl2pddl.errors import InputError
+
+if TYPE_CHECKING:
+    from ltl2pddl.app.bench import pddl_goals
 
 FAMILIES = ("sequential", "or_sequences", "recursive", "conjunctions", "mixed")
 SIZES = (2, 4, 8, 16, 32, 64)
@@ -36,8 +38,6 @@ QUICK_SIZES = (2, 4, 8, 16)
 DOMAINS = ("room", "blocks")
 ENCODINGS = ("single", "parallel", "linear", "auto")
 PLANNERS = ("fast-downward", "fast-downward-opt")
-P4P_SEARCHES: tuple[tuple[str, str | None], ...] = (
-    pddl_goals.P4P_SATISFICING, (pddl_goals.P4P_PLANNER, pddl_goals.P4P_SEARCH))
 ROOMS = [f"r{i}" for i in (3, 7, 12, 5, 9, 14, 2, 11, 16, 6, 1, 10, 15, 4, 13, 8)]
 
 
@@ -105,6 +105,7 @@ def instance(domain: str, seed: int = 0, model: Any = None) -> pddl_goals.Instan
     """The learned model's problem (``model``, or the one learned with ``seed``) as PDDL
     texts, read back by UP."""
     from ltl2pddl.app import domains
+    from ltl2pddl.app.bench import pddl_goals
     from ltl2pddl.io.pddl_writer import model_to_up_problem
 
     if domain == "room":
@@ -128,6 +129,7 @@ def instance(domain: str, seed: int = 0, model: Any = None) -> pddl_goals.Instan
 
 def tasks(inst: pddl_goals.Instance, families: Sequence[str], sizes: Sequence[int]
           ) -> list[tuple[int, pddl_goals.GoalTask]]:
+    from ltl2pddl.app.bench import pddl_goals
     from ltl2pddl.io.pddl_reader import universe_from_up
     from ltl2pddl.ltl import parse_formula
 
@@ -143,6 +145,8 @@ def tasks(inst: pddl_goals.Instance, families: Sequence[str], sizes: Sequence[in
 
 def run_task(n: int, task: pddl_goals.GoalTask, timeout: float, python: Path | None,
              progress: Callable[[FormulaRecord], None] | None = None) -> list[FormulaRecord]:
+    from ltl2pddl.app.bench import pddl_goals
+
     rows: list[pddl_goals.GoalRecord] = []
     products = []
     for encoding in ENCODINGS:
@@ -153,7 +157,8 @@ def run_task(n: int, task: pddl_goals.GoalTask, timeout: float, python: Path | N
         products.append(product)
     if python is not None:
         checker = pddl_goals._checker(task, products, timeout)
-        rows += pddl_goals.plan4past_each(task, checker, python, timeout, P4P_SEARCHES)
+        searches = (pddl_goals.P4P_SATISFICING, (pddl_goals.P4P_PLANNER, pddl_goals.P4P_SEARCH))
+        rows += pddl_goals.plan4past_each(task, checker, python, timeout, searches)
     records = [FormulaRecord(task.instance.domain, task.family, n, r.route, r.planner,
                              r.compile_seconds, r.actions, r.fluents, r.plan_seconds,
                              r.status, r.length, r.message, r.search_seconds) for r in rows]
@@ -165,6 +170,8 @@ def run_task(n: int, task: pddl_goals.GoalTask, timeout: float, python: Path | N
 
 def disagreements(records: Sequence[FormulaRecord]) -> list[str]:
     """Tasks whose optimal routes found plans of different lengths."""
+    from ltl2pddl.app.bench import pddl_goals
+
     optimal = {"fast-downward-opt", pddl_goals.P4P_PLANNER}
     lengths: dict[tuple[str, str, int], set[int]] = {}
     for r in records:
@@ -299,6 +306,8 @@ def write_csv(records: Sequence[FormulaRecord], path: Path) -> None:
 def plot(records: Sequence[FormulaRecord], path: Path, domain: str = "room") -> None:
     """Compile and plan seconds (LAMA) against n, one column per family, log scales."""
     import matplotlib
+
+    from ltl2pddl.app.bench import pddl_goals
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -31,7 +31,14 @@ from ltl2pddl.app.options import (
     controller_argument,
     encoding_argument,
 )
-from ltl2pddl.app.worlds import instruction, model_files, model_in_world, remove_owned, warn_order
+from ltl2pddl.app.worlds import (
+    automaton_of,
+    formula_of,
+    model_files,
+    model_in_world,
+    remove_owned,
+    warn_order,
+)
 
 SOLVE_OUTPUTS = ("domain.pddl", "problem.pddl", "plan.txt")
 
@@ -40,10 +47,6 @@ def _solve(args: argparse.Namespace) -> int:
     """Plan for an instruction on a learned model: compile the product, solve, check both
     ways, print the plan with the automaton's states, optionally execute it. With
     ``--pddl``, on the user's own PDDL problem (``pddl_commands.solve_pddl``)."""
-    from ltl2pddl.compile.product import compile_product
-    from ltl2pddl.engines.status import PlanStatus
-    from ltl2pddl.execution.plan import plan_task
-
     if args.pddl:
         for option in ("execute", "domain", "layout"):
             if getattr(args, option):
@@ -55,18 +58,24 @@ def _solve(args: argparse.Namespace) -> int:
     if args.no_goal:
         raise InputError("--no-goal applies to --pddl: a learned model's task has no goal "
                          "but the formula")
-    registry.require(args.planner)  # a missing engine is reported before any work
+    registry.engine(args.planner)  # an unknown name now; whether it is installed below
     out = arguments.output_dir(args.out, "--out") if args.out else None
     if out is not None:
         arguments.refuse_existing(out, SOLVE_OUTPUTS, args.force)
     with model_in_world(args) as (model, domain_name, world):
+        formula = formula_of(args, world)  # a typo answered before the planners' imports
+        registry.require(args.planner)  # a missing engine is reported before any work
+        from ltl2pddl.compile.product import compile_product
+        from ltl2pddl.engines.status import PlanStatus
+        from ltl2pddl.execution.plan import plan_task
+
         init = world.reset(seed=args.seed)
         # --timeout bounds the whole task: Spot's translation, the product's compilation
         # and the planner each get what is left of it.
         started = time.monotonic()
         deadline = started + args.timeout
         try:
-            formula, automaton = instruction(args, world, seconds=args.timeout)
+            automaton = automaton_of(formula, args, seconds=args.timeout)
             if time.monotonic() > deadline:  # Spot kept to it; our minimisation may not have
                 raise TimeUp(_late_automaton(automaton))
             product = compile_product(model, world.universe, init, automaton,
