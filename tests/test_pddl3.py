@@ -9,7 +9,6 @@ from learners import learn_model
 from ltl2pddl.compile.pddl3 import (
     NotExpressible,
     constraints_of,
-    monotone_predicates,
     pddl3_problem,
 )
 from ltl2pddl.core.model import LearnedModel
@@ -24,8 +23,8 @@ from skills.room import RoomLayout, RoomWorld
 
 @pytest.mark.engines
 def test_sequence_of_visits_becomes_sometime_constraints(room_model: LearnedModel) -> None:
-    assert "Visited" in monotone_predicates(room_model)
-    assert "At" not in monotone_predicates(room_model)
+    assert "Visited" in room_model.monotone_predicates()
+    assert "At" not in room_model.monotone_predicates()
     world = RoomWorld(RoomLayout.named("counterexample"))
     init = world.reset(seed=0)
     text = "F(Visited(r3) & F(Visited(r2) & F Visited(r4)))"

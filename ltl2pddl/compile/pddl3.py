@@ -46,15 +46,9 @@ class Pddl3Problem:
         return len(self.compiled.actions), len(self.compiled.fluents)
 
 
-def monotone_predicates(model: LearnedModel) -> frozenset[str]:
-    """Predicates that no rule deletes: once true, true for good."""
-    deleted = {a.predicate for r in model.rules for o in r.outcomes for a in o.effect.delete}
-    return frozenset(p.name for p in model.signature.predicates) - deleted
-
-
 def constraints_of(formula: Formula, model: LearnedModel) -> tuple[list[Atom], list[Atom]]:
     """(atoms that must hold at some point, atoms that must never hold), or NotExpressible."""
-    monotone = monotone_predicates(model)
+    monotone = model.monotone_predicates()
     sometime: list[Atom] = []
     never: list[Atom] = []
 

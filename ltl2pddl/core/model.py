@@ -95,6 +95,12 @@ class LearnedModel:
         return any(next(r.bindings(index, action), None) is not None
                    for r in self.rules_for(action.operator))
 
+    def monotone_predicates(self) -> frozenset[str]:
+        """Predicates that no rule deletes: once true, true for good (they order nothing in
+        an instruction, and PDDL3's ``sometime-before`` reads them as the user meant)."""
+        deleted = {a.predicate for r in self.rules for o in r.outcomes for a in o.effect.delete}
+        return frozenset(p.name for p in self.signature.predicates) - deleted
+
     def predict(self, state: State, action: GroundAction, universe: Universe) -> State:
         """The most likely successor."""
         return self.distribution(state, action, universe)[0][0]

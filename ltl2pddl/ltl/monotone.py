@@ -19,7 +19,7 @@ When the order is lost. ``F(a & F c)`` is the same as ``F a & F c`` exactly when
 becomes false once true: if ``c`` came first it still holds when ``a`` comes. Whether ``a`` is
 monotone does not matter (``F(Visited(r3) & F At(r2))``, "at r2 after having visited r3",
 does order). So a pair is reported when its *later* atom's predicate is monotone
-(:func:`~ltl2pddl.compile.pddl3.monotone_predicates`: no rule's effect deletes it), unless
+(:meth:`~ltl2pddl.core.model.LearnedModel.monotone_predicates`: no rule's effect deletes it), unless
 the formula states the order another way, by a guard ``!c U (... a ...)`` ("no ``c``
 before ``a``").
 
@@ -32,7 +32,6 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from ltl2pddl.compile.pddl3 import monotone_predicates
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom
 from ltl2pddl.ltl import formula as ltl
@@ -114,7 +113,7 @@ def _guards(formula: Formula) -> set[tuple[Atom, Atom]]:
 
 def unordered_pairs(formula: Formula, model: LearnedModel) -> tuple[UnorderedPair, ...]:
     """Every pair of atoms the formula seems to order but does not (see the module doc)."""
-    monotone = monotone_predicates(model)
+    monotone = model.monotone_predicates()
     guarded = _guards(formula)
     found: dict[tuple[Atom, Atom], UnorderedPair] = {}
     for node in _positive_nodes(formula):
@@ -154,7 +153,7 @@ def monotone_order_warnings(formula: Formula, model: LearnedModel) -> list[str]:
     pairs = unordered_pairs(formula, model)
     if not pairs:
         return []
-    monotone = monotone_predicates(model)
+    monotone = model.monotone_predicates()
     # group the pairs under the outermost eventuality whose subtree holds them; by node
     # identity, as hashing or comparing a deep formula would recurse through it
     roots: list[Formula] = []
