@@ -5,7 +5,7 @@
 This is what a user's logging code looks like: plain Python and ``json``, nothing of
 ltl2pddl. It writes ``OUT/ferry.jsonl``, random walks in two small ferry problems (one
 header each, then a line per step), and ``OUT/ferry-4.pddl``, a larger problem in PDDL
-for the domain learned from them. Then (the README's "Your own data: trace files")::
+for the domain learned from them. Then (docs/traces.md, "Your own data: trace files")::
 
     ltl2pddl learn --traces OUT/ferry.jsonl --out runs/ferry
     ltl2pddl solve --pddl runs/ferry/domain.pddl OUT/ferry-4.pddl --formula 'F on(car3)'

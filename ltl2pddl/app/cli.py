@@ -61,8 +61,7 @@ def main(argv: list[str] | None = None) -> int:
     ``ltl2pddl: error: ...`` report and returns 2, like argparse's own errors; SIGINT and
     SIGTERM stop every planner process, print one line and return 130 / 143; jobs of a
     batch that failed (``JobsFailed``) print their names and reasons and return 3; anything
-    else is a bug and keeps its traceback. The codes are the README's "Errors and exit
-    codes"."""
+    else is a bug and keeps its traceback. The codes are those of docs/reliability.md."""
     args = build_parser().parse_args(argv)
     # the commands say it in their own words (reports.rule_warnings), once
     warnings.filterwarnings("ignore", message="learn_model learned no rules",
