@@ -248,3 +248,26 @@ def test_the_command_line_is_assembled_not_written_in_one_file() -> None:
     lines = (ROOT / "ltl2pddl" / "app" / "cli.py").read_text(encoding="utf-8").count("\n")
     assert lines <= 300, f"ltl2pddl/app/cli.py has {lines} lines; a command belongs in " \
         "ltl2pddl/app/commands/"
+
+
+STAGES = ("errors", "core", "io", "backends", "data ltl", "compile", "engines", "execution",
+          "app up")
+"""The pipeline's packages in the order data flows (a stage imports only earlier ones and
+its own; ``data`` and ``ltl`` side by side, as the UP plugin ``up`` and the ``app``)."""
+NOT_YET = {"ltl2pddl.core.model": "ltl2pddl.io"}
+"""Still running backwards: the model loads and saves itself through ``io`` (issue 30: the
+file format is to move into ``io``)."""
+
+
+def _stage(module: str) -> int | None:
+    parts = module.split(".")
+    if parts[0] != "ltl2pddl" or len(parts) < 2:
+        return None
+    return next(i for i, names in enumerate(STAGES) if parts[1] in names.split())
+
+
+def test_no_package_imports_one_of_a_later_stage() -> None:
+    bad = [f"{e.importer} imports {e.target} (line {e.line})" for e in import_edges(ROOT)
+           if (a := _stage(e.importer)) is not None and (b := _stage(e.target)) is not None
+           and b > a and not e.target.startswith(NOT_YET.get(e.importer, "-"))]
+    assert not bad, "\n".join(bad)

@@ -20,10 +20,10 @@ from ltl2pddl.app.cli import main
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import GroundAction
 from ltl2pddl.data.dataset import Dataset
+from ltl2pddl.data.traces import read_traces
 from ltl2pddl.engines.solve import solve, validate_plan
 from ltl2pddl.io.pddl_reader import read_pddl_problem
 from ltl2pddl.io.plans import up_plan_from_ground_actions
-from ltl2pddl.io.traces import read_traces
 from tests.pddl_problems import DOMAINS, ProblemFiles, domain_file
 
 # ------------------------------------------------------------------ the test's own ferry
@@ -364,7 +364,7 @@ def test_an_operator_that_never_succeeded_is_named_on_screen_not_only_in_the_dom
 def test_a_model_without_rules_is_said_so_by_learn_model_and_learn(
         tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     from learners import learn_model
-    from ltl2pddl.io.traces import read_traces
+    from ltl2pddl.data.traces import read_traces
 
     traces = _only_failures_of(write_ferry_traces(tmp_path / "ferry.jsonl"),
                                ("sail", "board", "debark"))

@@ -23,9 +23,9 @@ from ltl2pddl.core.symbols import (
 )
 from ltl2pddl.data.collect import collect_dataset
 from ltl2pddl.data.dataset import DATASET_FORMAT, DATASET_SCHEMA_VERSION, Dataset
+from ltl2pddl.data.traces import TRACES_SCHEMA, TraceFormatError, read_traces, write_traces
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import FileFormatError, RefusingToOverwrite, write_json
-from ltl2pddl.io.traces import TRACES_SCHEMA, TraceFormatError, read_traces, write_traces
 from skills.blocks import BlocksWorld
 from skills.pddl.world import random_walk_dataset
 from skills.reacher.twin import ReacherTwin

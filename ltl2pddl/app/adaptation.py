@@ -78,7 +78,7 @@ def relearner(args: argparse.Namespace, model_path: Path, model: LearnedModel,
     adaptation is off or there are no data to relearn from."""
     if not args.adapt:
         return None
-    from ltl2pddl.io.traces import read_traces
+    from ltl2pddl.data.traces import read_traces
 
     paths = [Path(p) for p in args.data] if args.data else [model_path.parent / DATA_NAME]
     if not args.data and not paths[0].exists():

@@ -110,7 +110,7 @@ def _check_options(args: argparse.Namespace) -> None:
 
 
 def _learn_traces(args: argparse.Namespace, out: Path) -> int:
-    from ltl2pddl.io.traces import read_traces
+    from ltl2pddl.data.traces import read_traces
 
     paths = [arguments.input_file(p, "--traces") for p in args.traces]
     datasets = read_traces(paths)
@@ -154,8 +154,8 @@ def _print_data(datasets: Sequence[Dataset], verb: str, where: str = "") -> None
 
 
 def _learn_pddl(args: argparse.Namespace, out: Path) -> int:
+    from ltl2pddl.data.traces import write_traces
     from ltl2pddl.io.pddl_reader import initial_state_from_up, read_pddl_problem
-    from ltl2pddl.io.traces import write_traces
     from skills.pddl.world import random_walk_dataset
 
     domain_path = arguments.input_file(args.pddl[0], "--pddl")

@@ -151,7 +151,7 @@ class Dataset:
         if len(problems) != 1:
             raise FileFormatError(f"{path} holds {len(problems)} problems (one per header); a "
                                   "Dataset is one, read them with "
-                                  "ltl2pddl.io.traces.read_traces")
+                                  "ltl2pddl.data.traces.read_traces")
         (problem,) = problems
         return cls(problem.universe, problem.trajectories, problem.metadata)
 

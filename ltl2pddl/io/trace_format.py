@@ -38,7 +38,7 @@ right. The JSON Schema of a line is ``schemas/traces.schema.json`` beside this m
 
 This module knows nothing of ``Dataset`` (``ltl2pddl.data`` imports it, not the other
 way round): it reads and writes :class:`TraceProblem` values, and
-:mod:`ltl2pddl.io.traces` wraps them in Datasets.
+:mod:`ltl2pddl.data.traces` wraps them in Datasets.
 """
 
 from __future__ import annotations

@@ -4,7 +4,7 @@ The format (JSON Lines: an optional header with the objects, predicates and type
 one transition per line) is described in :mod:`ltl2pddl.io.trace_format`, which reads
 and writes it without knowing ``Dataset``; this module is the public face, in Datasets::
 
-    from ltl2pddl.io.traces import read_traces
+    from ltl2pddl.data.traces import read_traces
     datasets = read_traces(["monday.jsonl", "tuesday.jsonl"])   # one per header
     model = learn_model(datasets)
 
