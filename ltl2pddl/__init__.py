@@ -20,6 +20,7 @@ from ltl2pddl.core.symbols import (
 from ltl2pddl.core.world import ExecutionResult, SymbolicWorld
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import Ltl2pddlError
+from ltl2pddl.io.model_file import load_model, save_model
 
 __version__ = "0.1.0"
 
@@ -43,4 +44,6 @@ __all__ = [
     "SymbolicWorld",
     "Transition",
     "Universe",
+    "load_model",
+    "save_model",
 ]

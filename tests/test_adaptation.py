@@ -20,6 +20,7 @@ from ltl2pddl.core.symbols import Transition, Universe
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError, UnknownName
 from ltl2pddl.execution.follow import follow
+from ltl2pddl.io.model_file import load_model
 from ltl2pddl.ltl import ltl_to_automaton, parse_formula
 from skills.common.twin import FailingSkills
 from skills.pddl.world import UPWorld, random_walk_dataset
@@ -185,7 +186,7 @@ def test_run_pddl_adapts_saves_the_adapted_model_and_keeps_the_old_one(
     adapted_file = out / "model.adapted.json"
     assert f"adapted model saved to {adapted_file}" in printed
     assert model_file.read_bytes() == before
-    adapted = LearnedModel.load(adapted_file)
+    adapted = load_model(adapted_file)
     assert UNLOCKED in _pass(adapted).precondition
     (revision,) = adapted.metadata["adaptation"]["revisions"]
     (evidence,) = revision["evidence"]

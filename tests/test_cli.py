@@ -9,10 +9,10 @@ import pytest
 from unified_planning.io import PDDLReader
 
 from ltl2pddl.app.cli import main
-from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom, GroundAction
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.engines.solve import solve
+from ltl2pddl.io.model_file import load_model
 from ltl2pddl.io.pddl_reader import goal_atoms_from_up
 from skills.room import RoomWorld
 
@@ -30,7 +30,7 @@ def learned(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_learn_writes_every_output(learned: Path, capsys: pytest.CaptureFixture[str]) -> None:
     for name in ("dataset.jsonl", "model.json", "domain.pddl", "problem.pddl", "rules.txt"):
         assert (learned / name).stat().st_size > 0, name
-    model = LearnedModel.load(learned / "model.json")
+    model = load_model(learned / "model.json")
     assert len(Dataset.load(learned / "dataset.jsonl")) == 5000
     rules = (learned / "rules.txt").read_text()
     assert rules.strip() == model.format_rules()
@@ -46,7 +46,7 @@ def test_exported_files_parse_and_solve_and_the_plan_runs(learned: Path) -> None
     result = solve(problem, "fast-downward", timeout=60)
     assert result.solved
     # Read the plan back the way a user would: PDDL action names are the rule names.
-    model = LearnedModel.load(learned / "model.json")
+    model = load_model(learned / "model.json")
     by_action = {rule.name.lower(): rule for rule in model.rules}
     world = RoomWorld()
     state = world.reset(seed=0)

@@ -27,6 +27,7 @@ from ltl2pddl import (
 )
 from ltl2pddl.io.atoms import AtomError, parse_atom, parse_atoms
 from ltl2pddl.io.files import FileFormatError, RefusingToOverwrite
+from ltl2pddl.io.model_file import load_model, save_model
 
 SIG = Signature(
     "toy",
@@ -88,29 +89,29 @@ def test_rules_print_in_paper_notation() -> None:
 
 def test_model_round_trip_and_refuses_to_overwrite(tmp_path) -> None:
     path = tmp_path / "model.json"
-    MODEL.save(path)
-    loaded = LearnedModel.load(path)
+    save_model(MODEL, path)
+    loaded = load_model(path)
     assert loaded.rules == MODEL.rules and loaded.signature == SIG
     with pytest.raises(RefusingToOverwrite, match="--force"):
-        MODEL.save(path)
-    MODEL.save(path, overwrite=True)
+        save_model(MODEL, path)
+    save_model(MODEL, path, overwrite=True)
     assert not list(tmp_path.glob(".*tmp")), "atomic write left a temporary file"
 
 
 def test_old_schema_version_and_corrupt_files_are_named(tmp_path) -> None:
     path = tmp_path / "model.json"
-    MODEL.save(path)
+    save_model(MODEL, path)
     doc = json.loads(path.read_text())
     doc["schema_version"] = 0
     path.write_text(json.dumps(doc))
     with pytest.raises(FileFormatError, match="schema version 0"):
-        LearnedModel.load(path)
+        load_model(path)
     path.write_text(path.read_text()[:40])
     with pytest.raises(FileFormatError, match="not valid JSON"):
-        LearnedModel.load(path)
+        load_model(path)
     path.write_text(json.dumps({"format": "something-else"}))
     with pytest.raises(FileFormatError, match="not a ltl2pddl.model file"):
-        LearnedModel.load(path)
+        load_model(path)
 
 
 # A model file as the previous release wrote it (schema 1: the rules under "operators").
@@ -138,10 +139,10 @@ SCHEMA_1_MODEL = """{"format": "ltl2pddl.model", "schema_version": 1,
 def test_model_file_of_the_previous_schema_still_loads(tmp_path) -> None:
     old = tmp_path / "old.json"
     old.write_text(SCHEMA_1_MODEL)
-    loaded = LearnedModel.load(old)
+    loaded = load_model(old)
     assert loaded.rules == MODEL.rules and loaded.signature == SIG
     assert loaded.metadata == {"note": "hand-written"}
-    loaded.save(tmp_path / "new.json")  # saved again, it is a current file
+    save_model(loaded, tmp_path / "new.json")  # saved again, it is a current file
     doc = json.loads((tmp_path / "new.json").read_text())
     assert doc["schema_version"] == 2 and "rules" in doc and "operators" not in doc
 

@@ -16,12 +16,12 @@ import learners
 import ltl2pddl
 import skills
 from ltl2pddl.app.cli import main
-from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Signature
 from ltl2pddl.engines import registry
 from ltl2pddl.engines.solve import InvalidPlan, PlannerNotAvailable
 from ltl2pddl.errors import EngineError, InputError, Ltl2pddlError, UnknownName
 from ltl2pddl.io.files import NoSuchFile, RefusingToOverwrite, UnreadableFile
+from ltl2pddl.io.model_file import load_model
 from ltl2pddl.ltl import parse_formula
 from skills.room import RoomWorld
 
@@ -111,10 +111,10 @@ def test_unknown_name_reads_as_its_message_and_is_still_a_key_error() -> None:
 def test_missing_and_unreadable_inputs_name_the_path(tmp_path: Path) -> None:
     missing = tmp_path / "nope.json"
     with pytest.raises(FileNotFoundError, match="nope.json: no such file") as caught:
-        LearnedModel.load(missing)
+        load_model(missing)
     assert isinstance(caught.value, Ltl2pddlError)
     with pytest.raises(UnreadableFile, match="is a folder, not a file"):
-        LearnedModel.load(tmp_path)
+        load_model(tmp_path)
 
 
 def test_formula_errors_are_input_errors() -> None:

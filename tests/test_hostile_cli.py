@@ -15,13 +15,14 @@ from unified_planning.io import PDDLReader
 from ltl2pddl.app.cli import main
 from ltl2pddl.app.commands import run as run_command
 from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.io.model_file import save_model
 from skills.recording import FrameRecorder
 
 
 @pytest.fixture(scope="module")
 def model_file(room_model: LearnedModel, tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("model") / "model.json"
-    room_model.save(path)
+    save_model(room_model, path)
     return path
 
 

@@ -20,6 +20,7 @@ from ltl2pddl.data.dataset import DATASET_FORMAT, DATASET_SCHEMA_VERSION, Datase
 from ltl2pddl.engines import registry
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import FileFormatError, write_json
+from ltl2pddl.io.model_file import load_model, save_model
 from ltl2pddl.ltl.automaton import ltl_to_automaton
 from ltl2pddl.ltl.formula import (
     MAX_FORMULA_DEPTH,
@@ -94,7 +95,7 @@ def test_the_cli_refuses_a_deep_formula_without_a_traceback(
     capsys: pytest.CaptureFixture[str],
 ) -> None:
     monkeypatch.setattr(registry, "require", registry.engine)  # no engine imports: see test_errors
-    path = room_model.save(tmp_path / "model.json")
+    path = save_model(room_model, tmp_path / "model.json")
     deep = "F " * 500 + "Visited(r3)"
     assert main(["solve", "--model", str(path), "--formula", deep]) == 2
     err = capsys.readouterr().err
@@ -148,7 +149,7 @@ def test_pddl_nested_past_the_reader_limit_names_its_depth() -> None:
 
 @pytest.fixture
 def model_doc(room_model: LearnedModel, tmp_path: Path) -> dict[str, Any]:
-    path = room_model.save(tmp_path / "saved.json")
+    path = save_model(room_model, tmp_path / "saved.json")
     document: dict[str, Any] = json.loads(path.read_text())
     return document
 
@@ -169,7 +170,7 @@ def _rule_with_negation(doc: dict[str, Any]) -> tuple[int, int]:
 
 
 def test_a_valid_model_round_trips(room_model: LearnedModel, tmp_path: Path) -> None:
-    loaded = LearnedModel.load(room_model.save(tmp_path / "model.json"))
+    loaded = load_model(save_model(room_model, tmp_path / "model.json"))
     assert loaded == room_model and loaded.metadata == room_model.metadata
 
 
@@ -177,9 +178,9 @@ def test_a_byte_order_mark_is_read_past_not_called_corruption(
         room_model: LearnedModel, tmp_path: Path) -> None:
     """Editors on some systems start UTF-8 files with one; JSON's reader called it a
     syntax error at line 1, column 1, and the message "corrupt"."""
-    saved = room_model.save(tmp_path / "model.json")
+    saved = save_model(room_model, tmp_path / "model.json")
     saved.write_bytes(b"\xef\xbb\xbf" + saved.read_bytes())
-    assert LearnedModel.load(saved) == room_model
+    assert load_model(saved) == room_model
     from ltl2pddl.io.pddl_reader import read_pddl_problem
     from ltl2pddl.io.pddl_writer import model_to_up_problem
 
@@ -196,7 +197,7 @@ def test_the_string_false_is_not_read_as_true(model_doc: dict[str, Any], tmp_pat
     model_doc["rules"][i]["precondition"][j]["positive"] = "false"
     path = _write(tmp_path, model_doc)
     with pytest.raises(FileFormatError) as caught:
-        LearnedModel.load(path)
+        load_model(path)
     assert str(caught.value) == (
         f"{path}: rules[{i}].precondition[{j}].positive: expected a boolean (true or false), "
         "found the string 'false'"
@@ -278,7 +279,7 @@ def test_bad_model_fields_are_named_by_their_path(
     edit(model_doc)
     path = _write(tmp_path, model_doc)
     with pytest.raises(FileFormatError) as caught:
-        LearnedModel.load(path)
+        load_model(path)
     assert str(caught.value).startswith(f"{path}: ")
     assert message in str(caught.value)
     assert isinstance(caught.value, InputError)
@@ -293,7 +294,7 @@ def test_duplicate_signature_names_say_where_the_first_one_is(
     with pytest.raises(FileFormatError, match=rf"signature\.predicates\[{count - 1}\]: duplicate "
                                               rf"predicate name '{name}' \(also at "
                                               r"signature\.predicates\[0\]\)"):
-        LearnedModel.load(_write(tmp_path, model_doc))
+        load_model(_write(tmp_path, model_doc))
 
 
 def test_a_schema_1_file_is_blamed_under_its_own_key(
@@ -303,7 +304,7 @@ def test_a_schema_1_file_is_blamed_under_its_own_key(
     model_doc["operators"] = model_doc.pop("rules")
     model_doc["operators"][0]["outcomes"] = []
     with pytest.raises(FileFormatError, match=r"operators\[0\]\.outcomes: a rule needs"):
-        LearnedModel.load(_write(tmp_path, model_doc))
+        load_model(_write(tmp_path, model_doc))
 
 
 def test_the_cli_reports_a_bad_model_field_in_one_line(
@@ -322,7 +323,7 @@ def test_the_cli_reports_a_bad_model_field_in_one_line(
 
 
 @pytest.mark.parametrize("opening", ["[", '{"a":'])
-@pytest.mark.parametrize("loader", [LearnedModel.load, Dataset.load])
+@pytest.mark.parametrize("loader", [load_model, Dataset.load])
 def test_json_nested_200000_deep_is_refused_naming_the_file(
     opening: str, loader: Callable[[Path], object], tmp_path: Path
 ) -> None:
@@ -339,7 +340,7 @@ def test_deep_metadata_is_refused(model_doc: dict[str, Any], tmp_path: Path) -> 
         nested = [nested]
     model_doc["metadata"] = {"deep": nested}
     with pytest.raises(FileFormatError, match="metadata: nested deeper than 64 levels"):
-        LearnedModel.load(_write(tmp_path, model_doc))
+        load_model(_write(tmp_path, model_doc))
 
 
 # --------------------------------------------------------------------------------------------

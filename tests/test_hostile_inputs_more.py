@@ -20,6 +20,7 @@ from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.engines import registry
 from ltl2pddl.errors import ArgumentTypeError, InputError
 from ltl2pddl.io.files import FileFormatError, UnreadableFile
+from ltl2pddl.io.model_file import load_model, save_model
 from ltl2pddl.io.pddl_reader import read_pddl_problem
 from tests.pddl_problems import domain_file, suite
 
@@ -28,7 +29,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 @pytest.fixture
 def model_path(room_model: LearnedModel, tmp_path: Path) -> Path:
-    return room_model.save(tmp_path / "model.json")
+    return save_model(room_model, tmp_path / "model.json")
 
 
 def _edited(path: Path, edit: Any) -> Path:
@@ -44,7 +45,7 @@ def _one_error_line(capsys: pytest.CaptureFixture[str]) -> str:
     return lines[0]
 
 
-@pytest.mark.parametrize("loader", [LearnedModel.load, Dataset.load])
+@pytest.mark.parametrize("loader", [load_model, Dataset.load])
 def test_a_pipe_given_as_a_file_is_refused_instead_of_waiting_for_ever(
         loader: Any, tmp_path: Path) -> None:
     fifo = tmp_path / "model.json"
@@ -56,7 +57,7 @@ def test_a_pipe_given_as_a_file_is_refused_instead_of_waiting_for_ever(
 @pytest.mark.parametrize("path", [None, 5, b"model.json", ["model.json"]])
 def test_a_path_of_the_wrong_type_is_named(path: Any) -> None:
     with pytest.raises(ArgumentTypeError, match=f"expected a file path.*got {type(path).__name__}"):
-        LearnedModel.load(path)
+        load_model(path)
 
 
 @pytest.mark.parametrize("version", [True, 1.0, "2"])
@@ -64,7 +65,7 @@ def test_a_schema_version_that_is_not_an_integer_is_refused(
         version: Any, model_path: Path) -> None:
     _edited(model_path, lambda doc: doc.__setitem__("schema_version", version))
     with pytest.raises(FileFormatError, match="schema_version must be an integer"):
-        LearnedModel.load(model_path)
+        load_model(model_path)
 
 
 def test_a_cyclic_type_hierarchy_is_refused_instead_of_looping() -> None:

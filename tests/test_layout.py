@@ -254,10 +254,6 @@ STAGES = ("errors", "core", "io", "backends", "data ltl", "compile", "engines", 
           "app up")
 """The pipeline's packages in the order data flows (a stage imports only earlier ones and
 its own; ``data`` and ``ltl`` side by side, as the UP plugin ``up`` and the ``app``)."""
-NOT_YET = {"ltl2pddl.core.model": "ltl2pddl.io"}
-"""Still running backwards: the model loads and saves itself through ``io`` (issue 30: the
-file format is to move into ``io``)."""
-
 
 def _stage(module: str) -> int | None:
     parts = module.split(".")
@@ -269,5 +265,5 @@ def _stage(module: str) -> int | None:
 def test_no_package_imports_one_of_a_later_stage() -> None:
     bad = [f"{e.importer} imports {e.target} (line {e.line})" for e in import_edges(ROOT)
            if (a := _stage(e.importer)) is not None and (b := _stage(e.target)) is not None
-           and b > a and not e.target.startswith(NOT_YET.get(e.importer, "-"))]
+           and b > a]
     assert not bad, "\n".join(bad)

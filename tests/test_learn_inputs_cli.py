@@ -22,6 +22,7 @@ from ltl2pddl.core.symbols import GroundAction
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.data.traces import read_traces
 from ltl2pddl.engines.solve import solve, validate_plan
+from ltl2pddl.io.model_file import load_model, save_model
 from ltl2pddl.io.pddl_reader import read_pddl_problem
 from ltl2pddl.io.plans import up_plan_from_ground_actions
 from tests.pddl_problems import DOMAINS, ProblemFiles, domain_file
@@ -177,7 +178,7 @@ def test_learn_traces_writes_the_model_the_rules_and_a_domain_named_like_the_use
         ferry_run: Path) -> None:
     out = ferry_run / "out"
     assert sorted(p.name for p in out.iterdir()) == ["domain.pddl", "model.json", "rules.txt"]
-    model = LearnedModel.load(out / "model.json")
+    model = load_model(out / "model.json")
     assert (out / "rules.txt").read_text().strip() == model.format_rules()
     signature = model.signature
     # the parameter types are inferred from the uses: cars and trucks board, so a vehicle
@@ -199,7 +200,7 @@ def test_the_users_problem_reads_against_the_learned_domain_and_its_plan_is_vali
     true = read_pddl_problem(ferry_run / "ferry.pddl", ferry_run / "ferry-big.pddl")
     result = solve(learned, "fast-downward", timeout=60)
     assert result.solved, f"{result.status}: {result.message}"
-    model = LearnedModel.load(ferry_run / "out" / "model.json")
+    model = load_model(ferry_run / "out" / "model.json")
     rules = {rule.name.lower(): rule for rule in model.rules}
     actions = []
     for step in result.plan.actions:
@@ -295,7 +296,7 @@ def test_learn_pddl_on_each_test_domain_gives_a_domain_the_problems_read_against
     datasets = read_traces(out / "dataset.jsonl")
     assert [len(d.trajectories) for d in datasets] == [8, 8]
     assert datasets[0].universe.signature.name == read_pddl_domain_name(domain)
-    model = LearnedModel.load(out / "model.json")
+    model = load_model(out / "model.json")
     rules = {rule.name.lower(): rule for rule in model.rules}
     for path in paths[2:3]:
         learned = read_pddl_problem(out / "domain.pddl", path)
@@ -382,7 +383,7 @@ def test_a_model_without_rules_is_said_so_by_learn_model_and_learn(
 def test_solve_on_a_model_without_rules_says_why_no_plan_exists(
         tmp_path: Path, room_model: LearnedModel, capsys: pytest.CaptureFixture[str]) -> None:
     empty = LearnedModel(room_model.signature, (), room_model.metadata)
-    path = empty.save(tmp_path / "model.json")
+    path = save_model(empty, tmp_path / "model.json")
     assert main(["solve", "--model", str(path), "--formula", "F At(r3)", "--planner",
                  "ltl2pddl-vi"]) == 1
     captured = capsys.readouterr()

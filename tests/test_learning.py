@@ -12,11 +12,11 @@ from learners import LNNConfig, learn_model
 from ltl2pddl.app.cli import build_parser
 from ltl2pddl.app.domains import room_model
 from ltl2pddl.app.reports import noise_line
-from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.rules import Rule
 from ltl2pddl.core.symbols import Atom, GroundAction
 from ltl2pddl.data.collect import collect_dataset, held_out_seed
 from ltl2pddl.engines.solve import solve, validate_plan
+from ltl2pddl.io.model_file import load_model, save_model
 from ltl2pddl.io.pddl_reader import (
     goal_atoms_from_up,
     initial_state_from_up,
@@ -77,8 +77,8 @@ def test_learning_is_reproducible_and_survives_a_round_trip(tmp_path: Path) -> N
     first = learn_model(data, seed=4, progress=False)
     second = learn_model(data, seed=4, progress=False)
     assert first.rules == second.rules
-    first.save(tmp_path / "model.json")
-    assert LearnedModel.load(tmp_path / "model.json").rules == first.rules
+    save_model(first, tmp_path / "model.json")
+    assert load_model(tmp_path / "model.json").rules == first.rules
 
 
 def test_intersect_baseline_keeps_coincidences() -> None:

@@ -9,6 +9,7 @@ import pytest
 from ltl2pddl.app.cli import main
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom
+from ltl2pddl.io.model_file import save_model
 from ltl2pddl.ltl import parse_formula
 from ltl2pddl.ltl.monotone import monotone_order_warnings, unordered_pairs
 from ltl2pddl.ltl.samplers import ROOM_SUBGOAL, room_subgoals, sample_tasks, sequence
@@ -97,7 +98,7 @@ def test_sampled_room_tasks_order_something_by_default(room_model: LearnedModel)
 @pytest.fixture(scope="module")
 def model_file(room_model: LearnedModel, tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("model") / "model.json"
-    room_model.save(path)
+    save_model(room_model, path)
     return path
 
 

@@ -17,6 +17,7 @@ import pytest
 from ltl2pddl.app.cli import main
 from ltl2pddl.app.commands.learn import LEARN_OUTPUTS
 from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.io.model_file import save_model
 
 LEARN = ["learn", "--trajectories", "3", "--max-steps", "20", "--quiet"]
 REPO = Path(__file__).resolve().parent.parent
@@ -44,7 +45,7 @@ def no_outputs(folder: Path) -> list[str]:
 def test_a_dangling_link_as_out_is_refused_before_the_work(
         tmp_path: Path, capsys: pytest.CaptureFixture[str], room_model: LearnedModel,
         command: list[str]) -> None:
-    room_model.save(tmp_path / "model.json")
+    save_model(room_model, tmp_path / "model.json")
     command = [str(tmp_path / "model.json") if a == "MODEL" else a for a in command]
     link = tmp_path / "out"
     link.symlink_to(tmp_path / "gone" / "target")
@@ -97,7 +98,7 @@ def test_learn_on_a_full_disk_prints_the_rules_and_leaves_the_folder_as_it_was(
 
 def test_solve_on_a_full_disk_prints_the_plan_and_writes_no_file(
         tmp_path: Path, room_model: LearnedModel) -> None:
-    room_model.save(tmp_path / "model.json")
+    save_model(room_model, tmp_path / "model.json")
     out = tmp_path / "solved"
     result = run_limited(["solve", "--model", str(tmp_path / "model.json"), "--formula",
                           "F At(r3)", "--planner", "ltl2pddl-vi", "--out", str(out)],

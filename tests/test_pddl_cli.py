@@ -20,6 +20,7 @@ from unified_planning.shortcuts import SequentialSimulator
 
 from ltl2pddl.app.cli import main
 from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.io.model_file import save_model
 from ltl2pddl.io.pddl_reader import read_pddl_problem
 from ltl2pddl.io.up_problem import problem_atoms
 from ltl2pddl.ltl import Formula, ltl_to_automaton, parse_formula
@@ -232,7 +233,7 @@ def test_a_problem_of_another_domain_is_refused(
 def test_compile_and_map_plan_work_on_a_learned_model(
         room_model: LearnedModel, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     model = tmp_path / "model.json"
-    room_model.save(model)
+    save_model(room_model, model)
     folder = tmp_path / "compiled"
     assert main(["compile", "--model", str(model), "--domain", "room", "--formula",
                  "F(At(r3) & F At(r2))", "--out", str(folder)]) == 0

@@ -17,6 +17,7 @@ from ltl2pddl.core.symbols import Atom
 from ltl2pddl.engines.bfs import shortest_plan
 from ltl2pddl.engines.solve import solve
 from ltl2pddl.execution.replay import execute, replay
+from ltl2pddl.io.model_file import save_model
 from ltl2pddl.io.pddl_writer import write_pddl
 from ltl2pddl.io.plans import plan_from_pddl_text, plan_to_ground_actions
 from ltl2pddl.ltl import ltl_to_automaton, parse_formula
@@ -123,7 +124,7 @@ def test_product_files_are_plain_pddl_for_any_planner(
 @pytest.fixture(scope="module")
 def model_file(room_model: LearnedModel, tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("model") / "model.json"
-    room_model.save(path)
+    save_model(room_model, path)
     return path
 
 

@@ -8,8 +8,8 @@ import pytest
 
 from ltl2pddl.app.cli import main
 from ltl2pddl.app.domains import reacher_layout
-from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.errors import InputError
+from ltl2pddl.io.model_file import load_model
 
 pytestmark = pytest.mark.pybullet
 
@@ -22,7 +22,7 @@ def test_learn_in_the_reacher_world_writes_the_rules(
     out = capsys.readouterr().out
     assert "in reacher (seed 0, ik controller)" in out
     assert "goal of problem.pddl: GreenVisited() & YellowVisited()" in out
-    model = LearnedModel.load(tmp_path / "model.json")
+    model = load_model(tmp_path / "model.json")
     assert {r.operator for r in model.rules} <= {
         "GoToRed", "GoToGreen", "GoToBlue", "GoToYellow", "GoToWhite"}
     assert "(:action gotored" in (tmp_path / "domain.pddl").read_text().lower()

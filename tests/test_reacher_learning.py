@@ -23,6 +23,7 @@ from ltl2pddl.core.symbols import Transition
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import RefusingToOverwrite
+from ltl2pddl.io.model_file import load_model
 from skills.reacher.checks import (
     disagreements,
     reachable_states,
@@ -179,7 +180,7 @@ def test_a_short_pybullet_run_learns_the_papers_rules(
                  r"eff AtYellow\(\), YellowVisited\(\)"):
         assert re.search(rule, printed), rule
     assert "paper's rules: yes" in printed
-    model = LearnedModel.load(tmp_path / "model.json")
+    model = load_model(tmp_path / "model.json")
     assert paper_rule_problems(model) == []
     assert model.metadata["world"] == {"domain": "reacher", "layout": "default", "seed": 0}
     assert (tmp_path / "dataset.jsonl").exists()

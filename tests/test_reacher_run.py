@@ -11,6 +11,7 @@ from PIL import Image
 
 from ltl2pddl.app.cli import main
 from ltl2pddl.execution.follow import follow
+from ltl2pddl.io.model_file import load_model, save_model
 from ltl2pddl.ltl import ltl_to_automaton, parse_formula
 from skills.reacher import Precedences
 from skills.reacher.checks import true_model
@@ -24,7 +25,7 @@ pytestmark = [pytest.mark.pybullet, pytest.mark.engines]
 def model_file(tmp_path: Path) -> Path:
     """The paper's rules (green needs red, yellow needs blue) as a model file."""
     path = tmp_path / "model.json"
-    true_model(Precedences.default()).save(path)
+    save_model(true_model(Precedences.default()), path)
     return path
 
 
@@ -66,9 +67,8 @@ class FailsFirst:
 
 
 def test_a_failed_reach_is_seen_and_replanned(model_file: Path) -> None:
-    from ltl2pddl.core.model import LearnedModel
 
-    model = LearnedModel.load(model_file)
+    model = load_model(model_file)
     controller = FailsFirst()
     with ReacherWorld(seed=0, controller=controller) as world:
         automaton = ltl_to_automaton(parse_formula("F(AtWhite() & F AtRed())", world.universe))

@@ -19,6 +19,7 @@ from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError, UnknownName
 from ltl2pddl.execution.plan import plan_task
 from ltl2pddl.io.files import NoSuchFile
+from ltl2pddl.io.model_file import save_model
 from ltl2pddl.ltl import ltl_to_automaton, parse_formula
 from skills.room import LearnedRoomController, RoomLayout, RoomWorld
 from skills.room.controllers import run_from_to
@@ -233,7 +234,7 @@ COUNTER = "F(At(r3) & F(At(r2) & F(At(r1) & F At(r4))))"
 @pytest.mark.engines
 def test_run_on_the_counterexample_with_the_learned_controller_and_its_costs(
         room_model: LearnedModel, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    model = room_model.save(tmp_path / "model.json")
+    model = save_model(room_model, tmp_path / "model.json")
     args = ["run", "--domain", "room", "--layout", "counterexample", "--model", str(model),
             "--formula", COUNTER, "--planner", "symk-opt", "--quiet"]
     assert main(args) == 0
@@ -248,7 +249,7 @@ def test_run_on_the_counterexample_with_the_learned_controller_and_its_costs(
 @pytest.mark.engines
 def test_solve_executes_with_the_controller_asked_for(
         room_model: LearnedModel, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    model = room_model.save(tmp_path / "model.json")
+    model = save_model(room_model, tmp_path / "model.json")
     for controller in ("learned", "bfs"):
         assert main(["solve", "--model", str(model), "--layout", "counterexample",
                      "--formula", COUNTER, "--execute", "--controller", controller]) == 0

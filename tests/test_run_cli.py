@@ -9,6 +9,7 @@ from PIL import Image
 
 from ltl2pddl.app.cli import main
 from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.io.model_file import load_model, save_model
 from skills.blocks.symbolic_world import disagreements
 
 pytestmark = [pytest.mark.pybullet, pytest.mark.engines]
@@ -19,7 +20,7 @@ TASK = "F(On(red,blue) & F On(green,red))"
 @pytest.fixture(scope="module")
 def model_file(tmp_path_factory: pytest.TempPathFactory, blocks_model: LearnedModel) -> Path:
     path = tmp_path_factory.mktemp("model") / "model.json"
-    blocks_model.save(path)
+    save_model(blocks_model, path)
     return path
 
 
@@ -62,7 +63,7 @@ def test_learn_in_pybullet_with_parallel_workers(tmp_path: Path,
                  "25", "--workers", "2", "--out", str(out), "--quiet"])
     assert code == 0
     assert "2 worker processes" in capsys.readouterr().out
-    model = LearnedModel.load(out / "model.json")
+    model = load_model(out / "model.json")
     checked, wrong = disagreements(model, 4)
     assert checked == 3000 and not wrong, wrong[:3]
 

@@ -17,6 +17,7 @@ from learners import learn_model
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.rules import LiftedAtom, Literal, Rule
 from ltl2pddl.errors import InputError
+from ltl2pddl.io.model_file import load_model, save_model
 from ltl2pddl.io.pddl_reader import goal_atoms_from_up, initial_state_from_up, universe_from_up
 from ltl2pddl.io.pddl_writer import model_to_up_problem, write_pddl
 from skills.pddl.world import random_walk_dataset
@@ -71,13 +72,13 @@ def test_safe_completion_keeps_what_held_at_every_success_and_says_so(
         "safety); eff ")
 
     # the model file keeps the distinction; a model written before it keeps nothing apart
-    model.save(tmp_path / "model.json")
-    assert _load(LearnedModel.load(tmp_path / "model.json")).kept_for_safety == load.kept_for_safety
+    save_model(model, tmp_path / "model.json")
+    assert _load(load_model(tmp_path / "model.json")).kept_for_safety == load.kept_for_safety
     document = json.loads((tmp_path / "model.json").read_text())
     for rule in document["rules"]:
         del rule["kept_for_safety"]
     (tmp_path / "old.json").write_text(json.dumps(document))
-    old = _load(LearnedModel.load(tmp_path / "old.json"))
+    old = _load(load_model(tmp_path / "old.json"))
     assert old.kept_for_safety == () and NOT_FULL in old.required_precondition
 
     # and domain.pddl says which action keeps what, beside the condition itself

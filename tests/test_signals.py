@@ -30,6 +30,7 @@ from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.engines import forked
 from ltl2pddl.engines import solve as planning
 from ltl2pddl.engines.worker import engine_timeout
+from ltl2pddl.io.model_file import save_model
 from tests.processes import Recorded, blocked, engine_folder, in_group, processes
 
 #: Long tasks for the engines under test (a few seconds each, now that a call costs no
@@ -57,13 +58,13 @@ def tower_formula() -> str:
 
 @pytest.fixture(scope="module")
 def model_file(room_model: LearnedModel, tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return room_model.save(tmp_path_factory.mktemp("signals") / "model.json")
+    return save_model(room_model, tmp_path_factory.mktemp("signals") / "model.json")
 
 
 @pytest.fixture(scope="module")
 def blocks_model_file(blocks_model: LearnedModel,
                       tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return blocks_model.save(tmp_path_factory.mktemp("signals") / "blocks.json")
+    return save_model(blocks_model, tmp_path_factory.mktemp("signals") / "blocks.json")
 
 
 def long_task(planner: str, room: Path, blocks: Path) -> list[str]:

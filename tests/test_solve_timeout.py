@@ -12,6 +12,7 @@ import pytest
 from ltl2pddl.app import cli
 from ltl2pddl.compile.product import ProductTimeout, compile_product
 from ltl2pddl.core.model import LearnedModel
+from ltl2pddl.io.model_file import save_model
 from ltl2pddl.ltl import ltl_to_automaton, parse_formula
 from ltl2pddl.ltl.spot_translate import AutomatonTooLarge, TranslationTimeout
 from skills.room import RoomWorld
@@ -54,7 +55,7 @@ def test_spot_gets_the_seconds_it_is_given_and_a_short_limit_is_a_timeout() -> N
 def test_a_tiny_timeout_is_a_timeout_not_the_formulas_fault(
         room_model: LearnedModel, tmp_path: Path, capsys: pytest.CaptureFixture[str],
         formula: str, timeout: str, because: str) -> None:
-    model = room_model.save(tmp_path / "model.json")
+    model = save_model(room_model, tmp_path / "model.json")
     code = cli.main(["solve", "--model", str(model), "--formula", formula, "--encoding",
                      "single", "--timeout", timeout])
     captured = capsys.readouterr()
@@ -72,7 +73,7 @@ def test_solve_timeout_covers_the_compilation_of_an_exploding_product(
     may run out in the translation itself: Spot's, and our reading and minimising of its
     automaton, run in a child that is killed at the limit, so that the limit holds
     however slow the machine is (8.5 s beside eight CPU burners on 2 cores)."""
-    model = room_model.save(tmp_path / "model.json")
+    model = save_model(room_model, tmp_path / "model.json")
     started = time.monotonic()
     code = cli.main(["solve", "--model", str(model), "--formula", conjunction(9),
                      "--encoding", "single", "--timeout", "8"])

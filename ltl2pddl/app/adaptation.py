@@ -23,6 +23,7 @@ from ltl2pddl.core.symbols import Transition
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import RefusingToOverwrite
+from ltl2pddl.io.model_file import save_model
 
 if TYPE_CHECKING:
     from learners.repair import Relearner
@@ -115,7 +116,7 @@ def save_adapted(model_path: Path, model: LearnedModel, revisions: tuple[Revisio
         "revisions": [_revision_json(r) for r in revisions],
     }
     adapted = LearnedModel(model.signature, model.rules, metadata)
-    adapted.save(target, overwrite=force)
+    save_model(adapted, target, overwrite=force)
     return target
 
 

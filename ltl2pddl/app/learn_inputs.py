@@ -35,6 +35,7 @@ from ltl2pddl.core.symbols import Atom, Object, State, Universe
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import atomic_write_text, file_set, read_text
+from ltl2pddl.io.model_file import save_model
 
 if TYPE_CHECKING:
     from unified_planning.model import Problem
@@ -397,7 +398,7 @@ def _write(out: Path, args: argparse.Namespace, model: LearnedModel, texts: tupl
     with file_set(out, written, overwrite=args.force) as stage:
         for extra_name, write in (extra or {}).items():
             write(stage / extra_name)
-        model.save(stage / "model.json")
+        save_model(model, stage / "model.json")
         atomic_write_text(stage / "rules.txt", model.format_rules() + "\n")
         atomic_write_text(stage / "domain.pddl", header + domain_text)
         if args.goal is not None:

@@ -20,6 +20,7 @@ from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Signature
 from ltl2pddl.engines import registry
 from ltl2pddl.errors import InputError
+from ltl2pddl.io.model_file import load_model
 
 DEFAULT_PLANNER = "fast-downward"
 
@@ -60,7 +61,7 @@ def run_pddl(args: argparse.Namespace) -> int:
     problem_path = arguments.input_file(args.pddl[1], "--pddl")
     model_path = arguments.input_file(args.model, "--model")
     adaptation.check_outputs(args, model_path)
-    model = LearnedModel.load(model_path)
+    model = load_model(model_path)
     problem = read_pddl_problem(domain_path, problem_path)
     with contextlib.closing(UPWorld(problem)) as world:
         _check_vocabulary(model, world.universe.signature, model_path, problem_path)

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 from ltl2pddl.app import arguments, reports
 from ltl2pddl.errors import InputError
+from ltl2pddl.io.model_file import load_model
 
 if TYPE_CHECKING:
     from ltl2pddl.app.domains import DomainSpec
@@ -130,9 +131,8 @@ def model_in_world(args: argparse.Namespace
     """``--model`` loaded, with the world it was learned in (``--domain`` and ``--layout``,
     by default the model's own), whose vocabulary it must have; the world closed after."""
     from ltl2pddl.app.domains import domain
-    from ltl2pddl.core.model import LearnedModel
 
-    model = LearnedModel.load(arguments.input_file(args.model, "--model"))
+    model = load_model(arguments.input_file(args.model, "--model"))
     origin = world_of(model, args.model)
     domain_name = args.domain or origin.get("domain") or "room"
     spec = domain(domain_name)

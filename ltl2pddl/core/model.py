@@ -2,29 +2,12 @@
 
 from __future__ import annotations
 
-import os
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from pathlib import Path
 from typing import Any
 
 from ltl2pddl.core.rules import Rule, StateIndex, successor_distribution
 from ltl2pddl.core.symbols import GroundAction, Signature, State, Transition, Universe
-from ltl2pddl.io.codec import (
-    rule_from_json,
-    rule_to_json,
-    signature_from_json,
-    signature_to_json,
-)
-from ltl2pddl.io.files import FileFormatError, read_json, write_json
-from ltl2pddl.io.validate import as_list, as_metadata, as_object, required, sub
-
-# The format tag names the kind of file, not the module that writes it: it stays when
-# code moves. Version 2 renamed the list of rules from "operators" to "rules"; version 1
-# files are still read.
-MODEL_FORMAT = "ltl2pddl.model"
-MODEL_SCHEMA_VERSION = 2
-_OLDER_SCHEMAS = (1,)
 
 
 def _specificity(rule: Rule) -> tuple[int, int]:
@@ -121,50 +104,3 @@ class LearnedModel:
             for rule in self.rules_for(op.name):
                 lines.append(rule.format(kept))
         return "\n".join(lines)
-
-    def to_json(self) -> dict[str, Any]:
-        return {
-            "signature": signature_to_json(self.signature),
-            "rules": [rule_to_json(r) for r in self.rules],
-            "metadata": self.metadata,
-        }
-
-    def save(self, path: str | os.PathLike[str], *, overwrite: bool = False) -> Path:
-        return write_json(path, MODEL_FORMAT, MODEL_SCHEMA_VERSION, self.to_json(),
-                          overwrite=overwrite)
-
-    @classmethod
-    def from_json(cls, data: dict[str, Any]) -> LearnedModel:
-        """A model from its JSON body; every field is checked, and a bad one is named by its
-        path (``rules[0].precondition[2].positive: expected a boolean ...``)."""
-        return cls._from_document(data, "rules")
-
-    @classmethod
-    def _from_document(cls, data: Any, rules_key: str) -> LearnedModel:
-        body = as_object(data, "model")
-        signature = signature_from_json(required(body, "signature", ""), "signature")
-        entries = as_list(required(body, rules_key, ""), rules_key)
-        rules = tuple(rule_from_json(r, signature, sub(rules_key, i))
-                      for i, r in enumerate(entries))
-        first: dict[str, int] = {}
-        for i, rule in enumerate(rules):
-            if rule.name in first:
-                raise FileFormatError(
-                    f"{sub(sub(rules_key, i), 'name')}: duplicate rule name {rule.name!r} "
-                    f"(also {sub(rules_key, first[rule.name])}); each rule is one PDDL action"
-                )
-            first[rule.name] = i
-        metadata = as_metadata(body.get("metadata", {}), "metadata")
-        return cls(signature=signature, rules=rules, metadata=metadata)
-
-    @classmethod
-    def load(cls, path: str | os.PathLike[str]) -> LearnedModel:
-        document = read_json(path, MODEL_FORMAT, MODEL_SCHEMA_VERSION, older=_OLDER_SCHEMAS)
-        # version 1 called the rules "operators"; errors name the key the file has
-        key = "operators" if document["schema_version"] == 1 and "operators" in document else (
-            "rules"
-        )
-        try:
-            return cls._from_document(document, key)
-        except FileFormatError as error:
-            raise FileFormatError(f"{path}: {error}") from None

@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from ltl2pddl.io.files import RefusingToOverwrite
+from ltl2pddl.io.model_file import save_model
 
 if TYPE_CHECKING:
     from ltl2pddl.core.model import LearnedModel
@@ -107,6 +108,6 @@ def run(options: BlocksLearningOptions = BlocksLearningOptions()) -> int:
           + ("" if not wrong else f"; first disagreement: {wrong[0][1]} in "
              f"{sorted(map(str, wrong[0][0]))}"))
     data.save(out / "dataset.jsonl", overwrite=options.force)
-    model.save(out / "model.json", overwrite=options.force)
+    save_model(model, out / "model.json", overwrite=options.force)
     print(f"wrote {out}/model.json and {out}/dataset.jsonl")
     return 0 if accuracy >= 0.99 and not wrong else 1

@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING
 
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
+from ltl2pddl.io.model_file import save_model
 
 if TYPE_CHECKING:
     from ltl2pddl.core.model import LearnedModel
@@ -233,7 +234,7 @@ def run(options: ReacherLearningOptions = ReacherLearningOptions()) -> int:
         result = run_one(layout, seed, paper, options)
         if not results:
             result.data.save(out / "dataset.jsonl", overwrite=options.force)
-            result.model.save(out / "model.json", overwrite=options.force)
+            save_model(result.model, out / "model.json", overwrite=options.force)
             print(f"wrote {out}/model.json and {out}/dataset.jsonl (layout {layout})")
         results.append(result)
     table = "\n".join([HEADER, *(r.row() for r in results)]) + "\n"

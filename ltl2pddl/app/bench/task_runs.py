@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING
 
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
+from ltl2pddl.io.model_file import load_model, save_model
 
 if TYPE_CHECKING:
     from ltl2pddl.core.model import LearnedModel
@@ -30,20 +31,19 @@ def model_or_small(path: Path, small: Path, benchmark: str, learn_trajectories: 
     earlier quick run, or one learned now by ``learn`` and kept there (never at ``path``,
     so a later full run does not take it for the K=100 one). ``learn_trajectories`` None:
     refuse, naming the benchmark that makes the model."""
-    from ltl2pddl.core.model import LearnedModel
 
     if path.exists():
-        return LearnedModel.load(path)
+        return load_model(path)
     if learn_trajectories is None:
         raise InputError(f"no model at {path}: make it with `ltl2pddl bench {benchmark}`, "
                          "pass --model, or add --quick to learn a small one first")
     if small.exists():
         print(f"no model at {path}: using the small one learned before, {small}")
-        return LearnedModel.load(small)
+        return load_model(small)
     print(f"no model at {path}: learning a small one first ({what}; `ltl2pddl bench "
           f"{benchmark}` makes the K=100 one)")
     model = learn()
-    model.save(small)
+    save_model(model, small)
     print(f"learned {len(model.rules)} rules in {model.metadata['learning_seconds']:.1f} s, "
           f"saved to {small}")
     return model

@@ -13,6 +13,7 @@ from ltl2pddl.io.files import (
     atomic_write_text,
     file_set,
 )
+from ltl2pddl.io.model_file import save_model
 
 if TYPE_CHECKING:
     pass
@@ -69,7 +70,7 @@ def _learn(args: argparse.Namespace) -> int:
     exported = model_to_up_problem(model, world.universe, init, goal, name=f"{args.domain}-task")
     with file_set(out, LEARN_OUTPUTS, overwrite=args.force) as stage:  # all five, or none
         dataset.save(stage / "dataset.jsonl")
-        model.save(stage / "model.json")
+        save_model(model, stage / "model.json")
         write_pddl(exported, stage / "domain.pddl", stage / "problem.pddl")
         atomic_write_text(stage / "rules.txt", rules + "\n")
     print(f"\ngoal of problem.pddl: {' & '.join(str(a) for a in goal)}")

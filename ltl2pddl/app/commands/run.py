@@ -18,6 +18,7 @@ from ltl2pddl.io.files import (
     RefusingToOverwrite,
     file_set,
 )
+from ltl2pddl.io.model_file import load_model, save_model
 
 if TYPE_CHECKING:
     from ltl2pddl.app.domains import DomainSpec
@@ -112,11 +113,10 @@ def _run_model(spec: DomainSpec, args: argparse.Namespace,
     if it does not exist yet."""
     from learners import learn_model
     from ltl2pddl.app.adaptation import DATA_NAME
-    from ltl2pddl.core.model import LearnedModel
 
     model_path = Path(args.model or RUN_DEFAULT_MODEL.format(domain=spec.name))
     if model_path.exists():
-        model = LearnedModel.load(model_path)
+        model = load_model(model_path)
         check_vocabulary(model, world, model_path, spec.name)
         print(f"model: {model_path} ({len(model.rules)} rules)")
         return model
@@ -128,7 +128,7 @@ def _run_model(spec: DomainSpec, args: argparse.Namespace,
     model.metadata["world"] = {"domain": spec.name, "layout": args.layout, "seed": args.seed}
     with file_set(model_path.parent, (model_path.name, DATA_NAME),
                   overwrite=args.force) as stage:  # the model with its data, for --adapt
-        model.save(stage / model_path.name)
+        save_model(model, stage / model_path.name)
         dataset.save(stage / DATA_NAME)
     print(f"learned {len(model.rules)} rules in "
           f"{model.metadata['learning_seconds']:.1f} s, saved to {model_path} (its data: "
