@@ -140,3 +140,16 @@ def add_instruction_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-goal", action="store_true",
                         help="with --pddl: drop the problem's own :goal (by default a plan must "
                         "reach it and satisfy the formula)")
+
+
+def seed_argument(parser: argparse.ArgumentParser, help: str | None = None) -> None:
+    """``--seed``: an int from 0 to 2**32 - 1 (numpy's and the learner's range), default 0."""
+    parser.add_argument("--seed", type=arguments.seed, default=0, help=help)
+
+
+def semantics_and_encoding(parser: argparse.ArgumentParser, help: str | None = None) -> None:
+    """``--semantics`` (how the formula reads a run: co-safe LTL, the default, or LTLf) and
+    ``--encoding`` (how its automaton goes into the product), which go together wherever an
+    instruction is compiled."""
+    parser.add_argument("--semantics", choices=("cosafe", "ltlf"), default="cosafe", help=help)
+    encoding_argument(parser)

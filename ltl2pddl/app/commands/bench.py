@@ -30,6 +30,7 @@ from ltl2pddl.app.options import (
     engines_argument,
     planner_limits,
     quiet_argument,
+    seed_argument,
 )
 
 
@@ -401,7 +402,7 @@ def _bench_command(what: Any, name: str, help: str, func: Callable[[argparse.Nam
     p.add_argument("--quick", action="store_true",
                    help="a small, fast variant (a couple of minutes)")
     p.add_argument("--out", default=None, help=f"directory for the outputs (default: {out})")
-    p.add_argument("--seed", type=arguments.seed, default=0)
+    seed_argument(p)
     p.add_argument("--force", action="store_true", help="replace existing outputs")
     p.set_defaults(func=func)
     return p

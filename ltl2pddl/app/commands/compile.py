@@ -4,16 +4,15 @@ as PDDL files for any planner."""
 from __future__ import annotations
 
 import argparse
-from typing import TYPE_CHECKING
-
-from ltl2pddl.app import pddl_commands
-
-if TYPE_CHECKING:
-    pass
 from typing import Any
 
-from ltl2pddl.app import arguments
-from ltl2pddl.app.options import add_instruction_options, add_pddl_input, encoding_argument
+from ltl2pddl.app import pddl_commands
+from ltl2pddl.app.options import (
+    add_instruction_options,
+    add_pddl_input,
+    seed_argument,
+    semantics_and_encoding,
+)
 from ltl2pddl.app.worlds import model_files
 
 
@@ -29,15 +28,13 @@ def add_parser(sub: Any) -> None:
     parser.add_argument("--formula", default=None,
                         help="LTL over the problem's atoms, e.g. 'F(at(p1,l2) & F at(p2,l1))' "
                         "(optional when the problem has PDDL3 constraints)")
-    parser.add_argument("--semantics", choices=("cosafe", "ltlf"), default="cosafe")
-    encoding_argument(parser)
+    semantics_and_encoding(parser)
     add_instruction_options(parser)
     parser.add_argument("--domain", default=None,
                         help="with --model: world (default: the model's)")
     parser.add_argument("--layout", default=None,
                         help="with --model: layout (default: the model's)")
-    parser.add_argument("--seed", type=arguments.seed, default=0,
-                        help="with --model: seed of the start state")
+    seed_argument(parser, "with --model: seed of the start state")
     parser.add_argument("--out", required=True, help="folder for the compiled files")
     parser.add_argument("--force", action="store_true", help="replace existing files")
     parser.set_defaults(func=_compile_command)

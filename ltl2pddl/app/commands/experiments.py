@@ -13,7 +13,7 @@ from ltl2pddl.errors import InputError
 if TYPE_CHECKING:
 
     pass
-from ltl2pddl.app.options import COUNT, WORKERS, backend_argument, quiet_argument
+from ltl2pddl.app.options import COUNT, WORKERS, backend_argument, quiet_argument, seed_argument
 
 
 def add_parser(sub: Any) -> None:
@@ -32,7 +32,7 @@ def add_parser(sub: Any) -> None:
     exp.add_argument("--tasks", type=COUNT, default=None, help="per family (default 20)")
     exp.add_argument("--seeds", type=arguments.int_range(1, 1000), default=None,
                      help="seeds per domain (default 5 on the twins, 3 in Room)")
-    exp.add_argument("--seed", type=arguments.seed, default=0, help="the first seed")
+    seed_argument(exp, "the first seed")
     exp.add_argument("--train-steps", type=COUNT, default=None,
                      help="baselines' training operators per task (default 20000); also the "
                      "counter-example's budget unless --counterexample-steps is given")

@@ -5,25 +5,23 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ltl2pddl.app import arguments, reports
+from ltl2pddl.app.options import (
+    backend_argument,
+    collection_arguments,
+    exploration_arguments,
+    quiet_argument,
+    seed_argument,
+)
+from ltl2pddl.app.worlds import collect, world_factory
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import (
     atomic_write_text,
     file_set,
 )
 from ltl2pddl.io.model_file import save_model
-
-if TYPE_CHECKING:
-    pass
-from ltl2pddl.app.options import (
-    backend_argument,
-    collection_arguments,
-    exploration_arguments,
-    quiet_argument,
-)
-from ltl2pddl.app.worlds import collect, world_factory
 
 LEARN_OUTPUTS = ("dataset.jsonl", "model.json", "domain.pddl", "problem.pddl", "rules.txt")
 
@@ -105,7 +103,7 @@ def add_parser(sub: Any) -> None:
                        help="keep only the positive conditions that held at every success "
                        "(the old behaviour, for comparison): plans on the domain may fail in "
                        "the world; by default negative ones are kept too")
-    learn.add_argument("--seed", type=arguments.seed, default=0)
+    seed_argument(learn)
     learn.add_argument("--goal", default=None,
                        help="goal atoms of problem.pddl, e.g. 'Visited(r7) & HasKey(red)' "
                        "(default: a room behind a lock)")

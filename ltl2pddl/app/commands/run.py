@@ -28,9 +28,10 @@ if TYPE_CHECKING:
     from skills.recording import FrameRecorder
 from ltl2pddl.app.options import (
     collection_arguments,
-    encoding_argument,
     exploration_arguments,
     quiet_argument,
+    seed_argument,
+    semantics_and_encoding,
 )
 from ltl2pddl.app.worlds import (
     check_vocabulary,
@@ -241,13 +242,11 @@ def add_parser(sub: Any) -> None:
     run.add_argument("--layout", default=None,
                      help="blocks: the block count, 3..6 (default 4); room: default or "
                      "counterexample; reacher: default, a ball-layout seed N or dag-N")
-    run.add_argument("--seed", type=arguments.seed, default=0,
-                     help="seed of the start state (and learning)")
+    seed_argument(run, "seed of the start state (and learning)")
     run.add_argument("--planner", default=None,
                      help="any engine `solve` takes (default: fast-downward; reacher: "
                      "fast-downward-opt, whose search is instant on its small products)")
-    run.add_argument("--semantics", choices=("cosafe", "ltlf"), default="cosafe")
-    encoding_argument(run)
+    semantics_and_encoding(run)
     run.add_argument("--timeout", type=arguments.positive_seconds, default=60.0,
                      help="seconds per planner call")
     run.add_argument("--max-replans", type=arguments.int_range(0, 1000), default=10)

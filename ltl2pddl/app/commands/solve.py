@@ -29,7 +29,8 @@ from ltl2pddl.app.options import (
     add_instruction_options,
     add_pddl_input,
     controller_argument,
-    encoding_argument,
+    seed_argument,
+    semantics_and_encoding,
 )
 from ltl2pddl.app.worlds import (
     automaton_of,
@@ -172,13 +173,11 @@ def add_parser(sub: Any) -> None:
                        "when the problem has PDDL3 constraints)")
     solve.add_argument("--planner", default="fast-downward",
                        help="one of " + ", ".join(registry.names()) + " (default: %(default)s)")
-    solve.add_argument("--semantics", choices=("cosafe", "ltlf"), default="cosafe",
-                       help="co-safe LTL (default: a satisfying finite prefix) or LTLf "
-                       "(finite traces, so G constraints hold along the whole plan)")
-    encoding_argument(solve)
+    semantics_and_encoding(solve, "co-safe LTL (default: a satisfying finite prefix) or LTLf "
+                           "(finite traces, so G constraints hold along the whole plan)")
     solve.add_argument("--domain", default=None, help="world (default: the model's)")
     solve.add_argument("--layout", default=None, help="layout (default: the model's)")
-    solve.add_argument("--seed", type=arguments.seed, default=0, help="seed of the start state")
+    seed_argument(solve, "seed of the start state")
     solve.add_argument("--timeout", type=arguments.positive_seconds, default=60.0,
                        help="seconds for the whole task, a hard limit: Spot's translation, "
                        "the product's compilation and the planner")

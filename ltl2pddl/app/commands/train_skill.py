@@ -15,7 +15,7 @@ from ltl2pddl.errors import InputError
 if TYPE_CHECKING:
 
     pass
-from ltl2pddl.app.options import quiet_argument
+from ltl2pddl.app.options import quiet_argument, seed_argument
 
 TRAIN_MIN_STEPS = 2_000
 """SAC starts learning after 1000 steps (``skills.blocks.reach``); fewer saved an
@@ -145,7 +145,7 @@ def add_parser(sub: Any) -> None:
                        help="environment steps (blocks: default 40000, about 98%% of targets "
                        "at 5 mm; room: default 600000; reacher: default 60000, about 17 CPU "
                        "minutes)")
-    train.add_argument("--seed", type=arguments.seed, default=0)
+    seed_argument(train)
     train.add_argument("--out", default=None,
                        help="where to save the policy's description, its weights going beside "
                        "it as .pt (default: out/skills/reach_sac.json, room_dqn.json or "
