@@ -24,6 +24,7 @@ validation:
   anchors: warn
 not_in_nav: |
   experiments/blocks_pybullet_summary.md
+  adapt/adapt.md
 plugins:
   - search
   - mkdocstrings:

@@ -15,6 +15,7 @@ from pathlib import Path
 import pytest
 
 from ltl2pddl.app.cli import main
+from ltl2pddl.app.commands import learn as learn_command
 from ltl2pddl.app.commands.learn import LEARN_OUTPUTS
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.io.model_file import save_model
@@ -119,10 +120,10 @@ def test_an_interrupted_learn_writes_none_of_its_five_files(
     assert main([*LEARN, "--out", str(out)]) == 0
     before = {name: (out / name).read_bytes() for name in LEARN_OUTPUTS}
 
-    def interrupted(self: LearnedModel, *args: object, **kwargs: object) -> None:
+    def interrupted(model: LearnedModel, *args: object, **kwargs: object) -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(LearnedModel, "save", interrupted)
+    monkeypatch.setattr(learn_command, "save_model", interrupted)  # after the dataset
     assert main([*LEARN, "--seed", "1", "--out", str(out), "--force"]) == 130
     assert {name: (out / name).read_bytes() for name in LEARN_OUTPUTS} == before
     assert no_outputs(out) == sorted(LEARN_OUTPUTS)
