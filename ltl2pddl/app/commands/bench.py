@@ -390,9 +390,10 @@ def add_parser(sub: Any) -> None:
     _add_bench_reacher_learning(what)
     _add_bench_reacher_tasks(what)
     _add_bench_engines(what)
-    from ltl2pddl.app.bench import adapt
+    from ltl2pddl.app.bench import adapt, startup
 
     adapt.add_parser(what, _bench_command)
+    startup.add_parser(what, _bench_command)
 
 
 def _bench_command(what: Any, name: str, help: str, func: Callable[[argparse.Namespace], int],

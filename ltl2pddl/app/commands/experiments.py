@@ -17,8 +17,8 @@ from ltl2pddl.app.options import COUNT, WORKERS, backend_argument, quiet_argumen
 
 
 def add_parser(sub: Any) -> None:
+    from ltl2pddl.app.experiments import PART_NAMES
     from ltl2pddl.app.experiments.domains import DOMAINS
-    from ltl2pddl.app.experiments.sweep import PART_NAMES
 
     exp = sub.add_parser("experiments", help="the paper's comparison: Q-learning and QRM "
                          "against learned rules + planning, as a resumable sweep of jobs",

@@ -15,17 +15,13 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ltl2pddl.app.experiments import counterexample
+from ltl2pddl.app.experiments import PART_NAMES, counterexample
 from ltl2pddl.app.experiments.baselines import METHODS, BaselineJob, run_baseline
 from ltl2pddl.app.experiments.domains import DOMAINS
 from ltl2pddl.app.experiments.jobs import SweepResult, run_sweep, to_run
 from ltl2pddl.app.experiments.ours import OursJob, run_ours
 from ltl2pddl.errors import InputError
 from ltl2pddl.ltl.samplers import FAMILIES
-
-PART_NAMES = ("ours", "baselines", "counterexample", "sensitivity", "physical-ours",
-              "physical-baselines")
-"""The sweep's parts, in the order they run (``PARTS``)."""
 
 
 @dataclass(frozen=True)
