@@ -1,5 +1,6 @@
 """``ltl2pddl bench adapt``: the thin-data model fails without adaptation and stops failing
-with it, and the reading counts what the target is about."""
+with it, and the reading counts what the target is about; ``bench startup`` times what it
+names."""
 
 from __future__ import annotations
 
@@ -66,3 +67,15 @@ def test_refusals_after_relearning_are_counted_per_operator_and_seed() -> None:
     assert target_missed(rows) == ["doors: 1 refusals after relearning their operator"]
     failing = [replace(r, accepted=False) for r in rows[:3]] + rows[3:]
     assert target_missed(failing)[0] == "doors: 40% of the tasks satisfied, not 95%"
+
+
+def test_bench_startup_times_the_mistakes_it_names(tmp_path: Path) -> None:
+    """Each case exits as a user would see it (0 for --help, 2 for the typo and the unknown
+    planner; a wrong code stops the bench); the figures themselves are not asserted."""
+    from ltl2pddl.app.bench import startup
+
+    startup.run(tmp_path, repeats=1)
+    table = (tmp_path / "startup.md").read_text(encoding="utf-8")
+    for case in ("ltl2pddl --help", "a typo in --formula (Visted)", "an unknown planner"):
+        assert f"| {case} | " in table
+    assert "a typo answered in" in table
