@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ltl2pddl.app import arguments
+from ltl2pddl.errors import EngineError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
 
 OUTPUT = "startup.md"
@@ -80,6 +81,6 @@ def _median(argv: list[str], code: int, repeats: int) -> float:
                               capture_output=True, text=True, check=False)
         times.append(time.perf_counter() - started)
         if done.returncode != code:
-            raise RuntimeError(f"ltl2pddl {' '.join(argv)} exited {done.returncode}, not "
+            raise EngineError(f"ltl2pddl {' '.join(argv)} exited {done.returncode}, not "
                                f"{code}: {done.stderr.strip()[-300:]}")
     return statistics.median(times)
