@@ -12,7 +12,7 @@ import os
 import signal
 import sys
 import warnings
-from typing import TYPE_CHECKING, NoReturn
+from typing import NoReturn
 
 from ltl2pddl.app.commands import (
     bench,
@@ -28,13 +28,8 @@ from ltl2pddl.app.interrupts import interrupted, signals_as_exceptions
 from ltl2pddl.app.options import policy_argument
 from ltl2pddl.backends.base import JobsFailed
 from ltl2pddl.errors import Ltl2pddlError
-from ltl2pddl.io.files import (
-    OutputNotWritten,
-)
+from ltl2pddl.io.files import OutputNotWritten
 
-if TYPE_CHECKING:
-
-    pass
 
 class _OneLineParser(argparse.ArgumentParser):
     """argparse's refusals in one line, like every other error of the command line: the

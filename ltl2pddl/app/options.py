@@ -4,14 +4,10 @@ workers and skills, backend, quiet), and ``--policy`` checked for the domain it 
 from __future__ import annotations
 
 import argparse
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ltl2pddl.app import arguments
 from ltl2pddl.errors import InputError
-
-if TYPE_CHECKING:
-
-    pass
 
 COUNT = arguments.int_range(1, 100_000)
 """Trajectories, steps, tasks, trials: at least one (0 used to mean the default, or an

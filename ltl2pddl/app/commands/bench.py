@@ -12,9 +12,7 @@ from typing import TYPE_CHECKING, Any
 from ltl2pddl.app import arguments
 from ltl2pddl.engines import registry
 from ltl2pddl.errors import InputError
-from ltl2pddl.io.files import (
-    atomic_write_text,
-)
+from ltl2pddl.io.files import atomic_write_text
 
 if TYPE_CHECKING:
     from ltl2pddl.app.bench.planners import Instance as PlannerInstance

@@ -5,15 +5,11 @@ from __future__ import annotations
 import argparse
 import dataclasses
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ltl2pddl.app import arguments
-from ltl2pddl.errors import InputError
-
-if TYPE_CHECKING:
-
-    pass
 from ltl2pddl.app.options import COUNT, WORKERS, backend_argument, quiet_argument, seed_argument
+from ltl2pddl.errors import InputError
 
 
 def add_parser(sub: Any) -> None:

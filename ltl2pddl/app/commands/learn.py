@@ -17,10 +17,7 @@ from ltl2pddl.app.options import (
 )
 from ltl2pddl.app.worlds import collect, world_factory
 from ltl2pddl.errors import InputError
-from ltl2pddl.io.files import (
-    atomic_write_text,
-    file_set,
-)
+from ltl2pddl.io.files import atomic_write_text, file_set
 from ltl2pddl.io.model_file import save_model
 
 LEARN_OUTPUTS = ("dataset.jsonl", "model.json", "domain.pddl", "problem.pddl", "rules.txt")

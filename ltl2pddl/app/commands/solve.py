@@ -11,10 +11,7 @@ from typing import TYPE_CHECKING, Any
 from ltl2pddl.app import arguments, pddl_commands, reports
 from ltl2pddl.engines import registry
 from ltl2pddl.errors import InputError, TimeUp
-from ltl2pddl.io.files import (
-    atomic_write_text,
-    file_set,
-)
+from ltl2pddl.io.files import atomic_write_text, file_set
 
 if TYPE_CHECKING:
     from unified_planning.plans import SequentialPlan

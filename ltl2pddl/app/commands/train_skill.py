@@ -7,15 +7,11 @@ import argparse
 import sys
 import time
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ltl2pddl.app import arguments
-from ltl2pddl.errors import InputError
-
-if TYPE_CHECKING:
-
-    pass
 from ltl2pddl.app.options import quiet_argument, seed_argument
+from ltl2pddl.errors import InputError
 
 TRAIN_MIN_STEPS = 2_000
 """SAC starts learning after 1000 steps (``skills.blocks.reach``); fewer saved an
