@@ -263,3 +263,22 @@ def test_in_room_a_lock_the_model_forgot_is_learned_back_from_the_refused_door()
     (revision,) = run.revisions
     assert any(has_key in change.added for change in revision.changes)
     assert revision.unexplained == 0
+
+
+def test_run_refuses_training_data_of_another_vocabulary(
+    doors: tuple[ProblemFiles, list[Dataset], LearnedModel], tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    from ltl2pddl.data.traces import write_traces
+    from ltl2pddl.io.model_file import save_model
+
+    files, _, model = doors
+    model_file = save_model(model, tmp_path / "model.json")
+    other = write_traces(random_walk_dataset(files.read("transport", 0), 1, 10, seed=0),
+                         tmp_path / "transport.jsonl")
+    domain = str(domain_file("doors"))
+    assert main(["run", "--pddl", domain, str(files.paths("doors")[PROBLEM]), "--model",
+                 str(model_file), "--formula", "F at(cell4)", "--data", str(other)]) == 2
+    err = capsys.readouterr().err
+    assert "transport.jsonl: the data's vocabulary differs from the model's" in err
+    assert not (tmp_path / "model.adapted.json").exists()

@@ -96,12 +96,11 @@ def relearner(args: argparse.Namespace, model_path: Path, model: LearnedModel,
 
 
 def _same_vocabulary(datasets: list[Dataset], model: LearnedModel, paths: list[Path]) -> None:
-    sig = model.signature
-    for data, path in zip(datasets, paths * len(datasets), strict=False):
-        own = data.universe.signature
-        if (own.predicates, own.operators) != (sig.predicates, sig.operators):
-            raise InputError(f"{path}: its vocabulary differs from the model's; pass the "
-                             "model's own training data with --data")
+    """``read_traces`` gave the files one vocabulary; it must be the model's."""
+    sig, own = model.signature, datasets[0].universe.signature
+    if (own.predicates, own.operators) != (sig.predicates, sig.operators):
+        raise InputError(f"{', '.join(map(str, paths))}: the data's vocabulary differs from "
+                         "the model's; pass the model's own training data with --data")
 
 
 def save_adapted(model_path: Path, model: LearnedModel, revisions: tuple[Revision, ...],
