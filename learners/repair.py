@@ -39,14 +39,14 @@ from learners.api import (
     make_learner,
 )
 from learners.config import LNNConfig
-from learners.effects import EffectCluster, state_indexes
+from learners.effects import EffectCluster, Sample, distinct_samples, state_indexes
 from learners.features import FeatureSpace, build_feature_space
 from learners.labels import ExampleSet, dnf_errors, literal_values
 from learners.preconditions.base import DNF, PreconditionLearner, greedy_conjunction
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.revision import Revision, rule_changes
 from ltl2pddl.core.rules import Literal, Rule
-from ltl2pddl.core.symbols import Transition, Universe
+from ltl2pddl.core.symbols import Signature, Transition, Universe
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError, UnknownName, expect_type
 
@@ -70,7 +70,8 @@ class Relearner:
                              "transitions alone would forget what the model was learned from")
         for i, d in enumerate(datasets):
             expect_type(d, Dataset, f"Relearner: data[{i}]")
-        self._datasets = datasets
+        # checked and made distinct once: the training data do not change between relearnings
+        self._training, self._signature = _samples(datasets, None)
         self._executed: dict[Universe, list[Transition]] = {}
         self.seed = seed
         """The learner's seed; None: the one the model was learned with."""
@@ -90,8 +91,10 @@ class Relearner:
         """``operator``'s rules relearned from the training data and every observed
         transition; ``evidence`` are the surprises that asked for it (reported, not
         weighted: they are among the observed transitions already)."""
-        return relearn_operator(model, self._datasets + self.executed, operator,
-                                evidence=evidence, seed=self.seed)
+        executed = [sample for universe, ts in self._executed.items()
+                    for sample in distinct_samples(ts, universe)]
+        return _relearn(model, self._training + executed, self._signature, operator,
+                        evidence, self.seed)
 
 
 def relearn_operator(
@@ -104,16 +107,22 @@ def relearn_operator(
 ) -> Revision:
     """``model`` with the rules of ``operator`` relearned from ``data`` (warm-started from
     the old rules, see the module doc); every other rule is kept as it is."""
+    samples, signature = _samples(data, None)
+    return _relearn(model, samples, signature, operator, evidence, seed)
+
+
+def _relearn(model: LearnedModel, samples: list[Sample], signature: Signature, operator: str,
+             evidence: Sequence[Transition], seed: int | None) -> Revision:
+    """``relearn_operator`` on distinct samples already checked against their worlds."""
     expect_type(model, LearnedModel, "relearn_operator: model")
     names = [op.name for op in model.signature.operators]
     if operator not in names:
         raise UnknownName(f"relearn_operator: {operator!r} is not an operator of the model "
                           f"(its operators: {', '.join(names)})")
-    started = time.perf_counter()
-    samples, signature = _samples(data, None)
     if (signature.predicates, signature.operators) != (model.signature.predicates,
                                                        model.signature.operators):
         raise InputError("relearn_operator: the data's vocabulary differs from the model's")
+    started = time.perf_counter()
     settings = _Settings.of(model, seed)
     own = [s for s in samples if s.transition.action.operator == operator]
     clusters = _cluster_effects(own, signature).get(operator, [])
@@ -206,11 +215,11 @@ def _learned_core(old: Sequence[Rule], cluster: EffectCluster, space: FeatureSpa
     """The old rule of the cluster's effect, its learned literals as indices of ``space``
     (a literal kept for safety is the completion's, which runs again); None when no old
     rule has that effect or a literal does not map onto the space."""
+    index = {_shape(lit): i for i, lit in enumerate(space.literals)}
     for rule in old:
         if rule.parameters != cluster.parameters or \
                 cluster.effect not in {o.effect for o in rule.outcomes}:
             continue
-        index = {_shape(lit): i for i, lit in enumerate(space.literals)}
         core = []
         for lit in rule.precondition:
             if lit in rule.kept_for_safety:

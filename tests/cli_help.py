@@ -15,8 +15,9 @@ WIDTH = "100"
 
 
 def help_texts() -> dict[str, str]:
-    """``{"ltl2pddl bench adapt": text, ...}`` for the main parser and every subcommand."""
-    os.environ["COLUMNS"] = WIDTH
+    """``{"ltl2pddl bench adapt": text, ...}`` for the main parser and every subcommand
+    (``COLUMNS`` set while they are formatted, then as it was: other tests share the
+    process)."""
     from ltl2pddl.app.cli import build_parser
 
     texts: dict[str, str] = {}
@@ -28,7 +29,15 @@ def help_texts() -> dict[str, str]:
                 for child in action.choices.values():
                     visit(child)
 
-    visit(build_parser())
+    before = os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = WIDTH
+    try:
+        visit(build_parser())
+    finally:
+        if before is None:
+            del os.environ["COLUMNS"]
+        else:
+            os.environ["COLUMNS"] = before
     return texts
 
 

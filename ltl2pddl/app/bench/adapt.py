@@ -51,7 +51,7 @@ from typing import TYPE_CHECKING, Any
 
 from ltl2pddl.app import arguments
 from ltl2pddl.errors import InputError
-from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
+from ltl2pddl.io.files import atomic_write_text
 
 if TYPE_CHECKING:
     from ltl2pddl.core.model import LearnedModel
@@ -162,9 +162,7 @@ def run(options: AdaptOptions) -> int:
 
     registry.require(options.planner)
     paths = [options.out / f"{OUTPUT}.md", options.out / f"{OUTPUT}.csv"]
-    existing = [str(p) for p in paths if p.exists()]
-    if existing and not options.force:
-        raise RefusingToOverwrite(f"{', '.join(existing)} already exist(s); pass --force")
+    arguments.refuse_existing(options.out, tuple(p.name for p in paths), options.force)
     rows: list[TaskRow] = []
     started = time.perf_counter()
     for seed in range(options.seed, options.seed + options.seeds):

@@ -22,7 +22,7 @@ from typing import Any
 
 from ltl2pddl.app import arguments
 from ltl2pddl.errors import EngineError
-from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
+from ltl2pddl.io.files import atomic_write_text
 
 OUTPUT = "startup.md"
 TARGET_SECONDS = 0.5
@@ -48,8 +48,7 @@ def run(out: Path, repeats: int = 5, force: bool = False) -> int:
     from ltl2pddl.io.model_file import save_model
 
     target = out / OUTPUT
-    if target.exists() and not force:
-        raise RefusingToOverwrite(f"{target} already exists; pass --force")
+    arguments.refuse_existing(out, (OUTPUT,), force)
     with tempfile.TemporaryDirectory() as folder:
         model = save_model(room_model(trajectories=20), Path(folder) / "model.json")
         cases = [
