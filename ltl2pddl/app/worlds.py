@@ -105,9 +105,10 @@ def automaton_of(formula: Formula, args: argparse.Namespace,
                  seconds: float | None = None) -> Any:
     """The checked formula's automaton (``--encoding``; Spot's translation given ``seconds``
     at most)."""
-    from ltl2pddl.ltl.conjunction import instruction_automaton
+    from ltl2pddl.ltl.conjunction import _instruction_automaton
 
-    return instruction_automaton(formula, args.semantics, args.encoding, seconds)
+    # checked at the command line's door: formula_of parsed it, argparse chose the rest
+    return _instruction_automaton(formula, args.semantics, args.encoding, seconds)
 
 
 def instruction(args: argparse.Namespace, world: SymbolicWorld,

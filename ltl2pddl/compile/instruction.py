@@ -30,10 +30,11 @@ from ltl2pddl.ltl.formula import (
     Formula,
     FormulaAtomError,
     Semantics,
+    _parse_formula,
+    check_cosafe,
     check_semantics,
     check_tree,
     conj,
-    parse_formula,
 )
 from ltl2pddl.ltl.liveness import AutomatonLike
 
@@ -105,14 +106,21 @@ def compile_instruction(
     ``keep_goal=False`` drops the problem's goal; ``start`` is an automaton state that has
     read the initial label already (replanning); ``deadline`` (``time.monotonic()``) stops a
     compilation that runs past it; ``seconds`` bounds Spot's translation.
+
+    The arguments are checked here, once: what this calls (the parser, the automaton's
+    construction, the product compiler) trusts them.
     """
-    from ltl2pddl.ltl.conjunction import instruction_automaton
+    from ltl2pddl.ltl.conjunction import ENCODINGS, _instruction_automaton
 
     atoms = instruction_atoms(problem)
     reading: Semantics = check_semantics(semantics, "compile_instruction: semantics")
     expect_type(keep_goal, bool, "compile_instruction: keep_goal")
     if deadline is not None:
         deadline = expect_float(deadline, "compile_instruction: deadline")
+    if seconds is not None:
+        seconds = expect_float(seconds, "compile_instruction: seconds", above=0)
+    if encoding not in ENCODINGS:
+        raise InputError(f"unknown encoding {encoding!r}; use one of {', '.join(ENCODINGS)}")
     constraint_formula, texts = _constraints(problem) if constraints else (None, ())
     if constraint_formula is not None:
         reading = "ltlf"
@@ -122,7 +130,7 @@ def compile_instruction(
         raise InputError(f"nothing to compile: give a formula (problem {problem.name!r} has "
                          f"no PDDL3 constraints)")
     whole = conj(*parts)
-    automaton = instruction_automaton(whole, reading, encoding, seconds)
+    automaton = _instruction_automaton(whole, reading, encoding, seconds)
     compiled = compile_automaton(problem, automaton, atoms.resolve, start=start,
                                  keep_goal=keep_goal, deadline=deadline)
     compiled.problem.clear_trajectory_constraints()
@@ -133,16 +141,20 @@ def compile_instruction(
 def _user_formula(formula: str | Formula | None, atoms: ProblemAtoms,
                   semantics: Semantics) -> Formula | None:
     """The user's formula over the problem's atoms: parsed (errors with the position), or a
-    tree built in code, whose atoms are respelled and checked one by one."""
+    tree built in code, whose atoms are respelled and checked one by one; either way
+    co-safe under ``"cosafe"``, as ``instruction_automaton`` takes it."""
     if formula is None:
         return None
     if isinstance(formula, str):
-        return parse_formula(formula, atoms.universe, semantics, canonical=atoms.canonical)
+        return _parse_formula(formula, atoms.universe, semantics, atoms.canonical)
     if not isinstance(formula, Formula):
         raise ArgumentTypeError(f"compile_instruction: formula must be a str, a Formula or "
                                 f"None; got {kind_of(formula)}")
     check_tree(formula, "compile_instruction: formula")
-    return _respelled(formula, atoms)
+    respelled = _respelled(formula, atoms)
+    if semantics == "cosafe":
+        check_cosafe(respelled)
+    return respelled
 
 
 def _respelled(formula: Formula, atoms: ProblemAtoms) -> Formula:

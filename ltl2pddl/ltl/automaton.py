@@ -41,11 +41,11 @@ from ltl2pddl.ltl.formula import (
     Formula,
     NotCoSafeError,
     Semantics,
+    _parse_formula,
     _spot,
     check_cosafe,
     check_semantics,
     check_tree,
-    parse_formula,
 )
 from ltl2pddl.ltl.spot_translate import TRANSLATE_SECONDS, translate
 
@@ -230,7 +230,7 @@ def ltl_to_automaton(
     expect_type(universe, (Universe, type(None)), "ltl_to_automaton: universe",
                 "a Universe or None")
     if isinstance(formula, str):
-        formula = parse_formula(formula, universe, semantics=None)
+        formula = _parse_formula(formula, universe, semantics=None)
     else:
         check_tree(formula, "ltl_to_automaton: formula")
         if universe is not None:
@@ -241,10 +241,22 @@ def ltl_to_automaton(
                     raise type(error)(f"ltl_to_automaton: formula: {atom}: {error}") from None
     if semantics == "cosafe":
         check_cosafe(formula)
+    if seconds is not None:
+        seconds = expect_float(seconds, "ltl_to_automaton: seconds", above=0)
+    return _ltl_to_automaton(formula, semantics, seconds)
+
+
+def _ltl_to_automaton(formula: Formula, semantics: Semantics,
+                      seconds: float | None = None) -> Automaton:
+    """:func:`ltl_to_automaton` after its argument checks, for the callers that hold a
+    checked formula already (``instruction_automaton``, for ``solve`` and
+    ``compile_instruction``): a tree that ``parse_formula`` built or ``check_tree``
+    passed, co-safe under ``"cosafe"``, ``semantics`` ``"cosafe"`` or ``"ltlf"``, and
+    ``seconds`` None or above 0. Checking them again here would repeat the door's work
+    (the co-safety check may ask Spot) on every automaton of one instruction."""
     names = formula.propositions()
     text = formula.to_spot_string()
-    limit = TRANSLATE_SECONDS if seconds is None else min(
-        TRANSLATE_SECONDS, expect_float(seconds, "ltl_to_automaton: seconds", above=0))
+    limit = TRANSLATE_SECONDS if seconds is None else min(TRANSLATE_SECONDS, seconds)
     return translate(text, semantics,
                      lambda aut: _from_spot(aut, names, semantics, text, str(formula)),
                      seconds=limit)

@@ -31,9 +31,16 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
 from ltl2pddl.core.symbols import Atom
-from ltl2pddl.errors import InputError
-from ltl2pddl.ltl.automaton import Automaton, Guard, ltl_to_automaton
-from ltl2pddl.ltl.formula import And, Formula, Semantics
+from ltl2pddl.errors import InputError, expect_float, expect_type
+from ltl2pddl.ltl.automaton import Automaton, Guard, _ltl_to_automaton
+from ltl2pddl.ltl.formula import (
+    And,
+    Formula,
+    Semantics,
+    check_cosafe,
+    check_semantics,
+    check_tree,
+)
 
 if TYPE_CHECKING:
     from ltl2pddl.ltl.progression import ProgressionAutomaton
@@ -242,12 +249,36 @@ def instruction_automaton(
     single automaton and 0.44 s side by side). Ordered visits (``F(a & F(b & F c))``) get
     their chain automaton (``chains.chain_automaton``) under ``single`` and ``auto``,
     never Spot.
-    ``seconds`` bounds each of Spot's translations."""
+    ``seconds`` bounds each of Spot's translations.
+
+    Checked here, as the documented Python entry: ``formula`` a ``Formula`` (co-safe under
+    ``"cosafe"``), ``semantics``, ``encoding`` and ``seconds``; ``solve`` and
+    ``compile_instruction``, which check them at their own door, call
+    ``_instruction_automaton``."""
+    expect_type(formula, Formula, "instruction_automaton: formula",
+                "a Formula (parse_formula makes one from text)")
+    semantics = check_semantics(semantics, "instruction_automaton: semantics")
+    check_tree(formula, "instruction_automaton: formula")
+    if semantics == "cosafe":
+        check_cosafe(formula)
+    if encoding not in ENCODINGS:
+        raise InputError(f"unknown encoding {encoding!r}; use one of {', '.join(ENCODINGS)}")
+    if seconds is not None:
+        seconds = expect_float(seconds, "instruction_automaton: seconds", above=0)
+    return _instruction_automaton(formula, semantics, encoding, seconds)
+
+
+def _instruction_automaton(
+    formula: Formula, semantics: Semantics, encoding: str, seconds: float | None,
+) -> Automaton | ConjunctionAutomaton | ProgressionAutomaton:
+    """:func:`instruction_automaton` after its checks, for callers that made them (the
+    command line, ``compile_instruction``): a formula as ``parse_formula`` returns it
+    (co-safe under ``"cosafe"``), a known ``semantics`` and ``encoding``, ``seconds`` None
+    or above 0. ``solve`` used to check one formula's semantics four times and its co-safety
+    twice on the way here."""
     from ltl2pddl.ltl.chains import chain_automaton
     from ltl2pddl.ltl.progression import ProgressionAutomaton
 
-    if encoding not in ENCODINGS:
-        raise InputError(f"unknown encoding {encoding!r}; use one of {', '.join(ENCODINGS)}")
     parts = conjuncts(formula)
     if encoding == "linear":
         return ProgressionAutomaton(formula, semantics)
@@ -259,15 +290,19 @@ def instruction_automaton(
     if encoding == "auto" and _needs_linear(formula, parts, semantics):
         return ProgressionAutomaton(formula, semantics)
     if encoding == "single" or (encoding == "auto" and len(parts) < 2):
-        return ltl_to_automaton(formula, semantics=semantics, seconds=seconds)
+        return _ltl_to_automaton(formula, semantics, seconds)
     if len(parts) < 2:
         raise InputError(
             f"the parallel encoding runs the top-level conjuncts of a formula side by side; "
             f"{formula} has no two distinct ones: use --encoding single")
-    components = tuple(ltl_to_automaton(part, semantics=semantics, seconds=seconds)
-                       for part in parts)
+    if semantics == "cosafe":
+        # Each conjunct gets a co-safe automaton of its own, so each must be co-safe: the
+        # whole being so does not make every conjunct so (`F a & (G b | F a)`).
+        for part in parts:
+            check_cosafe(part)
+    components = tuple(_ltl_to_automaton(part, semantics, seconds) for part in parts)
     if encoding == "auto" and math.prod(len(a.states) for a in components) < PARALLEL_FROM:
-        return ltl_to_automaton(formula, semantics=semantics, seconds=seconds)
+        return _ltl_to_automaton(formula, semantics, seconds)
     if encoding == "auto" and _linear_reads(formula, semantics):
         return ProgressionAutomaton(formula, semantics)
     return ConjunctionAutomaton(components, str(formula))

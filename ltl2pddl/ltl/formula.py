@@ -731,6 +731,15 @@ def parse_formula(
     if canonical is not None and not callable(canonical):
         raise ArgumentTypeError(f"parse_formula: canonical must be a function from an Atom "
                                 f"to an Atom, or None; got {type(canonical).__name__}")
+    return _parse_formula(text, universe, semantics, canonical)
+
+
+def _parse_formula(text: str, universe: Universe | None, semantics: Semantics | None,
+                   canonical: Callable[[Atom], Atom] | None = None) -> Formula:
+    """:func:`parse_formula` after its argument checks, for the callers that made them
+    already (``ltl_to_automaton``, ``compile_instruction``): checking the same values again
+    at every layer would only repeat the work. The parser still checks what only it can,
+    the syntax, the depth and the atoms, and the result is co-safe under ``"cosafe"``."""
     with recursion_room(PARSER_FRAMES_PER_LEVEL * MAX_FORMULA_DEPTH):
         formula = _Parser(text, universe, canonical).parse()
     if semantics == "cosafe":
