@@ -2,7 +2,7 @@
 
     python examples/check_engines.py [--tasks 100] [--engines ...] [--timeout 60] [--quick]
 
-The same as ``ltl2pddl bench engines --force`` (``ltl2pddl.app.bench.engines_check``),
+The same as ``ltl2pddl bench engines --force`` (``ltl2pddl.app.bench.engines``),
 which takes the same options: the summary goes to ``out/bench/engines.md`` and every
 outcome to ``out/bench/engines.csv``.
 """

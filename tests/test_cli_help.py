@@ -1,5 +1,7 @@
 """The command line's options stay as they were when the commands moved into modules of
-their own (issue 30): every ``--help`` text is the one saved in ``tests/data/cli_help/``."""
+their own (issue 30): every ``--help`` text is the one saved in ``tests/data/cli_help/``.
+One text changed on purpose since: ``bench --help`` lists the benchmarks by name, now that
+each benchmark module declares its own subcommand (the entries are the same)."""
 
 from __future__ import annotations
 

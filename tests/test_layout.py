@@ -165,16 +165,20 @@ def describe(cycle: list[str], edges: list[ImportEdge]) -> str:
     return " -> ".join(steps)
 
 
+def _assert_not_loaded(code: str, modules: set[str]) -> None:
+    """After ``code`` runs in a fresh interpreter, none of ``modules`` is imported."""
+    check = f"import sys; {code}; loaded = {sorted(modules)!r}; " \
+        "loaded = [m for m in loaded if m in sys.modules]; assert not loaded, loaded"
+    done = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True,
+                          cwd=ROOT, check=False)
+    assert done.returncode == 0, done.stderr
+
+
 # ------------------------------------------------------------------------------ the tests
 
 
 def test_importing_the_core_loads_neither_torch_pybullet_learners_nor_skills() -> None:
-    code = ("import ltl2pddl, sys; "
-            "loaded = {'torch', 'pybullet', 'learners', 'skills'} & set(sys.modules); "
-            "assert not loaded, sorted(loaded)")
-    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                          cwd=ROOT, check=False)
-    assert done.returncode == 0, done.stderr
+    _assert_not_loaded("import ltl2pddl", {"torch", "pybullet", "learners", "skills"})
 
 
 def test_the_core_never_imports_learners_or_skills() -> None:
@@ -248,6 +252,27 @@ def test_the_command_line_is_assembled_not_written_in_one_file() -> None:
     lines = (ROOT / "ltl2pddl" / "app" / "cli.py").read_text(encoding="utf-8").count("\n")
     assert lines <= 300, f"ltl2pddl/app/cli.py has {lines} lines; a command belongs in " \
         "ltl2pddl/app/commands/"
+
+
+def test_building_the_command_line_imports_no_heavy_package() -> None:
+    """Every benchmark module is imported to build ``ltl2pddl bench``'s parser (each declares
+    its own subcommand), so none may import unified-planning, torch, PyBullet, SB3, Spot or
+    Ray at its top: ``ltl2pddl --help`` and a mistyped formula would wait for them."""
+    _assert_not_loaded("from ltl2pddl.app.cli import build_parser; build_parser()",
+                       {"unified_planning", "torch", "pybullet", "stable_baselines3", "spot",
+                        "ray", "matplotlib", "numpy"})
+
+
+def test_each_benchmark_declares_its_own_subcommand() -> None:
+    """Adding a benchmark touches one file: ``commands/bench.py`` names none of them."""
+    from ltl2pddl.app.commands.bench import benchmark_modules
+
+    text = (ROOT / "ltl2pddl" / "app" / "commands" / "bench.py").read_text(encoding="utf-8")
+    modules = benchmark_modules()
+    names = [m.__name__.rsplit(".", 1)[1] for m in modules]
+    assert {"planners", "learning", "skills", "adapt", "startup"} <= set(names), names
+    named = [n for n in names if f"bench import {n}" in text or f"bench.{n}" in text]
+    assert not named, f"commands/bench.py names benchmark modules {named}"
 
 
 STAGES = ("errors", "core", "io", "backends", "data ltl", "compile", "engines", "execution",

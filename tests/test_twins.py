@@ -89,7 +89,7 @@ def test_the_twin_rates_interval_is_the_exact_binomial_one() -> None:
     a symmetric count gives a symmetric interval; the two ends are the binomial tails."""
     import math
 
-    from ltl2pddl.app.bench.blocks_twin_rates import _at_least, _at_most, clopper_pearson
+    from ltl2pddl.app.bench.twin_rates import _at_least, _at_most, clopper_pearson
 
     low, high = clopper_pearson(0, 3000)
     assert low == 0.0 and math.isclose(high, 1 - 0.025 ** (1 / 3000), rel_tol=1e-9)

@@ -46,10 +46,11 @@ import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass, fields
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from ltl2pddl.app import arguments
+from ltl2pddl.app.bench import common
+from ltl2pddl.app.bench.common import BenchOptions
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import atomic_write_text
 
@@ -76,20 +77,17 @@ FIELDS = ("domain", "learner", "walks", "seed", "adapt", "task", "formula", "acc
 
 
 @dataclass(frozen=True)
-class AdaptOptions:
+class AdaptOptions(BenchOptions):
     domains: tuple[str, ...] = DOMAINS
     walks: tuple[int, ...] = WALKS
     learners: tuple[str, ...] = LEARNERS
     tasks: int = 50
     seeds: int = 1
-    seed: int = 0
     planner: str = "fast-downward"
     timeout: float = 60.0
     max_replans: int = 10
     timing: bool = True
     """Relearning on 10,000 transitions, timed."""
-    out: Path = Path("out/bench")
-    force: bool = False
 
 
 QUICK = AdaptOptions(domains=TARGET_DOMAINS, walks=(2,), tasks=10, timing=False)
@@ -120,11 +118,8 @@ class TaskRow:
     failure: str
 
 
-# --------------------------------------------------------------------------- command line
-
-
 def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> None:
-    """``bench adapt``, declared here (``command`` is the CLI's common benchmark parser)."""
+    """``bench adapt`` and its options (``command``: the parser all benchmarks share)."""
     p = command(what, "adapt", "models learned from thin data (K = 2, 5, 10) followed in the "
                 "world with and without learning while acting (50 tasks per domain, quick "
                 "10 on doors and transport): adapt.{md,csv}", _main)
@@ -141,17 +136,8 @@ def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> No
 
 
 def _main(args: argparse.Namespace) -> int:
-    base = QUICK if args.quick else AdaptOptions()
-    given = {"domains": tuple(args.domains) if args.domains else None,
-             "walks": tuple(args.walks) if args.walks else None,
-             "learners": tuple(args.learners) if args.learners else None,
-             "tasks": args.tasks, "seeds": args.seeds, "planner": args.planner,
-             "timing": False if args.no_timing else None}
-    out = arguments.output_dir(Path(args.out) if args.out else base.out, "--out")
-    options = AdaptOptions(**{**asdict(base), **{k: v for k, v in given.items()
-                                                  if v is not None},
-                              "seed": args.seed, "out": out, "force": args.force})
-    return run(options)
+    return run(common.options(args, AdaptOptions(), QUICK,
+                              timing=False if args.no_timing else None))
 
 
 # ------------------------------------------------------------------------------- the run

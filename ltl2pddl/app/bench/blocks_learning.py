@@ -14,12 +14,17 @@ Writes ``model.json`` (the model ``ltl2pddl run --domain blocks`` and
 
 from __future__ import annotations
 
+import argparse
 import functools
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
+from ltl2pddl.app.bench import common
+from ltl2pddl.app.bench.common import BenchOptions
+from ltl2pddl.app.options import COUNT, WORKERS, quiet_argument
 from ltl2pddl.io.files import RefusingToOverwrite
 from ltl2pddl.io.model_file import save_model
 
@@ -32,17 +37,15 @@ BLOCKS = 4
 
 
 @dataclass(frozen=True)
-class BlocksLearningOptions:
+class BlocksLearningOptions(BenchOptions):
     trajectories: int = 100
     max_steps: int = 100
     held_out_trajectories: int = 10
     held_out: int = 500
     """Transitions of the held-out trajectories the accuracy is measured on."""
     workers: int = 2
-    seed: int = 0
     controller: str = "learned"
     out: Path = Path("out/blocks-pybullet")
-    force: bool = False
     progress: bool = True
 
 
@@ -111,3 +114,19 @@ def run(options: BlocksLearningOptions = BlocksLearningOptions()) -> int:
     save_model(model, out / "model.json", overwrite=options.force)
     print(f"wrote {out}/model.json and {out}/dataset.jsonl")
     return 0 if accuracy >= 0.99 and not wrong else 1
+
+
+def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> None:
+    """``bench blocks-learning`` and its options (``command``: the parser all benchmarks share)."""
+    p = command(what, "blocks-learning", "the paper's blocks learning in PyBullet "
+                "(K=100, quick 6): model.json, dataset.jsonl", _main,
+                out="out/blocks-pybullet")
+    p.add_argument("--trajectories", type=COUNT, default=None)
+    p.add_argument("--max-steps", type=COUNT, default=None)
+    p.add_argument("--workers", type=WORKERS, default=None, help="processes (default 2)")
+    p.add_argument("--controller", choices=("learned", "ik"), default=None)
+    quiet_argument(p)
+
+
+def _main(args: argparse.Namespace) -> int:
+    return run(common.options(args, BlocksLearningOptions(), QUICK))

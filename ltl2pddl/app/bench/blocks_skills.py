@@ -10,9 +10,9 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ltl2pddl.app.bench.common import JobOptions
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
 
@@ -26,21 +26,15 @@ WORST_RATE = 0.95
 
 
 @dataclass(frozen=True)
-class SkillsOptions:
+class SkillsOptions(JobOptions):
+    """One job per controller and operator, on a worker that keeps its simulators warm."""
+
     trials: int = 100
     """Trials per operator and controller."""
     blocks: int = 4
-    seed: int = 0
     policy: str | None = None
     """Reaching policy (``.json`` description beside its ``.pt`` weights) of the learned
     controller (``None``: the shipped one)."""
-    out: Path = Path("out/bench")
-    force: bool = False
-    progress: bool = True
-    backend: str = "local"
-    """Where the trials run (``ltl2pddl.backends``): one job per controller and operator,
-    on a worker that keeps its simulators warm."""
-    workers: int = 1
 
 
 QUICK = SkillsOptions(trials=5)

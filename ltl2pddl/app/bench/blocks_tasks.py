@@ -12,10 +12,15 @@ writes; a quick run learns a small one where it is missing.
 
 from __future__ import annotations
 
+import argparse
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
+from ltl2pddl.app import arguments
+from ltl2pddl.app.bench import common
+from ltl2pddl.app.bench.common import BenchOptions
 from ltl2pddl.app.bench.task_runs import (
     check_options,
     follow_families,
@@ -24,6 +29,7 @@ from ltl2pddl.app.bench.task_runs import (
     worst_rate,
     write_outputs,
 )
+from ltl2pddl.app.options import COUNT
 
 if TYPE_CHECKING:
     from ltl2pddl.core.model import LearnedModel
@@ -35,7 +41,7 @@ WORST_RATE = 0.9
 
 
 @dataclass(frozen=True)
-class BlocksTasksOptions:
+class BlocksTasksOptions(BenchOptions):
     tasks: int = 50
     """Tasks per family."""
     model: Path = Path("out/blocks-pybullet/model.json")
@@ -49,9 +55,6 @@ class BlocksTasksOptions:
     """``critic`` (the reaching policy's cost-to-go) or ``unit`` (shortest plan)."""
     disturb: float = 0.0
     """After each successful skill, someone else moves a cube with this probability."""
-    seed: int = 0
-    out: Path = Path("out/bench")
-    force: bool = False
 
 
 QUICK = BlocksTasksOptions(tasks=2, learn_trajectories=6)
@@ -116,3 +119,24 @@ def _follow_families(world: BulletBlocksWorld, model: LearnedModel,
     atoms = [Atom("On", (x, y)) for x in world.names for y in world.names if x != y]
     return follow_families(world, model, atoms, options.tasks, options.planner,
                            options.seed, costs)
+
+
+def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> None:
+    """``bench blocks-tasks`` and its options (``command``: the parser all benchmarks share)."""
+    p = command(what, "blocks-tasks", "random LTL tasks per family executed in "
+                "PyBullet (50, quick 2): blocks_tasks.{md,csv}", _main)
+    p.add_argument("--tasks", type=COUNT, default=None, help="per family")
+    p.add_argument("--model", default=None,
+                   help="learned blocks model (default: out/blocks-pybullet/model.json; "
+                   "where it is missing, --quick learns a small one and keeps it in --out)")
+    p.add_argument("--planner", default=None, help="default: fast-downward")
+    p.add_argument("--controller", choices=("learned", "ik"), default=None)
+    p.add_argument("--costs", choices=("critic", "unit"), default=None,
+                   help="edge costs: the reaching policy's critic (default) or unit")
+    p.add_argument("--disturb", type=arguments.probability, default=None, metavar="P",
+                   help="after each successful skill, someone else moves a cube with "
+                   "probability P (replanning under surprises)")
+
+
+def _main(args: argparse.Namespace) -> int:
+    return run(common.options(args, BlocksTasksOptions(), QUICK))

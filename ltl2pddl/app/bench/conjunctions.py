@@ -5,16 +5,17 @@ task (translation, compilation, planning), as ``ltl2pddl solve --timeout`` does.
 
 from __future__ import annotations
 
+import argparse
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from ltl2pddl.ltl.spot_translate import (
-    MAX_AUTOMATON_STATES,
-    AutomatonTooLarge,
-    TranslationTimeout,
-)
+from ltl2pddl.app import arguments
+from ltl2pddl.app.bench import common
+from ltl2pddl.app.options import bench_timeout_argument
+from ltl2pddl.io.files import atomic_write_text
+from ltl2pddl.ltl.spot_translate import MAX_AUTOMATON_STATES, AutomatonTooLarge, TranslationTimeout
 
 COUNTS = (2, 4, 6, 8, 9, 10, 12)
 
@@ -95,3 +96,35 @@ def table(records: Sequence[ConjunctionRecord]) -> str:
             f"{'–' if r.plan_seconds is None else f'{r.plan_seconds:.2f}'} | {r.status} | "
             f"{r.length if r.length is not None else '–'} |")
     return "\n".join(lines)
+
+
+def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> None:
+    """``bench conjunctions`` and its options (``command``: the parser all benchmarks share)."""
+    p = command(what, "conjunctions", "instructions whose automaton explodes (n "
+                "eventualities: 2^n states), with one automaton and with one per conjunct "
+                "side by side: conjunctions.md", _main)
+    p.add_argument("--planner", default="fast-downward", help="default: %(default)s")
+    bench_timeout_argument(p, "seconds per task, translation and compilation included")
+
+
+def _main(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.domains import room_model
+    from ltl2pddl.engines import registry
+
+    out = common.out_dir(args)
+    arguments.refuse_existing(out, ("conjunctions.md",), args.force)
+    registry.require(args.planner)
+    counts = (2, 6, 12) if args.quick else COUNTS
+    timeout = common.timeout(args)
+    print(f"F At(r1) & ... & F At(rn) for n in {', '.join(map(str, counts))}, both encodings, "
+          f"{timeout:g} s each for the whole task; learning the Room rules once")
+
+    def show(r: ConjunctionRecord) -> None:
+        print(f"  n={r.conjuncts:<3} {r.encoding:<9} {r.status:<22} built in "
+              f"{r.build_seconds:.2f} s", flush=True)
+
+    records = run(room_model(args.seed), counts, args.planner, timeout, show)
+    text = table(records)
+    atomic_write_text(out / "conjunctions.md", text + "\n", overwrite=True)
+    print("\n" + text + f"\n\nwrote {out / 'conjunctions.md'}")
+    return 0

@@ -20,14 +20,21 @@ the length.
 
 from __future__ import annotations
 
+import argparse
 import csv
 import io
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ltl2pddl.app import arguments
+from ltl2pddl.app.bench import common
+from ltl2pddl.app.options import bench_timeout_argument
+from ltl2pddl.engines import registry
 from ltl2pddl.errors import InputError
+from ltl2pddl.io.files import atomic_write_text
 
 if TYPE_CHECKING:
     from ltl2pddl.app.bench import pddl_goals
@@ -353,3 +360,75 @@ __all__ = ["DOMAINS", "ENCODINGS", "FAMILIES", "FormulaRecord", "SIZES", "disagr
            "failures", "formula_text", "instance", "plot", "run_task", "summary", "table",
            "targets",
            "tasks", "write_csv"]
+
+
+def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> None:
+    """``bench formulas`` and its options (``command``: the parser all benchmarks share)."""
+    p = command(what, "formulas", "instructions as they grow: families x n atoms "
+                "(2 ... 64) on Room and blocks, every encoding and plan4past, LAMA "
+                "and an optimal planner, every plan checked: formulas.{md,csv} and a "
+                "plot per domain", _main)
+    p.add_argument("--families", nargs="+", choices=FAMILIES, default=None,
+                   help="default: all")
+    p.add_argument("--sizes", type=arguments.int_list(2, 256), default=None,
+                   help="atoms per instruction, comma-separated (default "
+                   f"{','.join(map(str, SIZES))}; quick "
+                   f"{','.join(map(str, QUICK_SIZES))})")
+    p.add_argument("--domains", nargs="+", choices=DOMAINS, default=None,
+                   help="default: both (quick: room)")
+    p.add_argument("--no-plan4past", action="store_true",
+                   help="leave out plan4past (no venv is built)")
+    bench_timeout_argument(p, "seconds per compilation and per planner call")
+
+
+def _main(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.bench.plan4past_peer import ensure_venv
+
+    out = common.out_dir(args)
+    domains = args.domains or (("room",) if args.quick else DOMAINS)
+    names = ("formulas.md", "formulas.csv", *(f"formulas_{d}.png" for d in domains))
+    arguments.refuse_existing(out, names, args.force)
+    for planner in PLANNERS:
+        registry.require(planner)
+    timeout = common.timeout(args)
+    sizes = args.sizes or (QUICK_SIZES if args.quick else SIZES)
+    families = args.families or FAMILIES
+    python = None if args.no_plan4past else ensure_venv(out)
+    started = time.perf_counter()
+    records: list[FormulaRecord] = []
+    for domain in domains:
+        print(f"{domain}: learning the model and exporting its problem", flush=True)
+        for n, task in tasks(instance(domain, args.seed), families, sizes):
+            print(f"{domain} {task.family} n={n}: {task.text[:90]}", flush=True)
+            records += run_task(n, task, timeout, python, lambda r: print(
+                f"    {r.route:14} {r.planner:28} {r.status:11} compile "
+                f"{_cell(r.compile_seconds, 3)} s, plan "
+                f"{_cell(r.plan_seconds)} s (search "
+                f"{_cell(r.search_seconds, 3)} s), length "
+                f"{_cell(r.length)}", flush=True))
+    minutes = (time.perf_counter() - started) / 60
+    goals = targets(records)
+    disagree = disagreements(records)
+    text = "\n".join([
+        f"# bench formulas ({'quick' if args.quick else 'full'}, seed {args.seed})", "",
+        f"Families {', '.join(families)}; n = {', '.join(map(str, sizes))}; domains "
+        f"{', '.join(domains)}; {timeout:g} s per compilation and per planner call; "
+        f"{minutes:.1f} min in all. plan4past: "
+        f"{'left out' if python is None else f'0.1.0 in its venv ({python})'}.", "",
+        "## Targets", "", *(f"- {t}" for t in goals), "",
+        "Compile s: the instruction into the problem (ours in process; plan4past's own "
+        "work, in its venv). Plan s: the whole planner call, its process, Fast Downward's "
+        "translator and search. Search s: the search alone, as Fast Downward prints it, "
+        f"which the targets compare (ties within {TIE_SECONDS:g} s).", "",
+        "## Agreement", "",
+        "- optimal lengths: " + ("all routes agree" if not disagree
+                                 else "; ".join(disagree)), "",
+        "## LAMA, each route", "", summary(records), "",
+        "## All rows", "", table(records), ""])
+    atomic_write_text(out / names[0], text, overwrite=True)
+    write_csv(records, out / names[1])
+    for domain in domains:
+        plot(records, out / f"formulas_{domain}.png", domain)
+    print("\n".join(["", *goals, f"optimal lengths: {disagree or 'all agree'}",
+                     f"wrote {', '.join(str(out / n) for n in names)}"]))
+    return 1 if failures(records) or disagree else 0

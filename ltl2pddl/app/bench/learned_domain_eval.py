@@ -50,15 +50,16 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from typing import Any
-
-from unified_planning.model import Problem
-from unified_planning.plans import ActionInstance, SequentialPlan
+from typing import TYPE_CHECKING, Any
 
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.rules import Rule, StateIndex
 from ltl2pddl.core.symbols import Atom, GroundAction, State, Transition, Universe
 from ltl2pddl.errors import InputError, Ltl2pddlError, UnknownName
+
+if TYPE_CHECKING:  # unified-planning is imported by the functions that use it
+    from unified_planning.model import Problem
+    from unified_planning.plans import SequentialPlan
 
 __all__ = ["LearnedDomain", "PlanOutcome", "SuccessorModel", "TrueProblem", "Unreadable",
            "domain_size", "exported_domain", "first_failure", "for_problem", "pair", "plan_outcome",
@@ -249,6 +250,8 @@ def to_true_plan(plan: SequentialPlan, learned: LearnedDomain, true: Problem) ->
     the true one it stands for, its first ``n`` arguments kept (``n`` the true action's
     parameters; the rest are our effect variables). ``UnknownName``: a step the true
     domain has no action for."""
+    from unified_planning.plans import ActionInstance, SequentialPlan
+
     steps = []
     for number, step in enumerate(plan.actions, 1):
         name = learned.true_name(step.action.name)

@@ -25,13 +25,18 @@ name that is both, ``blocks``, selects both); no ``domains``, everything.
 
 from __future__ import annotations
 
+import argparse
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
+from ltl2pddl.app import arguments
 from ltl2pddl.app.arguments import system_tree
+from ltl2pddl.app.bench import common
+from ltl2pddl.app.bench.common import BenchOptions
+from ltl2pddl.app.options import COUNT
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.errors import InputError, Ltl2pddlError, UnknownName
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
@@ -53,7 +58,9 @@ ROOM_TASKS = 10
 
 
 @dataclass(frozen=True)
-class LearningOptions:
+class LearningOptions(BenchOptions):
+    """``seed`` is the first Room seed; the others follow."""
+
     ipc: Path | None = None
     """Folder of IPC domain folders; ``None``: no IPC domains."""
     domains: tuple[str, ...] | None = None
@@ -76,10 +83,6 @@ class LearningOptions:
     room_tasks: int = ROOM_TASKS
     problems: int | None = None
     """Plan on at most this many problems per IPC domain (``None``: all of them)."""
-    seed: int = 0
-    """The first Room seed; the others follow."""
-    out: Path = Path("out/bench")
-    force: bool = False
 
 
 QUICK = LearningOptions(room_seeds=1, problems=TRAINING_PROBLEMS, room_tasks=5, seeds=1,
@@ -307,3 +310,66 @@ def _headline(options: LearningOptions, room: bool, ipc: list[str], target: Path
             rows += new
     atomic_write_text(target, "\n".join([HEADER, *rows]) + "\n", overwrite=options.force)
     print(f"\nwrote {target}")
+
+
+def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> None:
+    """``bench learning`` and its options (``command``: the parser all benchmarks share)."""
+    p = command(what, "learning", "learning time and held-out accuracy on Room "
+                "(K=50) and, with --ipc, on random walks of IPC domains: "
+                "learning.md; the sweep over K on the tests' PDDL domains (and "
+                "the IPC ones), every learner judged from its PDDL domain: "
+                "learning-pddl.{md,csv}", _main)
+    p.add_argument("--ipc", default=None, metavar="DIR",
+                   help="a folder of domain folders, each with domain.pddl and "
+                   "problem files (without it: Room and the tests' domains)")
+    p.add_argument("--domains", nargs="*", default=None,
+                   help="room, the tests' PDDL domains (blocks porter lift transport "
+                   "doors) and/or folders of --ipc (default: all)")
+    p.add_argument("--methods", nargs="*", choices=("lnn", "intersect"), default=None,
+                   help="learners of the Room and IPC rows (default: both)")
+    p.add_argument("--learners", nargs="*", default=None,
+                   choices=("lnn", "lnn-unsafe", "intersect", "sam", "macq"),
+                   help="learners of the sweep (default: lnn lnn-unsafe intersect)")
+    p.add_argument("--peers", action="store_true",
+                   help="the sweep also runs the peers sam and macq (in their venv)")
+    p.add_argument("--seeds", type=arguments.int_range(1, 1000), default=None,
+                   help="the sweep's seeds --seed, --seed+1, ... (default 3, quick 1)")
+    p.add_argument("--walks", type=arguments.int_list(1, 100_000), default=None,
+                   metavar="K,K,...",
+                   help="the sweep's K, walks per training problem (default "
+                   "5,10,20,50,100; quick 5,20,50)")
+    p.add_argument("--noise", type=_noise_rates, default=None,
+                   metavar="atoms=R,failures=R",
+                   help="corrupt the sweep's training data: each observed atom "
+                   "flipped with probability R (atoms), successes recorded as "
+                   "failed (failures); e.g. atoms=0.01 or failures=0.05")
+    p.add_argument("--room-seeds", type=arguments.int_range(1, 1000), default=None,
+                   help="Room runs, seeds --seed, --seed+1, ... (default 3, quick 1)")
+    p.add_argument("--trajectories", type=COUNT, default=None,
+                   help="Room's K (default 50)")
+    p.add_argument("--room-tasks", type=arguments.int_range(1, 1000), default=None,
+                   help="Room instructions planned and executed per learned model "
+                   "(default 10, quick 5)")
+
+
+def _main(args: argparse.Namespace) -> int:
+    return run(common.options(args, LearningOptions(), QUICK))
+
+
+def _noise_rates(text: str) -> tuple[float, float]:
+    """``atoms=R,failures=R`` (either may be left out) as (atoms, failures)."""
+    rates = {"atoms": 0.0, "failures": 0.0}
+    for part in text.split(","):
+        name, sep, value = part.strip().partition("=")
+        if not sep or name not in rates:
+            raise argparse.ArgumentTypeError(
+                f"{part.strip()!r}: expected atoms=R or failures=R, e.g. atoms=0.01,failures=0.05")
+        try:
+            rate = float(value)
+        except ValueError:
+            rate = float("nan")
+        if not 0.0 <= rate <= 1.0:
+            raise argparse.ArgumentTypeError(
+                f"{name}={value}: a probability from 0 to 1 is expected")
+        rates[name] = rate
+    return rates["atoms"], rates["failures"]

@@ -10,6 +10,7 @@ Its first call of an engine in a process is shown apart: that one imports the en
 
 from __future__ import annotations
 
+import argparse
 import statistics
 import time
 import warnings
@@ -17,7 +18,12 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from ltl2pddl.app import arguments
+from ltl2pddl.app.bench import common
+from ltl2pddl.app.options import bench_timeout_argument, engines_argument
+from ltl2pddl.engines import registry
 from ltl2pddl.engines.status import PlanStatus
+from ltl2pddl.io.files import atomic_write_text
 
 SIZES = (4, 5, 6)
 """Room grids (n x n rooms), a four-room instruction each (``planners.room_instances``)."""
@@ -147,3 +153,38 @@ def summary(records: Sequence[OverheadRecord]) -> str:
         text += (f"; solve's extra time over UP in-process: median {statistics.median(extra):.3f}"
                  f" s, max {max(extra):.3f} s")
     return text
+
+
+def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> None:
+    """``bench overhead`` and its options (``command``: the parser all benchmarks share)."""
+    p = command(what, "overhead", "what a planner call costs besides planning: solve "
+                "against the engine called in-process through UP, on Room products of "
+                "growing size: overhead.md", _main)
+    engines_argument(p, "default: every installed one of " + ", ".join(registry.names()))
+    p.add_argument("--repeat", type=arguments.int_range(1, 100), default=None,
+                   help="calls each way per cell (default 5, quick 2)")
+    bench_timeout_argument(p, "seconds per planner call")
+
+
+def _main(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.domains import room_model
+
+    out = common.out_dir(args)
+    arguments.refuse_existing(out, ("overhead.md",), args.force)
+    common.check_engine_names(args.engines)
+    engines = args.engines or [n for n in registry.names() if registry.installed(n)]
+    sizes = (3, 4) if args.quick else SIZES
+    repeat = args.repeat or (2 if args.quick else 5)
+    print(f"{len(engines)} engines x {len(sizes)} Room products, {repeat} calls each way; "
+          "learning the Room rules once")
+
+    def show(r: OverheadRecord) -> None:
+        print(f"  {r.engine:<18} {r.instance:<24} UP {_s(r.up_seconds)} s, solve "
+              f"first {r.first_seconds:.3f} s, later {r.later_seconds:.3f} s", flush=True)
+
+    records = run(room_model(args.seed), engines, sizes, repeat, common.timeout(args),
+                  args.seed, show)
+    text = table(records) + "\n\n" + summary(records)
+    atomic_write_text(out / "overhead.md", text + "\n", overwrite=True)
+    print("\n" + text + f"\n\nwrote {out / 'overhead.md'}")
+    return 0

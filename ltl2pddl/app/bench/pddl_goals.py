@@ -30,6 +30,7 @@ checkout has and an installed wheel does not: they are loaded from there by file
 
 from __future__ import annotations
 
+import argparse
 import csv
 import importlib.util
 import random
@@ -44,17 +45,22 @@ from pathlib import Path
 from types import ModuleType
 from typing import TYPE_CHECKING, Any
 
-from unified_planning.model import Problem
-from unified_planning.plans import SequentialPlan
-
-from ltl2pddl.compile.instruction import InstructionProduct
+from ltl2pddl.app import arguments
+from ltl2pddl.app.bench import common
+from ltl2pddl.app.options import bench_timeout_argument
 from ltl2pddl.core.symbols import Atom
+from ltl2pddl.engines import registry
 from ltl2pddl.errors import InputError, Ltl2pddlError
+from ltl2pddl.io.files import atomic_write_text
 from ltl2pddl.ltl.formula import And, Eventually, Formula, Or, Prop
 from ltl2pddl.ltl.samplers import Family
 
-if TYPE_CHECKING:
+if TYPE_CHECKING:  # unified-planning is imported by the functions that use it
+    from unified_planning.model import Problem
+    from unified_planning.plans import SequentialPlan
+
     from ltl2pddl.app.bench.plan4past_peer import Plan4PastResult
+    from ltl2pddl.compile.instruction import InstructionProduct
 
 __all__ = ["FAMILIES", "PDDL3", "ROUTES", "GoalRecord", "GoalTask", "Instance", "agreement",
            "failed", "header", "ipc_instances", "load_test_problems", "markdown",
@@ -695,7 +701,7 @@ def map_plan4past_plan(plan: SequentialPlan, original: Problem) -> tuple[Sequent
     conditional effects (the problem's objects are its domain's constants here, with the
     same names), so a step maps by name; a step of an action the original does not have
     would be plan4past's own bookkeeping and is dropped (none in 0.1.0)."""
-    from unified_planning.plans import ActionInstance
+    from unified_planning.plans import ActionInstance, SequentialPlan
 
     names = {a.name.lower(): a for a in original.actions}
     steps, dropped = [], 0
@@ -923,3 +929,66 @@ def write_csv(records: Sequence[GoalRecord], path: Path) -> Path:
     for r in records:
         writer.writerow(["" if getattr(r, n) is None else getattr(r, n) for n in names])
     return atomic_write_text(path, buffer.getvalue(), overwrite=True)
+
+
+def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> None:
+    """``bench pddl-goals`` and its options (``command``: the parser all benchmarks share)."""
+    p = command(what, "pddl-goals", "temporal goals on PDDL domains: our product "
+                "(one automaton or one per conjunct) against UP's PDDL3 route and "
+                "plan4past, all with optimal planners, every plan checked on the "
+                "original problem: pddl_goals.{md,csv}", _main)
+    p.add_argument("--ipc", default=None, metavar="DIR",
+                   help="also each domain folder of DIR (domain.pddl and problems), its "
+                   "two smallest problems (quick: one)")
+    p.add_argument("--tasks", type=arguments.int_range(1, 100), default=None,
+                   help="sampled instructions per family and instance, and constraint "
+                   "sets per IPC problem (default 3, quick 1)")
+    p.add_argument("--no-plan4past", action="store_true",
+                   help="leave plan4past out (it needs its own venv, built from PyPI "
+                   "under --out on first use)")
+    bench_timeout_argument(p, "seconds per compilation and per planner call")
+
+
+def _main(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.bench.plan4past_peer import ensure_venv
+
+    out = common.out_dir(args)
+    names = ("pddl_goals.md", "pddl_goals.csv")
+    arguments.refuse_existing(out, names, args.force)
+    registry.require(PLANNER)
+    timeout = common.timeout(args)
+    per_family = args.tasks or (1 if args.quick else 3)
+    started = time.perf_counter()
+    print("reading the problems and sampling the tasks", flush=True)
+    instances = repo_instances(args.seed, (0,) if args.quick
+                                          else REPO_SIZES)
+    tasks = [t for i in instances for t in tasks_for(i, per_family, args.seed)]
+    tasks += repo_constraint_tasks(args.seed, 1 if args.quick else None)
+    if args.ipc is not None:
+        ipc = ipc_instances(Path(args.ipc), 1 if args.quick
+                                       else IPC_PROBLEMS)
+        tasks += [t for i in ipc for t in tasks_for(i, per_family, args.seed,
+                                                                  constraint_sets=per_family)]
+    python = None
+    if not args.no_plan4past:
+        python = ensure_venv(out)
+        print(f"plan4past runs in its own venv: {python}", flush=True)
+    print(f"{len(tasks)} tasks ({per_family} per family and instance, and the PDDL3 "
+          f"constraint sets), {timeout:g} s per compilation and per planner call; routes "
+          f"{', '.join(ROUTES)}", flush=True)
+
+    def show(r: GoalRecord) -> None:
+        print(progress_line(r), flush=True)
+
+    def done(rows: list[GoalRecord]) -> None:
+        if rows:
+            print(f"    agree: {rows[0].agreement}", flush=True)
+
+    records = run(tasks, timeout, python, show, done)
+    head = header(args.seed, per_family, timeout, args.ipc, python,
+                               time.perf_counter() - started, args.quick)
+    text = markdown(records, head)
+    atomic_write_text(out / names[0], text, overwrite=True)
+    write_csv(records, out / names[1])
+    print("\n" + text + f"\nwrote {out / names[0]}, {out / names[1]}")
+    return 1 if failed(records) else 0

@@ -60,9 +60,7 @@ from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
-
-from unified_planning.model import Problem
+from typing import TYPE_CHECKING, Any
 
 from ltl2pddl.app.bench.learned_domain_eval import (
     LearnedDomain,
@@ -79,6 +77,9 @@ from ltl2pddl.app.bench.learned_domain_eval import (
 from ltl2pddl.data.dataset import Dataset
 from ltl2pddl.errors import InputError, Ltl2pddlError, UnknownName
 from ltl2pddl.io.files import atomic_write_text
+
+if TYPE_CHECKING:  # unified-planning is imported by the functions that use it
+    from unified_planning.model import Problem
 
 __all__ = ["LEARNERS", "OURS", "PEERS", "TEST_DOMAINS", "WALKS", "Case",
            "Evaluation", "LearnerFailed", "Noise", "Row", "SweepOptions", "collect", "evaluate",
@@ -208,7 +209,7 @@ def held_out_data(case: Case, seed: int) -> list[Dataset]:
     return collect(_held_out_jobs(case, seed), workers=1)
 
 
-WalkJob = tuple[Problem, int, int]
+WalkJob = tuple["Problem", int, int]
 """(problem, walks, seed) of one ``random_walk_dataset``."""
 
 

@@ -11,12 +11,13 @@ from __future__ import annotations
 import itertools
 import random
 import warnings
-from typing import Any
-
-from unified_planning.model import Problem
+from typing import TYPE_CHECKING, Any
 
 from ltl2pddl.core.symbols import Atom
 from ltl2pddl.ltl.samplers import Family, Task, sample_tasks
+
+if TYPE_CHECKING:  # unified-planning is imported by the functions that use it
+    from unified_planning.model import Problem
 
 
 def deletable_fluents(problem: Problem) -> frozenset[str]:

@@ -17,6 +17,7 @@ PlanValidator on the product, replay through the model and the automaton).
 
 from __future__ import annotations
 
+import argparse
 import csv
 import dataclasses
 import random
@@ -25,10 +26,15 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ltl2pddl.app import arguments
+from ltl2pddl.app.bench import common
+from ltl2pddl.app.options import WORKERS, backend_argument, engines_argument, planner_limits
 from ltl2pddl.backends import Backend
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import Atom, State, Universe
+from ltl2pddl.engines import registry
 from ltl2pddl.errors import EngineError
+from ltl2pddl.io.files import atomic_write_text
 from ltl2pddl.ltl.samplers import ROOM_SUBGOAL
 
 ROOM_SIZES = (3, 4, 5, 6, 7, 8, 10)
@@ -353,66 +359,63 @@ def reading(records: Sequence[Record], limit: float = 60.0,
     return "\n".join(lines)
 
 
-@dataclass(frozen=True)
-class RouteRecord:
-    instance: str
-    route: str  # "product" | "pddl3"
-    compile_seconds: float
-    actions: int
-    fluents: int
-    engine: str
-    status: str
-    plan_seconds: float
-    length: int | None
+def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> None:
+    """``bench planners`` and its options (``command``: the parser all benchmarks share)."""
+    p = command(what, "planners", "every engine on growing Room, blocks and formula "
+                "instances: planners.{csv,md,png}", _main)
+    engines_argument(p, "default: all of " + ", ".join(registry.names()))
+    planner_limits(p)
+    p.add_argument("--workers", type=WORKERS, default=1,
+                   help="planner calls at a time (default 1: no two calls share the "
+                   "machine, so their times compare)")
+    backend_argument(p)
 
 
-def compare_routes(
-    instances: Sequence[Instance], engine: str = "fast-downward-opt", timeout: float = 60.0,
-    memory_mb: int | None = 4096, progress: Callable[[RouteRecord], None] | None = None,
-) -> list[RouteRecord]:
-    """Our product against UP's PDDL3 route, on the instances PDDL3 expresses exactly."""
-    import time
+def _main(args: argparse.Namespace) -> int:
+    from ltl2pddl.backends import backend
+    from ltl2pddl.engines.status import PlanStatus
 
-    from ltl2pddl.app.bench.taskcheck import solve_and_check
-    from ltl2pddl.compile.pddl3 import NotExpressible, pddl3_problem
-    from ltl2pddl.compile.product import compile_product
-    from ltl2pddl.engines.solve import solve
-    from ltl2pddl.ltl import ltl_to_automaton, parse_formula
-
-    records = []
-    for inst in instances:
-        formula = parse_formula(inst.formula, inst.universe)
-        try:
-            route3 = pddl3_problem(inst.model, inst.universe, inst.init, formula)
-        except NotExpressible:
-            continue
-        started = time.perf_counter()
-        product = compile_product(inst.model, inst.universe, inst.init,
-                                  ltl_to_automaton(formula))
-        product_seconds = time.perf_counter() - started
-        answer = solve_and_check(product, inst.model, engine, timeout, memory_mb)
-        length = len(answer.plan) if answer.plan is not None else None
-        rows = [RouteRecord(inst.label, "product", product_seconds,
-                            len(product.problem.actions), len(product.problem.fluents),
-                            engine, answer.status, answer.seconds, length)]
-        result3 = solve(route3.compiled, engine, timeout=timeout, memory_mb=memory_mb)
-        actions, fluents = route3.size
-        rows.append(RouteRecord(inst.label, "pddl3", route3.compile_seconds, actions, fluents,
-                                engine, result3.status, result3.seconds,
-                                len(result3.plan.actions) if result3.plan is not None
-                                else None))
-        for row in rows:
-            records.append(row)
-            if progress is not None:
-                progress(row)
-    return records
+    args.timeout = common.timeout(args)
+    out = common.out_dir(args)
+    names = ("planners.csv", "planners.md", "planners.png")
+    common.check_engine_names(args.engines)
+    arguments.refuse_existing(out, names, args.force)
+    targets = [out / n for n in names]
+    instances = _instances(args.seed, args.quick)
+    engines = args.engines or list(registry.names())
+    print(f"{len(instances)} instances x {len(engines)} engines, {args.timeout:g} s and "
+          f"{args.memory_mb} MB each")
+    records = run_comparison(instances, engines, args.timeout, args.memory_mb, _show,
+                             backend(args.backend, args.workers))
+    write_csv(records, targets[0])
+    atomic_write_text(targets[1], markdown_table(records) + "\n", overwrite=True)
+    plot(records, targets[2])
+    print("\n" + markdown_table(records))
+    print("\n" + reading(records, args.timeout))
+    print(f"\nwrote {', '.join(str(t) for t in targets)}")
+    invalid = [r for r in records if r.status == PlanStatus.INVALID
+               or (r.status == PlanStatus.SOLVED and not r.valid)]
+    return 1 if invalid else 0
 
 
-def routes_table(records: Sequence[RouteRecord]) -> str:
-    lines = ["| instance | route | compile (s) | actions | fluents | planner | status | "
-             "plan (s) | length |", "|---|---|---|---|---|---|---|---|---|"]
-    for r in records:
-        lines.append(f"| {r.instance} | {r.route} | {r.compile_seconds:.2f} | {r.actions} | "
-                     f"{r.fluents} | {r.engine} | {r.status} | {r.plan_seconds:.1f} | "
-                     f"{'' if r.length is None else r.length} |")
-    return "\n".join(lines)
+def _instances(seed: int, quick: bool) -> list[Instance]:
+    """Growing Room and blocks tasks and formula tasks, on rules learned once: lifted
+    rules hold at every size."""
+    from ltl2pddl.app.domains import room_model, symbolic_blocks_model
+
+    print("learning the Room and blocks rules once (lifted: they hold at every size)")
+    room, blocks = room_model(seed), symbolic_blocks_model(seed)
+    return (
+        room_instances(room, (3, 4, 5) if quick else ROOM_SIZES, seed)
+        + blocks_instances(blocks, (3, 5, 8) if quick else BLOCK_COUNTS, seed)
+        + formula_instances(room, (2, 4) if quick else FORMULA_LENGTHS, seed,
+                            per_family=1 if quick else 3)
+    )
+
+
+def _show(r: Record) -> None:
+    from ltl2pddl.engines.status import PlanStatus
+
+    detail = f"len {r.length}" if r.status == PlanStatus.SOLVED else r.message[:60]
+    print(f"  {r.instance:<28} {r.engine:<18} {r.status:<10} {r.seconds:6.1f} s  {detail}",
+          flush=True)

@@ -26,12 +26,18 @@ reacher`` loads from out/reacher/.
 
 from __future__ import annotations
 
+import argparse
 import functools
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
+from ltl2pddl.app import arguments
+from ltl2pddl.app.bench import common
+from ltl2pddl.app.bench.common import BenchOptions
+from ltl2pddl.app.options import COUNT, WORKERS, quiet_argument
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
 from ltl2pddl.io.model_file import save_model
@@ -49,7 +55,7 @@ HEADER = ("| layout | precedences | transitions | failed operators | held-out ac
 
 
 @dataclass(frozen=True)
-class ReacherLearningOptions:
+class ReacherLearningOptions(BenchOptions):
     trajectories: int = 100
     max_steps: int = 100
     held_out_trajectories: int = 10
@@ -60,10 +66,8 @@ class ReacherLearningOptions:
     dags: int = 5
     """Runs on random precedence DAGs: layouts ``dag-<seed>`` .. ``dag-<seed + dags - 1>``."""
     workers: int = 2
-    seed: int = 0
     controller: str = "learned"
     out: Path = Path("out/reacher")
-    force: bool = False
     progress: bool = True
 
 
@@ -244,3 +248,27 @@ def run(options: ReacherLearningOptions = ReacherLearningOptions()) -> int:
     passed = sum(r.passed for r in results)
     print(f"{passed}/{len(results)} runs passed")
     return 0 if passed == len(results) else 1
+
+
+def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> None:
+    """``bench reacher-learning`` and its options (``command``: the parser all benchmarks share)."""
+    p = command(what, "reacher-learning", "the Reacher's rules learned in PyBullet "
+                "(K=100) for 5 ball layouts with the paper's precedences and 5 "
+                "random precedence DAGs, checked against the true semantics: "
+                "reacher_learning.md, model.json, dataset.jsonl",
+                _main, out="out/reacher")
+    p.add_argument("--trajectories", type=COUNT, default=None, help="K (default 100)")
+    p.add_argument("--max-steps", type=COUNT, default=None,
+                   help="operators per trajectory (default 100)")
+    p.add_argument("--seeds", type=arguments.int_range(0, 1000), default=None,
+                   help="runs with the paper's precedences, ball layouts --seed, "
+                   "--seed+1, ... (default 5)")
+    p.add_argument("--dags", type=arguments.int_range(0, 1000), default=None,
+                   help="runs with random precedence DAGs dag-<--seed>, ... (default 5)")
+    p.add_argument("--workers", type=WORKERS, default=None, help="processes (default 2)")
+    p.add_argument("--controller", choices=("learned", "ik"), default=None)
+    quiet_argument(p)
+
+
+def _main(args: argparse.Namespace) -> int:
+    return run(common.options(args, ReacherLearningOptions(), QUICK))

@@ -10,9 +10,9 @@ of reaches, 95% of chains); the fallback is shown beside it, not judged.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from ltl2pddl.app.bench.common import JobOptions
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
 
@@ -23,22 +23,17 @@ OUTPUT = "reacher_skills.md"
 
 
 @dataclass(frozen=True)
-class ReacherSkillsOptions:
+class ReacherSkillsOptions(JobOptions):
+    """One job per controller."""
+
     trials: int = 200
     """Single reaches per controller."""
     chains: int = 50
     """Chains of five visits per controller."""
     layouts: int = 10
     """Ball layouts (seeds 0..layouts-1) the trials are spread over."""
-    seed: int = 0
     policy: str | None = None
     """The learned policy's ``.json`` (``None``: the shipped one)."""
-    out: Path = Path("out/bench")
-    force: bool = False
-    progress: bool = True
-    backend: str = "local"
-    """Where the trials run (``ltl2pddl.backends``): one job per controller."""
-    workers: int = 1
 
 
 QUICK = ReacherSkillsOptions(trials=20, chains=5, layouts=2)

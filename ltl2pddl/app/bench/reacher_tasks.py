@@ -16,10 +16,14 @@ writes; a quick run learns a small one where it is missing.
 
 from __future__ import annotations
 
+import argparse
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
+from ltl2pddl.app.bench import common
+from ltl2pddl.app.bench.common import BenchOptions
 from ltl2pddl.app.bench.task_runs import (
     check_options,
     follow_families,
@@ -28,6 +32,7 @@ from ltl2pddl.app.bench.task_runs import (
     worst_rate,
     write_outputs,
 )
+from ltl2pddl.app.options import COUNT
 
 if TYPE_CHECKING:
     from ltl2pddl.core.model import LearnedModel
@@ -37,7 +42,7 @@ SUCCESS_RATE = 0.95
 
 
 @dataclass(frozen=True)
-class ReacherTasksOptions:
+class ReacherTasksOptions(BenchOptions):
     tasks: int = 50
     """Tasks per family."""
     model: Path = Path("out/reacher/model.json")
@@ -52,9 +57,6 @@ class ReacherTasksOptions:
     controller: str = "learned"
     costs: str = "critic"
     """``critic`` (the reaching policy's cost-to-go) or ``unit`` (shortest plan)."""
-    seed: int = 0
-    out: Path = Path("out/bench")
-    force: bool = False
 
 
 QUICK = ReacherTasksOptions(tasks=3, learn_trajectories=8)
@@ -110,3 +112,24 @@ def run(options: ReacherTasksOptions = ReacherTasksOptions()) -> int:
     write_outputs(table, records, table_path, csv_path, options.force)
     print(f"\nwrote {table_path} and {csv_path}")
     return 0 if worst_rate(records) >= SUCCESS_RATE else 1
+
+
+def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> None:
+    """``bench reacher-tasks`` and its options (``command``: the parser all benchmarks share)."""
+    p = command(what, "reacher-tasks", "random LTL tasks over the At atoms per "
+                "family executed by the Reacher in PyBullet (50, quick 3): "
+                "reacher_tasks.{md,csv}", _main)
+    p.add_argument("--tasks", type=COUNT, default=None, help="per family")
+    p.add_argument("--model", default=None,
+                   help="learned Reacher model (default: out/reacher/model.json; where it "
+                   "is missing, --quick learns a small one and keeps it in --out)")
+    p.add_argument("--layout", default=None,
+                   help="default, a ball-layout seed N or dag-N (the model's precedences)")
+    p.add_argument("--planner", default=None, help="default: fast-downward-opt")
+    p.add_argument("--controller", choices=("learned", "ik"), default=None)
+    p.add_argument("--costs", choices=("critic", "unit"), default=None,
+                   help="edge costs: the reaching policy's critic (default) or unit")
+
+
+def _main(args: argparse.Namespace) -> int:
+    return run(common.options(args, ReacherTasksOptions(), QUICK))

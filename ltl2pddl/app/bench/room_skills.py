@@ -11,9 +11,9 @@ controllers run the same trials (same seed).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import TYPE_CHECKING
 
+from ltl2pddl.app.bench.common import JobOptions
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
 
@@ -25,7 +25,9 @@ KEYS = "learned, a key lying in the room"
 
 
 @dataclass(frozen=True)
-class RoomSkillsOptions:
+class RoomSkillsOptions(JobOptions):
+    """One job per controller, and one for the key trials."""
+
     trials: int = 1000
     """Passable trials per controller."""
     blocked: int = 1000
@@ -35,17 +37,9 @@ class RoomSkillsOptions:
     (rare among random states, so measured apart)."""
     layouts: int = 50
     """Random layouts the trials draw from (besides the named ones)."""
-    seed: int = 0
     policy: str | None = None
     """The learned controller's policy (``.json`` beside its ``.pt`` weights; ``None``:
     the shipped one)."""
-    out: Path = Path("out/bench")
-    force: bool = False
-    progress: bool = True
-    backend: str = "local"
-    """Where the evaluations run (``ltl2pddl.backends``): one job per controller, and one
-    for the key trials."""
-    workers: int = 1
 
 
 QUICK = RoomSkillsOptions(trials=100, blocked=100, key_trials=20, layouts=5)

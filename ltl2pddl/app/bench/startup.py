@@ -21,6 +21,7 @@ from pathlib import Path
 from typing import Any
 
 from ltl2pddl.app import arguments
+from ltl2pddl.app.bench import common
 from ltl2pddl.errors import EngineError
 from ltl2pddl.io.files import atomic_write_text
 
@@ -29,7 +30,7 @@ TARGET_SECONDS = 0.5
 
 
 def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> None:
-    """``bench startup``, declared here (``command`` is the CLI's common benchmark parser)."""
+    """``bench startup`` and its options (``command``: the parser all benchmarks share)."""
     p = command(what, "startup", "how fast the command line answers: --help, a typo in a "
                 "formula, an unknown planner (fresh processes, median of 5; quick 2): "
                 "startup.md", _main)
@@ -37,7 +38,7 @@ def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> No
 
 
 def _main(args: argparse.Namespace) -> int:
-    out = arguments.output_dir(Path(args.out) if args.out else Path("out/bench"), "--out")
+    out = common.out_dir(args)
     repeats = args.repeats or (2 if args.quick else 5)
     return run(out, repeats, args.force)
 

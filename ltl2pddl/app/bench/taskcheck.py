@@ -12,17 +12,20 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from ltl2pddl.backends import Backend
-from ltl2pddl.compile.product import ProductProblem, compile_product
 from ltl2pddl.core.model import LearnedModel
 from ltl2pddl.core.symbols import State, Universe
 from ltl2pddl.engines import registry
 from ltl2pddl.engines.bfs import shortest_plan
 from ltl2pddl.engines.status import PlanStatus
-from ltl2pddl.execution.plan import PlannedTask, plan_task
 from ltl2pddl.ltl import ltl_to_automaton
 from ltl2pddl.ltl.samplers import Task
+
+if TYPE_CHECKING:  # unified-planning is imported when a product is compiled, not before
+    from ltl2pddl.compile.product import ProductProblem
+    from ltl2pddl.execution.plan import PlannedTask
 
 ALL_ENGINES = registry.names()
 """Every engine of the registry, in its order."""
@@ -62,6 +65,8 @@ def solve_and_check(
     memory_mb: int | None = None,
 ) -> PlannedTask:
     """Solve a compiled product and validate the plan twice (UP, then replay)."""
+    from ltl2pddl.execution.plan import plan_task
+
     return plan_task(model, product, engine, timeout=timeout, memory_mb=memory_mb)
 
 
@@ -110,6 +115,7 @@ def _check_task(state: object, job: tuple[LearnedModel, Universe, State, Task,
                                           tuple[str, ...], float, str]
                 ) -> list[EngineOutcome]:
     """Every engine on one task: a backend's job."""
+    from ltl2pddl.compile.product import compile_product
     from ltl2pddl.ltl.conjunction import instruction_automaton
 
     model, universe, init, task, engines, timeout, encoding = job

@@ -11,13 +11,20 @@ length. Writes the summary (``engines.md``) and every outcome (``engines.csv``).
 
 from __future__ import annotations
 
+import argparse
 import csv
 import dataclasses
 import io
+from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
+from typing import Any
 
+from ltl2pddl.app import arguments
+from ltl2pddl.app.bench import common
+from ltl2pddl.app.bench.common import JobOptions
 from ltl2pddl.app.bench.taskcheck import ALL_ENGINES
+from ltl2pddl.app.options import COUNT, WORKERS, backend_argument, engines_argument, quiet_argument
+from ltl2pddl.engines import registry
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
 
@@ -25,22 +32,16 @@ OUTPUTS = ("engines.md", "engines.csv")
 
 
 @dataclass(frozen=True)
-class EnginesOptions:
+class EnginesOptions(JobOptions):
+    """``seed`` draws the Room data, the start state and the sampled tasks; one job per task,
+    one at a time by default (no two planner calls share the machine)."""
+
     tasks: int = 100
     """Tasks per family."""
     engines: tuple[str, ...] = ALL_ENGINES
     timeout: float = 60.0
-    seed: int = 0
-    """Seed of the Room data, the start state and the sampled tasks."""
     subgoal: str = "At"
     """Room predicate of the subgoal atoms; ``At`` so that sequences order visits."""
-    out: Path = Path("out/bench")
-    force: bool = False
-    progress: bool = True
-    backend: str = "local"
-    """Where the tasks run (``ltl2pddl.backends``), one job per task."""
-    workers: int = 1
-    """Tasks at a time (1: no two planner calls share the machine)."""
     encoding: str = "single"
     """How the instructions go into the products (``ltl.conjunction.ENCODINGS``)."""
     families: tuple[str, ...] = ("sequential", "or_sequential", "recursive")
@@ -55,7 +56,6 @@ def run(options: EnginesOptions = EnginesOptions()) -> int:
     """Check every engine's answers; exit 1 if any answer is wrong or missing."""
     from ltl2pddl.app.bench.taskcheck import check_tasks, summary_table
     from ltl2pddl.app.domains import room_model
-    from ltl2pddl.engines import registry
     from ltl2pddl.ltl.samplers import room_subgoals, sample_tasks
     from skills.room import RoomWorld
 
@@ -94,3 +94,31 @@ def run(options: EnginesOptions = EnginesOptions()) -> int:
     atomic_write_text(targets[1], buffer.getvalue(), overwrite=options.force)
     print(f"\nwrote {targets[0]} and {targets[1]}")
     return 1 if wrong else 0
+
+
+def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> None:
+    """``bench engines`` and its options (``command``: the parser all benchmarks share)."""
+    p = command(what, "engines", "every engine on sampled Room tasks, checked "
+                "against BFS (100 per family, quick 1): engines.{md,csv}",
+                _main)
+    p.add_argument("--tasks", type=COUNT, default=None, help="per family")
+    engines_argument(p)
+    p.add_argument("--timeout", type=arguments.positive_seconds, default=None,
+                   help="seconds per planner call")
+    p.add_argument("--workers", type=WORKERS, default=None,
+                   help="tasks at a time (default 1)")
+    from ltl2pddl.ltl.conjunction import ENCODINGS
+
+    p.add_argument("--encoding", choices=ENCODINGS, default=None,
+                   help="how the instructions go into the products (default single; "
+                   "BFS, the reference, reads Spot's automaton)")
+    p.add_argument("--families", nargs="+",
+                   choices=("sequential", "or_sequential", "recursive", "ltlf"),
+                   default=None, help="task families (default: the paper's three; "
+                   "ltlf: G, U and X under LTLf)")
+    backend_argument(p)
+    quiet_argument(p)
+
+
+def _main(args: argparse.Namespace) -> int:
+    return run(common.options(args, EnginesOptions(), QUICK))

@@ -21,6 +21,7 @@ rate and its 95% Clopper-Pearson interval).
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import random
@@ -29,6 +30,10 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from ltl2pddl.app import arguments
+from ltl2pddl.app.bench import common
+from ltl2pddl.app.bench.common import JobOptions
+from ltl2pddl.app.options import COUNT, WORKERS, backend_argument, quiet_argument
 from ltl2pddl.errors import InputError
 from ltl2pddl.io.files import RefusingToOverwrite, atomic_write_text
 
@@ -37,17 +42,12 @@ OPERATORS = ("Pick", "Place", "PutOnTable")
 
 
 @dataclass(frozen=True)
-class TwinRatesOptions:
+class TwinRatesOptions(JobOptions):
     trajectories: int = 60
     max_steps: int = 50
     """Operators per trajectory (each one a physics rollout)."""
     blocks: int = 4
-    seed: int = 0
     controller: str = "learned"
-    out: Path = Path("out/bench")
-    force: bool = False
-    progress: bool = True
-    backend: str = "local"
     workers: int = 2
 
 
@@ -210,3 +210,25 @@ def run(options: TwinRatesOptions = TwinRatesOptions()) -> int:
                       overwrite=options.force)
     print(f"\nwrote {target} and {target.with_suffix('.json')}")
     return 1 if totals["wrong"]["all"] else 0
+
+
+def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> None:
+    """``bench twin-rates`` and its options (``command``: the parser all benchmarks share)."""
+    p = command(what, "twin-rates", "how often the Panda's skills fail in random "
+                "walks in PyBullet where the true semantics says they succeed: the "
+                "blocks twin's failure rates (twin_rates.md, twin_rates.json)",
+                _main)
+    p.add_argument("--trajectories", type=COUNT, default=None,
+                   help="random walks, one job each (default 60, quick 2)")
+    p.add_argument("--max-steps", type=COUNT, default=None,
+                   help="applicable operators per walk (default 50, quick 10)")
+    p.add_argument("--blocks", type=arguments.int_range(3, 6), default=None,
+                   help="cubes, 3..6 (default 4)")
+    p.add_argument("--controller", choices=("learned", "ik"), default=None)
+    p.add_argument("--workers", type=WORKERS, default=None, help="processes (default 2)")
+    backend_argument(p)
+    quiet_argument(p)
+
+
+def _main(args: argparse.Namespace) -> int:
+    return run(common.options(args, TwinRatesOptions(), QUICK))
