@@ -263,6 +263,14 @@ def test_building_the_command_line_imports_no_heavy_package() -> None:
                         "ray", "matplotlib", "numpy"})
 
 
+def test_a_command_other_than_bench_builds_no_benchmark_parser() -> None:
+    """``ltl2pddl solve`` with a typo answers before the benchmark modules are imported
+    (``bench startup`` times it)."""
+    _assert_not_loaded("from ltl2pddl.app.cli import build_parser; build_parser('solve')",
+                       {"ltl2pddl.app.bench.planners", "ltl2pddl.app.bench.pddl_goals",
+                        "ltl2pddl.app.bench.learning"})
+
+
 def test_each_benchmark_declares_its_own_subcommand() -> None:
     """Adding a benchmark touches one file: ``commands/bench.py`` names none of them."""
     from ltl2pddl.app.commands.bench import benchmark_modules

@@ -39,16 +39,28 @@ class _OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see `{self.prog} --help`)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The whole command line (``command=None``), or what the ``command`` that will run needs
+    (``""``: none, as for ``ltl2pddl --help``): the benchmarks' parsers (every module of
+    ``app/bench/`` imported, a tenth of a second) are built for ``bench`` alone."""
     parser = _OneLineParser(
         prog="ltl2pddl",
         description="Learn a world's operators from random exploration, export them as PDDL, "
         "and plan for temporal-logic instructions.",
     )
     sub = parser.add_subparsers(dest="command", required=True)
-    for command in (learn, solve, compile, map_plan, run, train_skill, bench, experiments):
-        command.add_parser(sub)
+    for module in (learn, solve, compile, map_plan, run, train_skill, bench, experiments):
+        if module is bench:
+            bench.add_parser(sub, benchmarks=command in (None, "bench"))
+        else:
+            module.add_parser(sub)
     return parser
+
+
+def _command(argv: list[str]) -> str:
+    """The command word of ``argv``: its first word that is not an option (the root parser
+    has no option that takes a value); ``""`` if there is none."""
+    return next((word for word in argv if not word.startswith("-")), "")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -57,7 +69,8 @@ def main(argv: list[str] | None = None) -> int:
     SIGTERM stop every planner process, print one line and return 130 / 143; jobs of a
     batch that failed (``JobsFailed``) print their names and reasons and return 3; anything
     else is a bug and keeps its traceback. The codes are those of docs/reliability.md."""
-    args = build_parser().parse_args(argv)
+    argv = sys.argv[1:] if argv is None else argv
+    args = build_parser(_command(argv)).parse_args(argv)
     # the commands say it in their own words (reports.rule_warnings), once
     warnings.filterwarnings("ignore", message="learn_model learned no rules",
                             category=UserWarning)

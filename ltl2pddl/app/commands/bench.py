@@ -29,13 +29,16 @@ def benchmark_modules() -> list[ModuleType]:
     return found
 
 
-def add_parser(sub: Any) -> None:
+def add_parser(sub: Any, benchmarks: bool = True) -> None:
     """``ltl2pddl bench <what>``: one sub-command per benchmark, each with the options it
     uses, and ``--quick`` (a small variant, a few minutes at most), ``--out``, ``--seed``
-    and ``--force`` for all."""
+    and ``--force`` for all. ``benchmarks=False``: ``bench`` alone, for a command line that
+    runs another command (its one-line help is all ``ltl2pddl --help`` shows)."""
     bench = sub.add_parser("bench", help="benchmarks: planners, learning, skills, engines",
                            description="Benchmarks; each prints its figures and writes its "
                            "table(s) into --out. --quick runs a small variant.")
+    if not benchmarks:
+        return
     what = bench.add_subparsers(dest="what", required=True, metavar="what")
     for module in benchmark_modules():
         module.add_parser(what, _bench_command)
