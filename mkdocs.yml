@@ -23,7 +23,8 @@ validation:
   unrecognized_links: warn
   anchors: warn
 not_in_nav: |
-  experiments/blocks_pybullet_summary.md
+  experiments/summary.md
+  experiments/counterexample_local/summary.md
   adapt/adapt.md
 plugins:
   - search

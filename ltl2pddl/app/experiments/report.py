@@ -317,19 +317,37 @@ def skill_failures_line(rows: Sequence[Mapping[str, str]], where: str) -> str | 
 
 
 def counterexample_table(rows: Sequence[Mapping[str, str]]) -> str:
-    """Markdown: per method, how many seeds' greedy behaviour satisfied the counter-example
-    and in how many operators, against the optimum (BFS over the explicit product)."""
+    """Markdown: per method and training budget, how many seeds' greedy behaviour
+    satisfied the counter-example, in how many operators against the optimum (BFS over the
+    explicit product), and by which routes: where the key is fetched is what the paper's
+    sub-optimal QRM route gets wrong."""
     lines = ["| method | training operators | satisfied | operators (mean, per seed) | "
-             "optimal |", "|---|---|---|---|---|"]
+             "optimal | routes (seeds) |", "|---|---|---|---|---|---|"]
     for method, steps in dict.fromkeys((r["method"], r["training_operators"]) for r in rows):
         mine = [r for r in rows if (r["method"], r["training_operators"]) == (method, steps)]
         done = [r for r in mine if r["satisfied"] == "True"]
         lengths = [int(r["operators"]) for r in done]
         mean = f"{sum(lengths) / len(lengths):.1f} ({', '.join(map(str, lengths))})" \
             if lengths else "–"
+        routes: dict[str, int] = {}
+        for r in done:
+            route = _rooms(r.get("route", ""))
+            routes[route] = routes.get(route, 0) + 1
+        shown = "; ".join(f"{route} ({n})" for route, n in routes.items()) or "–"
         lines.append(f"| {method} | {mine[0]['training_operators']} | {len(done)}/{len(mine)} "
-                     f"| {mean} | {mine[0]['optimal']} |")
+                     f"| {mean} | {mine[0]['optimal']} | {shown} |")
     return "\n".join(lines)
+
+
+def _rooms(route: str) -> str:
+    """``FromTo(r6,r3) FromTo(r3,r2)`` as the rooms walked through, ``r6 r3 r2``; another
+    route as it was recorded."""
+    import re
+
+    steps = re.findall(r"FromTo\((\w+),(\w+)\)", route)
+    if not steps or len(steps) != route.count("("):
+        return route
+    return " ".join([steps[0][0], *(to for _, to in steps)])
 
 
 def _count(reach: int | None, points: Sequence[Point]) -> str:
@@ -488,17 +506,50 @@ _REBUILD = ("run the same sweep into the folder again to rebuild it from its job
             "which it checks")
 
 
+@dataclass(frozen=True)
+class Reported:
+    """The rows of every CSV a report is drawn from (a part not run: none)."""
+
+    ours: list[dict[str, str]]
+    baselines: list[dict[str, str]]
+    counterexample: list[dict[str, str]]
+    sensitivity: list[dict[str, str]]
+    physical_ours: list[dict[str, str]]
+    physical_baselines: list[dict[str, str]]
+
+    @classmethod
+    def read(cls, out: Path) -> Reported:
+        return cls(*(read_reported(out, name) for name in REPORTED))
+
+
 def write_report(out: Path, domains: Sequence[str]) -> tuple[str, list[Path]]:
     """``summary.md``, one ``<domain>.png`` and one ``<domain>_generalisation.png`` per
     domain with rows, from whichever of the sweep's CSVs ``out`` holds (a part not run yet
     is left out). Runs nothing: ``ltl2pddl experiments --report-only`` is this alone."""
     from ltl2pddl.io.files import atomic_write_text
 
-    ours, baselines = read_reported(out, "ours.csv"), read_reported(out, "baselines.csv")
-    physical_ours = read_reported(out, "physical_ours.csv")
-    physical_baselines = read_reported(out, "physical_baselines.csv")
-    sensitivity = read_reported(out, "sensitivity.csv")
-    counter = read_reported(out, "counterexample.csv")
+    rows = Reported.read(out)
+    table = summary_text(rows)
+    atomic_write_text(out / "summary.md", table + "\n", overwrite=True)
+    ours, baselines = rows.ours, rows.baselines
+    physical = rows.physical_ours + rows.physical_baselines
+    present = {r["domain"] for r in (*ours, *baselines, *physical)}
+    figures = []
+    for domain in domains:
+        if domain in present:
+            figures.append(plot(ours, baselines, domain, out / f"{domain}.png", physical))
+        if domain in {r["domain"] for r in (*ours, *baselines)}:
+            figures.append(plot_generalisation(ours, baselines, domain,
+                                               out / f"{domain}_generalisation.png"))
+    return table, figures
+
+
+def summary_text(rows: Reported) -> str:
+    """``summary.md``'s text (without its last newline): what the test of the committed
+    results compares with the committed summary, without drawing the figures."""
+    ours, baselines = rows.ours, rows.baselines
+    physical_ours, physical_baselines = rows.physical_ours, rows.physical_baselines
+    sensitivity, counter = rows.sensitivity, rows.counterexample
     parts = []
     if ours or baselines:
         parts.append(summary_table(ours, baselines))
@@ -519,19 +570,8 @@ def write_report(out: Path, domains: Sequence[str]) -> tuple[str, list[Path]]:
                      + summary_table(physical_ours, physical_baselines))
     if physical_baselines and baselines:
         parts.append(twin_agreement(physical_baselines, baselines))
-    for rows, where in ((physical_baselines, "in PyBullet"), (baselines, "on the twins")):
-        line = skill_failures_line(rows, where)
+    for part, where in ((physical_baselines, "in PyBullet"), (baselines, "on the twins")):
+        line = skill_failures_line(part, where)
         if line:
             parts.append(line)
-    table = "\n\n".join(parts) if parts else "(no finished part of the sweep in this folder)"
-    atomic_write_text(out / "summary.md", table + "\n", overwrite=True)
-    physical = physical_ours + physical_baselines
-    present = {r["domain"] for r in (*ours, *baselines, *physical)}
-    figures = []
-    for domain in domains:
-        if domain in present:
-            figures.append(plot(ours, baselines, domain, out / f"{domain}.png", physical))
-        if domain in {r["domain"] for r in (*ours, *baselines)}:
-            figures.append(plot_generalisation(ours, baselines, domain,
-                                               out / f"{domain}_generalisation.png"))
-    return table, figures
+    return "\n\n".join(parts) if parts else "(no finished part of the sweep in this folder)"
