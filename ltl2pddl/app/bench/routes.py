@@ -16,6 +16,42 @@ from ltl2pddl.app.options import engines_argument, planner_limits
 from ltl2pddl.io.files import atomic_write_text
 
 
+def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> None:
+    """``bench routes`` and its options (``command``: the parser all benchmarks share)."""
+    p = command(what, "routes", "our product against UP's PDDL3 trajectory constraints: "
+                "routes.md", _main)
+    engines_argument(p, "the first is used (default: fast-downward-opt)")
+    planner_limits(p)
+
+
+def _main(args: argparse.Namespace) -> int:
+    from ltl2pddl.app.domains import room_model
+
+    args.timeout = common.timeout(args)
+    out = common.out_dir(args)
+    arguments.refuse_existing(out, ("routes.md",), args.force)
+    common.check_engine_names(args.engines)
+    target = out / "routes.md"
+    room = room_model(args.seed)
+    sizes = (3, 4) if args.quick else (3, 4, 5, 6)
+    lengths = (2,) if args.quick else (2, 3, 4, 5)
+    instances = (room_instances(room, sizes, args.seed)
+                 + [i for i in formula_instances(room, lengths, args.seed,
+                                                 subgoal="Visited")  # PDDL3 needs
+                    if i.family == "sequential"])
+    engine = args.engines[0] if args.engines else "fast-downward-opt"
+    records = compare_routes(
+        instances, engine, args.timeout, args.memory_mb,
+        lambda r: print(f"  {r.instance:<24} {r.route:<8} compile {r.compile_seconds:5.2f} s, "
+                        f"{r.actions:5d} actions, {r.status} in {r.plan_seconds:.1f} s",
+                        flush=True),
+    )
+    table = routes_table(records)
+    atomic_write_text(target, table + "\n", overwrite=True)
+    print("\n" + table + f"\n\nwrote {target}")
+    return 0
+
+
 @dataclass(frozen=True)
 class RouteRecord:
     instance: str
@@ -79,39 +115,3 @@ def routes_table(records: Sequence[RouteRecord]) -> str:
                      f"{r.fluents} | {r.engine} | {r.status} | {r.plan_seconds:.1f} | "
                      f"{'' if r.length is None else r.length} |")
     return "\n".join(lines)
-
-
-def add_parser(what: Any, command: Callable[..., argparse.ArgumentParser]) -> None:
-    """``bench routes`` and its options (``command``: the parser all benchmarks share)."""
-    p = command(what, "routes", "our product against UP's PDDL3 trajectory constraints: "
-                "routes.md", _main)
-    engines_argument(p, "the first is used (default: fast-downward-opt)")
-    planner_limits(p)
-
-
-def _main(args: argparse.Namespace) -> int:
-    from ltl2pddl.app.domains import room_model
-
-    args.timeout = common.timeout(args)
-    out = common.out_dir(args)
-    arguments.refuse_existing(out, ("routes.md",), args.force)
-    common.check_engine_names(args.engines)
-    target = out / "routes.md"
-    room = room_model(args.seed)
-    sizes = (3, 4) if args.quick else (3, 4, 5, 6)
-    lengths = (2,) if args.quick else (2, 3, 4, 5)
-    instances = (room_instances(room, sizes, args.seed)
-                 + [i for i in formula_instances(room, lengths, args.seed,
-                                                 subgoal="Visited")  # PDDL3 needs
-                    if i.family == "sequential"])
-    engine = args.engines[0] if args.engines else "fast-downward-opt"
-    records = compare_routes(
-        instances, engine, args.timeout, args.memory_mb,
-        lambda r: print(f"  {r.instance:<24} {r.route:<8} compile {r.compile_seconds:5.2f} s, "
-                        f"{r.actions:5d} actions, {r.status} in {r.plan_seconds:.1f} s",
-                        flush=True),
-    )
-    table = routes_table(records)
-    atomic_write_text(target, table + "\n", overwrite=True)
-    print("\n" + table + f"\n\nwrote {target}")
-    return 0
