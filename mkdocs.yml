@@ -25,6 +25,7 @@ validation:
 not_in_nav: |
   experiments/summary.md
   experiments/counterexample_local/summary.md
+  experiments/twin_rates/twin_rates.md
   adapt/adapt.md
 plugins:
   - search
