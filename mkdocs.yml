@@ -26,6 +26,7 @@ not_in_nav: |
   experiments/summary.md
   experiments/counterexample_local/summary.md
   experiments/twin_rates/twin_rates.md
+  experiments/blocks_local/summary.md
   adapt/adapt.md
 plugins:
   - search

@@ -14,8 +14,9 @@ from ltl2pddl.app.experiments.report import REPORTED, Reported, summary_text
 
 ROOT = Path(__file__).resolve().parents[1]
 SWEEPS = {"all-groundings": ROOT / "docs" / "experiments",
+          "blocks-local-actions": ROOT / "docs" / "experiments" / "blocks_local",
           "counterexample-local-actions": ROOT / "docs" / "experiments" / "counterexample_local"}
-"""The full sweep, and the counter-example with ``--baseline-actions local``."""
+"""The full sweep, and blocks and the counter-example with ``--baseline-actions local``."""
 
 
 @pytest.mark.parametrize("folder", SWEEPS.values(), ids=SWEEPS.keys())
