@@ -110,7 +110,7 @@ def compile_instruction(
     The arguments are checked here, once: what this calls (the parser, the automaton's
     construction, the product compiler) trusts them.
     """
-    from ltl2pddl.ltl.conjunction import ENCODINGS, _instruction_automaton
+    from ltl2pddl.ltl.conjunction import _instruction_automaton, check_encoding
 
     atoms = instruction_atoms(problem)
     reading: Semantics = check_semantics(semantics, "compile_instruction: semantics")
@@ -119,8 +119,7 @@ def compile_instruction(
         deadline = expect_float(deadline, "compile_instruction: deadline")
     if seconds is not None:
         seconds = expect_float(seconds, "compile_instruction: seconds", above=0)
-    if encoding not in ENCODINGS:
-        raise InputError(f"unknown encoding {encoding!r}; use one of {', '.join(ENCODINGS)}")
+    check_encoding(encoding)
     constraint_formula, texts = _constraints(problem) if constraints else (None, ())
     if constraint_formula is not None:
         reading = "ltlf"

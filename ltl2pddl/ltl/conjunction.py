@@ -231,6 +231,12 @@ def _witnessed(formula: Formula, semantics: Semantics) -> bool:
     return len(easy.atoms()) >= WITNESS_FROM and expands_within(easy, witness_budget(easy))
 
 
+def check_encoding(encoding: str) -> None:
+    """``encoding`` is one of ``ENCODINGS``, or the error names it and them."""
+    if encoding not in ENCODINGS:
+        raise InputError(f"unknown encoding {encoding!r}; use one of {', '.join(ENCODINGS)}")
+
+
 def instruction_automaton(
     formula: Formula, semantics: Semantics = "cosafe", encoding: str = "auto",
     seconds: float | None = None,
@@ -261,8 +267,7 @@ def instruction_automaton(
     check_tree(formula, "instruction_automaton: formula")
     if semantics == "cosafe":
         check_cosafe(formula)
-    if encoding not in ENCODINGS:
-        raise InputError(f"unknown encoding {encoding!r}; use one of {', '.join(ENCODINGS)}")
+    check_encoding(encoding)
     if seconds is not None:
         seconds = expect_float(seconds, "instruction_automaton: seconds", above=0)
     return _instruction_automaton(formula, semantics, encoding, seconds)
